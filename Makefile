@@ -1,0 +1,50 @@
+# panonav: the two commands of the README.
+#   make demo  - install everything (system packages, .venv, package + native extension), run the main job
+#   make test  - the same install, then the whole test suite
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+SYS_STAMP := $(VENV)/.sysdeps
+PY_STAMP := $(VENV)/.pydeps
+PKG_STAMP := $(VENV)/.panonav
+NATIVE_SOURCES := $(wildcard vpr/_native/src/*.cpp vpr/_native/src/*.hpp vpr/_native/src/*.h)
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libosmesa6 libglu1-mesa
+DEMO_OUT ?= demo-output
+export MUJOCO_GL ?= egl
+
+.PHONY: demo test install lint bench clean
+
+demo: install
+	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png
+	$(VENV)/bin/panonav bench render
+
+test: install
+	$(VENV)/bin/python -m pytest -q
+
+lint: install
+	$(VENV)/bin/ruff check .
+
+install: $(PKG_STAMP)
+
+$(SYS_STAMP):
+	@if ! ldconfig -p | grep -q libEGL_mesa || ! ldconfig -p | grep -q libOSMesa; then \
+	  echo "installing system packages: $(SYSTEM_PACKAGES)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(SYSTEM_PACKAGES); \
+	fi
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@touch $@
+
+$(PY_STAMP): $(SYS_STAMP) pyproject.toml
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q torch==2.14.1 torchvision==0.29.1
+	$(PIP) install -q scikit-build-core nanobind
+	@touch $@
+
+$(PKG_STAMP): $(PY_STAMP) CMakeLists.txt $(NATIVE_SOURCES)
+	$(PIP) install -q --no-build-isolation -e ".[dev]"
+	@touch $@
+
+clean:
+	rm -rf build $(DEMO_OUT)

@@ -1,0 +1,1 @@
+"""panonav agents (policies closing the loop) and the command-line interface."""

@@ -1,0 +1,1 @@
+"""Declarative scene specs shipped as package data (one YAML file per setting)."""

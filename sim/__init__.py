@@ -1,0 +1,1 @@
+"""panonav image producers: scenes to MuJoCo worlds, robot and rig, cameras, rendering."""

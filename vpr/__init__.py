@@ -1,0 +1,1 @@
+"""panonav image consumers: preprocessing, distances, Visual Compass, MinWarping, metrics."""
