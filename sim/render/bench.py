@@ -1,0 +1,180 @@
+"""``panonav bench render``: panoramas per second on one core, per format and stage.
+
+One core means: ``LP_NUM_THREADS=1`` (Mesa llvmpipe's render threads; set before the first GL
+context of the process), ``cv2.setNumThreads(1)`` and ``torch.set_num_threads(1)``. The scene is a
+furnished test room built inline (walls, floor, ceiling, ~30 boxes, 4 lights) until
+``sim.world.build_scene`` is available; ``--scene`` is reserved for that.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import mujoco
+import numpy as np
+
+from sim.render.cube_rig import add_cube_cameras, configure_visual
+
+__all__ = ["build_test_room", "run_render_benchmark", "add_bench_render_parser"]
+
+
+def build_test_room(face_size: int = 128, seed: int = 0, n_boxes: int = 30,
+                    camera_height: float = 0.09) -> tuple[mujoco.MjModel, list[str]]:
+    """A 6 x 4 m furnished test room with the cube rig on a mocap body at ``(0, 0, height)``.
+
+    Returns the compiled model and the five cube camera names (prefix ``"rig_"``).
+    """
+    rng = np.random.default_rng(seed)
+    spec = mujoco.MjSpec()
+    configure_visual(spec, face_size)
+    # Headlight as uniform ambient only (spot cones also cut GL's per-light ambient term).
+    spec.visual.headlight.active = 1
+    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
+    spec.visual.headlight.diffuse = [0, 0, 0]
+    spec.visual.headlight.specular = [0, 0, 0]
+    wb = spec.worldbody
+    wb.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 2, 0.1], rgba=[0.55, 0.45, 0.35, 1])
+    hx, hy, hz = 3.0, 2.0, 1.3
+    for pos, size, rgba in [
+        ([hx, 0, hz], [0.02, hy, hz], [0.85, 0.85, 0.8, 1]),
+        ([-hx, 0, hz], [0.02, hy, hz], [0.7, 0.8, 0.9, 1]),
+        ([0, hy, hz], [hx, 0.02, hz], [0.9, 0.8, 0.7, 1]), ([0, -hy, hz], [hx, 0.02, hz], [0.8, 0.9, 0.8, 1]),
+        ([0, 0, 2 * hz], [hx, hy, 0.02], [0.95, 0.95, 0.95, 1]),
+    ]:
+        wb.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size, rgba=rgba)
+    for _ in range(n_boxes):
+        sx, sy, sz = rng.uniform(0.05, 0.4, 3)
+        x = rng.uniform(-hx + 0.3, hx - 0.3)
+        y = rng.uniform(-hy + 0.3, hy - 0.3)
+        if abs(x) < 0.6 and abs(y) < 0.6:
+            x += 1.2 * np.sign(x or 1.0)
+        wb.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=[x, y, sz], size=[sx, sy, sz],
+                    euler=[0, 0, rng.uniform(0, np.pi)], rgba=[*rng.uniform(0.1, 1.0, 3), 1])
+    for lx, ly in [(-1.5, -1), (1.5, -1), (-1.5, 1), (1.5, 1)]:
+        # Spot lights: the native renderer supports only spot and directional lights.
+        wb.add_light(pos=[lx, ly, 2.4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_SPOT,
+                     cutoff=85.0, exponent=1.0, diffuse=[0.45, 0.45, 0.42],
+                     ambient=[0.0, 0.0, 0.0], castshadow=True)
+    mount = wb.add_body(name="rig_mount", pos=[0, 0, camera_height], mocap=True)
+    names = add_cube_cameras(mount, "rig_")
+    return spec.compile(), names
+
+
+def _rate(fn, seconds: float) -> tuple[float, int]:
+    fn()  # warm-up: builds maps, first-frame GL work
+    n, t0 = 0, time.perf_counter()
+    while True:
+        fn()
+        n += 1
+        dt = time.perf_counter() - t0
+        if dt >= seconds:
+            return n / dt, n
+
+
+def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
+                         scene: str | None = None) -> dict:
+    """Measure panoramas per second on one core.
+
+    Returns a dict with ``pano288_per_s``, ``pano384_per_s`` (384x64 crop of the 384x99 format),
+    ``pano384full_per_s``, ``pano384_shadows_per_s``, ``fisheye_per_s`` and per-stage
+    milliseconds ``cube_ms``, ``read_ms``, ``remap_pano288_ms``, ``remap_pano384_ms``,
+    ``remap_fisheye_ms`` (+ ``backend``, ``face_size``, ``scene``). GL is asynchronous:
+    ``cube_ms`` is the time to submit the five faces, ``read_ms`` includes waiting for the
+    rasteriser, so their sum is the cube map's cost.
+    """
+    if scene is not None:
+        raise ValueError(f"scene {scene!r}: named scenes need sim.world (not available yet); "
+                         "omit --scene to use the built-in test room")
+    import cv2
+    import torch
+
+    # One core. LP_NUM_THREADS only takes effect if no GL context exists yet in this process (the
+    # CLI runs in a fresh one); thread settings are restored afterwards for library callers.
+    saved = (os.environ.get("LP_NUM_THREADS"), cv2.getNumThreads(), torch.get_num_threads())
+    os.environ["LP_NUM_THREADS"] = "1"
+    cv2.setNumThreads(1)
+    torch.set_num_threads(1)
+    try:
+        out = _measure(seconds_per_case, face_size)
+    finally:
+        if saved[0] is None:
+            os.environ.pop("LP_NUM_THREADS", None)
+        else:
+            os.environ["LP_NUM_THREADS"] = saved[0]
+        cv2.setNumThreads(saved[1])
+        torch.set_num_threads(saved[2])
+    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+def _measure(seconds_per_case: float, face_size: int) -> dict:
+    from sim.render.renderer import PanoramaRenderer
+
+    model, names = build_test_room(face_size)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    out: dict = {"scene": "test_room", "face_size": face_size}
+    with PanoramaRenderer(model, names, face_size=face_size) as r:
+        out["backend"] = r.backend
+        for fmt in ("pano288", "pano384", "pano384full", "fisheye"):
+            out[f"{fmt}_per_s"], _ = _rate(lambda f=fmt: r.render(data, f), seconds_per_case)
+            out[f"remap_{fmt}_ms"] = r.timings["remap_ms"]
+        cube, read = [], []
+        for _ in range(20):
+            r.render_cube(data)
+            cube.append(r.timings["cube_ms"])
+            read.append(r.timings["read_ms"])
+        out["cube_ms"] = float(np.median(cube))
+        out["read_ms"] = float(np.median(read))
+    with PanoramaRenderer(model, names, face_size=face_size, shadows=True) as r:
+        out["pano384_shadows_per_s"], _ = _rate(lambda: r.render(data, "pano384"), seconds_per_case)
+        r.render_cube(data)
+        out["cube_shadows_ms"] = r.timings["cube_ms"] + r.timings["read_ms"]
+    return out
+
+
+def _print_table(res: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"render benchmark, one core ({res['backend']}, {res['scene']}, "
+                        f"{res['face_size']} px faces)")
+    table.add_column("case")
+    table.add_column("panoramas/s", justify="right")
+    table.add_column("ms each", justify="right")
+    for key, label in [("pano288", "pano288 288x48 grey"), ("pano384", "pano384 384x64 colour"),
+                       ("pano384full", "pano384full 384x99"), ("pano384_shadows", "pano384 + shadows"),
+                       ("fisheye", "fisheye 480x480")]:
+        rate = res[f"{key}_per_s"]
+        table.add_row(label, f"{rate:.1f}", f"{1e3 / rate:.2f}")
+    Console().print(table)
+    Console().print(f"stages: cube render {res['cube_ms']:.2f} ms, readPixels {res['read_ms']:.2f} ms, "
+                    f"remap pano288 {res['remap_pano288_ms']:.3f} / pano384 "
+                    f"{res['remap_pano384_ms']:.3f} / fisheye {res['remap_fisheye_ms']:.3f} ms")
+
+
+def _main(args: argparse.Namespace) -> int:
+    try:
+        res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene)
+    except ValueError as err:
+        print(f"error: {err}")
+        return 2
+    if args.json:
+        print(json.dumps(res))
+    else:
+        _print_table(res)
+    return 0
+
+
+def add_bench_render_parser(bench: argparse._SubParsersAction) -> None:
+    """Add ``render`` to the ``panonav bench`` subcommands (handler in ``func``)."""
+    p = bench.add_parser("render", help="panoramas per second on one core, per format",
+                         description="Render benchmark: panoramas per second on one core "
+                                     "(LP_NUM_THREADS=1) for each format, with and without shadows.")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--scene", default=None, help="scene name (default: built-in test room)")
+    p.add_argument("--seconds", type=float, default=2.0, help="seconds per case (default 2)")
+    p.add_argument("--face-size", type=int, default=128, help="cube face edge in pixels")
+    p.set_defaults(func=_main)

@@ -1,0 +1,161 @@
+"""HDR (Offermann): exposure series, Robertson fusion, saturated-pixel fix, log tone mapping.
+
+Simulated series: MuJoCo renders 8-bit images directly, so an exposure change is simulated by
+scaling all light sources -- ``light_ambient/diffuse/specular``, the headlight's three colours and
+material emission ``mat_emission`` -- by the exposure factor before rendering (the GL lighting is
+linear in them until the 8-bit clip, like a sensor's exposure). Textured skyboxes are not lit and do
+not scale. The default series has ``n = 5`` factors halving from ``2**(n//2)`` (4, 2, 1, 1/2, 1/4):
+the middle one is the normal render. Everything is restored afterwards.
+
+Real series: :func:`fuse_exposures` / :func:`hdr_image` take any list of uint8 images (grey or RGB,
+same size) and their exposure times in seconds, e.g. from a real camera.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import cv2
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from sim.render.renderer import PanoramaRenderer
+    from vpr.formats import PanoramaFormat
+
+__all__ = ["exposure_factors", "render_exposure_series", "linear_response", "fuse_exposures",
+           "fix_saturation", "tonemap_log", "hdr_image"]
+
+
+def exposure_factors(n: int = 5) -> np.ndarray:
+    """float32 ``[n]`` relative exposures, halving: ``2**(n//2 - k)`` for ``k = 0..n-1``."""
+    if n < 2:
+        raise ValueError(f"n must be >= 2 exposures, got {n}")
+    return (2.0 ** (n // 2 - np.arange(n))).astype(np.float32)
+
+
+def render_exposure_series(renderer: PanoramaRenderer, data: mujoco.MjData,
+                           fmt: str | PanoramaFormat = "pano384",
+                           n: int = 5) -> tuple[list[np.ndarray], np.ndarray]:
+    """Render ``n`` exposures; returns (uint8 images, float32 ``[n]`` relative exposure times)."""
+    m = renderer.model
+    factors = exposure_factors(n)
+    saved = [m.light_ambient.copy(), m.light_diffuse.copy(), m.light_specular.copy(),
+             m.mat_emission.copy()]
+    hl = m.vis.headlight
+    saved_hl = [np.array(hl.ambient), np.array(hl.diffuse), np.array(hl.specular)]
+    images = []
+    try:
+        for f in factors:
+            m.light_ambient[:] = saved[0] * f
+            m.light_diffuse[:] = saved[1] * f
+            m.light_specular[:] = saved[2] * f
+            m.mat_emission[:] = saved[3] * f
+            hl.ambient, hl.diffuse, hl.specular = (v * f for v in saved_hl)
+            images.append(renderer.render(data, fmt))
+    finally:
+        m.light_ambient[:], m.light_diffuse[:], m.light_specular[:], m.mat_emission[:] = saved
+        hl.ambient, hl.diffuse, hl.specular = saved_hl
+    return images, factors
+
+
+def linear_response() -> np.ndarray:
+    """float32 ``[256, 1, 3]`` linear camera response ``(z + 1) / 256`` (never zero)."""
+    r = (np.arange(256, dtype=np.float32) + 1.0) / 256.0
+    return np.repeat(r[:, None, None], 3, axis=2)
+
+
+def _as_rgb(images: list[np.ndarray]) -> tuple[list[np.ndarray], bool]:
+    if not images:
+        raise ValueError("images must hold at least 2 exposures, got 0")
+    shape = images[0].shape
+    for k, im in enumerate(images):
+        if im.dtype != np.uint8 or im.shape != shape or im.ndim not in (2, 3):
+            raise ValueError(f"images[{k}]: expected uint8 [h, w] or [h, w, 3] like images[0] "
+                             f"{shape}, got {im.dtype} {im.shape}")
+    grey = len(shape) == 2
+    if grey:
+        return [np.ascontiguousarray(cv2.cvtColor(im, cv2.COLOR_GRAY2RGB)) for im in images], True
+    return [np.ascontiguousarray(im) for im in images], False
+
+
+def fuse_exposures(images: list[np.ndarray], times: np.ndarray | list[float],
+                   response: str | np.ndarray = "linear") -> np.ndarray:
+    """Robertson fusion (OpenCV) of an exposure series into relative radiance.
+
+    Args:
+        images: ``n >= 2`` uint8 images, all ``[h, w]`` or all ``[h, w, 3]``.
+        times: ``n`` exposure times (seconds or relative), positive.
+        response: ``"linear"``, ``"calibrate"`` (``cv2.createCalibrateRobertson`` on this series)
+            or a float32 ``[256, 1, 3]`` response curve.
+
+    Returns:
+        float32 ``[h, w]`` or ``[h, w, 3]`` radiance (arbitrary linear units), saturation fixed.
+    """
+    rgb, grey = _as_rgb(images)
+    t = np.asarray(times, dtype=np.float32).reshape(-1)
+    if t.size != len(rgb) or len(rgb) < 2 or np.any(t <= 0):
+        raise ValueError(f"times must hold {len(rgb)} positive exposure times (>= 2 images), got {t}")
+    if isinstance(response, str):
+        if response == "linear":
+            resp = linear_response()
+        elif response == "calibrate":
+            resp = cv2.createCalibrateRobertson().process(rgb, t)
+        else:
+            raise ValueError(f"response must be 'linear', 'calibrate' or an array, got {response!r}")
+    else:
+        resp = np.asarray(response, dtype=np.float32)
+        if resp.shape != (256, 1, 3):
+            raise ValueError(f"response must have shape [256, 1, 3], got {resp.shape}")
+    rad = cv2.createMergeRobertson().process(rgb, t, resp)
+    rad = fix_saturation(rad, rgb, t)
+    return rad[..., 0].copy() if grey else rad
+
+
+def fix_saturation(radiance: np.ndarray, images: list[np.ndarray], times: np.ndarray,
+                   low: int = 3, high: int = 252) -> np.ndarray:
+    """Repair pixels the fusion cannot estimate.
+
+    Pixels saturated (``>= high``) even in the shortest exposure get at least the image's
+    largest valid radiance (they are the brightest in the scene); pixels dark (``<= low``) even
+    in the longest exposure get at most the smallest; non-finite values are replaced the same way.
+    ``radiance`` float32 ``[h, w, 3]``, ``images`` uint8 ``[h, w, 3]``; returns a new array.
+    """
+    rad = np.array(radiance, dtype=np.float32)
+    order = np.argsort(times)
+    shortest, longest = images[order[0]], images[order[-1]]
+    bad = ~np.isfinite(rad) | (rad <= 0)
+    sat = (shortest >= high) | (bad & (longest > low))
+    dark = (longest <= low) | (bad & ~sat)
+    valid = ~(sat | dark | bad)
+    if np.any(valid):
+        hi, lo = float(rad[valid].max()), float(rad[valid].min())
+    else:
+        hi, lo = 1.0, 1e-6
+    rad[sat] = np.maximum(np.where(np.isfinite(rad[sat]), rad[sat], hi), hi)
+    rad[dark] = np.minimum(np.where(np.isfinite(rad[dark]) & (rad[dark] > 0), rad[dark], lo), lo)
+    return np.maximum(rad, np.float32(lo * 0.5 if lo > 0 else 1e-9))
+
+
+def tonemap_log(radiance: np.ndarray, bits: int = 8) -> np.ndarray:
+    """Natural-log tone mapping: ``(ln E - ln E_min) / (ln E_max - ln E_min)`` to 8 or 16 bit.
+
+    Returns uint8 (``bits = 8``) or uint16 (``bits = 16``) with the input's shape.
+    """
+    if bits not in (8, 16):
+        raise ValueError(f"bits must be 8 or 16, got {bits}")
+    rad = np.asarray(radiance, dtype=np.float64)
+    pos = rad[np.isfinite(rad) & (rad > 0)]
+    if pos.size == 0:
+        raise ValueError("radiance holds no positive finite value")
+    lo, hi = np.log(pos.min()), np.log(pos.max())
+    log = np.log(np.clip(np.nan_to_num(rad, nan=pos.min()), pos.min(), pos.max()))
+    scale = (2**bits - 1) / max(hi - lo, 1e-12)
+    out = np.rint((log - lo) * scale)
+    return out.astype(np.uint8 if bits == 8 else np.uint16)
+
+
+def hdr_image(images: list[np.ndarray], times: np.ndarray | list[float], bits: int = 8,
+              response: str | np.ndarray = "linear") -> np.ndarray:
+    """Full HDR path: fuse -> saturation fix -> log tone mapping (uint8 or uint16, input shape)."""
+    return tonemap_log(fuse_exposures(images, times, response), bits)

@@ -1,0 +1,321 @@
+"""Panorama renderer: five cube faces into one offscreen buffer, one ``cv2.remap`` per output.
+
+Typical use::
+
+    renderer = PanoramaRenderer(model, names)          # names from cube_rig.add_cube_cameras
+    mujoco.mj_forward(model, data)
+    pano = renderer.render(data, "pano288")           # uint8 [48, 288]
+    out = renderer.render_many(data, ["pano384", "fisheye"])
+
+Variants without a new renderer: everything MuJoCo reads from ``MjModel`` at render time can be
+changed between calls -- lights on/off (``model.light_active``), light colours and intensities
+(``light_diffuse``/``light_ambient``/``light_specular``/``light_intensity``), positions, geom and
+material colours (``geom_rgba``, ``mat_rgba``, ``mat_emission``), body poses (via ``data``). Only
+changed *texture pixels*, meshes or height fields must be re-uploaded:
+:meth:`PanoramaRenderer.upload_texture` (``mujoco.mjr_uploadTexture``) etc.
+
+The renderer writes to the model it is given: ``vis.global_.offwidth/offheight`` (enlarged to hold
+five faces if needed), ``vis.quality.offsamples = 0`` (MSAA off) and, with shadows,
+``vis.quality.shadowsize`` (default 512: MuJoCo re-renders the shadow map for each of the 5 faces,
+so its cost scales with the map's area -- about 24 ms per panorama at 512, 44 ms at 1024 on one
+llvmpipe core). During a shadowed render only the first active light that casts shadows (else the
+first active light) keeps ``light_castshadow``; the others are restored after the render. Without
+shadows the scene flag ``mjRND_SHADOW`` is off, so no shadow maps are drawn at all.
+
+Note: MuJoCo's native renderer supports only spot and directional lights (point lights render as
+unlit), and fixed-function GL multiplies a spot light's *ambient* term by its cone too; use the
+headlight's ambient (or a directional light) for uniform ambient light.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import mujoco
+import numpy as np
+
+from sim.camera.models import CameraModel, EquidistantFisheye
+from sim.render.cube_rig import buffer_size
+from sim.render.gl_context import GLContext, create_context
+from sim.render.remap_maps import MapCache, RemapMap
+from vpr.formats import PanoramaFormat, get_format
+
+__all__ = ["PanoramaRenderer", "FISHEYE"]
+
+FISHEYE = "fisheye"
+_PAD = 3  # rows/columns of margin for the 7x7 prefilter
+
+
+def _wrap_blur(img: np.ndarray, wrap: bool) -> np.ndarray:
+    if not wrap:
+        return cv2.blur(img, (7, 7), borderType=cv2.BORDER_REPLICATE)
+    ext = np.concatenate([img[:, -_PAD:], img, img[:, :_PAD]], axis=1)
+    return cv2.blur(ext, (7, 7), borderType=cv2.BORDER_REPLICATE)[:, _PAD:-_PAD]
+
+
+def _equalize(img: np.ndarray) -> np.ndarray:
+    if img.ndim == 2:
+        return cv2.equalizeHist(img)
+    ycc = cv2.cvtColor(img, cv2.COLOR_RGB2YCrCb)
+    ycc[..., 0] = cv2.equalizeHist(np.ascontiguousarray(ycc[..., 0]))
+    return cv2.cvtColor(ycc, cv2.COLOR_YCrCb2RGB)
+
+
+class PanoramaRenderer:
+    """Render panoramas and fisheye images from five cube cameras of one MuJoCo model.
+
+    Args:
+        model: the compiled model (holds the five cameras).
+        camera_names: the five names returned by :func:`sim.render.cube_rig.add_cube_cameras`,
+            in face order (up, front, left, back, right).
+        camera: fisheye model for ``"fisheye"`` output; ``None`` = 185 deg equidistant 480x480.
+        face_size: edge of each cube face in pixels (128 is plenty for 384-wide panoramas).
+        shadows: render shadows (one light, small shadow map; several times slower).
+        backend: GL backend (``"egl"``, ``"osmesa"``, ``None`` = automatic).
+        shadowsize: shadow map size used when ``shadows`` is on.
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera_names: list[str],
+                 camera: CameraModel | None = None, face_size: int = 128, shadows: bool = False,
+                 backend: str | None = None, shadowsize: int = 512) -> None:
+        if len(camera_names) != 5:
+            raise ValueError(f"camera_names must hold the 5 cube cameras, got {len(camera_names)}")
+        if not 8 <= int(face_size) <= 2048:
+            raise ValueError(f"face_size must lie in [8, 2048] pixels, got {face_size}")
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, n) for n in camera_names]
+        missing = [n for n, i in zip(camera_names, ids, strict=True) if i < 0]
+        if missing:
+            raise ValueError(f"camera_names: cameras {missing} are not in the model")
+        fovy = {round(float(model.cam_fovy[i]), 6) for i in ids}
+        if len(fovy) != 1:
+            raise ValueError(f"camera_names: the 5 cameras must share one fovy, got {sorted(fovy)}")
+        self.model = model
+        self.camera = camera if camera is not None else EquidistantFisheye()
+        self.face_size = int(face_size)
+        self.shadows = bool(shadows)
+        self.fovy_deg = fovy.pop()
+        self._cam_ids = ids
+        w, h = buffer_size(self.face_size)
+        vis = model.vis
+        vis.global_.offwidth = max(int(vis.global_.offwidth), w)
+        vis.global_.offheight = max(int(vis.global_.offheight), h)
+        vis.quality.offsamples = 0
+        if self.shadows:
+            vis.quality.shadowsize = int(shadowsize)
+        self._gl: GLContext | None = create_context(vis.global_.offwidth, vis.global_.offheight,
+                                                    backend)
+        self.backend = self._gl.backend
+        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_50)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+        self._scn = mujoco.MjvScene(model, maxgeom=max(1000, 4 * model.ngeom + 100))
+        self._opt = mujoco.MjvOption()
+        self._pert = mujoco.MjvPerturb()
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        flags = self._scn.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        flags[mujoco.mjtRndFlag.mjRND_HAZE] = False
+        flags[mujoco.mjtRndFlag.mjRND_FOG] = False
+        s = self.face_size
+        self._viewports = [mujoco.MjrRect(k * s, 0, s, s) for k in range(5)]
+        self._full = mujoco.MjrRect(0, 0, w, h)
+        self._rgb = np.zeros((h, w, 3), dtype=np.uint8)
+        self._grey = np.zeros((h, w), dtype=np.uint8)
+        self._depth = np.zeros((h, w), dtype=np.float32)
+        self._maps = MapCache(self.face_size, self.fovy_deg)
+        # Ray length per buffer pixel relative to the depth along the face's axis.
+        t = np.tan(np.deg2rad(self.fovy_deg) / 2.0)
+        a = ((np.arange(s) + 0.5) / s * 2.0 - 1.0) * t
+        self._ray_factor = np.tile(np.sqrt(1.0 + a[None, :] ** 2 + a[:, None] ** 2), (1, 5))
+        self.timings = {"cube_ms": 0.0, "read_ms": 0.0, "remap_ms": 0.0}
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        """Free the GL resources (idempotent)."""
+        if self._gl is not None:
+            self._gl.make_current()
+            self._con.free()
+            self._gl.free()
+            self._gl = None
+
+    def __enter__(self) -> PanoramaRenderer:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def upload_texture(self, texid: int) -> None:
+        """Re-upload texture ``texid`` after changing ``model.tex_data`` (not needed for colours)."""
+        self._current()
+        mujoco.mjr_uploadTexture(self.model, self._con, int(texid))
+
+    def _current(self) -> None:
+        if self._gl is None:
+            raise RuntimeError("renderer is closed")
+        self._gl.make_current()
+
+    # ------------------------------------------------------------------ cube buffer
+    def _draw_faces(self, data: mujoco.MjData) -> None:
+        m, scn, cam = self.model, self._scn, self._cam
+        cast = None
+        if self.shadows and m.nlight:
+            cast = m.light_castshadow.copy()
+            on = np.flatnonzero(m.light_active.astype(bool) & cast.astype(bool))
+            if on.size == 0:
+                on = np.flatnonzero(m.light_active.astype(bool))
+            m.light_castshadow[:] = 0
+            if on.size:
+                m.light_castshadow[on[0]] = 1
+        try:
+            # One mjv_updateScene collects the geoms; the other faces only swap the camera
+            # (mjv_updateCamera) -- bit-identical to a full update per face, and cheaper.
+            for k, cid in enumerate(self._cam_ids):
+                cam.fixedcamid = cid
+                if k == 0:
+                    mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam,
+                                           mujoco.mjtCatBit.mjCAT_ALL, scn)
+                else:
+                    mujoco.mjv_updateCamera(m, data, cam, scn)
+                mujoco.mjr_render(self._viewports[k], scn, self._con)
+        finally:
+            if cast is not None:
+                m.light_castshadow[:] = cast
+
+    def render_cube(self, data: mujoco.MjData) -> np.ndarray:
+        """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused)."""
+        self._current()
+        t0 = cv2.getTickCount()
+        self._draw_faces(data)
+        t1 = cv2.getTickCount()
+        mujoco.mjr_readPixels(self._rgb, None, self._full, self._con)
+        t2 = cv2.getTickCount()
+        f = 1e3 / cv2.getTickFrequency()
+        self.timings["cube_ms"] = (t1 - t0) * f
+        self.timings["read_ms"] = (t2 - t1) * f
+        return self._rgb
+
+    # ------------------------------------------------------------------ outputs
+    def _target(self, fmt: str | PanoramaFormat | CameraModel, pad: int) -> tuple[RemapMap, bool, int]:
+        """(map, is_panorama, channels) for ``fmt``."""
+        if isinstance(fmt, PanoramaFormat):
+            return self._maps.panorama(fmt, pad), True, fmt.channels
+        if fmt == FISHEYE:
+            return self._maps.fisheye(self.camera), False, 3
+        if isinstance(fmt, CameraModel):
+            return self._maps.fisheye(fmt), False, 3
+        if not isinstance(fmt, str):
+            raise ValueError(f"fmt must be a format name, 'fisheye' or a PanoramaFormat, got {fmt!r}")
+        f = get_format(fmt)
+        return self._maps.panorama(f, pad), True, f.channels
+
+    def _finish(self, img: np.ndarray, pano: bool, prefilter: bool, equalize: bool,
+                dtype: str) -> np.ndarray:
+        if prefilter:
+            img = _wrap_blur(img, wrap=pano)
+            if pano:
+                img = img[_PAD:-_PAD]
+        if equalize:
+            img = _equalize(np.ascontiguousarray(img))
+        if dtype == "float32":
+            return img.astype(np.float32) * np.float32(1.0 / 255.0)
+        return np.ascontiguousarray(img)
+
+    def _remap(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool, equalize: bool,
+               dtype: str) -> np.ndarray:
+        if dtype not in ("uint8", "float32"):
+            raise ValueError(f"dtype must be 'uint8' or 'float32', got {dtype!r}")
+        t0 = cv2.getTickCount()
+        rmap, pano, channels = self._target(fmt, _PAD if prefilter else 0)
+        src = self._rgb
+        if channels == 1:
+            cv2.cvtColor(self._rgb, cv2.COLOR_RGB2GRAY, dst=self._grey)
+            src = self._grey
+        img = self._finish(rmap.remap(src), pano, prefilter, equalize, dtype)
+        self.timings["remap_ms"] = (cv2.getTickCount() - t0) * 1e3 / cv2.getTickFrequency()
+        return img
+
+    def render(self, data: mujoco.MjData, fmt: str | PanoramaFormat | CameraModel = "pano288", *,
+               prefilter: bool = False, equalize: bool = False, dtype: str = "uint8") -> np.ndarray:
+        """Render one image at the pose in ``data`` (call ``mj_forward`` first).
+
+        Args:
+            data: simulation state; camera poses come from ``data.cam_xpos/cam_xmat``.
+            fmt: a format name (``"pano288"``, ``"pano384"``, ``"pano384full"``), a
+                :class:`~vpr.formats.PanoramaFormat`, ``"fisheye"`` (raw image of the renderer's
+                camera) or any :class:`~sim.camera.models.CameraModel` (its raw image).
+            prefilter: 7x7 box average (wrapping in azimuth for panoramas).
+            equalize: histogram equalisation (luminance for colour).
+            dtype: ``"uint8"`` or ``"float32"`` (in [0, 1]).
+
+        Returns:
+            ``[h, w]`` grey or ``[h, w, 3]`` RGB panorama (row 0 = highest elevation, column 0 =
+            forward, azimuth counter-clockwise), or the ``[H, W, 3]`` fisheye image (black
+            outside the field of view).
+        """
+        self.render_cube(data)
+        return self._remap(fmt, prefilter, equalize, dtype)
+
+    def render_many(self, data: mujoco.MjData, formats: list, *, prefilter: bool = False,
+                    equalize: bool = False, dtype: str = "uint8") -> dict[str, np.ndarray]:
+        """One cube render, several outputs: ``{name: image}`` keyed by format name (a camera
+        model's key is its ``name``, e.g. ``"ocam"``)."""
+        self.render_cube(data)
+        out = {}
+        for fmt in formats:
+            key = fmt.name if isinstance(fmt, PanoramaFormat | CameraModel) else str(fmt)
+            out[key] = self._remap(fmt, prefilter, equalize, dtype)
+        return out
+
+    def render_depth(self, data: mujoco.MjData, fmt: str | PanoramaFormat = "pano288") -> np.ndarray:
+        """float32 ``[h, w]`` distance from the optical centre along each pixel's ray, metres.
+
+        Nearest-neighbour sampling; 0 where nothing is hit (up to the far plane
+        ``vis.map.zfar * stat.extent``) and outside a fisheye's field of view.
+        """
+        self._current()
+        self._draw_faces(data)
+        mujoco.mjr_readPixels(None, self._depth, self._full, self._con)
+        extent = self.model.stat.extent
+        znear = self.model.vis.map.znear * extent
+        zfar = self.model.vis.map.zfar * extent
+        # This build's offscreen depth is the standard GL window depth (0 = near, 1 = far plane).
+        raw = self._depth.astype(np.float64)
+        z = znear * zfar / (zfar - raw * (zfar - znear))
+        z[raw >= 1.0] = 0.0  # nothing hit
+        dist = (z * self._ray_factor).astype(np.float32)
+        rmap, _, _ = self._target(fmt, 0)
+        return rmap.remap_nearest(dist)
+
+    def render_segmentation(self, data: mujoco.MjData,
+                            fmt: str | PanoramaFormat = "pano288") -> np.ndarray:
+        """int32 ``[h, w]`` MuJoCo geom id seen by each pixel; -1 = no geom (background, sky)."""
+        self._current()
+        flags = self._scn.flags
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            self._draw_faces(data)
+            mujoco.mjr_readPixels(self._rgb, None, self._full, self._con)
+        finally:
+            flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
+            flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
+        rgb = self._rgb.astype(np.int64)
+        seg = rgb[..., 0] + rgb[..., 1] * 256 + rgb[..., 2] * 65536  # segid + 1; 0 = background
+        ngeom = self._scn.ngeom
+        lut = np.full(ngeom + 2, -1, dtype=np.int32)
+        for g in self._scn.geoms[:ngeom]:
+            if g.segid >= 0 and g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+                lut[g.segid + 1] = g.objid
+        seg = lut[np.clip(seg, 0, ngeom + 1)]
+        rmap, _, _ = self._target(fmt, 0)
+        out = rmap.remap_nearest(seg + 1) - 1  # outside the buffer -> -1
+        return out.astype(np.int32)
+
+    def render_exposures(self, data: mujoco.MjData, fmt: str | PanoramaFormat = "pano384",
+                         n: int = 5) -> tuple[list[np.ndarray], np.ndarray]:
+        """Exposure series for HDR; see :func:`sim.render.hdr.render_exposure_series`."""
+        from sim.render.hdr import render_exposure_series
+
+        return render_exposure_series(self, data, fmt, n)
