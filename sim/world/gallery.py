@@ -1,0 +1,82 @@
+"""Gallery image: every setting with a few variants, rendered as panoramas (and a fisheye view).
+
+Used by ``panonav scenes gallery`` and ``make demo``; looking at it is how one checks that rooms
+look like what they are named after.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import mujoco
+import numpy as np
+
+from sim.world.builder import build_scene
+
+LABEL_H = 14
+DEFAULT_VARIANTS = ("lights-on", "day", "lights-off", "sunny", "night", "chairs-moved", "cabinets-open")
+
+
+def _label(img: np.ndarray, text: str) -> None:
+    cv2.putText(img, text, (4, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 2, cv2.LINE_AA)
+    cv2.putText(img, text, (4, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (255, 255, 255), 1, cv2.LINE_AA)
+
+
+def pick_variants(available: Sequence[str], wanted: Sequence[str], n: int) -> list[str]:
+    """Up to ``n`` of ``wanted`` that ``available`` has, topped up from ``available`` (no rebuild ones)."""
+    out = [v for v in wanted if v in available][:n]
+    for v in available:
+        if len(out) >= n:
+            break
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def render_gallery(
+    names: Sequence[str],
+    fmt: str = "pano384",
+    n_variants: int = 4,
+    variants: Sequence[str] = DEFAULT_VARIANTS,
+    fisheye: bool = True,
+) -> np.ndarray:
+    """uint8 ``[H, W, 3]`` RGB grid: one row per scene: a fisheye view of the first variant (if
+    ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled."""
+    from sim.render.renderer import PanoramaRenderer
+
+    rows = []
+    for name in names:
+        scene = build_scene(name)
+        data = mujoco.MjData(scene.model)
+        usable = [v for v in scene.variants if v not in scene.rebuild_variants]
+        chosen = pick_variants(usable, variants, n_variants)
+        x, y, yaw = scene.default_pose
+        tiles, fe = [], None
+        with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=128) as r:
+            for k, v in enumerate(chosen):
+                scene.apply_variant(data, v)
+                scene.set_rig_pose(data, x, y, np.deg2rad(yaw))
+                img = r.render(data, fmt)
+                if img.ndim == 2:
+                    img = np.repeat(img[:, :, None], 3, axis=2)
+                if k == 0 and fisheye:
+                    fe = r.render(data, "fisheye")
+                tile = np.zeros((img.shape[0] + LABEL_H, img.shape[1], 3), np.uint8)
+                tile[LABEL_H:] = img
+                _label(tile, v)
+                tiles.append(tile)
+        if len(tiles) % 2:
+            tiles.append(np.zeros_like(tiles[0]))
+        top = np.concatenate(tiles[0::2], axis=1)
+        bottom = np.concatenate(tiles[1::2], axis=1)
+        block = np.concatenate([top, bottom], axis=0)
+        if fe is not None:
+            side = block.shape[0]
+            fe = cv2.resize(fe, (side, side), interpolation=cv2.INTER_AREA)
+            block = np.concatenate([fe, np.zeros((side, 2, 3), np.uint8), block], axis=1)
+        title = np.zeros((LABEL_H + 2, block.shape[1], 3), np.uint8)
+        _label(title, f"{scene.spec['title']} ({name}), default pose {list(scene.default_pose)}")
+        rows.append(np.concatenate([title, block], axis=0))
+    w = max(r.shape[1] for r in rows)
+    return np.concatenate([np.pad(r, ((0, 4), (0, w - r.shape[1]), (0, 0))) for r in rows], axis=0)
