@@ -15,5 +15,15 @@ find_package(nanobind CONFIG REQUIRED)
 
 file(GLOB NATIVE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/vpr/_native/src/*.cpp")
 nanobind_add_module(_kernels NB_STATIC ${NATIVE_SOURCES})
-target_compile_options(_kernels PRIVATE -O3 -fno-math-errno)
+# -ffp-contract=off: no fused multiply-adds, so the scalar, AVX2 and AVX-512 builds of
+# kernels_impl.hpp give bit-identical float results (the ISA is chosen at run time).
+target_compile_options(_kernels PRIVATE -O3 -fno-math-errno -ffp-contract=off)
+
+# Per-ISA translation units with their own target flags; everything else stays baseline x86-64.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/vpr/_native/src/kernels_avx2.cpp"
+    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mbmi2")
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/vpr/_native/src/kernels_avx512.cpp"
+    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx2;-mfma;-mbmi2;-mprefer-vector-width=512")
+endif()
 install(TARGETS _kernels LIBRARY DESTINATION vpr/_native)

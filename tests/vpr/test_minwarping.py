@@ -82,9 +82,6 @@ def test_native_close_to_numpy(native_results, numpy_results):
     assert psi_same >= 0.9 and same >= 0.75 and np.median(rel) < 0.05
 
 
-@pytest.mark.xfail(reason="issue 7 target (same pose on >= 95%, distance within 1%): native quantisation "
-                   "of edge-filtered scene images with a large dynamic range is coarser; see report",
-                   strict=False)
 def test_native_meets_agreement_target(native_results, numpy_results):
     same = np.mean([(a.alpha_col, a.psi_col) == (b.alpha_col, b.psi_col)
                     for a, b in zip(native_results, numpy_results, strict=True)])

@@ -1,7 +1,13 @@
 """Private native kernels of panonav (built by scikit-build-core + nanobind).
 
-Use the public wrappers in :mod:`vpr.compass` and :mod:`vpr.minwarping`; this package only
-re-exports the compiled extension module.
+Use the public wrappers in :mod:`vpr.native_backend` (and, above them, :mod:`vpr.compass` and
+:mod:`vpr.minwarping`); this package only re-exports the compiled extension module:
+
+- ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
+- ``cpu_features()``: kernel ISAs this CPU supports, best first (``"avx512 avx2 scalar"``);
+- ``set_isa(name)`` / ``get_isa()``: default ISA of kernels built afterwards (``""`` = best).
 """
 
-from vpr._native._kernels import *  # noqa: F403
+from vpr._native._kernels import CompassKernel, WarpKernel, cpu_features, get_isa, set_isa
+
+__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "get_isa", "set_isa"]

@@ -1,9 +1,428 @@
-// Placeholder entry point of the private native extension; the kernels are added beside it.
+// nanobind bindings: WarpKernel (MinWarping), CompassKernel (Visual Compass), ISA selection.
+// Validation of user input lives in vpr/native_backend.py; the checks here only keep the
+// extension memory-safe (shapes, index ranges, finite values) and raise ValueError otherwise.
 #include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <exception>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "kernels.hpp"
+
 namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+using pn::Geometry;
+using pn::Isa;
+using pn::Ops;
+using pn::Runs;
+using pn::Scratch;
+
+template <class T, int N>
+using In = nb::ndarray<const T, nb::ndim<N>, nb::c_contig, nb::device::cpu>;
+template <class T>
+using Out = nb::ndarray<nb::numpy, T>;
+
+Isa g_default_isa = pn::best_isa();
+
+template <class T>
+Out<T> new_array(std::initializer_list<std::size_t> shape, T** data) {
+    std::size_t n = 1;
+    for (auto s : shape) n *= s;
+    T* d = new T[n > 0 ? n : 1]();
+    nb::capsule owner(d, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+    *data = d;
+    return Out<T>(d, shape, owner);
+}
+
+Isa pick_isa(const std::string& name) { return name.empty() ? g_default_isa : pn::parse_isa(name.c_str()); }
+
+void check_image(const In<float, 3>& a, const Geometry& g, const char* what) {
+    if (a.shape(0) != static_cast<std::size_t>(g.h) || a.shape(1) != static_cast<std::size_t>(g.w) ||
+        a.shape(2) != static_cast<std::size_t>(g.c))
+        throw std::invalid_argument(std::string(what) + ": expected shape (" + std::to_string(g.h) + ", " +
+                                    std::to_string(g.w) + ", " + std::to_string(g.c) + "), got (" +
+                                    std::to_string(a.shape(0)) + ", " + std::to_string(a.shape(1)) + ", " +
+                                    std::to_string(a.shape(2)) + ")");
+}
+
+void check_maps(const In<float, 4>& a, const Geometry& g) {
+    if (a.shape(1) != static_cast<std::size_t>(g.h) || a.shape(2) != static_cast<std::size_t>(g.w) ||
+        a.shape(3) != static_cast<std::size_t>(g.c))
+        throw std::invalid_argument("maps: expected shape (N, " + std::to_string(g.h) + ", " + std::to_string(g.w) +
+                                    ", " + std::to_string(g.c) + ")");
+}
+
+Geometry geometry_from(int h, int w, int c, const In<int8_t, 1>& side, const In<int32_t, 2>& row0,
+                       const In<float, 2>& frac, int distance, int sa, bool dup) {
+    const std::size_t K = side.shape(0);
+    if (row0.shape(0) != K || frac.shape(0) != K || row0.shape(1) != static_cast<std::size_t>(h) ||
+        frac.shape(1) != static_cast<std::size_t>(h))
+        throw std::invalid_argument("side [K], row0 [K, h] and frac [K, h] do not agree");
+    return pn::make_geometry(h, w, c, side.data(), static_cast<int>(K), row0.data(), frac.data(), distance, sa, dup);
+}
+
+// Stack state shared by both kernels: geometry, ISA, one scratch.
+struct Core {
+    Geometry g;
+    Isa isa;
+    const Ops* ops;
+    Scratch s;
+    bool ready = false;
+    std::vector<uint32_t> csum;
+
+    Core(Geometry geo, Isa i) : g(std::move(geo)), isa(i), ops(&pn::ops_for(i)) {
+        s.init(g);
+        csum.assign(g.w, 0);
+    }
+
+    void stack(const In<float, 3>& snap, const In<float, 3>& cur) {
+        check_image(snap, g, "snapshot");
+        check_image(cur, g, "current");
+        bool ok;
+        {
+            nb::gil_scoped_release rel;
+            ok = ops->prepare(g, snap.data(), cur.data(), s);
+            if (ok) ops->planes(g, s);
+        }
+        ready = ok;
+        if (!ok) throw std::invalid_argument("snapshot/current contain NaN or infinite values");
+    }
+
+    void require() const {
+        if (!ready) throw std::runtime_error("call stack(snapshot, current) first");
+    }
+
+    Out<float> planes() const {
+        require();
+        const int w = g.w, K = g.K;
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(K), static_cast<std::size_t>(w),
+                                     static_cast<std::size_t>(w)},
+                                    &d);
+        const uint8_t* P = s.P();
+        for (int k = 0; k < K; ++k)
+            for (int i = 0; i < w; ++i)
+                for (int j = 0; j < w; ++j) {
+                    const int delta = ((j - i) % w + w) % w;
+                    const uint8_t q =
+                        P[((static_cast<std::size_t>(k) * w + delta) * g.sa + i % g.sa) * g.LP + i / g.sa];
+                    d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
+                }
+        return out;
+    }
+
+    Out<float> compass_sums() {
+        require();
+        {
+            nb::gil_scoped_release rel;
+            ops->compass(g, s.P(), csum.data());
+        }
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(g.w)}, &d);
+        for (int i = 0; i < g.w; ++i) d[i] = static_cast<float>(csum[i]) / g.qscale;
+        return out;
+    }
+};
+
+struct SearchResult {
+    int a, p;  // columns
+    uint32_t best;
+};
+
+// Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum).
+SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const uint8_t* P, int n_psi, int keep,
+                        uint32_t* grid, std::vector<uint16_t>& buf, std::vector<uint32_t>& csum,
+                        std::vector<int>& order) {
+    const int sp = g.w / n_psi;
+    order.resize(n_psi);
+    std::iota(order.begin(), order.end(), 0);
+    int n_sel = n_psi;
+    if (keep > 0 && keep < n_psi) {
+        ops.compass(g, P, csum.data());
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int u, int v) { return csum[static_cast<std::size_t>(u) * sp] < csum[static_cast<std::size_t>(v) * sp]; });
+        n_sel = keep;
+    }
+    uint32_t best = std::numeric_limits<uint32_t>::max();
+    int ba = 0, bp = 0;
+    for (int si = 0; si < n_sel; ++si) {
+        const int pi = order[si];
+        ops.search_p(g, r, P, pi * sp, buf.data());
+        for (int a = 0; a < g.na; ++a) {
+            const uint32_t v = buf[a];
+            if (grid) grid[static_cast<std::size_t>(a) * n_psi + pi] = v;
+            if (v < best || (v == best && (a < ba || (a == ba && pi < bp)))) {
+                best = v;
+                ba = a;
+                bp = pi;
+            }
+        }
+    }
+    return {ba * g.sa, bp * sp, best};
+}
+
+int resolve_threads(int threads, std::size_t n) {
+    if (threads < 0) throw std::invalid_argument("threads must be >= 0 (0 = hardware concurrency)");
+    int t = threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads;
+    t = std::max(1, t);
+    return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(t), std::max<std::size_t>(n, 1)));
+}
+
+// Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each.
+template <class F>
+void parallel_pairs(const Geometry& g, std::size_t n, int threads, F&& body) {
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> bad{false};
+    std::exception_ptr err;
+    std::atomic<bool> has_err{false};
+    auto worker = [&]() {
+        try {
+            Scratch s;
+            s.init(g);
+            for (std::size_t i = next++; i < n; i = next++)
+                if (!body(s, i)) bad = true;
+        } catch (...) {
+            bool expected = false;
+            if (has_err.compare_exchange_strong(expected, true)) err = std::current_exception();
+        }
+    };
+    {
+        nb::gil_scoped_release rel;
+        if (threads <= 1) {
+            worker();
+        } else {
+            std::vector<std::thread> pool;
+            pool.reserve(threads);
+            for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+            for (auto& th : pool) th.join();
+        }
+    }
+    if (has_err) std::rethrow_exception(err);
+    if (bad) throw std::invalid_argument("query/maps contain NaN or infinite values");
+}
+
+class WarpKernel {
+public:
+    WarpKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac,
+               In<int32_t, 1> offsets, In<int32_t, 1> shift, In<int32_t, 1> plane, int n_alpha, int n_psi,
+               int distance, const std::string& isa)
+        : core_(make_geo(h, w, c, side, row0, frac, n_alpha, n_psi, distance), pick_isa(isa)), n_psi_(n_psi) {
+        if (offsets.shape(0) != static_cast<std::size_t>(w) + 1 || shift.shape(0) != plane.shape(0))
+            throw std::invalid_argument("template: offsets must be [w + 1], shift and plane [E]");
+        runs_ = pn::make_runs(core_.g, offsets.data(), shift.data(), plane.data(),
+                              static_cast<int>(shift.shape(0)));
+        buf_.assign(static_cast<std::size_t>((core_.g.na + 31) / 32 * 32), 0);
+    }
+
+    void stack(const In<float, 3>& s, const In<float, 3>& c) { core_.stack(s, c); }
+    Out<float> planes() const { return core_.planes(); }
+    Out<float> compass_sums() { return core_.compass_sums(); }
+
+    nb::tuple search(int keep_psi, bool return_grid) {
+        core_.require();
+        check_keep(keep_psi);
+        const Geometry& g = core_.g;
+        std::vector<uint32_t> grid;
+        if (return_grid) grid.assign(static_cast<std::size_t>(g.na) * n_psi_, std::numeric_limits<uint32_t>::max());
+        SearchResult res;
+        {
+            nb::gil_scoped_release rel;
+            res = run_search(g, runs_, *core_.ops, core_.s.P(), n_psi_, keep_psi, return_grid ? grid.data() : nullptr,
+                             buf_, core_.csum, order_);
+        }
+        const float score = static_cast<float>(res.best) / g.qscale;
+        if (!return_grid) return nb::make_tuple(res.a, res.p, score, nb::none());
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(g.na), static_cast<std::size_t>(n_psi_)}, &d);
+        for (std::size_t i = 0; i < grid.size(); ++i)
+            d[i] = grid[i] == std::numeric_limits<uint32_t>::max() ? std::numeric_limits<float>::infinity()
+                                                                   : static_cast<float>(grid[i]) / g.qscale;
+        return nb::make_tuple(res.a, res.p, score, out);
+    }
+
+    Out<float> scores(In<int32_t, 2> pairs) {
+        core_.require();
+        if (pairs.shape(1) != 2) throw std::invalid_argument("pairs must have shape (n, 2)");
+        const std::size_t n = pairs.shape(0);
+        float* d;
+        auto out = new_array<float>({n}, &d);
+        const int32_t* pr = pairs.data();
+        {
+            nb::gil_scoped_release rel;
+            for (std::size_t i = 0; i < n; ++i)
+                d[i] = static_cast<float>(pn::score_pair(core_.g, runs_, core_.s.P(), pr[2 * i], pr[2 * i + 1])) /
+                       core_.g.qscale;
+        }
+        return out;
+    }
+
+    nb::tuple search_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int keep_psi,
+                           int threads) {
+        const Geometry& g = core_.g;
+        check_image(query, g, "query");
+        check_maps(maps, g);
+        check_keep(keep_psi);
+        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
+        int32_t *pa, *pp;
+        float* pd;
+        auto oa = new_array<int32_t>({n}, &pa);
+        auto op = new_array<int32_t>({n}, &pp);
+        auto od = new_array<float>({n}, &pd);
+        const float* q = query.data();
+        const float* m = maps.data();
+        const Ops& ops = *core_.ops;
+        const int n_psi = n_psi_;
+        parallel_pairs(g, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
+            thread_local std::vector<uint16_t> buf;
+            thread_local std::vector<uint32_t> csum;
+            thread_local std::vector<int> order;
+            buf.assign(static_cast<std::size_t>((g.na + 31) / 32 * 32), 0);
+            csum.assign(g.w, 0);
+            const float* mi = m + i * npx;
+            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
+            ops.planes(g, s);
+            SearchResult r = run_search(g, runs_, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
+            pa[i] = r.a;
+            pp[i] = r.p;
+            pd[i] = static_cast<float>(r.best) / g.qscale / static_cast<float>(g.w);
+            return true;
+        });
+        return nb::make_tuple(oa, op, od);
+    }
+
+    std::string isa() const { return pn::isa_name(core_.isa); }
+    float qscale() const { return core_.g.qscale; }
+    int qmax() const { return core_.g.qmax; }
+
+private:
+    static Geometry make_geo(int h, int w, int c, const In<int8_t, 1>& side, const In<int32_t, 2>& row0,
+                             const In<float, 2>& frac, int n_alpha, int n_psi, int distance) {
+        if (n_alpha < 1 || n_psi < 1 || w % n_alpha != 0 || w % n_psi != 0)
+            throw std::invalid_argument("w must be a multiple of n_alpha and n_psi");
+        return geometry_from(h, w, c, side, row0, frac, distance, w / n_alpha, true);
+    }
+    void check_keep(int keep) const {
+        if (keep < 0 || keep > n_psi_) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
+    }
+
+    Core core_;
+    int n_psi_;
+    Runs runs_;
+    std::vector<uint16_t> buf_;
+    std::vector<int> order_;
+};
+
+class CompassKernel {
+public:
+    CompassKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac, int distance,
+                  const std::string& isa)
+        : core_(geometry_from(h, w, c, side, row0, frac, distance, 1, false), pick_isa(isa)) {}
+
+    void stack(const In<float, 3>& s, const In<float, 3>& c) { core_.stack(s, c); }
+    Out<float> planes() const { return core_.planes(); }
+    Out<float> compass_sums() { return core_.compass_sums(); }
+
+    nb::tuple estimate() {
+        core_.require();
+        {
+            nb::gil_scoped_release rel;
+            core_.ops->compass(core_.g, core_.s.P(), core_.csum.data());
+        }
+        const auto it = std::min_element(core_.csum.begin(), core_.csum.end());
+        const int psi = static_cast<int>(it - core_.csum.begin());
+        return nb::make_tuple(psi, static_cast<float>(*it) / core_.g.qscale / static_cast<float>(core_.g.w));
+    }
+
+    nb::tuple compass_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int threads) {
+        const Geometry& g = core_.g;
+        check_image(query, g, "query");
+        check_maps(maps, g);
+        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
+        int32_t* pp;
+        float* pd;
+        auto op = new_array<int32_t>({n}, &pp);
+        auto od = new_array<float>({n}, &pd);
+        const float* q = query.data();
+        const float* m = maps.data();
+        const Ops& ops = *core_.ops;
+        parallel_pairs(g, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
+            thread_local std::vector<uint32_t> csum;
+            csum.assign(g.w, 0);
+            const float* mi = m + i * npx;
+            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
+            ops.planes(g, s);
+            ops.compass(g, s.P(), csum.data());
+            const auto it = std::min_element(csum.begin(), csum.end());
+            pp[i] = static_cast<int32_t>(it - csum.begin());
+            pd[i] = static_cast<float>(*it) / g.qscale / static_cast<float>(g.w);
+            return true;
+        });
+        return nb::make_tuple(op, od);
+    }
+
+    std::string isa() const { return pn::isa_name(core_.isa); }
+    float qscale() const { return core_.g.qscale; }
+    int qmax() const { return core_.g.qmax; }
+
+private:
+    Core core_;
+};
+
+std::string cpu_features() {
+    std::string s;
+    for (Isa i : {Isa::avx512, Isa::avx2, Isa::scalar})
+        if (pn::cpu_has(i)) s += std::string(s.empty() ? "" : " ") + pn::isa_name(i);
+    return s;
+}
+
+}  // namespace
 
 NB_MODULE(_kernels, m) {
-    m.doc() = "panonav private native kernels (Visual Compass / MinWarping)";
-    m.def("cpu_features", []() { return std::string("scalar"); });
+    m.doc() = "panonav private native kernels (Visual Compass / MinWarping), runtime ISA dispatch";
+    m.def("cpu_features", &cpu_features, "Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar').");
+    m.def("set_isa", [](const std::string& name) { g_default_isa = name.empty() ? pn::best_isa() : pn::parse_isa(name.c_str()); },
+          "name"_a, "Default ISA for kernels built afterwards ('' = best available).");
+    m.def("get_isa", []() { return std::string(pn::isa_name(g_default_isa)); });
+
+    nb::class_<WarpKernel>(m, "WarpKernel")
+        .def(nb::init<int, int, int, In<int8_t, 1>, In<int32_t, 2>, In<float, 2>, In<int32_t, 1>, In<int32_t, 1>,
+                      In<int32_t, 1>, int, int, int, const std::string&>(),
+             "h"_a, "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "tmpl_offsets"_a.noconvert(), "tmpl_shift"_a.noconvert(), "tmpl_plane"_a.noconvert(),
+             "n_alpha"_a, "n_psi"_a, "distance"_a, "isa"_a = "")
+        .def("stack", &WarpKernel::stack, "snapshot"_a.noconvert(), "current"_a.noconvert())
+        .def("planes", &WarpKernel::planes)
+        .def("compass_sums", &WarpKernel::compass_sums)
+        .def("search", &WarpKernel::search, "keep_psi"_a = 0, "return_grid"_a = false)
+        .def("scores", &WarpKernel::scores, "pairs"_a.noconvert())
+        .def("search_batch", &WarpKernel::search_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a, "keep_psi"_a = 0,
+             "threads"_a = 0)
+        .def_prop_ro("isa", &WarpKernel::isa)
+        .def_prop_ro("qscale", &WarpKernel::qscale)
+        .def_prop_ro("qmax", &WarpKernel::qmax);
+
+    nb::class_<CompassKernel>(m, "CompassKernel")
+        .def(nb::init<int, int, int, In<int8_t, 1>, In<int32_t, 2>, In<float, 2>, int, const std::string&>(), "h"_a,
+             "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "distance"_a, "isa"_a = "")
+        .def("stack", &CompassKernel::stack, "snapshot"_a.noconvert(), "current"_a.noconvert())
+        .def("planes", &CompassKernel::planes)
+        .def("compass_sums", &CompassKernel::compass_sums)
+        .def("estimate", &CompassKernel::estimate)
+        .def("compass_batch", &CompassKernel::compass_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a,
+             "threads"_a = 0)
+        .def_prop_ro("isa", &CompassKernel::isa)
+        .def_prop_ro("qscale", &CompassKernel::qscale)
+        .def_prop_ro("qmax", &CompassKernel::qmax);
 }
