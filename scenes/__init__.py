@@ -11,6 +11,9 @@ from pathlib import Path
 
 NOT_SCENES = ("variants.yaml",)
 
+#: the built-in default scene: used by `make demo`, `panonav bench render` and examples
+DEFAULT_SCENE = "computer-lab"
+
 
 def spec_files() -> list[Path]:
     """Paths of all shipped scene spec files, sorted by name."""

@@ -1,9 +1,10 @@
 """``panonav bench render``: panoramas per second on one core, per format and stage.
 
 One core means: ``LP_NUM_THREADS=1`` (Mesa llvmpipe's render threads; set before the first GL
-context of the process), ``cv2.setNumThreads(1)`` and ``torch.set_num_threads(1)``. The scene is a
-furnished test room built inline (walls, floor, ceiling, ~30 boxes, 4 lights) until
-``sim.world.build_scene`` is available; ``--scene`` is reserved for that.
+context of the process), ``cv2.setNumThreads(1)`` and ``torch.set_num_threads(1)``. The scene is the
+built-in default scene (``scenes.DEFAULT_SCENE``) or any scene name / spec path, rendered from its
+default pose through the gantry rig. :func:`build_test_room` is a small renderer-only world (no
+scene spec) that the renderer's own tests use.
 """
 
 from __future__ import annotations
@@ -85,9 +86,6 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     ``cube_ms`` is the time to submit the five faces, ``read_ms`` includes waiting for the
     rasteriser, so their sum is the cube map's cost.
     """
-    if scene is not None:
-        raise ValueError(f"scene {scene!r}: named scenes need sim.world (not available yet); "
-                         "omit --scene to use the built-in test room")
     import cv2
     import torch
 
@@ -98,7 +96,7 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
     try:
-        out = _measure(seconds_per_case, face_size)
+        out = _measure(seconds_per_case, face_size, scene)
     finally:
         if saved[0] is None:
             os.environ.pop("LP_NUM_THREADS", None)
@@ -109,13 +107,17 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
 
 
-def _measure(seconds_per_case: float, face_size: int) -> dict:
+def _measure(seconds_per_case: float, face_size: int, scene: str | None) -> dict:
+    from scenes import DEFAULT_SCENE
     from sim.render.renderer import PanoramaRenderer
+    from sim.world.builder import build_scene
 
-    model, names = build_test_room(face_size)
+    built = build_scene(scene or DEFAULT_SCENE, face_size=face_size)
+    model, names = built.model, list(built.camera_names)
     data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    out: dict = {"scene": "test_room", "face_size": face_size}
+    x, y, yaw_deg = built.default_pose
+    built.set_rig_pose(data, x, y, np.deg2rad(yaw_deg))
+    out: dict = {"scene": built.name, "face_size": face_size}
     with PanoramaRenderer(model, names, face_size=face_size) as r:
         out["backend"] = r.backend
         for fmt in ("pano288", "pano384", "pano384full", "fisheye"):
@@ -156,11 +158,7 @@ def _print_table(res: dict) -> None:
 
 
 def _main(args: argparse.Namespace) -> int:
-    try:
-        res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene)
-    except ValueError as err:
-        print(f"error: {err}")
-        return 2
+    res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene)
     if args.json:
         print(json.dumps(res))
     else:
@@ -174,7 +172,8 @@ def add_bench_render_parser(bench: argparse._SubParsersAction) -> None:
                          description="Render benchmark: panoramas per second on one core "
                                      "(LP_NUM_THREADS=1) for each format, with and without shadows.")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--scene", default=None, help="scene name (default: built-in test room)")
+    p.add_argument("--scene", default=None, help="scene name or spec path (default: the built-in "
+                   "default scene)")
     p.add_argument("--seconds", type=float, default=2.0, help="seconds per case (default 2)")
     p.add_argument("--face-size", type=int, default=128, help="cube face edge in pixels")
     p.set_defaults(func=_main)

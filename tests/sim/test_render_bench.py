@@ -27,5 +27,5 @@ def test_benchmark_keys_and_cli_json(capsys):
 
 
 def test_bench_unknown_scene_is_an_error():
-    with pytest.raises(ValueError, match="scene 'kitchen'"):
+    with pytest.raises(ValueError, match="unknown scene 'kitchen'"):
         run_render_benchmark(0.01, scene="kitchen")
