@@ -115,3 +115,7 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_minwarping)
+
+    from vpr.evaluation.commands import register_evaluate_command
+
+    register_evaluate_command(commands)

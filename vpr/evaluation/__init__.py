@@ -1,0 +1,17 @@
+"""Evaluation of relative pose (paper 001) and visual place recognition (paper 000) on grid datasets.
+
+- :mod:`.config`: experiment configs (``configs/experiments/*.yaml``), validated.
+- :mod:`.methods`: the registry through which configs name methods and retrieval stages.
+- :mod:`.data`: one panorama format of a dataset (over :mod:`vpr.dataset`).
+- :mod:`.pose`, :mod:`.vpr`: the two protocols (the VPR one selects appearance subsets and subsamples).
+- :mod:`.report`, :mod:`.report_vpr`, :mod:`.plots`, :mod:`.findings`: Markdown/CSV/PNG reports with
+  the papers' numbers and the papers' qualitative findings checked on the results.
+- :mod:`.runner`: :func:`evaluate`, the library side of ``panonav evaluate``;
+  :mod:`.commands`: the CLI command (``register_evaluate_command``).
+"""
+
+from __future__ import annotations
+
+from vpr.evaluation.runner import evaluate
+
+__all__ = ["evaluate"]

@@ -1,0 +1,89 @@
+"""``panonav evaluate EXPERIMENT --dataset DIR --out REPORT_DIR [--json]`` (a thin CLI layer).
+
+``--json`` prints one object keyed by method name: for ``fleer-pose`` (pose protocol) each method
+has ``{same,cross}_{bearing,orientation}_{mean,median,p95}_deg`` and pair counts; for
+``offermann-vpr`` (VPR protocol) ``pr_auc`` -> appearance subset -> ``"<spacing>cm"`` -> value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["register_evaluate_command"]
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from vpr.evaluation.runner import evaluate
+
+    doc = evaluate(args.experiment, args.dataset, args.out, progress=not args.json)
+    if args.json:
+        print(json.dumps(doc["methods"]))
+        return 0
+    _print_summary(doc, args.out)
+    return 0
+
+
+def _pose_table(doc: dict):
+    from rich.table import Table
+
+    table = Table(title=f"{doc['experiment']}: errors in degrees ({doc['wall_s']:.0f} s)")
+    for col in ("method", "pairs", "orient. mean", "median", "95%", "bearing mean", "median", "95%"):
+        table.add_column(col, justify="left" if col in ("method", "pairs") else "right")
+    for name, row in doc["methods"].items():
+        for kind in ("same", "cross"):
+            if not row.get(f"{kind}_orientation_count"):
+                continue
+            vals = [row.get(f"{kind}_{q}_{st}_deg") for q in ("orientation", "bearing")
+                    for st in ("mean", "median", "p95")]
+            table.add_row(name, kind, *("–" if v is None else f"{v:.2f}" for v in vals))
+    return [table]
+
+
+def _vpr_tables(doc: dict):
+    from rich.table import Table
+
+    tables = []
+    methods = doc["methods"]
+    subsets = list(dict.fromkeys(s for r in methods.values() for s in r["pr_auc"]))
+    spacings = list(dict.fromkeys(sp for r in methods.values() for per in r["pr_auc"].values() for sp in per))
+    for sp in spacings:
+        table = Table(title=f"{doc['experiment']}: PR AUC, {sp} spacing ({doc['wall_s']:.0f} s)")
+        table.add_column("method")
+        for s in subsets:
+            table.add_column(s, justify="right")
+        for name, r in methods.items():
+            vals = [r["pr_auc"].get(s, {}).get(sp) for s in subsets]
+            table.add_row(name, *("–" if v is None else f"{v:.2f}" for v in vals))
+        tables.append(table)
+    return tables
+
+
+def _print_summary(doc: dict, out: str) -> None:
+    from rich.console import Console
+
+    console = Console()
+    vpr = any("pr_auc" in r for r in doc["methods"].values())
+    for table in _vpr_tables(doc) if vpr else _pose_table(doc):
+        console.print(table)
+    held = [k for k, v in doc["findings"].items() if v is True]
+    console.print(f"paper findings holding on this data: {len(held)} of {len(doc['findings'])} "
+                  f"({', '.join(held) or 'none'}); report: {out}/report.md")
+
+
+def register_evaluate_command(commands: argparse._SubParsersAction) -> None:
+    """Add ``evaluate`` to the top-level sub-parser action of ``panonav``."""
+    from vpr.evaluation.config import experiment_names
+
+    p = commands.add_parser(
+        "evaluate", help="run an evaluation experiment on a dataset and write a report",
+        description="Run a paper's evaluation protocol on a grid dataset: tables, figures and a "
+                    "Markdown report in REPORT_DIR. Built-in experiments: " + ", ".join(experiment_names()))
+    p.add_argument("experiment", metavar="EXPERIMENT", help="built-in experiment name or YAML path")
+    p.add_argument("--dataset", required=True, metavar="DIR",
+                   help="dataset folder (from panonav dataset generate)")
+    p.add_argument("--out", required=True, metavar="REPORT_DIR", help="report folder (created)")
+    p.add_argument("--json", action="store_true",
+                   help="print the headline figures as one JSON object {method name: {figure: value}} "
+                        "(no progress bars); the full results are in REPORT_DIR/results.json")
+    p.set_defaults(func=_cmd_evaluate)

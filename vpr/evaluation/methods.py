@@ -1,0 +1,303 @@
+"""Method registry: experiment configs name methods by kind, factories build them.
+
+Two kinds of plug-ins, both registered by name so that later methods (hybrid models, sparse
+features, learned retrieval) join an experiment through its YAML without touching the runners:
+
+- **methods** (``register_method``): a factory ``(name, params, fmt) -> EvalMethod``; an
+  :class:`EvalMethod` estimates relative poses (``estimate``) and/or image distances of one query to
+  many map images (``distances``), and says which it can do.
+- **retrieval stages** (``register_retrieval``): a factory ``(params, fmt) -> Retrieval``; a
+  :class:`Retrieval` scores every (query, map) pair so the runner keeps the top K. ``exhaustive``
+  keeps every map image (no retrieval); a learned retriever returns descriptor similarities.
+
+Modules in :data:`PLUGIN_MODULES` (``vpr.hybrid.evaluation``: hybrid models, CosPlace) register
+their kinds when imported; they are imported the first time a config names a kind not yet known. A
+config may also name a factory directly as ``method: "package.module:factory"`` (imported when the
+experiment runs), so a new method needs no change here at all.
+
+Built-in methods: ``minwarping`` (:class:`vpr.minwarping.MinWarping`) and ``compass``
+(:class:`vpr.compass.VisualCompass`); their ``params`` are the classes' own (unknown keys are
+rejected with the valid list). ``format`` is filled in from the dataset.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from vpr.evaluation.config import MethodConfig
+from vpr.formats import PanoramaFormat
+
+__all__ = ["PoseEstimate", "EvalMethod", "Retrieval", "register_method", "register_retrieval",
+           "method_kinds", "retrieval_kinds", "build_method", "build_retrieval"]
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """One relative-pose estimate of a current view C w.r.t. a snapshot S (DESIGN.md conventions).
+
+    Attributes:
+        alpha: bearing of C in S's frame, radians (NaN if the method gives none, e.g. a compass).
+        psi: relative orientation ``yaw_C - yaw_S``, radians.
+        distance: the method's image distance in [0, 1].
+        stage_ms: wall-clock milliseconds per stage (empty unless timed).
+    """
+
+    alpha: float
+    psi: float
+    distance: float
+    stage_ms: dict[str, float] = field(default_factory=dict)
+
+
+class EvalMethod:
+    """A configured method as the runners see it. Subclasses override what they can do.
+
+    Attributes:
+        name: display name (from the config).
+        gives_bearing: ``estimate`` returns a bearing ``alpha``.
+        gives_pose: ``estimate`` is implemented.
+        gives_distances: ``distances`` is implemented.
+        stages: names of the stages ``estimate(..., timed=True)`` reports, in table order.
+    """
+
+    gives_bearing = False
+    gives_pose = False
+    gives_distances = False
+    stages: tuple[str, ...] = ()
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
+        """Relative pose of ``current`` w.r.t. ``snapshot`` (raw panoramas of the dataset format)."""
+        raise NotImplementedError(f"method {self.name!r} does not estimate poses")
+
+    def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        """float ``[N]`` distances of ``query [h, w(, c)]`` to ``maps [N, h, w(, c)]``.
+
+        Smaller = more similar (the runners use ``similarity = -distance``); the holistic methods
+        give values in [0, 1], a plug-in (e.g. a negated alignment score) may use any finite range.
+        """
+        raise NotImplementedError(f"method {self.name!r} does not compute image distances")
+
+
+class Retrieval:
+    """A retrieval stage: similarity of every query to every map image (larger = more similar)."""
+
+    name = "retrieval"
+    exhaustive = False
+
+    def similarity(self, queries: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        """float ``[n_query, n_map]`` retrieval similarities of raw panoramas ``[n, h, w(, c)]``."""
+        raise NotImplementedError
+
+
+MethodFactory = Callable[[str, dict[str, Any], PanoramaFormat], EvalMethod]
+RetrievalFactory = Callable[[dict[str, Any], PanoramaFormat], Retrieval]
+#: modules that register further kinds when imported (loaded on the first unknown kind)
+PLUGIN_MODULES: tuple[str, ...] = ("vpr.hybrid.evaluation",)
+_METHODS: dict[str, MethodFactory] = {}
+_RETRIEVALS: dict[str, RetrievalFactory] = {}
+
+
+def register_method(kind: str) -> Callable[[MethodFactory], MethodFactory]:
+    """Decorator: register ``factory(name, params, fmt) -> EvalMethod`` under ``kind``."""
+    def deco(factory: MethodFactory) -> MethodFactory:
+        _METHODS[kind] = factory
+        return factory
+    return deco
+
+
+def register_retrieval(kind: str) -> Callable[[RetrievalFactory], RetrievalFactory]:
+    """Decorator: register ``factory(params, fmt) -> Retrieval`` under ``kind``."""
+    def deco(factory: RetrievalFactory) -> RetrievalFactory:
+        _RETRIEVALS[kind] = factory
+        return factory
+    return deco
+
+
+def method_kinds() -> list[str]:
+    """Registered method kinds (plug-in modules included)."""
+    _load_plugins()
+    return sorted(_METHODS)
+
+
+def retrieval_kinds() -> list[str]:
+    """Registered retrieval kinds (plug-in modules included)."""
+    _load_plugins()
+    return sorted(_RETRIEVALS)
+
+
+def _import_factory(path: str, what: str) -> Callable[..., Any]:
+    """The callable named by ``"package.module:factory"``."""
+    module, _, attr = path.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"{what}: cannot load factory {path!r}: {err}") from None
+    if not callable(factory):
+        raise ValueError(f"{what}: {path!r} is not callable")
+    return factory
+
+
+def _load_plugins() -> None:
+    """Import :data:`PLUGIN_MODULES` (each registers its kinds on import); missing ones are skipped."""
+    for module in PLUGIN_MODULES:
+        try:
+            importlib.import_module(module)
+        except ModuleNotFoundError as err:
+            if err.name is None or not module.startswith(err.name):
+                raise
+
+
+def build_method(cfg: MethodConfig, fmt: PanoramaFormat) -> EvalMethod:
+    """Build the method of ``cfg`` for panoramas of ``fmt``; unknown kinds list the valid ones."""
+    if ":" in cfg.method:
+        return _import_factory(cfg.method, f"method {cfg.name!r}")(cfg.name, dict(cfg.params), fmt)
+    if cfg.method not in _METHODS:
+        _load_plugins()
+    if cfg.method not in _METHODS:
+        raise ValueError(f"method {cfg.name!r}: unknown method kind {cfg.method!r}; registered kinds: "
+                         f"{', '.join(method_kinds())} (or 'package.module:factory')")
+    return _METHODS[cfg.method](cfg.name, dict(cfg.params), fmt)
+
+
+def build_retrieval(cfg: MethodConfig, fmt: PanoramaFormat) -> Retrieval:
+    """Build the retrieval stage of ``cfg``; unknown kinds list the valid ones."""
+    if ":" in cfg.method:
+        return _import_factory(cfg.method, f"retrieval {cfg.name!r}")(dict(cfg.params), fmt)
+    if cfg.method not in _RETRIEVALS:
+        _load_plugins()
+    if cfg.method not in _RETRIEVALS:
+        raise ValueError(f"retrieval {cfg.name!r}: unknown retrieval kind {cfg.method!r}; registered "
+                         f"kinds: {', '.join(retrieval_kinds())} (or 'package.module:factory')")
+    return _RETRIEVALS[cfg.method](dict(cfg.params), fmt)
+
+
+# ------------------------------------------------------------------------------- built-ins
+def _geometry_params(params: dict[str, Any], fmt: PanoramaFormat) -> dict[str, Any]:
+    """Fill in the dataset's format name unless the config sets it."""
+    out = dict(params)
+    out.setdefault("format", fmt.name)
+    return out
+
+
+def _ms(t0: float) -> float:
+    return (time.perf_counter() - t0) * 1e3
+
+
+class _HolisticMethod(EvalMethod):
+    """Shared adapter of the Visual Compass and MinWarping (same geometry and batch API)."""
+
+    gives_pose = True
+    gives_distances = True
+
+    def __init__(self, name: str, impl: Any) -> None:
+        super().__init__(name)
+        self.impl = impl
+
+    def preprocess_ms(self, image: np.ndarray) -> float:
+        """Wall-clock milliseconds to validate and preprocess one raw panorama."""
+        t0 = time.perf_counter()
+        self.impl.geometry.image("image", image)
+        return _ms(t0)
+
+    def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        return np.asarray(self.impl.distances(query, maps), dtype=np.float64)
+
+
+class CompassMethod(_HolisticMethod):
+    """Visual Compass: orientation only (``alpha`` is NaN)."""
+
+    stages = ("preprocessing", "compass")
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
+        stage: dict[str, float] = {}
+        if timed:
+            stage["preprocessing"] = self.preprocess_ms(current)
+        t0 = time.perf_counter()
+        r = self.impl.estimate(snapshot, current)
+        if timed:
+            stage["compass"] = _ms(t0)
+        return PoseEstimate(float("nan"), float(r.psi), float(r.distance), stage)
+
+
+class MinWarpingMethod(_HolisticMethod):
+    """MinWarping: bearing, orientation and distance.
+
+    Timed estimates split the work like paper 001 Table 9: preprocessing of one image (the
+    "unfolding / preprocessing" row), the scale-plane stack ("column distances") and the search.
+    The split uses the engine's pair/search steps; with the symmetric or fine search on, those
+    extra steps are timed together as "search".
+    """
+
+    gives_bearing = True
+    stages = ("preprocessing", "column distances", "search")
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
+        if not timed:
+            r = self.impl.estimate(snapshot, current)
+            return PoseEstimate(float(r.alpha), float(r.psi), float(r.distance))
+        stage = {"preprocessing": self.preprocess_ms(current)}
+        s, c = self.impl.geometry.pair(snapshot, current)
+        prm = self.impl.params
+        if prm.symmetric or prm.fine_search or not hasattr(self.impl, "engine"):
+            t0 = time.perf_counter()
+            r = self.impl._estimate_pre(s, c, False)
+            stage["column distances"], stage["search"] = float("nan"), _ms(t0)
+            return PoseEstimate(float(r.alpha), float(r.psi), float(r.distance), stage)
+        t0 = time.perf_counter()
+        pair = self.impl.engine.pair(s, c)
+        stage["column distances"] = _ms(t0)
+        t0 = time.perf_counter()
+        a, p, score, _ = pair.search(self.impl.keep_psi, False)
+        stage["search"] = _ms(t0)
+        w = self.impl.width
+        alpha = float(wrap_2pi(2 * np.pi * (a * w // prm.n_alpha) / w))
+        psi = float(wrap_2pi(2 * np.pi * (p * w // prm.n_psi) / w))
+        return PoseEstimate(alpha, psi, float(score) / w, stage)
+
+
+def wrap_2pi(angle: float) -> float:
+    """Wrap radians to ``[-pi, pi)``."""
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+@register_method("minwarping")
+def _minwarping(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
+    from vpr.minwarping import PRESETS, MinWarping
+
+    params = dict(params)
+    preset = params.pop("preset", "default")
+    if preset not in PRESETS:
+        raise ValueError(f"method {name!r}: unknown MinWarping preset {preset!r}; valid: {sorted(PRESETS)}")
+    return MinWarpingMethod(name, MinWarping(**{**PRESETS[preset], **_geometry_params(params, fmt)}))
+
+
+@register_method("compass")
+def _compass(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
+    from vpr.compass import VisualCompass
+
+    return CompassMethod(name, VisualCompass(**_geometry_params(params, fmt)))
+
+
+@register_retrieval("exhaustive")
+def _exhaustive(params: dict[str, Any], fmt: PanoramaFormat) -> Retrieval:
+    if params:
+        raise ValueError(f"retrieval 'exhaustive' takes no parameters, got {sorted(params)}")
+    return ExhaustiveRetrieval()
+
+
+class ExhaustiveRetrieval(Retrieval):
+    """No retrieval: every map image is a candidate (all similarities equal)."""
+
+    name = "exhaustive"
+    exhaustive = True
+
+    def similarity(self, queries: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        return np.zeros((len(queries), len(maps)))

@@ -1,0 +1,258 @@
+"""Relative-pose evaluation, paper 001 protocol (Section 2.4, 3.1, 3.3).
+
+- A *database* is one (setting, variant) of the dataset (paper: LabD, LabN, OfficeD, OfficeN).
+- **same**: ``same_pairs`` random ordered image pairs (snapshot, current), distinct images, within
+  each database (paper: 10000 of 768 * 767 per database).
+- **cross**: ``cross_pairs`` random pairs between the day and the night database of each setting,
+  drawn from both directions (paper: 10000 of 2 * 768 * 768 per setting).
+- Every method sees the same pairs. Errors, bins and runtimes come from :mod:`vpr.metrics_pose`.
+- Bearing vector field (paper Fig. 27): the estimated bearing of every image of one database to a
+  reference image at the node nearest to the grid centre (heading 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from vpr.evaluation.config import PoseProtocol
+from vpr.evaluation.data import ImageTable
+from vpr.evaluation.methods import EvalMethod
+from vpr.metrics_pose import angular_error, bearing_errors, runtime_stats, summarize, wrap_angle
+
+__all__ = ["PairSet", "PoseRun", "PoseResults", "evaluate_pose", "sample_pairs", "ground_truth",
+           "run_pairs", "time_stages", "vector_field", "KINDS"]
+
+KINDS = ("same", "cross")
+
+
+@dataclass(frozen=True)
+class PairSet:
+    """Image pairs of one database (``same``) or day/night database pair (``cross``).
+
+    Attributes:
+        kind: ``"same"`` or ``"cross"``.
+        setting: the setting.
+        database: label, e.g. ``"lab/day"`` or ``"lab/day+night"``.
+        snapshot, current: int64 ``[n]`` image rows of the snapshot S and the current view C.
+    """
+
+    kind: str
+    setting: str
+    database: str
+    snapshot: np.ndarray
+    current: np.ndarray
+
+
+def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
+    """Variants of ``setting`` named ``label`` or with illumination ``label``."""
+    return [v for v in images.variants(setting)
+            if v == label or images.info(setting, v).illumination == label]
+
+
+def _draw(rng: np.random.Generator, total: int, n: int) -> np.ndarray:
+    """``min(n, total)`` distinct integers from ``[0, total)``, sorted (int64)."""
+    return np.sort(rng.choice(total, size=min(n, total), replace=False)).astype(np.int64)
+
+
+def sample_pairs(images: ImageTable, protocol: PoseProtocol, seed: int) -> list[PairSet]:
+    """The random pair samples of the protocol (same for every method: seeded).
+
+    Returns:
+        One :class:`PairSet` per database (``same``) and per setting with day and night (``cross``).
+    """
+    rng = np.random.default_rng(seed)
+    out: list[PairSet] = []
+    for setting in images.settings:
+        for variant in images.variants(setting):
+            idx = images.indices(setting, variant)
+            n = idx.size
+            if n < 2:
+                continue
+            k = _draw(rng, n * (n - 1), protocol.same_pairs)
+            i, j = np.divmod(k, n - 1)
+            j = j + (j >= i)  # skip the image itself
+            out.append(PairSet("same", setting, f"{setting}/{variant}", idx[i], idx[j]))
+        days = _match_variant(images, setting, protocol.day)
+        nights = _match_variant(images, setting, protocol.night)
+        if not days or not nights:
+            continue
+        d_idx = np.concatenate([images.indices(setting, v) for v in days])
+        n_idx = np.concatenate([images.indices(setting, v) for v in nights])
+        nd, nn = d_idx.size, n_idx.size
+        k = _draw(rng, 2 * nd * nn, protocol.cross_pairs)
+        night_first, rest = np.divmod(k, nd * nn)
+        a, b = np.divmod(rest, nn)
+        snap = np.where(night_first == 1, n_idx[b], d_idx[a])
+        cur = np.where(night_first == 1, d_idx[a], n_idx[b])
+        label = f"{setting}/{'+'.join(days)}+{'+'.join(nights)}"
+        out.append(PairSet("cross", setting, label, snap, cur))
+    return out
+
+
+def ground_truth(images: ImageTable, snapshot: np.ndarray, current: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """True ``(alpha, psi, distance)`` of C w.r.t. S (DESIGN.md conventions).
+
+    Returns:
+        float64 ``[n]`` each: ``alpha`` = direction S -> C in S's frame (radians), ``psi`` =
+        ``yaw_C - yaw_S`` (radians), both in ``[-pi, pi)``; capture distance in metres.
+    """
+    x, y, yaw = images["x"], images["y"], images["yaw"]
+    dx, dy = x[current] - x[snapshot], y[current] - y[snapshot]
+    alpha = wrap_angle(np.arctan2(dy, dx) - yaw[snapshot])
+    psi = wrap_angle(yaw[current] - yaw[snapshot])
+    return alpha, psi, np.hypot(dx, dy)
+
+
+@dataclass
+class PoseRun:
+    """Estimates and errors of one method on one kind of pairs (all databases pooled).
+
+    Arrays are float64 ``[n]`` (radians / metres) except ``database`` (str ``[n]``);
+    ``bearing_error`` is NaN below the protocol's minimum distance and for methods without bearing.
+    """
+
+    method: str
+    kind: str
+    database: np.ndarray
+    snapshot: np.ndarray
+    current: np.ndarray
+    alpha: np.ndarray
+    psi: np.ndarray
+    distance_est: np.ndarray
+    alpha_true: np.ndarray
+    psi_true: np.ndarray
+    distance: np.ndarray
+    orientation_error: np.ndarray = field(init=False)
+    bearing_error: np.ndarray = field(init=False)
+    min_bearing_distance: float = 0.05
+
+    def __post_init__(self) -> None:
+        self.orientation_error = angular_error(self.psi, self.psi_true)
+        self.bearing_error = bearing_errors(self.alpha, self.alpha_true, self.distance,
+                                            self.min_bearing_distance)
+
+    def summary_deg(self) -> dict[str, dict[str, float | int]]:
+        """``{"orientation": {...}, "bearing": {...}}`` mean/median/p95/count in degrees."""
+        deg = 180.0 / np.pi
+        return {"orientation": summarize(self.orientation_error).scaled(deg).as_dict(),
+                "bearing": summarize(self.bearing_error).scaled(deg).as_dict()}
+
+
+def run_pairs(images: ImageTable, method: EvalMethod, pairsets: Sequence[PairSet], kind: str,
+              protocol: PoseProtocol, progress: bool = True) -> PoseRun | None:
+    """Estimate every pair of ``kind`` with ``method``; None when there are no such pairs."""
+    sets = [p for p in pairsets if p.kind == kind]
+    if not sets:
+        return None
+    snap = np.concatenate([p.snapshot for p in sets])
+    cur = np.concatenate([p.current for p in sets])
+    db = np.concatenate([np.full(p.snapshot.size, p.database, dtype=object) for p in sets])
+    est = np.empty((snap.size, 3))
+    for n in tqdm(range(snap.size), desc=f"{method.name} {kind}", unit="pair", disable=not progress,
+                  leave=False, mininterval=1.0):
+        r = method.estimate(images.load(snap[n]), images.load(cur[n]))
+        est[n] = (r.alpha, r.psi, r.distance)
+    alpha_t, psi_t, dist = ground_truth(images, snap, cur)
+    return PoseRun(method.name, kind, db, snap, cur, est[:, 0], est[:, 1], est[:, 2], alpha_t, psi_t,
+                   dist, min_bearing_distance=protocol.min_bearing_distance)
+
+
+def time_stages(images: ImageTable, method: EvalMethod, pairset: PairSet, n_pairs: int
+                ) -> dict[str, list[float]]:
+    """Per-stage wall-clock milliseconds of ``method`` on the first ``n_pairs`` pairs of a set."""
+    times: dict[str, list[float]] = {s: [] for s in method.stages}
+    n = min(n_pairs, pairset.snapshot.size)
+    for k in range(n):
+        s, c = images.load(pairset.snapshot[k]), images.load(pairset.current[k])
+        r = method.estimate(s, c, timed=True)
+        for stage, ms in r.stage_ms.items():
+            if np.isfinite(ms):
+                times.setdefault(stage, []).append(ms)
+    times = {k: v for k, v in times.items() if v}
+    runtime_stats(times)  # validates
+    return times
+
+
+def vector_field(images: ImageTable, method: EvalMethod, setting: str, variant: str
+                 ) -> dict[str, np.ndarray] | None:
+    """Estimated bearings of all images of one database to a central reference image.
+
+    Returns:
+        ``{"x", "y"}`` (metres, float64 ``[m]``) of every other image, ``"direction"`` the estimated
+        world direction from it towards the reference (``yaw_S + alpha_est + pi``, radians),
+        ``"true_direction"``, and ``"reference"`` (float64 ``[2]``); None if the method gives no
+        bearing or the database has fewer than 2 images.
+    """
+    idx = images.indices(setting, variant)
+    if not method.gives_bearing or idx.size < 2:
+        return None
+    x, y, heading = images["x"][idx], images["y"][idx], images["heading"][idx]
+    cx, cy = 0.5 * (x.min() + x.max()), 0.5 * (y.min() + y.max())
+    order = np.lexsort((heading != heading.min(), np.hypot(x - cx, y - cy)))
+    ref = int(idx[order[0]])
+    others = idx[idx != ref]
+    others = others[np.hypot(images["x"][others] - images["x"][ref],
+                             images["y"][others] - images["y"][ref]) > 1e-9]
+    alpha = np.array([method.estimate(images.load(ref), images.load(i)).alpha for i in others])
+    snap = np.full(others.size, ref)
+    alpha_t, _, _ = ground_truth(images, snap, others)
+    yaw_ref = images["yaw"][ref]
+    return {"x": images["x"][others], "y": images["y"][others],
+            "direction": wrap_angle(yaw_ref + alpha + np.pi),
+            "true_direction": wrap_angle(yaw_ref + alpha_t + np.pi),
+            "reference": np.array([images["x"][ref], images["y"][ref]])}
+
+
+@dataclass
+class PoseResults:
+    """Everything the pose report needs.
+
+    Attributes:
+        runs: method name -> kind (``same``/``cross``) -> :class:`PoseRun`.
+        runtimes: method name -> stage -> milliseconds per call.
+        fields: method name -> :func:`vector_field` output (methods with a bearing only).
+        field_database: ``"setting/variant"`` of the vector fields.
+        pairsets: the sampled pairs.
+    """
+
+    runs: dict[str, dict[str, PoseRun]]
+    runtimes: dict[str, dict[str, list[float]]]
+    fields: dict[str, dict[str, np.ndarray]]
+    field_database: str
+    pairsets: list[PairSet]
+
+
+def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: PoseProtocol, seed: int,
+                  progress: bool = True) -> PoseResults:
+    """Run the paper 001 protocol for every method (same pairs for all)."""
+    pairsets = sample_pairs(images, protocol, seed)
+    if not any(p.kind == "same" for p in pairsets):
+        raise ValueError(f"{images.root}: no database has two or more images of format {images.fmt.name}")
+    field_setting = protocol.vector_field_setting or images.settings[0]
+    if field_setting not in images.settings:
+        raise ValueError(f"pose.vector_field_setting: unknown setting {field_setting!r}; "
+                         f"valid: {', '.join(images.settings)}")
+    days = _match_variant(images, field_setting, protocol.day)
+    field_variant = days[0] if days else images.variants(field_setting)[0]
+    runs: dict[str, dict[str, PoseRun]] = {}
+    runtimes: dict[str, dict[str, list[float]]] = {}
+    fields: dict[str, dict[str, np.ndarray]] = {}
+    first_same = next(p for p in pairsets if p.kind == "same")
+    for m in methods:
+        if not m.gives_pose:
+            raise ValueError(f"method {m.name!r} does not estimate poses (needed by the pose protocol)")
+        runs[m.name] = {}
+        for kind in KINDS:
+            run = run_pairs(images, m, pairsets, kind, protocol, progress)
+            if run is not None:
+                runs[m.name][kind] = run
+        runtimes[m.name] = time_stages(images, m, first_same, protocol.runtime_pairs)
+        vf = vector_field(images, m, field_setting, field_variant)
+        if vf is not None:
+            fields[m.name] = vf
+    return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets)

@@ -1,0 +1,45 @@
+"""Library entry point of ``panonav evaluate``: run one experiment on one dataset, write the report."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from vpr.evaluation.config import ExperimentConfig, load_experiment
+from vpr.evaluation.data import open_images
+from vpr.evaluation.methods import build_method
+
+__all__ = ["evaluate"]
+
+
+def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out: str | Path,
+             progress: bool = True) -> dict[str, Any]:
+    """Run ``experiment`` (built-in name, YAML path or config) on ``dataset``; report into ``out``.
+
+    Returns:
+        The headline JSON object (also written to ``out/results.json``): ``experiment``,
+        ``dataset``, ``methods`` (per method name the headline figures of the protocol),
+        ``findings`` (id -> True / False / None) and ``wall_s``.
+
+    Raises:
+        ValueError: unknown experiment (the message lists the built-in names), bad config, a
+            dataset without the needed images.
+        FileNotFoundError: no dataset at ``dataset``.
+    """
+    cfg = experiment if isinstance(experiment, ExperimentConfig) else load_experiment(experiment)
+    dataset, out = Path(dataset), Path(out)
+    t0 = time.perf_counter()
+    images = open_images(dataset, cfg.format)
+    methods = [build_method(m, images.fmt) for m in cfg.methods]
+    if cfg.protocol == "pose":
+        from vpr.evaluation.pose import evaluate_pose
+        from vpr.evaluation.report import write_pose_report
+
+        results = evaluate_pose(images, methods, cfg.pose, cfg.seed, progress)
+        return write_pose_report(cfg, results, out, dataset, images.fmt.name, time.perf_counter() - t0)
+    from vpr.evaluation.report_vpr import write_vpr_report
+    from vpr.evaluation.vpr import evaluate_vpr
+
+    results = evaluate_vpr(images, methods, cfg.vpr, progress)
+    return write_vpr_report(cfg, results, out, dataset, images.fmt.name, time.perf_counter() - t0)
