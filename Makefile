@@ -10,7 +10,7 @@ SYS_STAMP := $(VENV)/.sysdeps
 PY_STAMP := $(VENV)/.pydeps
 PKG_STAMP := $(VENV)/.panonav
 NATIVE_SOURCES := $(wildcard vpr/_native/src/*.cpp vpr/_native/src/*.hpp vpr/_native/src/*.h)
-SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libosmesa6 libglu1-mesa
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 libosmesa6 libglu1-mesa strace
 DEMO_OUT ?= demo-output
 export MUJOCO_GL ?= egl
 
@@ -29,7 +29,7 @@ lint: install
 install: $(PKG_STAMP)
 
 $(SYS_STAMP):
-	@if ! ldconfig -p | grep -q libEGL_mesa || ! ldconfig -p | grep -q libOSMesa; then \
+	@if ! ldconfig -p | grep -q libEGL_mesa || ! ldconfig -p | grep -q libOSMesa || ! command -v strace >/dev/null; then \
 	  echo "installing system packages: $(SYSTEM_PACKAGES)"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(SYSTEM_PACKAGES); \
 	fi
@@ -43,7 +43,7 @@ $(PY_STAMP): $(SYS_STAMP) pyproject.toml
 	@touch $@
 
 $(PKG_STAMP): $(PY_STAMP) CMakeLists.txt $(NATIVE_SOURCES)
-	$(PIP) install -q --no-build-isolation -e ".[dev]"
+	$(PIP) install -q --no-build-isolation -e ".[dev,ray]"
 	@touch $@
 
 clean:

@@ -197,3 +197,7 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     rd.add_argument("--json", action="store_true", help="print pose, camera model and image shape as JSON")
     rd.set_defaults(func=_cmd_render)
     add_bench_render_parser(bench)
+
+    from sim.capture.commands import register_dataset_commands
+
+    register_dataset_commands(commands)

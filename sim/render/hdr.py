@@ -36,8 +36,12 @@ def exposure_factors(n: int = 5) -> np.ndarray:
 
 def render_exposure_series(renderer: PanoramaRenderer, data: mujoco.MjData,
                            fmt: str | PanoramaFormat = "pano384",
-                           n: int = 5) -> tuple[list[np.ndarray], np.ndarray]:
-    """Render ``n`` exposures; returns (uint8 images, float32 ``[n]`` relative exposure times)."""
+                           n: int = 5, prefilter: bool = False) -> tuple[list[np.ndarray], np.ndarray]:
+    """Render ``n`` exposures; returns (uint8 images, float32 ``[n]`` relative exposure times).
+
+    ``prefilter`` applies the renderer's 7x7 unfolding prefilter to every exposure (as a camera
+    whose images are unfolded with the filter before fusion would deliver them).
+    """
     m = renderer.model
     factors = exposure_factors(n)
     saved = [m.light_ambient.copy(), m.light_diffuse.copy(), m.light_specular.copy(),
@@ -52,7 +56,7 @@ def render_exposure_series(renderer: PanoramaRenderer, data: mujoco.MjData,
             m.light_specular[:] = saved[2] * f
             m.mat_emission[:] = saved[3] * f
             hl.ambient, hl.diffuse, hl.specular = (v * f for v in saved_hl)
-            images.append(renderer.render(data, fmt))
+            images.append(renderer.render(data, fmt, prefilter=prefilter))
     finally:
         m.light_ambient[:], m.light_diffuse[:], m.light_specular[:], m.mat_emission[:] = saved
         hl.ambient, hl.diffuse, hl.specular = saved_hl

@@ -110,6 +110,10 @@ class PanoramaRenderer:
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
         self._scn = mujoco.MjvScene(model, maxgeom=max(1000, 4 * model.ngeom + 100))
         self._opt = mujoco.MjvOption()
+        # Colour and depth: groups 0-2 (2 = merged visual meshes, sim.world.batching); group 3
+        # holds the original primitives of merged geoms (and hidden parts), shown only for
+        # segmentation so that it reports their geom ids.
+        self._opt.geomgroup[:] = [1, 1, 1, 0, 0, 0]
         self._pert = mujoco.MjvPerturb()
         self._cam = mujoco.MjvCamera()
         self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
@@ -290,17 +294,23 @@ class PanoramaRenderer:
 
     def render_segmentation(self, data: mujoco.MjData,
                             fmt: str | PanoramaFormat = "pano288") -> np.ndarray:
-        """int32 ``[h, w]`` MuJoCo geom id seen by each pixel; -1 = no geom (background, sky)."""
+        """int32 ``[h, w]`` MuJoCo geom id seen by each pixel; -1 = no geom (background, sky).
+
+        Drawn with geom groups 0, 1 and 3: the original primitives, not the merged visual meshes of
+        group 2 (:mod:`sim.world.batching`), so ids are those of the model's own geoms."""
         self._current()
         flags = self._scn.flags
         flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        groups = self._opt.geomgroup.copy()
+        self._opt.geomgroup[:] = [1, 1, 0, 1, 0, 0]
         try:
             self._draw_faces(data)
             mujoco.mjr_readPixels(self._rgb, None, self._full, self._con)
         finally:
             flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
             flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
+            self._opt.geomgroup[:] = groups
         rgb = self._rgb.astype(np.int64)
         seg = rgb[..., 0] + rgb[..., 1] * 256 + rgb[..., 2] * 65536  # segid + 1; 0 = background
         ngeom = self._scn.ngeom
@@ -314,8 +324,8 @@ class PanoramaRenderer:
         return out.astype(np.int32)
 
     def render_exposures(self, data: mujoco.MjData, fmt: str | PanoramaFormat = "pano384",
-                         n: int = 5) -> tuple[list[np.ndarray], np.ndarray]:
+                         n: int = 5, prefilter: bool = False) -> tuple[list[np.ndarray], np.ndarray]:
         """Exposure series for HDR; see :func:`sim.render.hdr.render_exposure_series`."""
         from sim.render.hdr import render_exposure_series
 
-        return render_exposure_series(self, data, fmt, n)
+        return render_exposure_series(self, data, fmt, n, prefilter=prefilter)

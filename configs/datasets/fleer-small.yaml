@@ -1,0 +1,16 @@
+# fleer, reduced so it generates in about a minute on 2 cores: an 8 x 6 grid at the paper's 15 cm
+# spacing (centred in the capture area), 4 headings, day and night: 192 images per database.
+name: fleer-small
+description: "fleer reduced: 8x6 grid at 15 cm, 4 headings, day and night"
+seed: 2017
+formats: [pano288]
+hdr: false
+prefilter: true     # paper 001 Table B.19: 7x7 rectangular averaging while unfolding
+random_shift: false
+headings_deg: [0, 90, 180, 270]
+clearance: 0.05
+grids:
+  fleer: {layout: square, spacing: 0.15, nx: 8, ny: 6, origin: center}
+settings:
+  - {name: lab, split: test, grid: fleer, variants: [day, night]}
+  - {name: office, split: test, grid: fleer, variants: [day, night]}

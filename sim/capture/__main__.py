@@ -1,0 +1,8 @@
+"""``python -m sim.capture generate|info|verify ...``: the ``panonav dataset`` commands alone."""
+
+import sys
+
+from sim.capture.commands import main
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""The ``panonav dataset`` commands: ``generate``, ``info`` and ``verify`` (a thin CLI layer).
+
+``sim/cli.py`` adds them with one call, ``register_dataset_commands(commands)``; the same parser
+runs standalone as ``python -m sim.capture generate|info|verify ...``. Handlers return the exit
+code: 0 OK, 1 ``verify`` found problems, 2 bad input (raised as ``ValueError`` and reported by
+the top-level CLI as one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sim.capture.engine import GenerateResult
+
+__all__ = ["register_dataset_commands", "main"]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from sim.capture.engine import generate
+    from sim.capture.spec import load_spec
+
+    spec = load_spec(args.spec)
+    result = generate(spec, Path(args.out), workers=args.workers, ray_address=args.ray,
+                      progress=not args.no_progress)
+    if args.json:
+        print(json.dumps(result.__dict__))
+    else:
+        _print_summary(result)
+    return 0
+
+
+def _print_summary(r: GenerateResult) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"dataset {Path(r.out).name}", show_header=False)
+    for key, value in (("images", r.images), ("rendered", r.rendered), ("already there", r.skipped),
+                       ("engine", f"{r.engine}, {r.workers} worker(s)"),
+                       ("render time", f"{r.render_seconds:.1f} s"),
+                       ("total time", f"{r.total_seconds:.1f} s"),
+                       ("throughput", f"{r.images_per_s:.1f} images/s"),
+                       ("CPU per image", "n/a (Ray)" if r.cpu_ms_per_image is None
+                        else f"{r.cpu_ms_per_image:.1f} ms")):
+        table.add_row(key, str(value))
+    Console(file=sys.stdout, width=100).print(table)
+    print(r.summary())
+
+
+def _info(args: argparse.Namespace) -> int:
+    from sim.capture.verify import dataset_info
+
+    info = dataset_info(Path(args.dir))
+    if args.json:
+        print(json.dumps(info))
+        return 0
+    print(f"dataset {info['name']} at {info['path']}: {info['images']} images, "
+          f"{info['bytes'] / 1e6:.1f} MB, formats {', '.join(info['formats'])}, "
+          f"headings {info['headings_deg']} deg, hdr {'on' if info['hdr'] else 'off'}, seed {info['seed']}")
+    for name, s in info["setting_details"].items():
+        g = s["grid"]
+        print(f"  {name} ({s['split']}): {g['layout']} grid {g['nx']}x{g['ny']} @ {g['spacing']} m, "
+              f"{len(s['variants'])} variants, {s['images']} images")
+        subsets = ", ".join(f"{k} {n}" for k, n in s["subsets"].items())
+        print(f"    variant pairs: {subsets or 'none'}")
+    return 0
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from sim.capture.verify import verify_dataset
+
+    rep = verify_dataset(Path(args.dir))
+    if rep.ok:
+        print(f"OK: {rep.images} images in {rep.out} verified (checksums, files, index)")
+        return 0
+    print(f"{len(rep.problems)} problem(s) in {rep.out}:")
+    for p in rep.problems:
+        print(f"  {p}")
+    return 1
+
+
+def register_dataset_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``dataset generate|info|verify`` to the top-level sub-parser action ``commands``."""
+    from sim.capture.spec import preset_names
+
+    ds = commands.add_parser("dataset", help="generate, describe and verify grid datasets",
+                             description="Grid datasets of panoramic images (papers 000 and 001).")
+    sub = ds.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
+    sub.required = True
+    g = sub.add_parser("generate", help="render a dataset (resumable, deterministic)",
+                       description="Render the grid dataset of a spec; a rerun resumes.")
+    g.add_argument("spec", metavar="SPEC_OR_PRESET",
+                   help=f"dataset spec YAML or a preset: {', '.join(preset_names())}")
+    g.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    g.add_argument("--workers", type=_positive_int, default=1, metavar="N",
+                   help="worker processes (or Ray tasks in flight with --ray); default 1")
+    g.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run on Ray: a cluster address, or 'local' for a loopback-only local Ray")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    g.set_defaults(func=_generate)
+    i = sub.add_parser("info", help="summarise a dataset folder")
+    i.add_argument("dir", metavar="DIR")
+    i.add_argument("--json", action="store_true",
+                   help="one JSON object (images, settings, variants, formats, ...)")
+    i.set_defaults(func=_info)
+    v = sub.add_parser("verify", help="check checksums, missing/extra files and the index "
+                                      "(exit 1 listing the problems)")
+    v.add_argument("dir", metavar="DIR")
+    v.set_defaults(func=_verify)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Standalone ``python -m sim.capture SUBCOMMAND ...`` (same errors and exit codes)."""
+    parser = argparse.ArgumentParser(prog="python -m sim.capture")
+    commands = parser.add_subparsers(dest="command")
+    register_dataset_commands(commands)
+    args = parser.parse_args(["dataset", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"panonav: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("panonav: interrupted", file=sys.stderr)
+        return 130

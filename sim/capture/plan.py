@@ -1,0 +1,159 @@
+"""Expand a :class:`~sim.capture.spec.DatasetSpec` into the ordered list of capture jobs.
+
+One job = one camera pose: a (setting, variant, grid node, heading); it produces one image per
+format of the spec. The list is deterministic: settings and variants in spec order, then rows
+``iy``, columns ``ix`` and headings ascending. Every job draws its random numbers from its own
+counter-based RNG keyed by ``(spec.seed, setting, variant, ix, iy, heading)``
+(:func:`job_randint`), so the poses (and therefore the images) do not depend on how many
+workers run or in which order they take the jobs.
+
+Grid geometry (positions relative to node (0, 0), metres):
+
+- ``square``: ``x = ix*d``, ``y = iy*d``.
+- ``triangle`` (equilateral, paper 000): ``x = ix*d + (iy % 2)*d/2``, ``y = iy*d*sqrt(3)/2``.
+
+Random forward-direction shift (paper 000, ``random_shift: true``): the paper shifts each
+panorama horizontally by a uniformly drawn integer number of columns. Here the shift is drawn as
+an integer ``k`` uniform in ``[0, n)`` with ``n`` = the greatest common divisor of the spec's
+panorama widths (288 for ``pano288`` alone, 96 for 288 and 384; 360 if only ``fisheye``), and the
+camera is rendered at ``yaw = heading + 2*pi*k/n``: every panorama format sees a whole-column
+shift, and the recorded yaw is the true one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from functools import reduce
+
+import numpy as np
+
+from sim.capture.spec import DatasetSpec, GridSpec, SettingSpec
+
+__all__ = ["CaptureJob", "plan_jobs", "grid_positions", "grid_size", "shift_steps", "job_randint",
+           "plan_table", "FORMAT_WIDTHS"]
+
+FORMAT_WIDTHS = {"pano288": 288, "pano384": 384, "pano384full": 384}
+
+
+@dataclass(frozen=True)
+class CaptureJob:
+    """One capture pose. Angles in radians; ``x``, ``y`` in metres relative to grid node (0, 0).
+
+    Attributes:
+        setting, variant: names from the spec.
+        ix, iy: grid node (column along x, row along y).
+        heading: nominal heading in whole degrees (file name part).
+        x, y: node position relative to the grid origin, metres.
+        yaw: heading plus the random shift, radians in [0, 2*pi).
+        shift: the random shift in steps of ``2*pi/shift_steps(spec)`` (0 without shift).
+        tilt_x, tilt_y: camera tilt about the world x then y axis, radians.
+        scene_variant: scene variant to apply before rendering.
+    """
+
+    setting: str
+    variant: str
+    ix: int
+    iy: int
+    heading: int
+    x: float
+    y: float
+    yaw: float
+    shift: int
+    tilt_x: float
+    tilt_y: float
+    scene_variant: str
+
+    @property
+    def key(self) -> str:
+        """Unique job id ``setting/variant/ix_iy_heading`` (also its sidecar record's name)."""
+        return f"{self.setting}/{self.variant}/{self.ix}_{self.iy}_{self.heading}"
+
+    def image_path(self, fmt: str) -> str:
+        """Relative path of this job's image in format ``fmt`` (POSIX separators)."""
+        return f"images/{self.setting}/{self.variant}/{fmt}/{self.ix}_{self.iy}_{self.heading}.png"
+
+
+def grid_positions(grid: GridSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Nodes of ``grid`` in row-major order (``iy`` outer, ``ix`` inner).
+
+    Returns:
+        ``(ix, iy, x, y)``: int64 ``[n]``, int64 ``[n]``, float64 ``[n]``, float64 ``[n]`` (metres,
+        relative to node (0, 0)), ``n = nx*ny``.
+    """
+    iy, ix = np.meshgrid(np.arange(grid.ny), np.arange(grid.nx), indexing="ij")
+    ix, iy = ix.ravel().astype(np.int64), iy.ravel().astype(np.int64)
+    d = grid.spacing
+    if grid.layout == "square":
+        return ix, iy, ix * d, iy * d
+    return ix, iy, ix * d + (iy % 2) * (d / 2.0), iy * (d * math.sqrt(3.0) / 2.0)
+
+
+def grid_size(grid: GridSpec) -> tuple[float, float]:
+    """Extent (width along x, depth along y) of the grid's nodes, metres."""
+    _, _, x, y = grid_positions(grid)
+    return float(x.max()), float(y.max())
+
+
+def shift_steps(spec: DatasetSpec) -> int:
+    """Number of distinct random-shift yaws: gcd of the panorama widths (360 for fisheye only)."""
+    widths = [FORMAT_WIDTHS[f] for f in spec.formats if f in FORMAT_WIDTHS]
+    return reduce(math.gcd, widths) if widths else 360
+
+
+def job_randint(seed: int, setting: str, variant: str, ix: int, iy: int, heading: int, n: int) -> int:
+    """Uniform integer in ``[0, n)`` from the job's own counter-based RNG: the 64-bit BLAKE2b
+    digest ``h`` of (seed, setting, variant, ix, iy, heading) mapped to ``(h * n) >> 64``.
+    Independent of job order and worker count, and cheap (about 1 us per job)."""
+    key = f"{seed}|{setting}|{variant}|{ix}|{iy}|{heading}".encode()
+    h = int.from_bytes(hashlib.blake2b(key, digest_size=8, person=b"panonav-shift").digest(), "little")
+    return (h * n) >> 64
+
+
+def _setting_jobs(spec: DatasetSpec, s: SettingSpec, steps: int) -> list[CaptureJob]:
+    ix, iy, x, y = grid_positions(s.grid)
+    jobs = []
+    for v in s.variants:
+        tx, ty = math.radians(v.tilt_x_deg), math.radians(v.tilt_y_deg)
+        for n in range(ix.size):
+            for h in spec.headings_deg:
+                heading = int(h)
+                shift = 0
+                if spec.random_shift:
+                    shift = job_randint(spec.seed, s.name, v.name, int(ix[n]), int(iy[n]), heading, steps)
+                yaw = math.fmod(math.radians(heading) + 2.0 * math.pi * shift / steps, 2.0 * math.pi)
+                jobs.append(CaptureJob(s.name, v.name, int(ix[n]), int(iy[n]), heading,
+                                       round(float(x[n]), 9), round(float(y[n]), 9), yaw, shift,
+                                       tx, ty, v.scene_variant))
+    return jobs
+
+
+def plan_jobs(spec: DatasetSpec) -> list[CaptureJob]:
+    """All capture jobs of ``spec`` in their canonical order (see the module docstring)."""
+    steps = shift_steps(spec)
+    return [job for s in spec.settings for job in _setting_jobs(spec, s, steps)]
+
+
+def plan_table(spec: DatasetSpec, jobs: list[CaptureJob] | None = None) -> dict[str, np.ndarray]:
+    """The index table the plan will produce, without rendering (no ``path`` hashes).
+
+    Returns:
+        Columns as arrays, one row per (job, format) in job order: ``setting``, ``variant``,
+        ``format``, ``path`` (object/str), ``ix``, ``iy``, ``heading``, ``shift`` (int64), ``x``,
+        ``y``, ``yaw``, ``tilt_x``, ``tilt_y`` (float64) and ``sha256`` (empty strings).
+    """
+    jobs = plan_jobs(spec) if jobs is None else jobs
+    rows = [(j, f) for j in jobs for f in spec.formats]
+    cols: dict[str, np.ndarray] = {
+        "setting": np.array([j.setting for j, _ in rows], dtype=object),
+        "variant": np.array([j.variant for j, _ in rows], dtype=object),
+        "format": np.array([f for _, f in rows], dtype=object),
+        "path": np.array([j.image_path(f) for j, f in rows], dtype=object),
+        "sha256": np.array(["" for _ in rows], dtype=object),
+    }
+    for name in ("ix", "iy", "heading", "shift"):
+        cols[name] = np.array([getattr(j, name) for j, _ in rows], dtype=np.int64)
+    for name in ("x", "y", "yaw", "tilt_x", "tilt_y"):
+        cols[name] = np.array([getattr(j, name) for j, _ in rows], dtype=np.float64)
+    return cols

@@ -1,0 +1,169 @@
+"""Worker side of dataset generation: scenes, grid origins and rendering one job to PNG bytes.
+
+A :class:`JobRenderer` lives in one worker process (pool worker or Ray worker). It builds the
+scene and the :class:`~sim.render.renderer.PanoramaRenderer` of a setting the first time a job of
+that setting arrives and keeps the most recent ones, so a worker builds each scene once per
+setting. Everything a job's images depend on is in the job and the spec (scene seed, variant,
+pose), never in the worker's history: ``Scene.apply_variant`` starts from the base state.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from sim.capture.plan import CaptureJob, grid_positions, grid_size
+from sim.capture.spec import DatasetSpec, SettingSpec
+from sim.capture.writer import encode_png
+
+__all__ = ["JobRenderer", "resolve_origin", "resolve_origins"]
+
+_CACHE = 2  # scenes kept per worker
+
+
+def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None) -> Any:
+    from sim.world.builder import build_scene
+
+    kwargs: dict[str, Any] = {"face_size": spec.face_size}
+    if variant is not None:
+        kwargs["variant"] = variant
+    return build_scene(setting.scene, spec.scene_seed, **kwargs)
+
+
+def resolve_origin(setting: SettingSpec, scene: Any, clearance: float) -> tuple[float, float]:
+    """World (x, y) of grid node (0, 0) for ``setting`` in ``scene``; checks every node is free.
+
+    ``origin: center`` centres the grid on the scene's ``capture_area`` (or its default pose).
+
+    Raises:
+        ValueError: a node lies outside the room or within ``clearance`` metres of furniture.
+    """
+    g = setting.grid
+    if g.origin == "center":
+        area = scene.spec.data.get("capture_area")
+        if area is not None:
+            cx, cy = (area[0] + area[1]) / 2.0, (area[2] + area[3]) / 2.0
+        else:
+            cx, cy = scene.default_pose[0], scene.default_pose[1]
+        w, h = grid_size(g)
+        origin = (round(cx - w / 2.0, 6), round(cy - h / 2.0, 6))
+    else:
+        origin = (float(g.origin[0]), float(g.origin[1]))
+    ix, iy, x, y = grid_positions(g)
+    blocked = [(int(a), int(b)) for a, b, px, py in zip(ix, iy, x, y, strict=True)
+               if not scene.is_free(origin[0] + px, origin[1] + py, clearance)]
+    if blocked:
+        w, h = grid_size(g)
+        raise ValueError(
+            f"setting {setting.name!r}: {len(blocked)} of {ix.size} grid nodes are not free in scene "
+            f"{setting.scene!r} (clearance {clearance} m), first {blocked[:3]}; the grid spans "
+            f"{w:.2f} x {h:.2f} m from origin {origin} (scene extent {scene.extent}, capture_area "
+            f"{scene.spec.data.get('capture_area')}); move it (grid origin) or shrink it")
+    return origin
+
+
+def resolve_origins(spec: DatasetSpec) -> dict[str, tuple[float, float]]:
+    """:func:`resolve_origin` for every setting (builds each scene once, no renderer)."""
+    out = {}
+    for i, s in enumerate(spec.settings):
+        try:
+            scene = _build(s, spec)
+        except ValueError as err:
+            raise ValueError(f"{spec.source}: settings[{i}].scene: {err}") from None
+        for v in s.variants:
+            try:
+                scene.variant_spec(v.scene_variant)  # unknown scene variants fail early
+            except ValueError as err:
+                raise ValueError(f"{spec.source}: settings[{i}] ({s.name}): variant {v.name!r}: "
+                                 f"scene_variant: {err}") from None
+        try:
+            out[s.name] = resolve_origin(s, scene, spec.clearance)
+        except ValueError as err:
+            raise ValueError(f"{spec.source}: settings[{i}].grid: {err}") from None
+    return out
+
+
+class _Setting:
+    """A built scene with its renderer and simulation state."""
+
+    def __init__(self, setting: SettingSpec, spec: DatasetSpec, rebuild_variant: str | None) -> None:
+        import mujoco
+
+        from sim.camera.config import load_camera
+        from sim.render.renderer import PanoramaRenderer
+
+        self.scene = _build(setting, spec, rebuild_variant)
+        self.data = mujoco.MjData(self.scene.model)
+        self.renderer = PanoramaRenderer(self.scene.model, list(self.scene.camera_names),
+                                         camera=load_camera(spec.camera), face_size=spec.face_size)
+        self.variant: str | None = None
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+class JobRenderer:
+    """Render capture jobs of one spec into PNG bytes (one instance per worker process).
+
+    Args:
+        spec: the dataset spec.
+        origins: world (x, y) of node (0, 0) per setting (from :func:`resolve_origins`).
+    """
+
+    def __init__(self, spec: DatasetSpec, origins: dict[str, tuple[float, float]]) -> None:
+        self.spec = spec
+        self.origins = {k: (float(v[0]), float(v[1])) for k, v in origins.items()}
+        self._settings: OrderedDict[tuple[str, str | None], _Setting] = OrderedDict()
+        self.scenes_built = 0
+
+    def _get(self, job: CaptureJob) -> _Setting:
+        setting = self.spec.setting(job.setting)
+        rebuild = None
+        key = (job.setting, None)
+        if key not in self._settings:
+            self._settings[key] = _Setting(setting, self.spec, None)
+            self.scenes_built += 1
+        entry = self._settings[key]
+        if job.scene_variant in entry.scene.rebuild_variants:  # ground features: own build
+            rebuild = job.scene_variant
+            key = (job.setting, rebuild)
+            if key not in self._settings:
+                self._settings[key] = _Setting(setting, self.spec, rebuild)
+                self.scenes_built += 1
+            entry = self._settings[key]
+        self._settings.move_to_end(key)
+        while len(self._settings) > _CACHE:
+            _, old = self._settings.popitem(last=False)
+            old.close()
+        return entry
+
+    def render(self, job: CaptureJob) -> dict[str, np.ndarray]:
+        """Images of ``job``: ``{format: uint8 (uint16 with HDR) [h, w] or [h, w, 3]}``."""
+        s = self._get(job)
+        if s.variant != job.scene_variant:
+            s.scene.apply_variant(s.scene.model, job.scene_variant)
+            s.variant = job.scene_variant
+        ox, oy = self.origins[job.setting]
+        s.scene.set_rig_pose(s.data, ox + job.x, oy + job.y, job.yaw, job.tilt_x, job.tilt_y)
+        if not self.spec.hdr:
+            return s.renderer.render_many(s.data, list(self.spec.formats), prefilter=self.spec.prefilter)
+        from sim.render.hdr import hdr_image
+
+        out = {}
+        for fmt in self.spec.formats:
+            images, times = s.renderer.render_exposures(s.data, fmt, self.spec.hdr_exposures,
+                                                        prefilter=self.spec.prefilter)
+            out[fmt] = hdr_image(images, times, bits=16)
+        return out
+
+    def render_png(self, job: CaptureJob) -> dict[str, bytes]:
+        """:meth:`render` encoded as PNG bytes, ``{format: bytes}`` in spec format order."""
+        return {fmt: encode_png(img) for fmt, img in self.render(job).items()}
+
+    def close(self) -> None:
+        """Free every renderer (idempotent)."""
+        while self._settings:
+            _, s = self._settings.popitem()
+            s.close()
