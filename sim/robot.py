@@ -243,6 +243,11 @@ def add_robot(spec: mujoco.MjSpec, name: str = "robot", pose: tuple[float, float
         bodies=(name, f"{name}/wheel_left", f"{name}/wheel_right", mount.name), params=p)
 
 
+# Ray casts skip geom group 2: the visual-only meshes that sim.world.batching merges static
+# geometry into; they coincide with the original primitives (group 3), which the rays do hit.
+_RAY_GROUPS = np.array([1, 1, 0, 1, 1, 1], dtype=np.uint8)
+
+
 class Robot:
     """Controller for a robot built by :func:`add_robot` in a compiled model.
 
@@ -368,8 +373,8 @@ class Robot:
         geomid = np.zeros(1, dtype=np.int32)
         top, down = 20.0, np.array([0.0, 0.0, -1.0])
         for _ in range(64):
-            dist = mujoco.mj_ray(self.model, self.data, np.array([x, y, top]), down, None, 1, -1,
-                                 geomid)
+            dist = mujoco.mj_ray(self.model, self.data, np.array([x, y, top]), down, _RAY_GROUPS, 1,
+                                 -1, geomid)
             if dist < 0:
                 return 0.0
             if self._is_ground(int(geomid[0])):

@@ -64,25 +64,34 @@ def build_test_room(face_size: int = 128, seed: int = 0, n_boxes: int = 30,
     return spec.compile(), names
 
 
-def _rate(fn, seconds: float) -> tuple[float, int]:
+def _rate(fn, seconds: float, cpu: dict | None = None) -> tuple[float, int]:
+    """Calls per wall-clock second; with ``cpu``, ``cpu["per_s"]`` = calls per CPU second of this
+    process (all its threads), which other load on the machine disturbs much less."""
     fn()  # warm-up: builds maps, first-frame GL work
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while True:
         fn()
         n += 1
         dt = time.perf_counter() - t0
         if dt >= seconds:
+            if cpu is not None:
+                cpu["per_s"] = n / max(time.process_time() - c0, 1e-9)
             return n / dt, n
 
 
 def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
-                         scene: str | None = None) -> dict:
+                         scene: str | None = None, batch_static: bool = True) -> dict:
     """Measure panoramas per second on one core.
 
     Returns a dict with ``pano288_per_s``, ``pano384_per_s`` (384x64 crop of the 384x99 format),
     ``pano384full_per_s``, ``pano384_shadows_per_s``, ``fisheye_per_s`` and per-stage
     milliseconds ``cube_ms``, ``read_ms``, ``remap_pano288_ms``, ``remap_pano384_ms``,
-    ``remap_fisheye_ms`` (+ ``backend``, ``face_size``, ``scene``). GL is asynchronous:
+    ``remap_fisheye_ms`` (+ ``backend``, ``face_size``, ``scene``, ``batch_static``), and
+    ``test_room_pano384full_per_s``: :func:`build_test_room` measured in the same process, a
+    reference for comparing runs on a busy machine, and ``pano384full_cpu_per_s``: panoramas per
+    CPU second of the process (less disturbed by other load than the wall-clock rates).
+    ``batch_static`` is passed to :func:`~sim.world.builder.build_scene` (False: the scene's
+    primitives unmerged). GL is asynchronous:
     ``cube_ms`` is the time to submit the five faces, ``read_ms`` includes waiting for the
     rasteriser, so their sum is the cube map's cost.
     """
@@ -96,7 +105,7 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
     try:
-        out = _measure(seconds_per_case, face_size, scene)
+        out = _measure(seconds_per_case, face_size, scene, batch_static)
     finally:
         if saved[0] is None:
             os.environ.pop("LP_NUM_THREADS", None)
@@ -107,27 +116,36 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
 
 
-def _measure(seconds_per_case: float, face_size: int, scene: str | None) -> dict:
+def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_static: bool) -> dict:
     from scenes import DEFAULT_SCENE
     from sim.render.renderer import PanoramaRenderer
     from sim.world.builder import build_scene
 
-    built = build_scene(scene or DEFAULT_SCENE, face_size=face_size)
+    built = build_scene(scene or DEFAULT_SCENE, face_size=face_size, batch_static=batch_static)
     model, names = built.model, list(built.camera_names)
     data = mujoco.MjData(model)
     x, y, yaw_deg = built.default_pose
     built.set_rig_pose(data, x, y, np.deg2rad(yaw_deg))
-    out: dict = {"scene": built.name, "face_size": face_size}
+    out: dict = {"scene": built.name, "face_size": face_size, "batch_static": batch_static}
+    room, room_names = build_test_room(face_size)
+    room_data = mujoco.MjData(room)
+    mujoco.mj_forward(room, room_data)
+    with PanoramaRenderer(room, room_names, face_size=face_size) as r:
+        out["test_room_pano384full_per_s"], _ = _rate(lambda: r.render(room_data, "pano384full"),
+                                                      seconds_per_case)
     with PanoramaRenderer(model, names, face_size=face_size) as r:
         out["backend"] = r.backend
+        cpu: dict = {}
         for fmt in ("pano288", "pano384", "pano384full", "fisheye"):
-            out[f"{fmt}_per_s"], _ = _rate(lambda f=fmt: r.render(data, f), seconds_per_case)
+            out[f"{fmt}_per_s"], _ = _rate(lambda f=fmt: r.render(data, f), seconds_per_case,
+                                           cpu if fmt == "pano384full" else None)
             out[f"remap_{fmt}_ms"] = r.timings["remap_ms"]
         cube, read = [], []
         for _ in range(20):
             r.render_cube(data)
             cube.append(r.timings["cube_ms"])
             read.append(r.timings["read_ms"])
+        out["pano384full_cpu_per_s"] = cpu["per_s"]
         out["cube_ms"] = float(np.median(cube))
         out["read_ms"] = float(np.median(read))
     with PanoramaRenderer(model, names, face_size=face_size, shadows=True) as r:
@@ -152,13 +170,18 @@ def _print_table(res: dict) -> None:
         rate = res[f"{key}_per_s"]
         table.add_row(label, f"{rate:.1f}", f"{1e3 / rate:.2f}")
     Console().print(table)
+    ref = res["test_room_pano384full_per_s"]
+    Console().print(f"pano384full per CPU second {res['pano384full_cpu_per_s']:.1f}; test room "
+                    f"pano384full {ref:.1f}/s (scene / test room = {res['pano384full_per_s'] / ref:.3f}); "
+                    f"static geometry batched: {res['batch_static']}")
     Console().print(f"stages: cube render {res['cube_ms']:.2f} ms, readPixels {res['read_ms']:.2f} ms, "
                     f"remap pano288 {res['remap_pano288_ms']:.3f} / pano384 "
                     f"{res['remap_pano384_ms']:.3f} / fisheye {res['remap_fisheye_ms']:.3f} ms")
 
 
 def _main(args: argparse.Namespace) -> int:
-    res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene)
+    res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene,
+                               batch_static=not args.no_batch)
     if args.json:
         print(json.dumps(res))
     else:
@@ -176,4 +199,6 @@ def add_bench_render_parser(bench: argparse._SubParsersAction) -> None:
                    "default scene)")
     p.add_argument("--seconds", type=float, default=2.0, help="seconds per case (default 2)")
     p.add_argument("--face-size", type=int, default=128, help="cube face edge in pixels")
+    p.add_argument("--no-batch", action="store_true", help="build the scene without merging its "
+                   "static geometry into meshes (build_scene(batch_static=False)), for comparison")
     p.set_defaults(func=_main)

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from sim.render.cube_rig import add_cube_cameras, configure_visual
+from sim.world.batching import batch_visuals
 from sim.world.lighting import build_lights
 from sim.world.props import build_prop
 from sim.world.props_lab import clutter_item
@@ -55,6 +56,8 @@ class Scene:
     ``extent``: [xmin, xmax, ymin, ymax] of the floor (m). ``default_pose``: [x, y, yaw_deg], a
     free pose. ``camera_names``: the rig's five cube cameras (up, front, left, back, right).
     ``variants``: variant names in spec order; ``variant``: the one the model is set to.
+    ``batched``: names of the merged visual mesh geoms (:mod:`sim.world.batching`; empty when
+    built with ``batch_static=False``).
     """
 
     name: str
@@ -71,6 +74,7 @@ class Scene:
     variant: str = ""
     built_variant: str = ""
     rebuild_variants: tuple[str, ...] = field(default=())
+    batched: tuple[str, ...] = field(default=())
 
     def variant_spec(self, name: str) -> dict:
         """The validated variant mapping ``name``; ValueError listing the valid names otherwise."""
@@ -268,6 +272,7 @@ def build_scene(
     ground: list[dict] | None = None,
     robot: RobotHook | None = None,
     face_size: int = 256,
+    batch_static: bool = True,
 ) -> Scene:
     """Build scene ``name_or_path`` (shipped name like ``"computer-lab"`` or a YAML path).
 
@@ -277,6 +282,9 @@ def build_scene(
         ground: extra ground features (dicts as in the spec's ``ground`` list), built in.
         robot: hook called with the ``MjSpec`` before compiling (attach a robot there).
         face_size: cube-face size the offscreen buffer is sized for (5 * face_size x face_size).
+        batch_static: merge the visual geometry of static bodies (and of each rigid body variants
+            move) into a few mesh geoms, group 2, for fast rendering; the original primitives stay
+            (collisions, ray casts, segmentation) in group 3. See :mod:`sim.world.batching`.
     """
     sspec = load_spec(name_or_path)
     data = sspec.data
@@ -326,8 +334,15 @@ def build_scene(
     index.toggles = room.toggles
     rig = spec.worldbody.add_body(name=RIG_BODY, mocap=True, pos=[pose[0], pose[1], RIG_HEIGHT])
     cams = add_cube_cameras(rig, RIG_PREFIX)
+    # Bodies whose geoms may merge: not the rig, ground features or a robot (added next).
+    eligible = {b.name for b in spec.bodies if b.name != RIG_BODY and not b.name.startswith("ground")}
+    clutter = {b.name for b in spec.bodies if b.name.startswith(("clutter", "extra"))}
     if robot is not None:
         robot(spec)
+    batched: list[str] = []
+    if batch_static:
+        movable = {*index.chairs, *(d for d, _ in index.doors), *index.toggles, *clutter}
+        batched = batch_visuals(spec, eligible, movable).meshes
     model = spec.compile()
     index.record(model)
     scene = Scene(
@@ -343,6 +358,7 @@ def build_scene(
         index=index,
         seed=seed,
         rebuild_variants=tuple(k for k, x in sspec.variants.items() if needs_rebuild(x)),
+        batched=tuple(batched),
     )
     index.apply(model, {**v, "ground": []})
     scene.variant = scene.built_variant = vname
