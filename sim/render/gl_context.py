@@ -15,6 +15,7 @@ context is created; set it before calling :func:`create_context` to pin renderin
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 import sys
 from typing import Any
@@ -82,6 +83,22 @@ def _try(backend: str, width: int, height: int) -> GLContext:
     return GLContext(ctx, backend)
 
 
+def _preload_triton() -> None:
+    """Load triton's native library before Mesa's, if triton is installed.
+
+    Mesa's software rasteriser (llvmpipe) loads LLVM; triton (installed with CUDA builds of torch)
+    bundles another LLVM. Loaded in that order, the second one crashes the process with a
+    segmentation fault the first time torch imports triton (e.g. when a ``torch.optim`` optimizer
+    is created after a render). Loaded triton-first, both coexist.
+    """
+    if "triton" in sys.modules or importlib.util.find_spec("triton") is None:
+        return
+    try:
+        importlib.import_module("triton._C.libtriton")
+    except ImportError:  # a triton without its native part cannot clash either
+        pass
+
+
 def create_context(width: int, height: int, backend: str | None = None) -> GLContext:
     """Create and make current an offscreen GL context.
 
@@ -104,6 +121,7 @@ def create_context(width: int, height: int, backend: str | None = None) -> GLCon
     else:
         env = os.environ.get("MUJOCO_GL", "").lower().strip()
         order = [env] + [b for b in BACKENDS if b != env] if env in BACKENDS else list(BACKENDS)
+    _preload_triton()
     errors = []
     for name in order:
         try:

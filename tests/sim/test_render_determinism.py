@@ -175,3 +175,22 @@ def test_renderer_bad_arguments(room):
         PanoramaRenderer(model, ["a"])
     with pytest.raises(ValueError, match=r"cameras \['nope'\] are not in the model"):
         PanoramaRenderer(model, ["rig_up", "rig_front", "rig_left", "rig_back", "nope"])
+
+
+@pytest.mark.slow
+def test_torch_optimizer_after_a_render_does_not_crash():
+    """Mesa's LLVM and triton's LLVM clash unless triton loads first (gl_context preloads it)."""
+    script = textwrap.dedent("""
+        import mujoco, torch
+        from sim.render.bench import build_test_room
+        from sim.render.renderer import PanoramaRenderer
+        m, names = build_test_room()
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        with PanoramaRenderer(m, names) as r:
+            r.render(d, "pano288")
+        torch.optim.Adam([torch.zeros(2, requires_grad=True)])
+        print("ok")
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]
