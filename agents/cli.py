@@ -20,10 +20,14 @@ EXIT_USAGE = 2
 
 
 def _registrars() -> list[Callable[[argparse._SubParsersAction, argparse._SubParsersAction], None]]:
+    from agents.commands import register_agent_commands
     from sim import cli as sim_cli
     from vpr import cli as vpr_cli
 
-    return [sim_cli.register, vpr_cli.register]
+    def agents_register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
+        register_agent_commands(commands, bench)
+
+    return [sim_cli.register, vpr_cli.register, agents_register]
 
 
 def build_parser() -> argparse.ArgumentParser:

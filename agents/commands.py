@@ -1,0 +1,176 @@
+"""Commands of the ``agents`` package for the ``panonav`` command line (see :mod:`agents.cli`).
+
+``panonav homing run --scene S [--snapshot-variant A] [--current-variant B]
+[--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
+homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, final distance
+(mean, median), SPL and steps/s; ``--json`` prints the summary as one JSON object.
+``panonav localization run --scene S ...`` does the same for ``panonav/Localization-v0``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from agents.homing import AGENTS
+
+__all__ = ["register_agent_commands"]
+
+
+def _finite(x: object) -> object:
+    """JSON has no NaN: NaN/inf become None."""
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def _cmd_homing_run(args: argparse.Namespace) -> int:
+    from agents.homing_run import run_homing
+
+    env_params = {}
+    if args.start_radius is not None:
+        env_params["start_radius"] = tuple(args.start_radius)
+    if args.max_steps is not None:
+        env_params["max_steps"] = args.max_steps
+    if args.control_period is not None:
+        env_params["control_period"] = args.control_period
+    res = run_homing(
+        scene=args.scene,
+        snapshot_variant=args.snapshot_variant,
+        current_variant=args.current_variant,
+        agent=args.agent,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
+        progress=not args.json,
+        env_params=env_params,
+    )
+    s = res.summary
+    if args.json:
+        print(json.dumps({k: _finite(v) for k, v in s.items()}))
+        return 0
+    print(
+        f"{s['scene']}  snapshot {s['snapshot_variant']}  current {s['current_variant']}  "
+        f"agent {s['agent']}  {s['episodes']} episodes (seed {s['seed']})"
+    )
+    print(
+        f"  success rate   {s['success_rate']:.3f}   (within {s['success_radius_m']} m and stopped; "
+        f"collisions {s['collision_rate']:.3f})"
+    )
+    print(
+        f"  final distance mean {s['final_distance_mean_m']:.3f} m   "
+        f"median {s['final_distance_median_m']:.3f} m"
+    )
+    print(f"  SPL            {s['spl']:.3f}")
+    print(
+        f"  steps/s        {s['steps_per_s']:.1f}   "
+        f"(per step: env {s['env_ms']:.1f} ms, agent {s['agent_ms']:.1f} ms)"
+    )
+    if args.out:
+        print(f"  trajectories and summary.json in {args.out}")
+    return 0
+
+
+def _cmd_localization_run(args: argparse.Namespace) -> int:
+    from agents.localization import LocalizationAgent, evaluate_localization
+    from sim.envs.localization import LocalizationEnv
+
+    env = LocalizationEnv(
+        scene=args.scene,
+        map_variant=args.map_variant,
+        current_variant=args.current_variant,
+        map_spacing=args.spacing,
+        max_steps=args.max_steps,
+    )
+    try:
+        agent = LocalizationAgent(args.method, threshold=args.threshold)
+        res = evaluate_localization(env, agent, episodes=args.episodes, seed=args.seed)
+        res = {
+            "scene": env.world.scene.name,
+            "map_variant": env.world.reference_variant,
+            "current_variant": env.world.current_variant,
+            "method": args.method,
+            "n_nodes": env.n_nodes,
+            **res,
+        }
+    finally:
+        env.close()
+    if args.json:
+        print(json.dumps({k: _finite(v) for k, v in res.items()}))
+    else:
+        for k, v in res.items():
+            print(f"  {k:<26} {v:.3f}" if isinstance(v, float) else f"  {k:<26} {v}")
+    return 0
+
+
+def _cmd_bench_homing(args: argparse.Namespace) -> int:
+    from agents.homing_run import bench_homing
+
+    res = bench_homing(scene=args.scene, steps=args.steps, seed=args.seed)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(
+        f"homing closed loop in {res['scene']} ({res['steps']} steps, MinWarping agent, one render per step)"
+    )
+    for key in ("physics_ms", "render_ms", "agent_ms", "env_step_ms"):
+        print(f"  {key:<12} {res[key]:7.2f} ms per step")
+    print(f"  steps/s      {res['steps_per_s']:7.1f}")
+    return 0
+
+
+def register_agent_commands(
+    commands: argparse._SubParsersAction, bench: argparse._SubParsersAction | None = None
+) -> None:
+    """Add ``panonav homing run`` and ``panonav localization run`` to ``commands`` and, with
+    ``bench`` (the sub-parsers of ``panonav bench``), ``panonav bench homing``."""
+    homing = commands.add_parser("homing", help="closed-loop visual homing (panonav/Homing-v0)")
+    hsub = homing.add_subparsers(dest="homing_command", metavar="COMMAND")
+    hsub.required = True
+    run = hsub.add_parser("run", help="run homing episodes with an agent and print the metrics")
+    run.add_argument("--scene", default="computer-lab", help="scene name or spec path (default computer-lab)")
+    run.add_argument(
+        "--snapshot-variant", default=None, help="variant A of the home snapshot (default: first)"
+    )
+    run.add_argument("--current-variant", default=None, help="variant B of the current views (default: A)")
+    run.add_argument("--agent", choices=AGENTS, default="minwarping", help="agent (default minwarping)")
+    run.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
+    run.add_argument("--seed", type=int, default=0, help="episode i resets with seed + i (default 0)")
+    run.add_argument(
+        "--start-radius",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        default=None,
+        help="start distance range from home, m (default 0.5 2.0)",
+    )
+    run.add_argument("--max-steps", type=int, default=None, help="step limit per episode (default 400)")
+    run.add_argument("--control-period", type=float, default=None, help="seconds per env step (default 0.1)")
+    run.add_argument("--out", default=None, help="folder for trajectory PNGs and summary.json")
+    run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    run.set_defaults(func=_cmd_homing_run)
+
+    loc = commands.add_parser(
+        "localization", help="visual localization against a map (panonav/Localization-v0)"
+    )
+    lsub = loc.add_subparsers(dest="localization_command", metavar="COMMAND")
+    lsub.required = True
+    lrun = lsub.add_parser("run", help="run localization episodes and print accuracy and recall")
+    lrun.add_argument("--scene", default="computer-lab")
+    lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
+    lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
+    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass")
+    lrun.add_argument("--threshold", type=float, default=None, help="report none above this d_min")
+    lrun.add_argument("--spacing", type=float, default=0.5, help="map grid spacing, m (default 0.5)")
+    lrun.add_argument("--episodes", type=int, default=1)
+    lrun.add_argument("--max-steps", type=int, default=100)
+    lrun.add_argument("--seed", type=int, default=0)
+    lrun.add_argument("--json", action="store_true")
+    lrun.set_defaults(func=_cmd_localization_run)
+
+    if bench is not None:
+        b = bench.add_parser("homing", help="steps/s of the homing closed loop (env + MinWarping agent)")
+        b.add_argument("--scene", default="computer-lab")
+        b.add_argument("--steps", type=int, default=100)
+        b.add_argument("--seed", type=int, default=0)
+        b.add_argument("--json", action="store_true")
+        b.set_defaults(func=_cmd_bench_homing)

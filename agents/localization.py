@@ -1,0 +1,107 @@
+"""Localization agent for ``panonav/Localization-v0``: nearest map image by a holistic distance.
+
+:class:`LocalizationAgent` compares the current panorama with every map image (the Visual Compass
+or MinWarping ``d_min``, one batched native call) and reports the best node, or "none"
+(``n_nodes``) when even the best distance is above ``threshold``. Distances are in [0, 1];
+``threshold=None`` never abstains. :func:`evaluate_localization` runs episodes and returns the
+usual VPR figures (accuracy, recall of the best match, mean reported-node distance).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["LocalizationAgent", "METHODS", "evaluate_localization"]
+
+METHODS = ("compass", "minwarping")
+
+
+class LocalizationAgent:
+    """Best map node by Visual Compass or MinWarping distance, "none" above ``threshold``.
+
+    Args:
+        method: ``"compass"`` (fast) or ``"minwarping"``.
+        threshold: largest accepted ``d_min`` (None = always report the best node).
+        **params: parameters of :class:`vpr.compass.VisualCompass` / :class:`vpr.minwarping.MinWarping`.
+    """
+
+    def __init__(self, method: str = "compass", threshold: float | None = None, **params: Any) -> None:
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+        if threshold is not None and not (isinstance(threshold, int | float) and 0 <= threshold <= 1):
+            raise ValueError(f"threshold must be None or a distance in [0, 1], got {threshold!r}")
+        self.method, self.threshold = method, threshold
+        if method == "compass":
+            from vpr.compass import VisualCompass
+
+            self._matcher = VisualCompass(**params)
+        else:
+            from vpr.minwarping import MinWarping
+
+            self._matcher = MinWarping(**params)
+        self.diagnostics: dict[str, float] = {}
+
+    def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
+        """Start an episode (the agent keeps no state between steps)."""
+        self.diagnostics = {}
+
+    def distances(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """float32 ``[n_nodes]`` distance of the current view to every map image."""
+        return np.asarray(self._matcher.distances(obs["current"], obs["map"], query_role="current"))
+
+    def act(self, obs: dict[str, np.ndarray], info: dict[str, Any] | None = None) -> int:
+        """The best node index, or ``n_nodes`` ("none")."""
+        d = self.distances(obs)
+        best = int(np.argmin(d))
+        self.diagnostics = {"best": float(best), "d_min": float(d[best])}
+        if self.threshold is not None and d[best] > self.threshold:
+            return len(d)
+        return best
+
+
+def evaluate_localization(
+    env: Any, agent: LocalizationAgent, episodes: int = 1, seed: int = 0
+) -> dict[str, float]:
+    """Run ``episodes`` episodes (seeds ``seed + i``) and return the figures.
+
+    Returns:
+        ``accuracy`` (fraction of correct answers, "none" included), ``recall_at_1`` (fraction of
+        steps with a true node where the reported node is it), ``none_precision`` (fraction of
+        "none" answers that were right; NaN without any), ``reported_distance_mean_m`` (over
+        reported nodes), ``steps``, ``mean_reward``.
+    """
+    n = correct = with_true = hits = nones = nones_ok = 0
+    rdist: list[float] = []
+    reward = 0.0
+    for ep in range(episodes):
+        obs, info = env.reset(seed=seed + ep)
+        agent.reset(obs, info)
+        while True:
+            action = agent.act(obs, info)
+            obs, r, term, trunc, step_info = env.step(action)
+            n += 1
+            reward += float(r)
+            correct += bool(step_info["correct"])
+            n_nodes = len(obs["map"])
+            if step_info["true_node"] < n_nodes:
+                with_true += 1
+                hits += step_info["reported_node"] == step_info["true_node"]
+            if step_info["reported_node"] == n_nodes:
+                nones += 1
+                nones_ok += bool(step_info["correct"])
+            elif not math.isnan(step_info["reported_distance"]):
+                rdist.append(float(step_info["reported_distance"]))
+            info = step_info
+            if term or trunc:
+                break
+    return {
+        "accuracy": correct / max(n, 1),
+        "recall_at_1": hits / with_true if with_true else math.nan,
+        "none_precision": nones_ok / nones if nones else math.nan,
+        "reported_distance_mean_m": float(np.mean(rdist)) if rdist else math.nan,
+        "steps": float(n),
+        "mean_reward": reward / max(n, 1),
+    }

@@ -1,0 +1,286 @@
+"""The world both environments drive in: a built scene, the robot in it, and its panorama camera.
+
+:class:`RobotWorld` builds the scene with the cleaning robot of :mod:`sim.robot` attached, under
+the *current* variant B (a ground-feature variant is built in, so the robot drives over it). Views
+under another variant A (the homing snapshot, the localization map) come from
+:meth:`RobotWorld.render_at`: the robot is placed at the pose, the model is switched to A, one
+panorama is rendered and the model is switched back to B. If A's ground features differ from B's,
+A has its own world (a second build with its own renderer) so the geometry matches.
+
+Units: metres, radians, seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from sim.robot import Robot, RobotHandles, add_robot
+from sim.world.builder import Scene, build_scene
+
+__all__ = ["RobotWorld", "wrap"]
+
+ROBOT_NAME = "robot"
+
+
+def wrap(angle: float) -> float:
+    """Wrap radians to ``[-pi, pi)``."""
+    return float((angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _geom_masks(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(robot geom mask, ground geom mask) over ``m.geom``."""
+    robot = np.zeros(m.ngeom, dtype=bool)
+    ground = np.zeros(m.ngeom, dtype=bool)
+    for g in range(m.ngeom):
+        gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        bname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""
+        robot[g] = bname == ROBOT_NAME or bname.startswith(ROBOT_NAME + "/")
+        up_plane = False
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and m.geom_bodyid[g] == 0:
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+            up_plane = rot[8] > 0.9  # the plane's normal (local z) points up: a floor
+        ground[g] = not robot[g] and (
+            gname.startswith("ground/") or "floor" in gname.lower() or bname.startswith("ground") or up_plane
+        )
+    return robot, ground
+
+
+class _Built:
+    """One compiled scene with the robot; the renderer of the robot's cube cameras is created on
+    first use, so a process can build worlds and fork (vector envs) before any GL context exists."""
+
+    def __init__(self, scene: str, seed: int | None, variant: str | None, face_size: int) -> None:
+        holder: list[RobotHandles] = []
+
+        def hook(spec: mujoco.MjSpec) -> None:
+            holder.append(add_robot(spec, ROBOT_NAME))
+
+        self.scene: Scene = build_scene(scene, seed, variant=variant, robot=hook, face_size=face_size)
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        self.robot = Robot(self.model, self.data, holder[0])
+        self.face_size = face_size
+        self._renderer = None
+        self.robot_geom, self.ground = _geom_masks(self.model)
+
+    @property
+    def renderer(self):
+        """The :class:`~sim.render.renderer.PanoramaRenderer` (created on first access)."""
+        if self._renderer is None:
+            from sim.render.renderer import PanoramaRenderer
+
+            self._renderer = PanoramaRenderer(
+                self.model, list(self.robot.handles.camera_names), face_size=self.face_size
+            )
+        return self._renderer
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+# Ray casts for placing the robot see only geoms of these groups: the scene builder's merged
+# visual meshes (sim.world.batching, group 2) lie exactly on the floor and other surfaces, and
+# looking "through" them would start the next ray inside the floor box.
+_PLACE_GROUPS = np.array([1, 1, 0, 1, 1, 1], dtype=np.uint8)
+
+
+def _support_height(b: _Built, x: float, y: float) -> float:
+    """Height of the highest colliding ground surface under ``(x, y)``, m (0 if none)."""
+    m, d = b.model, b.data
+    geomid = np.zeros(1, dtype=np.int32)
+    top, down = 20.0, np.array([0.0, 0.0, -1.0])
+    for _ in range(64):
+        dist = mujoco.mj_ray(m, d, np.array([x, y, top]), down, _PLACE_GROUPS, 1, -1, geomid)
+        if dist < 0:
+            return 0.0
+        g = int(geomid[0])
+        if b.ground[g] or (m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and d.geom_xmat[g][8] > 0.9):
+            return top - dist
+        top -= dist + 1e-6
+    return 0.0
+
+
+def _place(b: _Built, x: float, y: float, yaw: float, settle_s: float) -> None:
+    """:meth:`Robot.set_pose`, but on the highest colliding ground under the robot's footprint."""
+    robot, m, d = b.robot, b.model, b.data
+    robot.set_pose(x, y, yaw, settle_s=0.0)
+    qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, robot.handles.free_joint)])
+    d.qpos[qadr + 2] = 40.0  # out of the way of the rays
+    mujoco.mj_kinematics(m, d)
+    p, c, s = robot.params, math.cos(yaw), math.sin(yaw)
+    pts = [(0.0, 0.0), (p.caster_offset, 0.0), (0.0, p.wheel_base / 2), (0.0, -p.wheel_base / 2)]
+    pts += [(p.radius * math.cos(a), p.radius * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 12)]
+    z = max(_support_height(b, x + c * u - s * v, y + s * u + c * v) for u, v in pts)
+    d.qpos[qadr + 2] = z + 0.001
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    robot.stop(settle_s)
+    mujoco.mj_forward(m, d)
+
+
+class RobotWorld:
+    """Scene + robot + renderer under the current variant, and views under a reference variant.
+
+    Args:
+        scene: shipped scene name or spec path.
+        seed: scene seed override (None = the spec's).
+        current_variant: variant B the robot drives and looks in (None = the same as A).
+        reference_variant: variant A of reference views (None = the scene's first variant).
+        fmt: panorama format name of every rendered view.
+        face_size: cube-face size of the renderers, pixels.
+
+    Raises:
+        ValueError: unknown scene or variant (the message lists the valid names).
+    """
+
+    def __init__(
+        self,
+        scene: str,
+        seed: int | None,
+        current_variant: str | None,
+        reference_variant: str | None,
+        fmt: str = "pano288",
+        face_size: int = 128,
+    ) -> None:
+        self.fmt = fmt
+        self._main = _Built(scene, seed, current_variant, face_size)
+        sc = self._main.scene
+        self.current_variant = current_variant or reference_variant or sc.built_variant
+        self.reference_variant = reference_variant or sc.variants[0]
+        ref_spec = sc.variant_spec(self.reference_variant)  # raises for unknown names
+        cur_spec = sc.variant_spec(self.current_variant)
+        self._ref = self._main
+        if ref_spec["ground"] != cur_spec["ground"]:
+            self._ref = _Built(scene, seed, self.reference_variant, face_size)
+        self._ref.scene.apply_variant(self._ref.model, self.reference_variant)
+        sc.apply_variant(self._main.model, self.current_variant)
+        m = self.model
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.robot.handles.free_joint)
+        self._vadr = int(m.jnt_dofadr[jid])
+        self._robot_geom, self._ground = self._main.robot_geom, self._main.ground
+
+    # ------------------------------------------------------------------ parts
+    @property
+    def scene(self) -> Scene:
+        """The built scene (current variant)."""
+        return self._main.scene
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self._main.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self._main.data
+
+    @property
+    def robot(self) -> Robot:
+        return self._main.robot
+
+    @property
+    def robot_radius(self) -> float:
+        """The robot's shell radius, m."""
+        return self.robot.params.radius
+
+    def ground_geoms(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``(centre [3], half extents [3])`` world AABBs of the ground-feature geoms (m)."""
+        m, d = self.model, self.data
+        out = []
+        for g in range(m.ngeom):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+            body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""
+            if name.startswith("ground/") or (body.startswith("ground") and m.geom_bodyid[g] != 0):
+                centre = d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3) @ m.geom_aabb[g, :3]
+                half = np.abs(d.geom_xmat[g].reshape(3, 3)) @ m.geom_aabb[g, 3:]
+                out.append((centre.copy(), half.copy()))
+        return out
+
+    # ------------------------------------------------------------------ state
+    def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2) -> None:
+        """Reset the simulation state and place the robot at ``(x, y, yaw)`` at rest."""
+        mujoco.mj_resetData(self.model, self.data)
+        _place(self._main, x, y, yaw, settle_s)
+
+    def step(self, v: float, omega: float, duration_s: float) -> None:
+        """Hold ``(v m/s, omega rad/s)`` for ``duration_s`` of simulated time (2 ms steps)."""
+        n = max(1, int(round(duration_s / self.model.opt.timestep)))
+        self.robot.step_command(v, omega, n)
+        mujoco.mj_forward(self.model, self.data)
+
+    def pose(self) -> np.ndarray:
+        """float64 ``[3]``: ``(x, y, yaw)`` of the robot, m, m, rad."""
+        return np.array(self.robot.pose(), dtype=np.float64)
+
+    def speed(self) -> float:
+        """Speed of the fastest point of the shell in the floor plane, m/s (|v| + |omega| r)."""
+        qv = self.data.qvel[self._vadr : self._vadr + 6]
+        return float(math.hypot(qv[0], qv[1]) + abs(qv[5]) * self.robot_radius)
+
+    def in_collision(self) -> bool:
+        """True if the robot touches a wall or furniture: any contact with a geom that is not
+        ground (floor planes, ``ground/...`` geoms, geoms of ``ground*`` bodies: ramps,
+        thresholds, carpets, bumps) and does not hold the robot up (normal within ~45 deg of up)."""
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
+            if r1 == r2 or c.dist > 0:
+                continue
+            if self._ground[g2 if r1 else g1]:
+                continue
+            up = c.frame[2] if r2 else -c.frame[2]  # normal from the other geom towards the robot
+            if up <= 0.7:
+                return True
+        return False
+
+    def render(self) -> np.ndarray:
+        """The current panorama under the current variant (a new array)."""
+        return self._main.renderer.render(self.data, self.fmt)
+
+    def render_at(self, poses: Sequence[tuple[float, float, float]], settle_s: float = 0.2) -> np.ndarray:
+        """Panoramas under the reference variant with the robot at rest at each pose.
+
+        The current simulation state is lost (call :meth:`reset` afterwards).
+
+        Returns:
+            ``[n, *format shape]`` uint8 panoramas.
+        """
+        ref = self._ref
+        if ref is self._main:
+            self.scene.apply_variant(self.model, self.reference_variant)
+        try:
+            out = []
+            for x, y, yaw in poses:
+                mujoco.mj_resetData(ref.model, ref.data)
+                _place(ref, float(x), float(y), float(yaw), settle_s)
+                out.append(ref.renderer.render(ref.data, self.fmt))
+        finally:
+            if ref is self._main:
+                self.scene.apply_variant(self.model, self.current_variant)
+        return np.stack(out)
+
+    # ------------------------------------------------------------------ geometry
+    def is_free(self, x: float, y: float, clearance: float = 0.0) -> bool:
+        """Whether the robot's disc (plus ``clearance``, m) fits at ``(x, y)``."""
+        return self.scene.is_free(float(x), float(y), self.robot_radius + clearance)
+
+    def segment_free(self, a: Sequence[float], b: Sequence[float], step: float = 0.05) -> bool:
+        """Whether the robot's disc fits everywhere on the straight segment ``a -> b`` (m)."""
+        n = max(2, int(math.ceil(math.dist(a[:2], b[:2]) / step)) + 1)
+        return all(
+            self.is_free(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])) for t in np.linspace(0.0, 1.0, n)
+        )
+
+    def close(self) -> None:
+        """Free the GL resources (idempotent)."""
+        self._main.close()
+        if self._ref is not self._main:
+            self._ref.close()

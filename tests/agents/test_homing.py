@@ -1,0 +1,61 @@
+"""Closed-loop homing in panonav/Homing-v0: oracle and MinWarping agents reach home."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agents.homing import MinWarpingHomingAgent, MinWarpingHomingParams, RandomAgent, make_agent, steer
+from agents.homing_run import EpisodeRecord, run_homing, summarize
+
+
+def test_steer_turns_first_then_drives():
+    ahead = steer(0.0, 1.0)
+    assert ahead[0] == pytest.approx(1.0) and ahead[1] == 0.0
+    left = steer(math.radians(90), 1.0)
+    assert left[0] == 0.0 and left[1] == 1.0  # turn in place, counter-clockwise
+    right = steer(math.radians(-20), 0.5)
+    assert 0 < right[0] < 0.5 and right[1] < 0
+    assert steer(3 * math.pi, 1.0)[1] != 0  # angles wrap
+
+
+def test_agent_parameters_are_checked():
+    with pytest.raises(ValueError, match="unknown MinWarpingHomingAgent parameter"):
+        MinWarpingHomingAgent(speed=1.0)
+    with pytest.raises(ValueError, match="min_speed"):
+        MinWarpingHomingParams(min_speed=0.0)
+    with pytest.raises(ValueError, match="unknown agent 'greedy'"):
+        make_agent("greedy")
+
+
+def test_random_agent_is_seeded():
+    a, b = RandomAgent(seed=4), RandomAgent(seed=4)
+    np.testing.assert_array_equal(a.act({}, {}), b.act({}, {}))
+
+
+def test_summary_metrics():
+    recs = [
+        EpisodeRecord(0, True, False, 1.0, 0.05, 1.25, 50, "success", 3.0, 10.0),
+        EpisodeRecord(1, False, True, 2.0, 0.8, 1.5, 30, "collision", 3.0, 10.0),
+    ]
+    s = summarize(recs, wall_s=8.0)
+    assert s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
+    assert s["spl"] == pytest.approx(0.5 * 1.0 / 1.25)
+    assert s["final_distance_median_m"] == pytest.approx(0.425)
+    assert s["steps_per_s"] == pytest.approx(10.0)
+
+
+def test_oracle_reaches_home():
+    res = run_homing(agent="oracle", episodes=2, seed=0)
+    assert res.summary["success_rate"] == 1.0
+    assert all(e.final_distance_m < 0.15 for e in res.episodes)
+    assert res.summary["spl"] > 0.8
+
+
+def test_minwarping_agent_reaches_home_in_default_scene():
+    # Seeded short episodes (0.5-1.0 m) in the default scene under constant illumination.
+    res = run_homing(agent="minwarping", episodes=2, seed=100, env_params={"start_radius": (0.5, 1.0)})
+    assert res.summary["success_rate"] == 1.0, res.to_json()
+    assert res.summary["final_distance_median_m"] < 0.15
