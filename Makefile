@@ -43,7 +43,7 @@ $(PY_STAMP): $(SYS_STAMP) pyproject.toml
 	@touch $@
 
 $(PKG_STAMP): $(PY_STAMP) CMakeLists.txt $(NATIVE_SOURCES)
-	$(PIP) install -q --no-build-isolation -e ".[dev,ray]"
+	$(PIP) install -q --no-build-isolation -e ".[dev,ray,retrieval]"
 	@touch $@
 
 clean:

@@ -119,3 +119,7 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     from vpr.evaluation.commands import register_evaluate_command
 
     register_evaluate_command(commands)
+
+    from vpr.hybrid.commands import register_train_commands
+
+    register_train_commands(commands)

@@ -1,0 +1,168 @@
+"""The preprocessing CNN of the hybrid models (paper 000 Fig. 11, DESIGN.md "Learning").
+
+Six convolution layers of 40 filters, kernel ``7 x K`` (rows x columns; ``K = 3`` with the Visual
+Compass, ``K = 5`` with MinWarping), stride 1, ELU, batch norm after each layer (TensorFlow
+momentum 0.99 = torch momentum 0.01, eps 1e-3, learned affine), then a 1x1 convolution to 3 channels
+and a sigmoid, so the output lies in ``[0, 1]`` like the images the holistic methods expect.
+Padding keeps the image size: circular along the width (a panorama wraps around), reflection along
+the height. Weights are Xavier-uniform, biases zero.
+
+Configuration follows the ``default_conf`` + presets pattern: :data:`DEFAULT_CONF` lists every key,
+:data:`PRESETS` name the papers' variants, unknown keys or presets raise ``ValueError`` listing the
+valid ones.
+
+Example:
+    >>> import torch
+    >>> net = PreprocessingCNN.from_preset("vc")
+    >>> net(torch.rand(2, 3, 16, 32)).shape
+    torch.Size([2, 3, 16, 32])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+__all__ = ["DEFAULT_CONF", "PRESETS", "resolve_conf", "PanoramaConv2d", "PreprocessingCNN"]
+
+#: every configuration key of :class:`PreprocessingCNN` with its default
+DEFAULT_CONF: dict[str, Any] = {
+    "in_channels": 3,  # RGB input (raw, not edge-filtered)
+    "out_channels": 3,  # channels of the 1x1 output layer (sigmoid)
+    "layers": 6,  # hidden conv layers
+    "filters": 40,  # filters per hidden layer
+    "kernel_height": 7,  # kernel rows
+    "kernel_width": 5,  # kernel columns (K): 3 with the compass, 5 with MinWarping
+    "bn_momentum": 0.01,  # torch convention (TensorFlow 0.99)
+    "bn_eps": 1e-3,
+    "height_padding": "reflect",  # "reflect" or "zeros" along the rows
+}
+
+#: named configurations: overrides of :data:`DEFAULT_CONF`
+PRESETS: dict[str, dict[str, Any]] = {
+    "vc": {"kernel_width": 3},
+    "mw": {"kernel_width": 5},
+}
+
+_HEIGHT_PADDINGS = ("reflect", "zeros")
+
+
+def resolve_conf(conf: Mapping[str, Any] | None = None, preset: str | None = None) -> dict[str, Any]:
+    """Defaults, then the preset's overrides, then ``conf``; unknown keys/presets raise ``ValueError``."""
+    if preset is not None and preset not in PRESETS:
+        raise ValueError(f"unknown CNN preset {preset!r}; valid presets: {sorted(PRESETS)}")
+    conf = dict(conf or {})
+    unknown = sorted(set(conf) - set(DEFAULT_CONF))
+    if unknown:
+        raise ValueError(f"unknown CNN config key(s) {unknown}; valid keys: {sorted(DEFAULT_CONF)}")
+    out = {**DEFAULT_CONF, **(PRESETS[preset] if preset else {}), **conf}
+    for key in ("in_channels", "out_channels", "layers", "filters", "kernel_height", "kernel_width"):
+        if not isinstance(out[key], int) or out[key] < 1:
+            raise ValueError(f"CNN config {key!r}: expected a positive integer, got {out[key]!r}")
+    for key in ("kernel_height", "kernel_width"):
+        if out[key] % 2 == 0:
+            raise ValueError(
+                f"CNN config {key!r}: expected an odd kernel size (same-size output), got {out[key]}"
+            )
+    if out["height_padding"] not in _HEIGHT_PADDINGS:
+        raise ValueError(
+            f"CNN config 'height_padding': expected one of {list(_HEIGHT_PADDINGS)}, "
+            f"got {out['height_padding']!r}"
+        )
+    return out
+
+
+def pad_panorama(x: Tensor, pad_h: int, pad_w: int, height_mode: str = "reflect") -> Tensor:
+    """Pad ``[B x C x H x W]`` circularly along the width and by ``height_mode`` along the height.
+
+    Returns:
+        ``[B x C x (H + 2 pad_h) x (W + 2 pad_w)]``.
+    """
+    if pad_w:
+        x = torch.cat([x[..., -pad_w:], x, x[..., :pad_w]], dim=-1)
+    if pad_h:
+        x = F.pad(x, (0, 0, pad_h, pad_h), mode="reflect" if height_mode == "reflect" else "constant")
+    return x
+
+
+class PanoramaConv2d(nn.Conv2d):
+    """``nn.Conv2d`` (stride 1, odd kernel) with circular padding along the width.
+
+    Shape:
+        - Input: ``[B x C_in x H x W]``
+        - Output: ``[B x C_out x H x W]``
+    """
+
+    def __init__(
+        self,
+        in_channels: int,
+        out_channels: int,
+        kernel_size: tuple[int, int],
+        height_padding: str = "reflect",
+    ) -> None:
+        super().__init__(in_channels, out_channels, kernel_size, padding=0)
+        self.height_padding = height_padding
+
+    def forward(self, x: Tensor) -> Tensor:
+        kh, kw = self.kernel_size
+        return super().forward(pad_panorama(x, kh // 2, kw // 2, self.height_padding))
+
+
+class PreprocessingCNN(nn.Module):
+    """Hybrid preprocessing network: raw panoramas -> ``out_channels`` maps in ``[0, 1]``.
+
+    Args:
+        conf: overrides of :data:`DEFAULT_CONF` (unknown keys raise ``ValueError``).
+        preset: ``"vc"`` (kernel 7 x 3) or ``"mw"`` (kernel 7 x 5), applied before ``conf``.
+
+    Shape:
+        - Input: float ``[B x in_channels x H x W]`` in ``[0, 1]`` (``H > kernel_height // 2``)
+        - Output: float ``[B x out_channels x H x W]`` in ``(0, 1)``
+    """
+
+    def __init__(self, conf: Mapping[str, Any] | None = None, preset: str | None = None) -> None:
+        super().__init__()
+        self.conf = resolve_conf(conf, preset)
+        c = self.conf
+        layers: list[nn.Module] = []
+        ch = c["in_channels"]
+        for _ in range(c["layers"]):
+            layers += [
+                PanoramaConv2d(
+                    ch, c["filters"], (c["kernel_height"], c["kernel_width"]), c["height_padding"]
+                ),
+                nn.ELU(),
+                nn.BatchNorm2d(c["filters"], eps=c["bn_eps"], momentum=c["bn_momentum"]),
+            ]
+            ch = c["filters"]
+        self.body = nn.Sequential(*layers)
+        self.head = nn.Conv2d(ch, c["out_channels"], 1)
+        self.reset_parameters()
+
+    @classmethod
+    def from_preset(cls, preset: str, **overrides: Any) -> PreprocessingCNN:
+        """The named configuration with optional overrides."""
+        return cls(overrides, preset=preset)
+
+    def reset_parameters(self) -> None:
+        """Xavier-uniform weights and zero biases for every convolution (the paper's init)."""
+        for m in self.modules():
+            if isinstance(m, nn.Conv2d):
+                nn.init.xavier_uniform_(m.weight)
+                nn.init.zeros_(m.bias)
+
+    def forward(self, x: Tensor) -> Tensor:
+        if x.ndim != 4 or x.shape[1] != self.conf["in_channels"]:
+            raise ValueError(
+                f"PreprocessingCNN: expected [B x {self.conf['in_channels']} x H x W], got {tuple(x.shape)}"
+            )
+        if x.shape[2] <= self.conf["kernel_height"] // 2:
+            raise ValueError(
+                f"PreprocessingCNN: reflection padding needs H > {self.conf['kernel_height'] // 2}, "
+                f"got H = {x.shape[2]}"
+            )
+        return torch.sigmoid(self.head(self.body(x)))
