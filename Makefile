@@ -16,9 +16,19 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test install lint bench clean
 
+# The main job on the built-in scenes: a gallery of every setting, the render and MinWarping
+# benchmarks, the fleer-small grid dataset (resumable: a rerun renders nothing), the paper 001
+# relative-pose and paper 000 VPR evaluations on it (Markdown reports with plots), and closed-loop
+# MinWarping homing in the default scene (trajectory PNGs).
 demo: install
 	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png
 	$(VENV)/bin/panonav bench render
+	$(VENV)/bin/panonav bench minwarping
+	$(VENV)/bin/panonav dataset generate fleer-small --out $(DEMO_OUT)/fleer-small --workers 2
+	$(VENV)/bin/panonav evaluate fleer-pose --dataset $(DEMO_OUT)/fleer-small --out $(DEMO_OUT)/report-fleer-pose
+	$(VENV)/bin/panonav evaluate offermann-vpr --dataset $(DEMO_OUT)/fleer-small --out $(DEMO_OUT)/report-vpr
+	$(VENV)/bin/panonav homing run --scene computer-lab --episodes 5 --seed 0 --out $(DEMO_OUT)/homing
+	@echo "demo outputs in $(DEMO_OUT)/: gallery.png, report-fleer-pose/report.md, report-vpr/report.md, homing/"
 
 test: install
 	$(VENV)/bin/python -m pytest -q
