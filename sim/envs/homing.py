@@ -28,12 +28,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim.envs.config import HomingConfig, make_config
-from sim.envs.robot_world import RobotWorld, wrap
+from sim.envs.config import HomingConfig
+from sim.envs.robot_world import wrap
+from sim.envs.world_env import WorldEnv
 
 __all__ = ["HomingEnv"]
 
@@ -41,7 +41,7 @@ _FEASIBILITY_TRIES = 4000
 _RESET_TRIES = 20000
 
 
-class HomingEnv(gym.Env):
+class HomingEnv(WorldEnv):
     """Visual homing with panoramic images (see the module docstring).
 
     Args:
@@ -55,34 +55,8 @@ class HomingEnv(gym.Env):
             start radius for which no free start pose exists.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-
-    def __init__(
-        self, config: HomingConfig | None = None, render_mode: str | None = None, **overrides: Any
-    ) -> None:
-        if config is not None and not isinstance(config, HomingConfig):
-            raise ValueError(f"config must be a HomingConfig, got {type(config).__name__}")
-        base = {} if config is None else {f: getattr(config, f) for f in config.__dataclass_fields__}
-        cfg: HomingConfig = make_config(HomingConfig, {**base, **overrides})
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
-            )
-        self.config, self.render_mode = cfg, render_mode
-        self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / cfg.control_period)))}
-        self.world = RobotWorld(
-            cfg.scene,
-            cfg.scene_seed,
-            cfg.current_variant,
-            cfg.snapshot_variant,
-            cfg.format,
-            cfg.face_size,
-        )
-        try:
-            self._setup()
-        except BaseException:
-            self.world.close()
-            raise
+    config_class = HomingConfig
+    reference_variant_field = "snapshot_variant"
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world
@@ -110,7 +84,6 @@ class HomingEnv(gym.Env):
                 f"home ({hx:.2f}, {hy:.2f}) in scene {sc.name!r} (floor "
                 f"{sc.extent[1] - sc.extent[0]:.1f} x {sc.extent[3] - sc.extent[2]:.1f} m)"
             )
-        self._view = None
         self._trajectory: list[tuple[float, float, float]] = []
         self._current: np.ndarray | None = None
         self._state: dict[str, Any] = {}
@@ -236,13 +209,6 @@ class HomingEnv(gym.Env):
         """``rgb_array``: uint8 ``[H, W, 3]`` top-down view beside the panoramas (None otherwise)."""
         if self.render_mode != "rgb_array":
             return None
-        from sim.envs.topdown import TopDownView
-
-        if self._view is None:
-            sc = self.world.scene
-            self._view = TopDownView(
-                sc.extent, sc.footprints, self.world.ground_geoms(), self.world.robot_radius
-            )
         pose = self._trajectory[-1] if self._trajectory else None
         current = self._current if self._current is not None else np.zeros_like(self.snapshot)
         s = self._state
@@ -250,7 +216,7 @@ class HomingEnv(gym.Env):
             f"step {s.get('step', 0)}  d={s.get('distance', float('nan')):.2f} m"
             f"{'  SUCCESS' if s.get('success') else ''}{'  COLLISION' if s.get('collision') else ''}"
         )
-        return self._view.draw(
+        return self._top_down_view().draw(
             [("current", current), ("snapshot", self.snapshot)],
             text=text,
             pose=pose,
@@ -263,9 +229,3 @@ class HomingEnv(gym.Env):
     def trajectory(self) -> np.ndarray:
         """float64 ``[n, 3]`` poses ``(x, y, yaw)`` of the episode so far (start included)."""
         return np.array(self._trajectory, dtype=np.float64).reshape(-1, 3)
-
-    def close(self) -> None:
-        """Free the renderers (idempotent)."""
-        world = getattr(self, "world", None)
-        if world is not None:
-            world.close()

@@ -26,12 +26,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim.envs.config import LocalizationConfig, make_config
-from sim.envs.robot_world import RobotWorld, wrap
+from sim.envs.config import LocalizationConfig
+from sim.envs.robot_world import wrap
+from sim.envs.world_env import WorldEnv
 
 __all__ = ["LocalizationEnv", "grid_nodes"]
 
@@ -47,7 +47,7 @@ def grid_nodes(area: tuple[float, float, float, float], spacing: float) -> np.nd
     return np.stack([gx.ravel(), gy.ravel()], axis=1)
 
 
-class LocalizationEnv(gym.Env):
+class LocalizationEnv(WorldEnv):
     """Visual localization against a grid map (see the module docstring).
 
     Args:
@@ -59,34 +59,8 @@ class LocalizationEnv(gym.Env):
         ValueError: an unknown scene, variant or parameter, or a map area without free nodes.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-
-    def __init__(
-        self, config: LocalizationConfig | None = None, render_mode: str | None = None, **overrides: Any
-    ) -> None:
-        if config is not None and not isinstance(config, LocalizationConfig):
-            raise ValueError(f"config must be a LocalizationConfig, got {type(config).__name__}")
-        base = {} if config is None else {f: getattr(config, f) for f in config.__dataclass_fields__}
-        cfg: LocalizationConfig = make_config(LocalizationConfig, {**base, **overrides})
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
-            )
-        self.config, self.render_mode = cfg, render_mode
-        self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / cfg.control_period)))}
-        self.world = RobotWorld(
-            cfg.scene,
-            cfg.scene_seed,
-            cfg.current_variant,
-            cfg.map_variant,
-            cfg.format,
-            cfg.face_size,
-        )
-        try:
-            self._setup()
-        except BaseException:
-            self.world.close()
-            raise
+    config_class = LocalizationConfig
+    reference_variant_field = "map_variant"
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world
@@ -119,7 +93,6 @@ class LocalizationEnv(gym.Env):
         )
         self.action_space = spaces.Discrete(self.n_nodes + 1)
         self.none_action = self.n_nodes
-        self._view = None
         self._trajectory: list[tuple[float, float, float]] = []
         self._current: np.ndarray | None = None
         self._waypoint = np.zeros(2)
@@ -247,13 +220,6 @@ class LocalizationEnv(gym.Env):
         """``rgb_array``: uint8 ``[H, W, 3]`` top-down view beside the panoramas (None otherwise)."""
         if self.render_mode != "rgb_array":
             return None
-        from sim.envs.topdown import TopDownView
-
-        if self._view is None:
-            sc = self.world.scene
-            self._view = TopDownView(
-                sc.extent, sc.footprints, self.world.ground_geoms(), self.world.robot_radius
-            )
         current = self._current if self._current is not None else np.zeros_like(self.map_images[0])
         panos = [("current", current)]
         hl: tuple[int, ...] = ()
@@ -261,7 +227,7 @@ class LocalizationEnv(gym.Env):
             panos.append((f"reported node {self._reported}", self.map_images[self._reported]))
             hl = (self._reported,)
         pose = self._trajectory[-1] if self._trajectory else None
-        return self._view.draw(
+        return self._top_down_view().draw(
             panos,
             text=f"step {self._step}",
             pose=pose,
@@ -269,9 +235,3 @@ class LocalizationEnv(gym.Env):
             nodes=self.nodes,
             highlight=hl,
         )
-
-    def close(self) -> None:
-        """Free the renderers (idempotent)."""
-        world = getattr(self, "world", None)
-        if world is not None:
-            world.close()

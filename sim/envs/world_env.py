@@ -1,0 +1,78 @@
+"""The common base of the panonav environments: config, render mode, robot world, top-down view.
+
+Each environment names its config dataclass (``config_class``) and the config field holding the
+variant of its reference images (``reference_variant_field``: the homing snapshot, the
+localization map) and implements ``_setup`` (called once the robot world exists).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from sim.envs.config import make_config
+from sim.envs.robot_world import RobotWorld
+
+__all__ = ["WorldEnv"]
+
+
+class WorldEnv(gym.Env):
+    """Builds ``self.config`` (a ``config_class`` from ``config`` plus keyword overrides) and
+    ``self.world`` (:class:`RobotWorld`), and frees the world if ``_setup`` fails.
+
+    Raises:
+        ValueError: ``config`` of the wrong type, an invalid config field, or a ``render_mode``
+            other than None / ``"rgb_array"``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    config_class: type
+    reference_variant_field: str
+
+    def __init__(self, config: Any = None, render_mode: str | None = None, **overrides: Any) -> None:
+        cls = self.config_class
+        if config is not None and not isinstance(config, cls):
+            raise ValueError(f"config must be a {cls.__name__}, got {type(config).__name__}")
+        base = {} if config is None else {f: getattr(config, f) for f in config.__dataclass_fields__}
+        cfg = make_config(cls, {**base, **overrides})
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        self.config, self.render_mode = cfg, render_mode
+        self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / cfg.control_period)))}
+        self._view = None
+        self.world = RobotWorld(
+            cfg.scene,
+            cfg.scene_seed,
+            cfg.current_variant,
+            getattr(cfg, self.reference_variant_field),
+            cfg.format,
+            cfg.face_size,
+        )
+        try:
+            self._setup()
+        except BaseException:
+            self.world.close()
+            raise
+
+    def _setup(self) -> None:
+        raise NotImplementedError
+
+    def _top_down_view(self) -> Any:
+        """The lazily built :class:`sim.envs.topdown.TopDownView` of this scene."""
+        if self._view is None:
+            from sim.envs.topdown import TopDownView
+
+            sc = self.world.scene
+            self._view = TopDownView(
+                sc.extent, sc.footprints, self.world.ground_geoms(), self.world.robot_radius
+            )
+        return self._view
+
+    def close(self) -> None:
+        """Free the renderers (idempotent)."""
+        world = getattr(self, "world", None)
+        if world is not None:
+            world.close()
