@@ -69,8 +69,9 @@ import cv2
 import numpy as np
 
 from sim.capture.plan import CaptureJob
+from vpr.atomic import atomic_write_bytes, is_temporary
 
-__all__ = ["INDEX_COLUMNS", "FORMAT_NAME", "FORMAT_VERSION", "atomic_write", "encode_png",
+__all__ = ["INDEX_COLUMNS", "FORMAT_NAME", "FORMAT_VERSION", "atomic_write_bytes", "encode_png",
            "sha256_bytes", "sha256_file", "record_path", "commit_job", "job_done",
            "remove_stale_temp", "read_records", "write_index", "write_metadata", "read_metadata"]
 
@@ -81,19 +82,7 @@ INDEX_COLUMNS: tuple[tuple[str, str], ...] = (
     ("heading", "int64"), ("x", "float64"), ("y", "float64"), ("yaw", "float64"),
     ("tilt_x", "float64"), ("tilt_y", "float64"), ("shift", "int64"), ("format", "string"),
     ("path", "string"), ("sha256", "string"))
-_TMP_MARK = ".tmp-"
 PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 3]
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temp file in the same folder, fsync, os.replace."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}{_TMP_MARK}{os.getpid()}")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def encode_png(image: np.ndarray) -> bytes:
@@ -146,10 +135,10 @@ def commit_job(out: Path, job: CaptureJob, pngs: dict[str, bytes]) -> list[dict[
         sha = sha256_bytes(data)
         path = out / job.image_path(fmt)
         if not (path.is_file() and path.stat().st_size == len(data) and sha256_file(path) == sha):
-            atomic_write(path, data)
+            atomic_write_bytes(path, data)
         hashes[fmt] = sha
     rows = job_rows(job, hashes)
-    atomic_write(record_path(out, job), json.dumps({"job": job.key, "rows": rows}).encode())
+    atomic_write_bytes(record_path(out, job), json.dumps({"job": job.key, "rows": rows}).encode())
     return rows
 
 
@@ -187,7 +176,7 @@ def remove_stale_temp(out: Path) -> int:
         walker = os.walk(root) if sub != "." else [(str(root), [], os.listdir(root))]
         for folder, _, files in walker:
             for name in files:
-                if name.startswith(".") and _TMP_MARK in name:
+                if is_temporary(name):
                     os.unlink(os.path.join(folder, name))
                     n += 1
     return n
@@ -228,13 +217,13 @@ def _parquet_bytes(rows: list[dict[str, Any]]) -> bytes:
 
 def write_index(out: Path, rows: list[dict[str, Any]]) -> None:
     """Write ``index.parquet`` and ``index.csv`` atomically from ``rows`` (plan order)."""
-    atomic_write(out / "index.parquet", _parquet_bytes(rows))
-    atomic_write(out / "index.csv", _csv_bytes(rows))
+    atomic_write_bytes(out / "index.parquet", _parquet_bytes(rows))
+    atomic_write_bytes(out / "index.csv", _csv_bytes(rows))
 
 
 def write_metadata(out: Path, meta: dict[str, Any]) -> None:
     """Write ``metadata.json`` atomically (keys in insertion order: settings in spec order)."""
-    atomic_write(out / "metadata.json", (json.dumps(meta, indent=2) + "\n").encode())
+    atomic_write_bytes(out / "metadata.json", (json.dumps(meta, indent=2) + "\n").encode())
 
 
 def read_metadata(out: Path) -> dict[str, Any] | None:

@@ -217,7 +217,7 @@ def test_local_ray_connects_only_to_loopback(ray_run: dict) -> None:
 
 
 def test_writer_atomic_write_leaves_no_temp(tmp_path: Path) -> None:
-    writer.atomic_write(tmp_path / "a" / "x.bin", b"abc")
+    writer.atomic_write_bytes(tmp_path / "a" / "x.bin", b"abc")
     assert (tmp_path / "a" / "x.bin").read_bytes() == b"abc"
     assert [p.name for p in (tmp_path / "a").iterdir()] == ["x.bin"]
     (tmp_path / "a" / ".x.bin.tmp-123").write_bytes(b"partial")
