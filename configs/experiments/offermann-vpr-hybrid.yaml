@@ -6,6 +6,10 @@
 #   panonav train hybrid hybrid-mw-small --dataset DATA --out runs/hybrid-mw-small
 #   panonav train hybrid hybrid-mw-rpe-small --dataset DATA --out runs/hybrid-mw-rpe-small
 # Run paths are relative to the working directory.
+# The report adds the paper 000 Fig. 13-15 analogue (retrieval recall@K with and without circular
+# padding), the PR AUC table of the hybrids beside their edge-filtering baselines and the Fig. 16/18
+# analogue (CNN outputs as RGB). For the fine-tuning comparison add a second cosplace method whose run
+# was fine-tuned (model.init_weights) or trained from scratch; with one network the report says so.
 name: offermann-vpr-hybrid
 protocol: vpr
 description: "hybrid VC / MW (VPR, RPE) vs edge filtering and CosPlace (paper 000 Fig. 17)"

@@ -91,3 +91,67 @@ def test_report_figures(setup, tmp_path):
     rec = retrieval_recall_figure(data, root / "ret", tmp_path / "rec.png", max_k=16)
     assert len(rec["circular padding"]) == 16 and rec["circular padding"][-1] == pytest.approx(1.0)
     assert (tmp_path / "rec.png").is_file()
+
+
+def _tiny_vpr_experiment(name: str, methods: list[dict], retrieval: dict | None = None):
+    from vpr.evaluation.config import parse_experiment
+
+    vpr = {"split": "validation", "subsampling": [1], "max_pairs_per_setting": 1, "n_thresholds": 20}
+    if retrieval is not None:
+        vpr.update(retrieval=retrieval, retrieval_k=10)
+    return parse_experiment({"name": name, "protocol": "vpr", "methods": methods, "vpr": vpr})
+
+
+def test_hybrid_report_has_paper_figures(setup, tmp_path):
+    """Fig. 13-15 and 16/18 analogues and the hybrid-vs-baseline table in the report of a hybrid run."""
+    from vpr.evaluation import evaluate
+
+    data, root = setup
+    cfg = _tiny_vpr_experiment(
+        "tiny-hybrid-report",
+        [
+            {"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}},
+            {"name": "hybrid-vc", "method": "hybrid-vc", "params": {"run": str(root / "vc")}},
+        ],
+        {"name": "cosplace", "method": "cosplace", "params": {"run": str(root / "ret")}},
+    )
+    out = tmp_path / "report"
+    evaluate(cfg, data, out, progress=False)
+    md = (out / "report.md").read_text(encoding="utf-8")
+    for png in ("retrieval_recall.png", "preprocessing.png"):
+        assert (out / png).stat().st_size > 1000
+        assert f"]({png})" in md
+    assert "Fig. 13-15 analogue" in md and "paper 000 Fig. 16 and 18" in md
+    assert "Only one kind of retrieval network is available" in md and "trained from scratch" in md
+    assert "| difference (hybrid-vc - compass-ef) | 20cm |" in md
+
+
+def test_plain_report_imports_no_torch(setup, tmp_path):
+    """An experiment of built-in methods only imports neither torch nor vpr.hybrid."""
+    import json
+    import subprocess
+    import sys
+
+    data, _ = setup
+    code = (
+        "import json, sys\n"
+        "from vpr.evaluation import evaluate\n"
+        "from vpr.evaluation.config import parse_experiment\n"
+        f"cfg = parse_experiment(json.loads({json.dumps(json.dumps(_plain_cfg()))}))\n"
+        f"evaluate(cfg, {str(data)!r}, {str(tmp_path / 'r')!r}, progress=False)\n"
+        "print(json.dumps(sorted(m for m in sys.modules if m == 'torch' or m.startswith('vpr.hybrid'))))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert json.loads(run.stdout.strip().splitlines()[-1]) == []
+    md = (tmp_path / "r" / "report.md").read_text(encoding="utf-8")
+    assert "Fig. 13-15" not in md and "preprocessing.png" not in md
+
+
+def _plain_cfg() -> dict:
+    return {
+        "name": "tiny-plain",
+        "protocol": "vpr",
+        "methods": [{"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}}],
+        "vpr": {"split": "validation", "subsampling": [1], "max_pairs_per_setting": 1, "n_thresholds": 20},
+    }

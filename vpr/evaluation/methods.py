@@ -34,7 +34,7 @@ from vpr.evaluation.config import MethodConfig
 from vpr.formats import PanoramaFormat
 
 __all__ = ["PoseEstimate", "EvalMethod", "Retrieval", "register_method", "register_retrieval",
-           "method_kinds", "retrieval_kinds", "build_method", "build_retrieval"]
+           "method_kinds", "retrieval_kinds", "build_method", "build_retrieval", "import_hook"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,16 @@ class EvalMethod:
         """Relative pose of ``current`` w.r.t. ``snapshot`` (raw panoramas of the dataset format)."""
         raise NotImplementedError(f"method {self.name!r} does not estimate poses")
 
+    def report_extras(self) -> dict[str, Any] | None:
+        """What this method adds to the report beyond the shared tables (None: nothing).
+
+        A plug-in returns a mapping with ``"hook"`` (``"package.module:function"``) plus its own
+        data; the report imports each distinct hook only then and calls it once with every item
+        naming it (see :func:`vpr.evaluation.report_vpr.write_vpr_report`), so a report of built-in
+        methods alone imports no plug-in code.
+        """
+        return None
+
     def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
         """float ``[N]`` distances of ``query [h, w(, c)]`` to ``maps [N, h, w(, c)]``.
 
@@ -95,6 +105,10 @@ class Retrieval:
     def similarity(self, queries: np.ndarray, maps: np.ndarray) -> np.ndarray:
         """float ``[n_query, n_map]`` retrieval similarities of raw panoramas ``[n, h, w(, c)]``."""
         raise NotImplementedError
+
+    def report_extras(self) -> dict[str, Any] | None:
+        """Report contributions of the retrieval stage (see :meth:`EvalMethod.report_extras`)."""
+        return None
 
 
 MethodFactory = Callable[[str, dict[str, Any], PanoramaFormat], EvalMethod]
@@ -143,6 +157,11 @@ def _import_factory(path: str, what: str) -> Callable[..., Any]:
     if not callable(factory):
         raise ValueError(f"{what}: {path!r} is not callable")
     return factory
+
+
+def import_hook(path: str, what: str) -> Callable[..., Any]:
+    """The callable named by ``"package.module:function"`` (e.g. a plug-in's report hook)."""
+    return _import_factory(path, what)
 
 
 def _load_plugins() -> None:

@@ -124,6 +124,9 @@ class VprResults:
         spacing_cm: factor -> grid spacing in centimetres after subsampling.
         ms_per_distance: method -> mean wall-clock milliseconds per image distance.
         recall_ks: the K values.
+        extras: the methods' and the retrieval stage's report contributions
+            (:meth:`EvalMethod.report_extras`), each with ``name`` (method name) and ``role``
+            (``method`` / ``retrieval``) added.
     """
 
     auc: dict[str, dict[str, dict[int, float]]]
@@ -136,6 +139,7 @@ class VprResults:
     spacing_cm: dict[int, float]
     ms_per_distance: dict[str, float]
     recall_ks: tuple[int, ...] = field(default=(1, 5, 10))
+    extras: list[dict] = field(default_factory=list)
 
 
 def similarity_by_distance(distance: np.ndarray, similarity: np.ndarray, bin_width: float
@@ -258,7 +262,18 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
         similarity=_plain(similarity), subset_kinds=kinds, pair_counts=_plain(counts),
         spacing_cm={f: round(100 * base * f, 1) for f in factors},
         ms_per_distance={k: float(np.mean(v)) if v else float("nan") for k, v in timing.items()},
-        recall_ks=tuple(protocol.recall_ks))
+        recall_ks=tuple(protocol.recall_ks), extras=_extras(methods, retrieval, protocol.retrieval.name))
+
+
+def _extras(methods: Sequence[EvalMethod], retrieval: Retrieval, retrieval_name: str) -> list[dict]:
+    """The report contributions of ``methods`` and ``retrieval`` (see :attr:`VprResults.extras`)."""
+    out = []
+    for role, name, obj in [("method", m.name, m) for m in methods] + [("retrieval", retrieval_name,
+                                                                        retrieval)]:
+        item = obj.report_extras()
+        if item:
+            out.append({**item, "name": name, "role": role})
+    return out
 
 
 def _grid_spacing(images: ImageTable, setting: str) -> float:

@@ -13,6 +13,10 @@ Registered with :mod:`vpr.evaluation.methods` when this module is imported:
   ``run`` (a retrieval run folder, its best epoch, or checkpoint) or ``weights`` (a user state_dict
   file, with ``backbone``, ``fc_dim``, ``circular``), plus ``device`` and ``circular`` (override).
 
+Each of them contributes report sections through :data:`REPORT_HOOK`
+(:func:`vpr.hybrid.figures.report_sections`: paper 000 Fig. 13-15 and 16/18 analogues and the table
+of the hybrids against their edge-filtering baselines).
+
 Example experiment entry::
 
     methods:
@@ -30,8 +34,10 @@ import numpy as np
 from vpr.evaluation.methods import EvalMethod, PoseEstimate, Retrieval, register_method, register_retrieval
 from vpr.formats import PanoramaFormat
 
-__all__ = ["HybridEvalMethod", "CosPlaceMethod", "CosPlaceRetrieval"]
+__all__ = ["HybridEvalMethod", "CosPlaceMethod", "CosPlaceRetrieval", "REPORT_HOOK", "retrieval_model"]
 
+#: report hook of every plug-in here (imported by the report only when one of them is evaluated)
+REPORT_HOOK = "vpr.hybrid.figures:report_sections"
 _KINDS = {
     "hybrid-vc": ("compass", "triplet"),
     "hybrid-mw": ("minwarping", "triplet"),
@@ -110,6 +116,12 @@ class HybridEvalMethod(EvalMethod):
             p["backend"] if p["backend"] != "torch" else "torch", p["threads"], p["fine_search"]
         )
         self.features = _FeatureCache(self.model.feature_images)
+        self.kind, self.run = kind, str(p["run"])
+
+    def report_extras(self) -> dict[str, Any]:
+        """Fig. 16/18 (CNN outputs as RGB) and the table against the edge-filtering baseline."""
+        return {"hook": REPORT_HOOK, "type": "hybrid", "kind": self.kind, "run": self.run,
+                "baseline": _KINDS[self.kind][0]}  # fmt: skip
 
     def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
         f = self.features(np.concatenate([np.asarray(query)[None], np.asarray(maps)]))
@@ -122,7 +134,8 @@ class HybridEvalMethod(EvalMethod):
         return PoseEstimate(alpha, float(r.psi), float(r.distance))
 
 
-def _retrieval_model(kind: str, params: dict[str, Any]):
+def retrieval_model(kind: str, params: dict[str, Any]):
+    """The retrieval network of a ``cosplace`` method's / stage's params (eval mode)."""
     from vpr.retrieval.model import RetrievalModel, load_retrieval_model, load_user_weights
 
     p = _check_params(
@@ -161,7 +174,12 @@ class CosPlaceMethod(EvalMethod):
 
     def __init__(self, name: str, params: dict[str, Any]) -> None:
         super().__init__(name)
-        self.describe = _FeatureCache(_retrieval_model("cosplace", params).describe)
+        self.describe = _FeatureCache(retrieval_model("cosplace", params).describe)
+        self.params = dict(params)
+
+    def report_extras(self) -> dict[str, Any]:
+        """Fig. 13-15: recall@K of the network with and without circular padding."""
+        return {"hook": REPORT_HOOK, "type": "retrieval", "params": dict(self.params)}
 
     def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
         d = self.describe(np.concatenate([np.asarray(query)[None], np.asarray(maps)]))
@@ -174,7 +192,12 @@ class CosPlaceRetrieval(Retrieval):
     name = "cosplace"
 
     def __init__(self, params: dict[str, Any]) -> None:
-        self.describe = _FeatureCache(_retrieval_model("cosplace", params).describe)
+        self.describe = _FeatureCache(retrieval_model("cosplace", params).describe)
+        self.params = dict(params)
+
+    def report_extras(self) -> dict[str, Any]:
+        """Fig. 13-15: recall@K of the network with and without circular padding."""
+        return {"hook": REPORT_HOOK, "type": "retrieval", "params": dict(self.params)}
 
     def similarity(self, queries: np.ndarray, maps: np.ndarray) -> np.ndarray:
         return self.describe(np.asarray(queries)) @ self.describe(np.asarray(maps)).T
