@@ -4,6 +4,15 @@
 # none|sunny|cloudy|rainy|morning (cloudy), shutters (false = open), curtains (false = open),
 # projector, lamps, night (false), brightness (1.0), chairs {count, offset [m], yaw_deg},
 # cabinets_open_deg (0), clutter (false = extra clutter hidden), ground (list; needs a rebuild).
+# Ground features (built by sim.ground, bevelled, geoms named ground/...): type ramp|threshold|
+# carpet|bump, pos [x, y] (centre, m; relative: true = offset from the scene's default pose),
+# yaw_deg (direction of travel), size [along, across] (m), height (m), angle_deg (ramps: slope;
+# default run of each slope 0.35 size[0]), bevel (thresholds, carpets: run of the bevels, m).
+# Limits the robot crosses (checked unless allow_steep: true): ramp slopes <= 8 deg, thresholds
+# <= 1.8 cm, carpets <= 1.5 cm, bumps <= 2 cm high, bevels <= 40 deg, bump chords >= 4 heights.
+# allow_steep: true allows up to 20 deg ramps, 5 cm thresholds, 3 cm carpets, 8 cm bumps, any
+# bevel: the robot may get stuck on them. Limits hold for crossing along size[0]: ramp sides and
+# threshold/bump ends are vertical, and the robot does not climb them.
 variants:
   lights-on: {description: "ceiling lights on, cloudy daylight"}
   lights-off: {ceiling: none, description: "ceiling lights off, cloudy daylight through the windows"}
@@ -22,10 +31,10 @@ variants:
   chair-moved: {chairs: {count: 1, offset: [0.4, -0.3], yaw_deg: 35}, description: "one chair moved"}
   cabinets-open: {cabinets_open_deg: 80, description: "cabinet doors opened"}
   clutter-added: {clutter: true, description: "extra objects on the floor"}
-  ramp: {ground: [{type: ramp, relative: true, pos: [0.8, 0.0], size: [1.2, 0.8], height: 0.04}], description: "ramp (rebuild)"}
-  threshold: {ground: [{type: threshold, relative: true, pos: [0.5, 0.0], size: [0.05, 0.9], height: 0.015}], description: "door threshold (rebuild)"}
-  carpet: {ground: [{type: carpet, relative: true, pos: [0.0, 0.0], size: [1.6, 1.2], height: 0.015}], description: "carpet (rebuild)"}
-  bump: {ground: [{type: bump, relative: true, pos: [0.5, 0.0], size: [0.3, 0.9], height: 0.02}], description: "bump (rebuild)"}
+  ramp: {ground: [{type: ramp, relative: true, pos: [0.8, 0.0], size: [1.2, 0.8], height: 0.04}], description: "ramp up and down, 5.4 deg slopes, 4 cm high (rebuild)"}
+  threshold: {ground: [{type: threshold, relative: true, pos: [0.5, 0.0], size: [0.09, 0.9], height: 0.015}], description: "bevelled door threshold, 1.5 cm (rebuild)"}
+  carpet: {ground: [{type: carpet, relative: true, pos: [0.0, 0.0], size: [1.6, 1.2], height: 0.015}], description: "carpet, 1.5 cm, bevelled edges (rebuild)"}
+  bump: {ground: [{type: bump, relative: true, pos: [0.5, 0.0], size: [0.3, 0.9], height: 0.02}], description: "rounded floor bump, 2 cm (rebuild)"}
 
 # Daylight presets: RGB diffuse of the sun (directional) and of the window spot lights, global
 # ambient, sky colour and emission seen through the windows, sun elevation/azimuth (deg; azimuth

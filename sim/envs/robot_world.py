@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from sim.ground import GROUND_PREFIX
 from sim.robot import Robot, RobotHandles, add_robot
 from sim.world.builder import Scene, build_scene
 
@@ -44,9 +45,7 @@ def _geom_masks(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, m.geom_quat[g])
             up_plane = rot[8] > 0.9  # the plane's normal (local z) points up: a floor
-        ground[g] = not robot[g] and (
-            gname.startswith("ground/") or "floor" in gname.lower() or bname.startswith("ground") or up_plane
-        )
+        ground[g] = not robot[g] and (gname.startswith(GROUND_PREFIX) or "floor" in gname.lower() or up_plane)
     return robot, ground
 
 
@@ -195,8 +194,7 @@ class RobotWorld:
         out = []
         for g in range(m.ngeom):
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
-            body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""
-            if name.startswith("ground/") or (body.startswith("ground") and m.geom_bodyid[g] != 0):
+            if name.startswith(GROUND_PREFIX):
                 centre = d.geom_xpos[g] + d.geom_xmat[g].reshape(3, 3) @ m.geom_aabb[g, :3]
                 half = np.abs(d.geom_xmat[g].reshape(3, 3)) @ m.geom_aabb[g, 3:]
                 out.append((centre.copy(), half.copy()))
@@ -225,8 +223,8 @@ class RobotWorld:
 
     def in_collision(self) -> bool:
         """True if the robot touches a wall or furniture: any contact with a geom that is not
-        ground (floor planes, ``ground/...`` geoms, geoms of ``ground*`` bodies: ramps,
-        thresholds, carpets, bumps) and does not hold the robot up (normal within ~45 deg of up)."""
+        ground (floor planes and boxes, ``ground/...`` geoms: ramps, thresholds, carpets, bumps)
+        and does not hold the robot up (normal within ~45 deg of up)."""
         d = self.data
         for i in range(d.ncon):
             c = d.contact[i]

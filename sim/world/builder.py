@@ -14,14 +14,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from sim.ground import add_ground_feature
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from sim.world.batching import batch_visuals
 from sim.world.lighting import build_lights
 from sim.world.props import build_prop
 from sim.world.props_lab import clutter_item
-from sim.world.room import add_ground, build_room
+from sim.world.room import build_room
 from sim.world.shapes import Palette, PropInfo, axis_quat
-from sim.world.spec import GROUND_FEATURE, SceneSpec, check, load_spec, shared_variants
+from sim.world.spec import GROUND_FEATURE, SceneSpec, check, ground_feature_args, load_spec, shared_variants
 from sim.world.variants import SceneIndex, needs_rebuild
 
 RIG_BODY = "rig"
@@ -250,6 +251,27 @@ def _clutter(
         placed += 1
 
 
+# Material role of each ground-feature kind (seeded palette colours and textures).
+_GROUND_MATERIAL = {"ramp": ("metal", 1), "threshold": ("wood", 0), "carpet": ("rug", 0), "bump": ("dark", 0)}
+
+
+def _add_ground(spec: mujoco.MjSpec, g: dict, path: str, file: str, pal: Palette, name: str,
+                pose: tuple[float, float, float]) -> list[str]:
+    """Build ground feature ``g`` (a checked :data:`~sim.world.spec.GROUND_FEATURE` mapping) with
+    :func:`sim.ground.add_ground_feature` as geoms ``ground/{name}/...`` of the world body, in a
+    palette material; ``relative`` positions are offsets (m) from ``pose``. Returns the geom names."""
+    kind, kw = ground_feature_args(g, path, file)
+    if g["relative"]:
+        kw["pos"] = (pose[0] + kw["pos"][0], pose[1] + kw["pos"][1])
+    geoms = add_ground_feature(spec, kind, name=name, **kw)
+    mat = pal.mat(*_GROUND_MATERIAL[kind])
+    for gname in geoms:
+        geom = spec.geom(gname)
+        geom.material = mat
+        geom.rgba = [0.5, 0.5, 0.5, 1.0]  # MuJoCo's default: the material's colour shows
+    return geoms
+
+
 def _default_pose(data: dict, prints: list[Footprint]) -> tuple[float, float, float]:
     lx, ly = data["room"]["size"]
     if data["default_pose"] is not None:
@@ -317,25 +339,24 @@ def build_scene(
     _clutter(spec, data, pal, index, prints, data["capture_area"])
     pose = _default_pose(data, prints)
     feats = [
-        *data["ground"],
-        *v["ground"],
+        *((g, f"ground[{i}]", sspec.path) for i, g in enumerate(data["ground"])),
+        *((g, f"variants.{vname}.ground[{i}]", sspec.path) for i, g in enumerate(v["ground"])),
         *(
-            check(g, GROUND_FEATURE, f"ground[{i}]", "build_scene(ground=...)")
+            (check(g, GROUND_FEATURE, f"ground[{i}]", "build_scene(ground=...)"), f"ground[{i}]",
+             "build_scene(ground=...)")
             for i, g in enumerate(ground or [])
         ),
     ]
-    for i, g in enumerate(feats):
-        g = dict(g)
-        if g["relative"]:
-            g["pos"] = [pose[0] + g["pos"][0], pose[1] + g["pos"][1]]
-        add_ground(spec.worldbody, g, pal, f"ground{i}")
+    for i, (g, path, file) in enumerate(feats):
+        _add_ground(spec, g, path, file, pal, f"{g['type']}{i}", pose)
     index.lights = build_lights(spec, data, room, pal)
     index.lights.screen_mats = [m.name for m in spec.materials if m.name.startswith("cloth_")]
     index.toggles = room.toggles
     rig = spec.worldbody.add_body(name=RIG_BODY, mocap=True, pos=[pose[0], pose[1], RIG_HEIGHT])
     cams = add_cube_cameras(rig, RIG_PREFIX)
-    # Bodies whose geoms may merge: not the rig, ground features or a robot (added next).
-    eligible = {b.name for b in spec.bodies if b.name != RIG_BODY and not b.name.startswith("ground")}
+    # Bodies whose geoms may merge: not the rig or a robot (added next). Ground features are mesh
+    # geoms of the world body, which batching leaves as they are (it merges primitives only).
+    eligible = {b.name for b in spec.bodies if b.name != RIG_BODY}
     clutter = {b.name for b in spec.bodies if b.name.startswith(("clutter", "extra"))}
     if robot is not None:
         robot(spec)

@@ -1,5 +1,6 @@
 """Room shell: floor, ceiling, four walls with door and window openings, doors, windows with frames,
-an emissive sky outside each window (daylight), roller shutters and curtains, and ground features.
+an emissive sky outside each window (daylight), roller shutters and curtains. (Ground features
+are built by :func:`sim.ground.add_ground_feature`, see :mod:`sim.world.builder`.)
 
 Room frame: the floor spans [0, Lx] x [0, Ly] with its top at z = 0; walls stand outside that
 rectangle. A wall opening's ``offset`` is the distance of its centre along the wall from the wall's
@@ -245,39 +246,3 @@ def _window(
         centre, (float(n[0]), float(n[1])), (u1 - u0, z1 - z0), sky, f"shutter{i}", f"curtain{i}"
     )
 
-
-def add_ground(world: mujoco.MjsBody, g: dict, pal: Palette, name: str) -> None:
-    """Ground feature ``g`` (ramp, threshold, carpet, bump) as colliding geometry; ``size`` =
-    [length along the feature's x, width], ``height`` in metres, ``yaw_deg`` about z."""
-    length, width = g["size"]
-    hgt = g["height"]
-    if hgt <= 0 or hgt > 0.2:
-        raise ValueError(f"ground feature {name}: height: expected 0 < height <= 0.2 m, got {hgt}")
-    body = world.add_body(name=name, pos=[g["pos"][0], g["pos"][1], 0.0])
-    body.quat = axis_quat("z", np.deg2rad(g["yaw_deg"]))
-    kind = g["type"]
-    if kind == "threshold":
-        box(body, (0, 0, hgt / 2), (min(length, 0.08), width, hgt), pal.mat("wood"))
-    elif kind == "carpet":
-        box(body, (0, 0, hgt / 2), (length, width, hgt), pal.mat("rug"))
-    elif kind == "bump":
-        r = max(hgt, (min(length, 0.3) ** 2 / 4 + hgt**2) / (2 * hgt))
-        cyl(body, (0, 0, hgt - r), r, width, pal.mat("dark"), quat=axis_quat("x", np.pi / 2))
-    elif kind == "ramp":
-        run = length * 0.35
-        theta = float(np.arctan2(hgt, run))
-        t = 0.1
-        mat = pal.mat("metal", 1)
-        box(body, (0, 0, hgt / 2), (length - 2 * run, width, hgt), mat)
-        for sgn in (-1, 1):
-            cx = sgn * (length / 2 - run / 2)
-            nx, nz = sgn * np.sin(theta), np.cos(theta)
-            box(
-                body,
-                (cx - nx * t / 2, 0, hgt / 2 - nz * t / 2),
-                (np.hypot(run, hgt) + 0.02, width, t),
-                mat,
-                quat=axis_quat("y", sgn * theta),
-            )
-    else:  # pragma: no cover - validated by the schema
-        raise ValueError(f"unknown ground feature {kind!r}")

@@ -8,14 +8,17 @@ key path (``furniture[3].pose``) and what was expected; unknown keys list the va
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import yaml
 
+from sim.ground import add_ground_feature
 from sim.world.props import PROP_PARAMS
 
 REQUIRED = object()
@@ -58,13 +61,37 @@ GROUND_FEATURE = F(
     "dict",
     fields={
         "type": F("enum", choices=GROUND),
-        "pos": F("vec", n=2),
-        "yaw_deg": F("number", 0.0),
-        "size": F("vec", [1.0, 0.8], n=2),
-        "height": F("number", 0.02),
+        "pos": F("vec", n=2),  # centre of the footprint, m
+        "yaw_deg": F("number", 0.0),  # direction of travel (size[0]) from world +x, deg
+        "size": F("vec", None, n=2),  # [along travel, across] footprint, m (default per type)
+        "height": F("number", None),  # rise / bar height / thickness, m (default per type)
+        "angle_deg": F("number", None),  # ramps only: slope angle (default: run = 0.35 size[0])
+        "bevel": F("number", None),  # thresholds and carpets only: run of each bevelled edge, m
+        "allow_steep": F("bool", False),  # lift the robot-crossable limits (MAX_CROSSABLE_*)
         "relative": F("bool", False),  # pos is an offset from the scene's default pose
     },
 )
+
+# Ground features: defaults per type (size [along, across] m, height m, bevel m), and the limits
+# within which the robot of sim.robot drives across (measured driving straight at 0.25 m/s: it
+# climbs 8 deg ramps; it crosses a 1.9 cm threshold but not a 2 cm one, whose front caster then
+# pitches it onto its belly; a 1.5 cm carpet but not a 1.8 cm one; a 2 cm bump with a chord of
+# 4 heights but not of 2; no vertical or 60 deg step edge). The limits hold for crossing along
+# size[0]: the sides of ramps and the ends of thresholds and bumps are vertical (sim.ground), and
+# the robot does not climb them. ``allow_steep: true`` lifts the limits to
+# sim.ground's own limits (ramps 20 deg, thresholds 5 cm, carpets 3 cm, bumps 8 cm, any bevel):
+# the robot may then get stuck on the feature.
+GROUND_DEFAULTS: dict[str, dict[str, Any]] = {
+    "ramp": {"size": [1.2, 0.8], "height": 0.04},
+    "threshold": {"size": [0.09, 0.9], "height": 0.015, "bevel": 0.03},
+    "carpet": {"size": [2.0, 1.5], "height": 0.01, "bevel": 0.02},
+    "bump": {"size": [0.3, 0.9], "height": 0.015},
+}
+RAMP_RUN_FRACTION = 0.35  # default horizontal run of each ramp slope, fraction of size[0]
+MAX_CROSSABLE_SLOPE_DEG = 8.0  # ramps
+MAX_CROSSABLE_HEIGHT = {"threshold": 0.018, "carpet": 0.015, "bump": 0.02}  # m
+MAX_CROSSABLE_EDGE_DEG = 40.0  # threshold and carpet bevels: atan(height / bevel)
+MIN_CROSSABLE_BUMP_CHORD = 4.0  # bump chord (size[0]) in heights
 
 VARIANT_FIELDS: dict[str, F] = {
     "name": F("str"),
@@ -293,6 +320,117 @@ def _check_params(item: dict[str, Any], path: str, file: str) -> dict[str, Any]:
     return out
 
 
+# sim.ground parameter -> the spec key it comes from (for error messages)
+_GROUND_KEY = {"angle": "height", "rise": "height", "thickness": "height", "height": "height",
+               "length": "size", "width": "size", "plateau": "size", "top_width": "size",
+               "size": "size", "bevel": "bevel"}
+
+
+def ground_feature_args(g: dict[str, Any], path: str, file: str) -> tuple[str, dict[str, Any]]:
+    """Map a checked ground-feature mapping ``g`` (:data:`GROUND_FEATURE`) onto
+    :func:`sim.ground.add_ground_feature`: return ``(kind, kwargs)``.
+
+    Every feature is centred on ``g["pos"]`` (m; still an offset if ``g["relative"]``), its
+    direction of travel ``yaw_deg`` from world +x, its footprint ``size = [along, across]`` (m):
+
+    - ramp: a slope up, a plateau and a slope down (a bridge over a cable duct or a door sill),
+      rising ``height``; each slope's horizontal run is ``height / tan(angle_deg)`` or, without
+      ``angle_deg``, 0.35 ``size[0]``; the plateau takes the rest of ``size[0]``.
+    - threshold: a bar ``height`` high with bevels of horizontal run ``bevel`` on both sides and a
+      flat top ``size[0] - 2 bevel`` wide, ``size[1]`` long.
+    - carpet: a slab ``height`` thick, bevelled on all four edges by ``bevel``.
+    - bump: a circular segment ``height`` high, chord ``size[0]``, ``size[1]`` long.
+
+    Missing ``size``, ``height`` and ``bevel`` take :data:`GROUND_DEFAULTS`. Unless
+    ``allow_steep``, features must be ones the robot crosses: ramps at most
+    :data:`MAX_CROSSABLE_SLOPE_DEG` steep, the others at most :data:`MAX_CROSSABLE_HEIGHT` high,
+    bevels no steeper than :data:`MAX_CROSSABLE_EDGE_DEG`, bump chords at least
+    :data:`MIN_CROSSABLE_BUMP_CHORD` heights.
+
+    Returns:
+        ``kind`` and the keyword arguments ``pos`` (m; a ramp's foot line centre), ``yaw`` (rad)
+        and the kind's parameters (m).
+
+    Raises:
+        ValueError: ``"{file}: {path}.{key}: ..."`` naming the offending key and what was expected.
+    """
+    kind = g["type"]
+    d = GROUND_DEFAULTS[kind]
+    size = g["size"] if g["size"] is not None else d["size"]
+    height = g["height"] if g["height"] is not None else d["height"]
+    if min(size) <= 0:
+        raise _fail(file, f"{path}.size", f"expected two positive lengths [along, across] in m, got {size}")
+    if height <= 0:
+        raise _fail(file, f"{path}.height", f"expected a positive height in m, got {height}")
+    for key, kinds in (("angle_deg", ("ramp",)), ("bevel", ("threshold", "carpet"))):
+        if g[key] is not None and kind not in kinds:
+            raise _fail(file, f"{path}.{key}", f"only a {' or a '.join(kinds)} has {key}, not a {kind}")
+    hint = "; set allow_steep: true to build it anyway (the robot may get stuck on it)"
+    length, width = size
+    yaw = math.radians(g["yaw_deg"])
+    pos = [float(g["pos"][0]), float(g["pos"][1])]
+    params: dict[str, Any]
+    if kind == "ramp":
+        run = RAMP_RUN_FRACTION * length
+        if g["angle_deg"] is not None:
+            angle = g["angle_deg"]
+            if not 0 < angle < 90:
+                raise _fail(file, f"{path}.angle_deg", f"expected 0 < angle_deg < 90, got {angle}")
+            run = height / math.tan(math.radians(angle))
+            if 2 * run > length + 1e-9:
+                raise _fail(file, f"{path}.angle_deg",
+                            f"a {angle:g} deg slope rising {height:g} m runs {run:.3f} m, so both "
+                            f"slopes need size[0] >= {2 * run:.3f} m, got {length:g}")
+        slope = math.degrees(math.atan2(height, run))
+        if not g["allow_steep"] and slope > MAX_CROSSABLE_SLOPE_DEG + 1e-9:
+            key = "angle_deg" if g["angle_deg"] is not None else "height"
+            raise _fail(file, f"{path}.{key}",
+                        f"expected a ramp slope <= {MAX_CROSSABLE_SLOPE_DEG:g} deg (the robot climbs "
+                        f"about 9 deg), got {slope:.1f} deg (rise {height:g} m over {run:.3f} m){hint}")
+        pos = [pos[0] - math.cos(yaw) * length / 2, pos[1] - math.sin(yaw) * length / 2]
+        params = {"rise": height, "length": run, "width": width,
+                  "plateau": max(length - 2 * run, 0.0), "descent": True}
+    else:
+        steep = g["allow_steep"]
+        limit = MAX_CROSSABLE_HEIGHT[kind]
+        if not steep and height > limit + 1e-9:
+            raise _fail(file, f"{path}.height",
+                        f"expected a {kind} at most {limit:g} m high (what the robot crosses), got "
+                        f"{height:g}{hint}")
+        bevel = g["bevel"] if g["bevel"] is not None else d.get("bevel", 0.0)
+        if bevel < 0:
+            raise _fail(file, f"{path}.bevel", f"expected a horizontal run >= 0 m, got {bevel}")
+        edge = math.degrees(math.atan2(height, bevel))
+        if kind != "bump" and not steep and edge > MAX_CROSSABLE_EDGE_DEG + 1e-9:
+            least = height / math.tan(math.radians(MAX_CROSSABLE_EDGE_DEG))
+            raise _fail(file, f"{path}.bevel",
+                        f"expected a bevel >= {least:.4f} m "
+                        f"(edges at most {MAX_CROSSABLE_EDGE_DEG:g} deg steep), got {bevel:g} "
+                        f"({edge:.0f} deg){hint}")
+        if kind == "bump" and not steep and length < MIN_CROSSABLE_BUMP_CHORD * height - 1e-9:
+            raise _fail(file, f"{path}.size",
+                        f"expected a bump chord size[0] >= {MIN_CROSSABLE_BUMP_CHORD:g} x its height = "
+                        f"{MIN_CROSSABLE_BUMP_CHORD * height:.3f} m, got {length:g}{hint}")
+        if kind == "threshold":
+            top = length - 2 * bevel
+            if top < 0.005:
+                raise _fail(file, f"{path}.size",
+                            f"expected size[0] >= 2 bevel + 0.005 = {2 * bevel + 0.005:.3f} m (a flat top "
+                            f"between the bevels), got {length:g}")
+            params = {"height": height, "top_width": top, "bevel": bevel, "length": width}
+        elif kind == "carpet":
+            params = {"thickness": height, "size": (length, width), "bevel": bevel}
+        else:
+            params = {"height": height, "width": length, "length": width}
+    try:  # sim.ground's own limits, on a throwaway spec
+        add_ground_feature(mujoco.MjSpec(), kind, pos=tuple(pos), yaw=yaw, **params)
+    except ValueError as exc:
+        msg = str(exc)
+        key = _GROUND_KEY.get(msg.split(":", 1)[-1].split()[0], "")
+        raise _fail(file, f"{path}.{key}".rstrip("."), msg) from None
+    return kind, {"pos": tuple(pos), "yaw": yaw, **params}
+
+
 def shared_variants() -> dict[str, Any]:
     """The shared variant defaults and daylight presets of ``scenes/variants.yaml``."""
     text = resources.files("scenes").joinpath("variants.yaml").read_text()
@@ -320,7 +458,9 @@ def _resolve_variants(raw: Any, file: str) -> dict[str, dict[str, Any]]:
             parent = out.get(base) or {"name": base, **shared[base]}
             merged = {**{k: v for k, v in parent.items() if k != "name"}, **item}
             merged["base"] = None
-        out[merged.get("name", f"#{i}")] = check_dict(merged, VARIANT_FIELDS, path, file)
+        v = out[merged.get("name", f"#{i}")] = check_dict(merged, VARIANT_FIELDS, path, file)
+        for k, g in enumerate(v["ground"]):
+            ground_feature_args(g, f"{path}.ground[{k}]", file)
     return out
 
 
@@ -388,5 +528,7 @@ def validate(raw: Any, file: str = "<spec>") -> SceneSpec:
         raise _fail(
             file, "default_pose", f"expected [x, y, yaw_deg] inside [0, {lx}] x [0, {ly}], got {pose}"
         )
+    for i, g in enumerate(data["ground"]):
+        ground_feature_args(g, f"ground[{i}]", file)
     variants = _resolve_variants(data["variants"], file)
     return SceneSpec(name=data["name"], path=file, data=data, variants=variants)
