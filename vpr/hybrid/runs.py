@@ -32,6 +32,9 @@ import yaml
 from vpr.atomic import atomic_write_bytes
 
 __all__ = [
+    "start_run",
+    "epoch_batches",
+    "optimizer_step",
     "TRAINING_DIR",
     "preset_names",
     "load_config",
@@ -187,6 +190,42 @@ def read_checkpoint(path: str | Path, kind: str) -> dict[str, Any]:
         raise ValueError(f"{p}: a {ckpt['kind']!r} checkpoint, expected a {kind!r} one")
     return ckpt
 
+
+
+def start_run(out: Path, resume: bool, training: Mapping[str, Any]) -> np.random.Generator:
+    """Refuse to overwrite a run unless resuming, apply the thread count and seed torch; returns
+    the numpy generator (seeded with ``training["seed"]``) that drives sampling.
+
+    Raises:
+        ValueError: ``out`` already holds a run and ``resume`` is false.
+    """
+    if (out / "last.pt").exists() and not resume:
+        raise ValueError(
+            f"{out} already holds a training run; pass --resume to continue it or choose another --out"
+        )
+    torch.set_num_threads(training["threads"])
+    torch.manual_seed(training["seed"])
+    return np.random.default_rng(training["seed"])
+
+
+def epoch_batches(epoch: int, training: Mapping[str, Any], progress: bool) -> Any:
+    """Progress bar over the batch indices of one epoch (tqdm; silent when ``progress`` is false)."""
+    from tqdm import tqdm
+
+    return tqdm(
+        range(training["batches"]),
+        desc=f"epoch {epoch}/{training['epochs']}",
+        disable=not progress,
+        leave=False,
+    )
+
+
+def optimizer_step(opt: torch.optim.Optimizer, loss: torch.Tensor) -> float:
+    """One optimisation step on ``loss``; returns the loss as a float."""
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    opt.step()
+    return float(loss.detach())
 
 def check_device(device: str) -> torch.device:
     """``"cpu"`` / ``"cuda"`` / ``"cuda:N"`` -> device; CUDA without a GPU raises ``ValueError``."""

@@ -176,13 +176,7 @@ def train_hybrid(
     dev = runs.check_device(device)
     out = Path(out)
     t_cfg, v_cfg = cfg["training"], cfg["validation"]
-    if (out / "last.pt").exists() and not resume:
-        raise ValueError(
-            f"{out} already holds a training run; pass --resume to continue it or choose another --out"
-        )
-    torch.set_num_threads(t_cfg["threads"])
-    torch.manual_seed(t_cfg["seed"])
-    rng = np.random.default_rng(t_cfg["seed"])
+    rng = runs.start_run(out, resume, t_cfg)
     table = open_images(dataset, cfg["format"])
     train, val = load_split(table, "training"), load_split(table, "validation")
     objective = _objective(cfg, train, dev)
@@ -222,19 +216,11 @@ def train_hybrid(
     for epoch in range(start, t_cfg["epochs"] + 1):
         model.train()
         t0, ep_losses = time.perf_counter(), []
-        bar = tqdm(
-            range(t_cfg["batches"]),
-            desc=f"epoch {epoch}/{t_cfg['epochs']}",
-            disable=not progress,
-            leave=False,
-        )
+        bar = runs.epoch_batches(epoch, t_cfg, progress)
         for b in bar:
             batch = objective.sample(rng)
             loss = objective.loss(model, batch)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            ep_losses.append(float(loss.detach()))
+            ep_losses.append(runs.optimizer_step(opt, loss))
             losses.append({"epoch": epoch, "batch": b, "loss": ep_losses[-1]})
             bar.set_postfix(loss=f"{ep_losses[-1]:.4f}")
         seconds = time.perf_counter() - t0

@@ -135,13 +135,7 @@ def train_retrieval(
     dev = runs.check_device(device)
     out = Path(out)
     t_cfg, m_cfg = cfg["training"], dict(cfg["model"])
-    if (out / "last.pt").exists() and not resume:
-        raise ValueError(
-            f"{out} already holds a training run; pass --resume to continue it or choose another --out"
-        )
-    torch.set_num_threads(t_cfg["threads"])
-    torch.manual_seed(t_cfg["seed"])
-    rng = np.random.default_rng(t_cfg["seed"])
+    rng = runs.start_run(out, resume, t_cfg)
     table = open_images(dataset, cfg["format"])
     train, val = load_split(table, "training"), load_split(table, "validation")
     counts, labels = _classes(train)
@@ -182,12 +176,7 @@ def train_retrieval(
     for epoch in range(start, t_cfg["epochs"] + 1):
         model.train()
         t0, ep_losses = time.perf_counter(), []
-        bar = tqdm(
-            range(t_cfg["batches"]),
-            desc=f"epoch {epoch}/{t_cfg['epochs']}",
-            disable=not progress,
-            leave=False,
-        )
+        bar = runs.epoch_batches(epoch, t_cfg, progress)
         for b in bar:
             s = names[int(rng.integers(len(names)))]
             idx = rng.choice(per_setting[s], size=t_cfg["batch_size"])
@@ -197,10 +186,7 @@ def train_retrieval(
             x = torch.stack([jitter(img) for img in x]).to(dev)
             y = torch.from_numpy(labels[idx]).to(dev)
             loss = heads.loss(s, model(RetrievalModel.normalise(x)), y)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            ep_losses.append(float(loss.detach()))
+            ep_losses.append(runs.optimizer_step(opt, loss))
             losses.append({"epoch": epoch, "batch": b, "setting": s, "loss": ep_losses[-1]})
             bar.set_postfix(loss=f"{ep_losses[-1]:.3f}")
         seconds = time.perf_counter() - t0
