@@ -110,7 +110,9 @@ def test_kill_and_resume_give_the_same_losses(dataset, tmp_path):
     assert _run_cli(["train", "hybrid", *common, "--out", str(full)], stdout=subprocess.PIPE).wait(300) == 0
     proc = _run_cli(["train", "hybrid", *common, "--out", str(broken)], stdout=subprocess.DEVNULL)
     deadline = time.time() + 300
-    while not (broken / "checkpoints" / "epoch_001.pt").exists() and time.time() < deadline:
+    # last.pt is written (atomically) after each epoch's own checkpoint: once it exists, the run
+    # has a resumable state, and killing it then is a kill in the middle of training.
+    while not (broken / "last.pt").exists() and time.time() < deadline:
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait(60)
