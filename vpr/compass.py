@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
@@ -76,6 +77,15 @@ class MethodGeometry:
         if prep.edge_filter and fmt.height < 3:
             raise ValueError(f"format {fmt.name!r}: need >= 3 rows for the edge filter, got {fmt.height}")
         return cls(fmt=fmt, prep=prep)
+
+    @classmethod
+    def from_params(cls, p: Any) -> MethodGeometry:
+        """Check a method's shared parameters (``distance``, ``backend``) and build its geometry
+        from ``format``, ``elevations``, ``equalize``, ``prefilter`` and ``edge_filter``."""
+        check_distance(p.distance)
+        check_choice("backend", p.backend, BACKENDS)
+        prep = Preprocessing(equalize=p.equalize, prefilter=p.prefilter, edge_filter=p.edge_filter)
+        return cls.build(p.format, p.elevations, prep)
 
     @property
     def elevations(self) -> np.ndarray:
@@ -165,10 +175,7 @@ class VisualCompass:
     def __init__(self, **params) -> None:
         self.params: CompassParams = make_params(CompassParams, params)
         p = self.params
-        check_distance(p.distance)
-        check_choice("backend", p.backend, BACKENDS)
-        prep = Preprocessing(equalize=p.equalize, prefilter=p.prefilter, edge_filter=p.edge_filter)
-        self.geometry = MethodGeometry.build(p.format, p.elevations, prep)
+        self.geometry = MethodGeometry.from_params(p)
         self.scales = compass_scales(p.n_planes, p.max_factor)
         self.tables = magnification_tables(self.geometry.elevations, self.scales)
         self._native = None

@@ -28,7 +28,6 @@ import numpy as np
 
 from vpr.checks import check_choice, check_divisible
 from vpr.compass import (
-    BACKENDS,
     QUERY_ROLES,
     MethodGeometry,
     column_angle,
@@ -36,9 +35,7 @@ from vpr.compass import (
     native_backend,
     wrap_angle,
 )
-from vpr.distances import check_distance
 from vpr.formats import PanoramaFormat
-from vpr.preprocessing import Preprocessing
 from vpr.scale_planes import magnification_tables, minwarping_scales
 from vpr.template import build_template
 
@@ -131,10 +128,7 @@ class MinWarping:
     def __init__(self, **params) -> None:
         self.params: MinWarpingParams = make_params(MinWarpingParams, params)
         p = self.params
-        check_distance(p.distance)
-        check_choice("backend", p.backend, BACKENDS)
-        prep = Preprocessing(equalize=p.equalize, prefilter=p.prefilter, edge_filter=p.edge_filter)
-        self.geometry = MethodGeometry.build(p.format, p.elevations, prep)
+        self.geometry = MethodGeometry.from_params(p)
         w = self.geometry.fmt.width
         check_divisible("image width", w, "n_alpha", p.n_alpha)
         check_divisible("image width", w, "n_psi", p.n_psi)
