@@ -99,7 +99,7 @@ class MinWarpingHomingParams:
         min_travel_m: estimated travel (m) before the minimum detection is armed.
         turn_gain, turn_in_place: steering (see :func:`steer`).
         v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
-        minwarping: :class:`vpr.minwarping.MinWarping` parameter overrides (as a tuple of pairs).
+        minwarping: :class:`vpr.holistic.minwarping.MinWarping` parameter overrides (as a tuple of pairs).
     """
 
     d_stop: float = 0.0
@@ -151,7 +151,7 @@ class MinWarpingHomingAgent(HomingAgent):
         if bad:
             raise ValueError(f"unknown MinWarpingHomingAgent parameter(s) {bad}; valid: {', '.join(valid)}")
         self.params = MinWarpingHomingParams(**{**{f: getattr(base, f) for f in valid}, **overrides})
-        from vpr.minwarping import MinWarping
+        from vpr.holistic.minwarping import MinWarping
 
         self.minwarping = MinWarping(**dict(self.params.minwarping))
         self._reset_state()

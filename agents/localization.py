@@ -25,7 +25,8 @@ class LocalizationAgent:
     Args:
         method: ``"compass"`` (fast) or ``"minwarping"``.
         threshold: largest accepted ``d_min`` (None = always report the best node).
-        **params: parameters of :class:`vpr.compass.VisualCompass` / :class:`vpr.minwarping.MinWarping`.
+        **params: parameters of :class:`vpr.holistic.compass.VisualCompass` /
+            :class:`vpr.holistic.minwarping.MinWarping`.
     """
 
     def __init__(self, method: str = "compass", threshold: float | None = None, **params: Any) -> None:
@@ -35,11 +36,11 @@ class LocalizationAgent:
             raise ValueError(f"threshold must be None or a distance in [0, 1], got {threshold!r}")
         self.method, self.threshold = method, threshold
         if method == "compass":
-            from vpr.compass import VisualCompass
+            from vpr.holistic.compass import VisualCompass
 
             self._matcher = VisualCompass(**params)
         else:
-            from vpr.minwarping import MinWarping
+            from vpr.holistic.minwarping import MinWarping
 
             self._matcher = MinWarping(**params)
         self.diagnostics: dict[str, float] = {}

@@ -4,7 +4,7 @@
 # none|sunny|cloudy|rainy|morning (cloudy), shutters (false = open), curtains (false = open),
 # projector, lamps, night (false), brightness (1.0), chairs {count, offset [m], yaw_deg},
 # cabinets_open_deg (0), clutter (false = extra clutter hidden), ground (list; needs a rebuild).
-# Ground features (built by sim.ground, bevelled, geoms named ground/...): type ramp|threshold|
+# Ground features (built by sim.world.ground, bevelled, geoms named ground/...): type ramp|threshold|
 # carpet|bump, pos [x, y] (centre, m; relative: true = offset from the scene's default pose),
 # yaw_deg (direction of travel), size [along, across] (m), height (m), angle_deg (ramps: slope;
 # default run of each slope 0.35 size[0]), bevel (thresholds, carpets: run of the bevels, m).

@@ -198,6 +198,6 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     rd.set_defaults(func=_cmd_render)
     add_bench_render_parser(bench)
 
-    from sim.capture.commands import register_dataset_commands
+    from sim.capture.cli import register_dataset_commands
 
     register_dataset_commands(commands)

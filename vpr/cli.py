@@ -17,7 +17,8 @@ from pathlib import Path
 
 __all__ = ["register", "read_panorama", "home"]
 
-#: the backends of :mod:`vpr.compass` / :mod:`vpr.minwarping` (not imported here: keeps the CLI light)
+#: the backends of :mod:`vpr.holistic.compass` / :mod:`vpr.holistic.minwarping` (not imported here: keeps
+#: the CLI light)
 BACKENDS = ("native", "torch", "numpy")
 
 
@@ -44,7 +45,7 @@ def _deg(angle: float | None) -> float | None:
 
 def home(args: argparse.Namespace) -> int:
     """Handler of ``panonav home``."""
-    from vpr.formats import get_format
+    from vpr.data.formats import get_format
 
     fmt = get_format(args.format)
     snapshot = read_panorama(args.snapshot, fmt.channels)
@@ -52,12 +53,12 @@ def home(args: argparse.Namespace) -> int:
     if args.method == "compass":
         if args.preset is not None:
             raise ValueError("--preset applies to --method minwarping only")
-        from vpr.compass import VisualCompass
+        from vpr.holistic.compass import VisualCompass
 
         r = VisualCompass(backend=args.backend, format=args.format).estimate(snapshot, current)
         alpha, psi, home_vec, dist = None, r.psi, None, r.distance
     else:
-        from vpr.minwarping import MinWarping
+        from vpr.holistic.minwarping import MinWarping
 
         mw = MinWarping.preset(args.preset or "default", backend=args.backend, format=args.format)
         r = mw.estimate(snapshot, current)
@@ -87,7 +88,7 @@ def home(args: argparse.Namespace) -> int:
 
 def bench_minwarping(args: argparse.Namespace) -> int:
     """Handler of ``panonav bench minwarping``."""
-    from vpr.bench_minwarping import format_report, run_benchmark
+    from vpr.holistic.bench import format_report, run_benchmark
 
     fig = run_benchmark(pairs=args.pairs, maps=args.maps, threads=args.threads, seed=args.seed)
     print(json.dumps(fig) if args.json else format_report(fig))
@@ -96,7 +97,7 @@ def bench_minwarping(args: argparse.Namespace) -> int:
 
 def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
     """Add this package's commands to ``commands`` and its benchmarks to ``bench``."""
-    from vpr.formats import format_names
+    from vpr.data.formats import format_names
 
     p = commands.add_parser("home", help="relative pose and home vector of two panoramas")
     p.add_argument("snapshot", help="snapshot panorama image (e.g. PNG)")
@@ -116,10 +117,10 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_minwarping)
 
-    from vpr.evaluation.commands import register_evaluate_command
+    from vpr.evaluation.cli import register_evaluate_command
 
     register_evaluate_command(commands)
 
-    from vpr.hybrid.commands import register_train_commands
+    from vpr.learning.cli import register_train_commands
 
     register_train_commands(commands)

@@ -1,5 +1,5 @@
 # Visual place recognition, paper 000 protocol (Offermann): retrieval (exhaustive here; a learned
-# retriever plugs in under vpr.retrieval), then spatial verification with the Visual Compass and
+# retriever plugs in under vpr.learning.retrieval), then spatial verification with the Visual Compass and
 # MinWarping on raw and edge-filtered (EF) images; PR AUC per appearance subset and grid spacing
 # (Fig. 17 layout), PR curves, similarity over distance (Fig. 19). Sample sizes are reduced (see
 # max_pairs_per_setting) so that offermann-small finishes in under 15 minutes on 2 cores.

@@ -2,7 +2,7 @@
 
 import sys
 
-from sim.capture.commands import main
+from sim.capture.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -78,7 +78,7 @@ def _camera_info(name: str) -> dict[str, Any]:
 
 
 def _format_info(spec: DatasetSpec, camera: dict[str, Any]) -> dict[str, Any]:
-    from vpr.formats import get_format
+    from vpr.data.formats import get_format
 
     bits = 16 if spec.hdr else 8
     out: dict[str, Any] = {}

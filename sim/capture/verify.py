@@ -176,7 +176,7 @@ def dataset_info(out: str | Path) -> dict[str, Any]:
         settings[name] = {"split": s["split"], "scene": s["scene"], "grid": s["grid"],
                           "origin": s["origin"], "variants": [v["name"] for v in s["variants"]],
                           "images": len(mine)}
-    from vpr.dataset import GridDataset
+    from vpr.data.dataset import GridDataset
 
     ds = GridDataset(meta, {c: np.asarray([r[c] for r in rows], dtype=object if t == "string" else t)
                             for c, t in writer.INDEX_COLUMNS}, out, str(out / "index"))

@@ -69,7 +69,7 @@ import cv2
 import numpy as np
 
 from sim.capture.plan import CaptureJob
-from vpr.atomic import atomic_write_bytes, is_temporary
+from vpr.data.atomic import atomic_write_bytes, is_temporary
 
 __all__ = ["INDEX_COLUMNS", "FORMAT_NAME", "FORMAT_VERSION", "atomic_write_bytes", "encode_png",
            "sha256_bytes", "sha256_file", "record_path", "commit_job", "job_done",

@@ -58,7 +58,7 @@ class _SceneConfig:
             raise ValueError(f"scene must be a scene name or a YAML path, got {self.scene!r}")
         if self.scene_seed is not None:
             _int_at_least("scene_seed", self.scene_seed, 0)
-        from vpr.formats import format_names
+        from vpr.data.formats import format_names
 
         if self.format not in format_names():
             raise ValueError(f"format must be one of {', '.join(format_names())}, got {self.format!r}")

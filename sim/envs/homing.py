@@ -68,7 +68,7 @@ class HomingEnv(WorldEnv):
                 f"home_pose ({hx:.3f}, {hy:.3f}) m: the robot (radius {world.robot_radius} m) "
                 f"does not fit there in scene {sc.name!r} (walls or furniture)"
             )
-        from vpr.formats import get_format
+        from vpr.data.formats import get_format
 
         self._snapshot: np.ndarray | None = None  # rendered on first use (no GL context before)
         shape = get_format(cfg.format).shape

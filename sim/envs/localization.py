@@ -81,7 +81,7 @@ class LocalizationEnv(WorldEnv):
             max(ey0, area[2] - m),
             min(ey1, area[3] + m),
         )
-        from vpr.formats import get_format
+        from vpr.data.formats import get_format
 
         self._map: np.ndarray | None = None  # rendered on first use (no GL context before)
         shape = get_format(cfg.format).shape

@@ -18,9 +18,9 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from sim.ground import GROUND_PREFIX
-from sim.robot import Robot, RobotHandles, add_robot
+from sim.robot.cleaning_robot import Robot, RobotHandles, add_robot
 from sim.world.builder import Scene, build_scene
+from sim.world.ground import GROUND_PREFIX
 
 __all__ = ["RobotWorld", "wrap"]
 

@@ -21,7 +21,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from sim.render.renderer import PanoramaRenderer
-    from vpr.formats import PanoramaFormat
+    from vpr.data.formats import PanoramaFormat
 
 __all__ = ["exposure_factors", "render_exposure_series", "linear_response", "fuse_exposures",
            "fix_saturation", "tonemap_log", "hdr_image"]

@@ -3,7 +3,7 @@
 A map is computed once per (target, face size, fovy) and cached; a render is then one
 ``cv2.remap`` of the cube buffer. Targets:
 
-- an unfolded panorama format (:class:`vpr.formats.PanoramaFormat`): row ``r`` at elevation
+- an unfolded panorama format (:class:`vpr.data.formats.PanoramaFormat`): row ``r`` at elevation
   ``fmt.elevations[r]``, column ``j`` at azimuth ``2*pi*j/w`` counter-clockwise from forward (+x);
 - a fisheye image through a :class:`~sim.camera.models.CameraModel` (pixels outside the field of
   view map outside the buffer and come out black / zero).
@@ -21,7 +21,7 @@ import numpy as np
 
 from sim.camera.models import CameraModel
 from sim.render.cube_rig import DEFAULT_FOVY_DEG, face_pixel
-from vpr.formats import PanoramaFormat
+from vpr.data.formats import PanoramaFormat
 
 __all__ = ["RemapMap", "panorama_directions", "fisheye_directions", "build_map", "padded_format",
            "MapCache"]

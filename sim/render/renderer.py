@@ -39,7 +39,7 @@ from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.render.cube_rig import buffer_size
 from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap
-from vpr.formats import PanoramaFormat, get_format
+from vpr.data.formats import PanoramaFormat, get_format
 
 __all__ = ["PanoramaRenderer", "FISHEYE"]
 
@@ -247,7 +247,7 @@ class PanoramaRenderer:
         Args:
             data: simulation state; camera poses come from ``data.cam_xpos/cam_xmat``.
             fmt: a format name (``"pano288"``, ``"pano384"``, ``"pano384full"``), a
-                :class:`~vpr.formats.PanoramaFormat`, ``"fisheye"`` (raw image of the renderer's
+                :class:`~vpr.data.formats.PanoramaFormat`, ``"fisheye"`` (raw image of the renderer's
                 camera) or any :class:`~sim.camera.models.CameraModel` (its raw image).
             prefilter: 7x7 box average (wrapping in azimuth for panoramas).
             equalize: histogram equalisation (luminance for colour).

@@ -14,9 +14,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from sim.ground import add_ground_feature
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from sim.world.batching import batch_visuals
+from sim.world.ground import add_ground_feature
 from sim.world.lighting import build_lights
 from sim.world.props import build_prop
 from sim.world.props_lab import clutter_item
@@ -258,7 +258,7 @@ _GROUND_MATERIAL = {"ramp": ("metal", 1), "threshold": ("wood", 0), "carpet": ("
 def _add_ground(spec: mujoco.MjSpec, g: dict, path: str, file: str, pal: Palette, name: str,
                 pose: tuple[float, float, float]) -> list[str]:
     """Build ground feature ``g`` (a checked :data:`~sim.world.spec.GROUND_FEATURE` mapping) with
-    :func:`sim.ground.add_ground_feature` as geoms ``ground/{name}/...`` of the world body, in a
+    :func:`sim.world.ground.add_ground_feature` as geoms ``ground/{name}/...`` of the world body, in a
     palette material; ``relative`` positions are offsets (m) from ``pose``. Returns the geom names."""
     kind, kw = ground_feature_args(g, path, file)
     if g["relative"]:

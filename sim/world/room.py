@@ -1,6 +1,6 @@
 """Room shell: floor, ceiling, four walls with door and window openings, doors, windows with frames,
 an emissive sky outside each window (daylight), roller shutters and curtains. (Ground features
-are built by :func:`sim.ground.add_ground_feature`, see :mod:`sim.world.builder`.)
+are built by :func:`sim.world.ground.add_ground_feature`, see :mod:`sim.world.builder`.)
 
 Room frame: the floor spans [0, Lx] x [0, Ly] with its top at z = 0; walls stand outside that
 rectangle. A wall opening's ``offset`` is the distance of its centre along the wall from the wall's

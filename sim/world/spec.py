@@ -18,7 +18,7 @@ from typing import Any
 import mujoco
 import yaml
 
-from sim.ground import add_ground_feature
+from sim.world.ground import add_ground_feature
 from sim.world.props import PROP_PARAMS
 
 REQUIRED = object()
@@ -73,13 +73,13 @@ GROUND_FEATURE = F(
 )
 
 # Ground features: defaults per type (size [along, across] m, height m, bevel m), and the limits
-# within which the robot of sim.robot drives across (measured driving straight at 0.25 m/s: it
+# within which the robot of sim.robot.cleaning_robot drives across (measured driving straight at 0.25 m/s: it
 # climbs 8 deg ramps; it crosses a 1.9 cm threshold but not a 2 cm one, whose front caster then
 # pitches it onto its belly; a 1.5 cm carpet but not a 1.8 cm one; a 2 cm bump with a chord of
 # 4 heights but not of 2; no vertical or 60 deg step edge). The limits hold for crossing along
-# size[0]: the sides of ramps and the ends of thresholds and bumps are vertical (sim.ground), and
+# size[0]: the sides of ramps and the ends of thresholds and bumps are vertical (sim.world.ground), and
 # the robot does not climb them. ``allow_steep: true`` lifts the limits to
-# sim.ground's own limits (ramps 20 deg, thresholds 5 cm, carpets 3 cm, bumps 8 cm, any bevel):
+# sim.world.ground's own limits (ramps 20 deg, thresholds 5 cm, carpets 3 cm, bumps 8 cm, any bevel):
 # the robot may then get stuck on the feature.
 GROUND_DEFAULTS: dict[str, dict[str, Any]] = {
     "ramp": {"size": [1.2, 0.8], "height": 0.04},
@@ -320,7 +320,7 @@ def _check_params(item: dict[str, Any], path: str, file: str) -> dict[str, Any]:
     return out
 
 
-# sim.ground parameter -> the spec key it comes from (for error messages)
+# sim.world.ground parameter -> the spec key it comes from (for error messages)
 _GROUND_KEY = {"angle": "height", "rise": "height", "thickness": "height", "height": "height",
                "length": "size", "width": "size", "plateau": "size", "top_width": "size",
                "size": "size", "bevel": "bevel"}
@@ -328,7 +328,7 @@ _GROUND_KEY = {"angle": "height", "rise": "height", "thickness": "height", "heig
 
 def ground_feature_args(g: dict[str, Any], path: str, file: str) -> tuple[str, dict[str, Any]]:
     """Map a checked ground-feature mapping ``g`` (:data:`GROUND_FEATURE`) onto
-    :func:`sim.ground.add_ground_feature`: return ``(kind, kwargs)``.
+    :func:`sim.world.ground.add_ground_feature`: return ``(kind, kwargs)``.
 
     Every feature is centred on ``g["pos"]`` (m; still an offset if ``g["relative"]``), its
     direction of travel ``yaw_deg`` from world +x, its footprint ``size = [along, across]`` (m):
@@ -422,7 +422,7 @@ def ground_feature_args(g: dict[str, Any], path: str, file: str) -> tuple[str, d
             params = {"thickness": height, "size": (length, width), "bevel": bevel}
         else:
             params = {"height": height, "width": length, "length": width}
-    try:  # sim.ground's own limits, on a throwaway spec
+    try:  # sim.world.ground's own limits, on a throwaway spec
         add_ground_feature(mujoco.MjSpec(), kind, pos=tuple(pos), yaw=yaw, **params)
     except ValueError as exc:
         msg = str(exc)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from agents.cli import main
-from vpr.compass import BACKENDS
-from vpr.synthetic import random_scene, relative_pose, render
+from vpr.holistic.compass import BACKENDS
+from vpr.holistic.synthetic import random_scene, relative_pose, render
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,8 @@
 """Private native kernels of panonav (built by scikit-build-core + nanobind).
 
-Use the public wrappers in :mod:`vpr.native_backend` (and, above them, :mod:`vpr.compass` and
-:mod:`vpr.minwarping`); this package only re-exports the compiled extension module:
+Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
+:mod:`vpr.holistic.compass` and
+:mod:`vpr.holistic.minwarping`); this package only re-exports the compiled extension module:
 
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
 - ``cpu_features()``: kernel ISAs this CPU supports, best first (``"avx512 avx2 scalar"``);

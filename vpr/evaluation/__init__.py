@@ -2,7 +2,7 @@
 
 - :mod:`.config`: experiment configs (``configs/experiments/*.yaml``), validated.
 - :mod:`.methods`: the registry through which configs name methods and retrieval stages.
-- :mod:`.data`: one panorama format of a dataset (over :mod:`vpr.dataset`).
+- :mod:`.data`: one panorama format of a dataset (over :mod:`vpr.data.dataset`).
 - :mod:`.pose`, :mod:`.vpr`: the two protocols (the VPR one selects appearance subsets and subsamples).
 - :mod:`.report`, :mod:`.report_vpr`, :mod:`.plots`, :mod:`.findings`: Markdown/CSV/PNG reports with
   the papers' numbers and the papers' qualitative findings checked on the results.

@@ -1,6 +1,6 @@
 """The images of one panorama format of a grid dataset, as the evaluation runners see them.
 
-A thin view over :class:`vpr.dataset.GridDataset` (the reader owns the on-disk format, the
+A thin view over :class:`vpr.data.dataset.GridDataset` (the reader owns the on-disk format, the
 appearance subsets, variant pairs and subsampling of paper 000): the index columns of one format as
 arrays, a cached image loader that returns what the methods accept (uint8, or float32 in [0, 1]
 for 16-bit HDR PNGs), and small lookups by setting and variant.
@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vpr.dataset import GridDataset, VariantInfo, open_dataset
-from vpr.formats import PanoramaFormat, get_format
+from vpr.data.dataset import GridDataset, VariantInfo, open_dataset
+from vpr.data.formats import PanoramaFormat, get_format
 
 __all__ = ["ImageTable", "open_images"]
 

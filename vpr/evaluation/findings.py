@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vpr.metrics_pose import bin_by_distance, summarize
+from vpr.metrics.pose import bin_by_distance, summarize
 
 __all__ = ["Finding", "pose_findings", "vpr_findings"]
 

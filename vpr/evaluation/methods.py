@@ -10,13 +10,13 @@ features, learned retrieval) join an experiment through its YAML without touchin
   :class:`Retrieval` scores every (query, map) pair so the runner keeps the top K. ``exhaustive``
   keeps every map image (no retrieval); a learned retriever returns descriptor similarities.
 
-Modules in :data:`PLUGIN_MODULES` (``vpr.hybrid.evaluation``: hybrid models, CosPlace) register
+Modules in :data:`PLUGIN_MODULES` (``vpr.learning.hybrid.evaluation``: hybrid models, CosPlace) register
 their kinds when imported; they are imported the first time a config names a kind not yet known. A
 config may also name a factory directly as ``method: "package.module:factory"`` (imported when the
 experiment runs), so a new method needs no change here at all.
 
-Built-in methods: ``minwarping`` (:class:`vpr.minwarping.MinWarping`) and ``compass``
-(:class:`vpr.compass.VisualCompass`); their ``params`` are the classes' own (unknown keys are
+Built-in methods: ``minwarping`` (:class:`vpr.holistic.minwarping.MinWarping`) and ``compass``
+(:class:`vpr.holistic.compass.VisualCompass`); their ``params`` are the classes' own (unknown keys are
 rejected with the valid list). ``format`` is filled in from the dataset.
 """
 
@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from vpr.data.formats import PanoramaFormat
 from vpr.evaluation.config import MethodConfig
-from vpr.formats import PanoramaFormat
 
 __all__ = ["PoseEstimate", "EvalMethod", "Retrieval", "register_method", "register_retrieval",
            "method_kinds", "retrieval_kinds", "build_method", "build_retrieval", "import_hook"]
@@ -114,7 +114,7 @@ class Retrieval:
 MethodFactory = Callable[[str, dict[str, Any], PanoramaFormat], EvalMethod]
 RetrievalFactory = Callable[[dict[str, Any], PanoramaFormat], Retrieval]
 #: modules that register further kinds when imported (loaded on the first unknown kind)
-PLUGIN_MODULES: tuple[str, ...] = ("vpr.hybrid.evaluation",)
+PLUGIN_MODULES: tuple[str, ...] = ("vpr.learning.hybrid.evaluation",)
 _METHODS: dict[str, MethodFactory] = {}
 _RETRIEVALS: dict[str, RetrievalFactory] = {}
 
@@ -289,7 +289,7 @@ def wrap_2pi(angle: float) -> float:
 
 @register_method("minwarping")
 def _minwarping(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
-    from vpr.minwarping import PRESETS, MinWarping
+    from vpr.holistic.minwarping import PRESETS, MinWarping
 
     params = dict(params)
     preset = params.pop("preset", "default")
@@ -300,7 +300,7 @@ def _minwarping(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalM
 
 @register_method("compass")
 def _compass(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
-    from vpr.compass import VisualCompass
+    from vpr.holistic.compass import VisualCompass
 
     return CompassMethod(name, VisualCompass(**_geometry_params(params, fmt)))
 

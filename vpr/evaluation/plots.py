@@ -19,8 +19,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from vpr.metrics_pose import DistanceBins
-from vpr.metrics_retrieval import PRCurve
+from vpr.metrics.pose import DistanceBins
+from vpr.metrics.retrieval import PRCurve
 
 __all__ = ["plot_error_vs_distance", "plot_vector_field", "plot_pr_curves", "plot_similarity_vs_distance",
            "plot_auc_heatmap"]

@@ -5,7 +5,7 @@
   each database (paper: 10000 of 768 * 767 per database).
 - **cross**: ``cross_pairs`` random pairs between the day and the night database of each setting,
   drawn from both directions (paper: 10000 of 2 * 768 * 768 per setting).
-- Every method sees the same pairs. Errors, bins and runtimes come from :mod:`vpr.metrics_pose`.
+- Every method sees the same pairs. Errors, bins and runtimes come from :mod:`vpr.metrics.pose`.
 - Bearing vector field (paper Fig. 27): the estimated bearing of every image of one database to a
   reference image at the node nearest to the grid centre (heading 0).
 """
@@ -21,7 +21,7 @@ from tqdm import tqdm
 from vpr.evaluation.config import PoseProtocol
 from vpr.evaluation.data import ImageTable
 from vpr.evaluation.methods import EvalMethod
-from vpr.metrics_pose import angular_error, bearing_errors, runtime_stats, summarize, wrap_angle
+from vpr.metrics.pose import angular_error, bearing_errors, runtime_stats, summarize, wrap_angle
 
 __all__ = ["PairSet", "PoseRun", "PoseResults", "evaluate_pose", "sample_pairs", "ground_truth",
            "run_pairs", "time_stages", "vector_field", "KINDS"]

@@ -23,7 +23,7 @@ from vpr.evaluation.config import REFERENCE_FILE, ExperimentConfig
 from vpr.evaluation.findings import Finding, pose_findings
 from vpr.evaluation.plots import plot_error_vs_distance, plot_vector_field
 from vpr.evaluation.pose import KINDS, PoseResults
-from vpr.metrics_pose import bin_by_distance, runtime_stats
+from vpr.metrics.pose import bin_by_distance, runtime_stats
 
 __all__ = ["load_reference", "markdown_table", "write_csv", "pose_headline", "write_pose_report",
            "finite_or_none", "findings_markdown"]

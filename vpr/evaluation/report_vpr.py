@@ -1,8 +1,8 @@
 """Markdown + CSV + PNG report of the VPR protocol (paper 000 layout: Fig. 17, PR curves, Fig. 19).
 
 Plug-in methods add their own sections through report hooks (:meth:`EvalMethod.report_extras`):
-the trained models of :mod:`vpr.hybrid.evaluation` add the Fig. 13-15 and Fig. 16/18 analogues and
-the hybrid-against-baseline table (:func:`vpr.hybrid.figures.report_sections`).
+the trained models of :mod:`vpr.learning.hybrid.evaluation` add the Fig. 13-15 and Fig. 16/18 analogues and
+the hybrid-against-baseline table (:func:`vpr.learning.hybrid.figures.report_sections`).
 """
 
 from __future__ import annotations

@@ -9,13 +9,13 @@ subsampling factor (applied to map and query alike):
    map image; similarity = ``-distance``;
 3. positives are map images at the query's grid node (same ``ix, iy``); PR curves with 100
    thresholds per appearance subset, macro-averaged over variant pairs within a setting, then over
-   settings (:mod:`vpr.metrics_retrieval`); Recall@K of each method's ranking of the whole map.
+   settings (:mod:`vpr.metrics.retrieval`); Recall@K of each method's ranking of the whole map.
 
 Distances are computed once per variant pair and method on the union of the subsampled node sets,
 and every spacing selects its rows and columns from that matrix.
 
 The appearance subsets, variant pairs and the subsampling rule are the dataset reader's
-(:meth:`vpr.dataset.GridDataset.appearance_subsets`, :func:`vpr.dataset.subsample_mask`); this
+(:meth:`vpr.data.dataset.GridDataset.appearance_subsets`, :func:`vpr.data.dataset.subsample_mask`); this
 module selects settings and subsets for an experiment and orders the pairs.
 """
 
@@ -29,12 +29,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from vpr.dataset import VariantPair
-from vpr.dataset import subsample_mask as _grid_mask
+from vpr.data.dataset import VariantPair
+from vpr.data.dataset import subsample_mask as _grid_mask
 from vpr.evaluation.config import VprProtocol
 from vpr.evaluation.data import ImageTable
 from vpr.evaluation.methods import EvalMethod, Retrieval, build_retrieval
-from vpr.metrics_retrieval import PRCurve, VariantPairScores, macro_average, pr_curve, recall_at_ks, top_k
+from vpr.metrics.retrieval import PRCurve, VariantPairScores, macro_average, pr_curve, recall_at_ks, top_k
 
 __all__ = ["VprResults", "evaluate_vpr", "similarity_by_distance", "variant_pairs", "subsample_mask",
            "subset_kind", "SUBSET_ORDER"]

@@ -1,0 +1,93 @@
+"""The hybrid preprocessing CNN: shapes, circular padding, init, presets, config errors."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from vpr.learning.hybrid.cnn import (
+    DEFAULT_CONF,
+    PRESETS,
+    PanoramaConv2d,
+    PreprocessingCNN,
+    pad_panorama,
+    resolve_conf,
+)
+
+
+def test_shapes_and_range():
+    net = PreprocessingCNN.from_preset("mw", filters=8).eval()
+    with torch.no_grad():
+        y = net(torch.rand(2, 3, 16, 40))
+    assert y.shape == (2, 3, 16, 40)
+    assert float(y.min()) > 0 and float(y.max()) < 1
+
+
+def test_presets_kernel_sizes():
+    assert PRESETS["vc"]["kernel_width"] == 3 and PRESETS["mw"]["kernel_width"] == 5
+    for preset, k in (("vc", 3), ("mw", 5)):
+        convs = [m for m in PreprocessingCNN(preset=preset).modules() if isinstance(m, PanoramaConv2d)]
+        assert len(convs) == 6
+        assert all(c.kernel_size == (7, k) and c.out_channels == 40 and c.stride == (1, 1) for c in convs)
+
+
+def test_batch_norm_and_activation_settings():
+    net = PreprocessingCNN(preset="vc")
+    bns = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    assert len(bns) == 6
+    assert all(b.momentum == 0.01 and b.eps == 1e-3 and b.affine for b in bns)
+    assert sum(isinstance(m, torch.nn.ELU) for m in net.modules()) == 6
+    assert net.head.kernel_size == (1, 1) and net.head.out_channels == 3
+
+
+def test_init_xavier_uniform_zero_bias():
+    torch.manual_seed(0)
+    net = PreprocessingCNN(preset="mw")
+    for m in net.modules():
+        if isinstance(m, torch.nn.Conv2d):
+            fan_in = m.in_channels * m.kernel_size[0] * m.kernel_size[1]
+            fan_out = m.out_channels * m.kernel_size[0] * m.kernel_size[1]
+            bound = (6.0 / (fan_in + fan_out)) ** 0.5
+            assert float(m.weight.detach().abs().max()) <= bound + 1e-7
+            assert float(m.weight.detach().abs().max()) > 0.8 * bound
+            assert torch.count_nonzero(m.bias) == 0
+
+
+@pytest.mark.parametrize("shift", [1, 7, 23])
+def test_rolling_columns_rolls_output(shift):
+    torch.manual_seed(1)
+    net = PreprocessingCNN.from_preset("vc", filters=6, layers=3).eval()
+    x = torch.rand(1, 3, 12, 30)
+    y = net(x)
+    y_rolled = net(torch.roll(x, shift, dims=-1))
+    torch.testing.assert_close(y_rolled, torch.roll(y, shift, dims=-1), atol=1e-5, rtol=1e-5)
+
+
+def test_padding_is_circular_along_width_and_reflect_along_height():
+    x = torch.arange(12.0).view(1, 1, 3, 4)
+    p = pad_panorama(x, 1, 2)
+    assert p.shape == (1, 1, 5, 8)
+    torch.testing.assert_close(p[0, 0, 1], torch.tensor([2.0, 3, 0, 1, 2, 3, 0, 1]))
+    torch.testing.assert_close(p[0, 0, 0], p[0, 0, 2])  # reflection: row -1 = row 1
+
+
+def test_unknown_key_and_preset_errors():
+    with pytest.raises(ValueError, match="unknown CNN config key.*valid keys"):
+        PreprocessingCNN({"filter": 3})
+    with pytest.raises(ValueError, match="unknown CNN preset 'xx'.*'mw', 'vc'"):
+        resolve_conf(preset="xx")
+    with pytest.raises(ValueError, match="odd kernel"):
+        resolve_conf({"kernel_width": 4})
+    assert set(resolve_conf()) == set(DEFAULT_CONF)
+
+
+def test_bad_input_shape():
+    with pytest.raises(ValueError, match="expected \\[B x 3 x H x W\\]"):
+        PreprocessingCNN(preset="vc")(torch.rand(1, 1, 8, 8))
+
+
+def test_gradcheck_float64():
+    torch.manual_seed(0)
+    net = PreprocessingCNN.from_preset("vc", filters=2, layers=1).double().eval()
+    x = torch.rand(1, 3, 5, 6, dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(net, (x,), eps=1e-6, atol=1e-5)

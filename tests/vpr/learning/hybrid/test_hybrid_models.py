@@ -1,0 +1,80 @@
+"""Hybrid models: differentiable distances, and the native inference path against the torch path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from vpr.data.formats import get_format
+from vpr.holistic.synthetic import random_scene, render
+from vpr.learning.hybrid.models import HybridModel, feature_format, resolve_model_conf
+
+FMT = get_format("pano288")
+RANK_TOL = 2e-3  # vpr.learning.hybrid.models: rankings agree where torch distances differ by more than this
+SMALL = {"downsample": 4, "cnn": {"filters": 6, "layers": 2}, "n_alpha": 24, "n_psi": 24, "fine_samples": 16}
+
+
+def _images(n: int, seed: int = 0) -> np.ndarray:
+    scene = random_scene(seed)
+    rng = np.random.default_rng(seed)
+    return np.stack([render(scene, *rng.uniform(-0.5, 0.5, 2), rng.uniform(0, 6.28)) for _ in range(n)])
+
+
+@pytest.mark.parametrize("method", ["compass", "minwarping"])
+def test_distance_shape_range_and_gradient(method):
+    torch.manual_seed(0)
+    model = HybridModel({"method": method, **SMALL}, FMT)
+    x = torch.from_numpy(_images(4).astype(np.float32) / 255)[:, None]
+    d = model(x[:2], x[2:])
+    assert d.shape == (2,) and float(d.detach().min()) >= 0 and float(d.detach().max()) <= 1
+    d.sum().backward()
+    grads = [p.grad for p in model.cnn.parameters()]
+    assert all(g is not None for g in grads) and any(float(g.abs().sum()) > 0 for g in grads)
+
+
+def test_feature_format_elevations():
+    ff = feature_format(FMT, 4, 3)
+    assert (ff.height, ff.width, ff.channels) == (12, 72, 3)
+    np.testing.assert_allclose(ff.elevations[0], FMT.elevations[:4].mean())
+
+
+def test_model_config_errors():
+    with pytest.raises(ValueError, match="unknown hybrid model key"):
+        resolve_model_conf({"methd": "compass"})
+    with pytest.raises(ValueError, match="'method'"):
+        resolve_model_conf({"method": "sift"})
+    with pytest.raises(ValueError, match="must divide the feature width"):
+        HybridModel({"method": "minwarping", "downsample": 4, "n_alpha": 50}, FMT)
+
+
+@pytest.mark.parametrize("method", ["compass", "minwarping"])
+def test_native_rankings_match_torch_within_quantisation(method):
+    """CNN-like outputs (3 channels in [0, 1] with structure) through both paths: distances within the
+    documented quantisation, identical order wherever the torch distances are clearly apart."""
+    model = HybridModel({"method": method, **SMALL}, FMT).eval()
+    h, w = model.feat_fmt.height, model.feat_fmt.width
+    raw = _images(12, 3).astype(np.float32) / 255
+    small = raw.reshape(12, h, 4, w, 4).mean((2, 4))
+    feats = np.ascontiguousarray(np.stack([small, small**2, 1 - small], -1), dtype=np.float32)
+    native = model.native_method().distances(feats[0], feats[1:])
+    with torch.no_grad():
+        ft = torch.from_numpy(feats).permute(0, 3, 1, 2)
+        ref = model.feature_distance(ft[1:], ft[:1].expand(len(ft) - 1, -1, -1, -1)).numpy()
+    qscale = min(255, 65535 // w) / 3
+    tol = 0.5 / qscale
+    err = np.abs(native - ref)
+    assert np.max(err) <= tol, err
+    i, j = np.triu_indices(len(ref), 1)
+    clear = np.abs(ref[i] - ref[j]) > RANK_TOL
+    assert clear.sum() >= 5, (ref, tol, err)
+    assert np.all(np.sign(native[i] - native[j])[clear] == np.sign(ref[i] - ref[j])[clear])
+
+
+def test_cnn_outputs_feed_the_native_backend():
+    torch.manual_seed(0)
+    model = HybridModel({"method": "minwarping", **SMALL}, FMT).eval()
+    feats = model.feature_images(_images(3))
+    assert feats.shape == (3, 12, 72, 3) and feats.dtype == np.float32
+    d = model.native_method().distances(feats[0], feats[1:])
+    assert d.shape == (2,) and np.all((d >= 0) & (d <= 1))

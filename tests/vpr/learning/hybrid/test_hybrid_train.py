@@ -1,0 +1,275 @@
+"""Hybrid training: loss goes down, exact resume after a kill, clear errors, the CLI command."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from hybrid_data import tiny_hybrid_config, write_training_dataset
+
+from vpr.data.formats import get_format
+from vpr.evaluation.data import open_images
+from vpr.learning.cli import register_train_commands
+from vpr.learning.hybrid.models import HybridModel
+from vpr.learning.hybrid.train import load_hybrid, resolve_config, train_hybrid
+from vpr.learning.runs import load_config, preset_names, read_checkpoint
+from vpr.learning.triplets import TripletSampler, batch_distances, load_split, triplet_loss
+
+REPO = Path(__file__).resolve().parents[4]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    return write_training_dataset(tmp_path_factory.mktemp("hybrid-data"))
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="panonav")
+    register_train_commands(p.add_subparsers(dest="command"))
+    return p
+
+
+def test_sampler_follows_the_paper(dataset):
+    images = load_split(dataset, "training")
+    sampler = TripletSampler(images)
+    batch = sampler.sample(np.random.default_rng(0))
+    assert batch.query.shape == (4,) and batch.negatives.shape == (4, 2)
+    for q, p, ns in zip(batch.query, batch.positive, batch.negatives, strict=True):
+        assert images.setting[p] == images.setting[q] and np.allclose(images.node[p], images.node[q])
+        assert images.illumination[p] != images.illumination[q]
+        for n in ns:
+            assert images.setting[n] == images.setting[q]
+            assert np.linalg.norm(images.node[n] - images.node[q]) > 1.5
+
+
+def test_triplet_loss_values():
+    d_pos = torch.tensor([0.1, 0.5])
+    d_neg = torch.tensor([[0.2, 0.6], [0.1, 0.9]])
+    # max(0, .1+.2-.2) + max(0, .1+.2-.6) + max(0, .5+.2-.1) + max(0, .5+.2-.9)
+    torch.testing.assert_close(triplet_loss(d_pos, d_neg, 0.2), torch.tensor(0.1 + 0.6))
+    with pytest.raises(ValueError, match="expected d_pos"):
+        triplet_loss(d_pos, d_neg[0])
+
+
+@pytest.mark.parametrize("method", ["compass", pytest.param("minwarping", marks=pytest.mark.slow)])
+def test_loss_decreases_on_a_few_batches(dataset, method):
+    torch.manual_seed(0)
+    torch.set_num_threads(2)
+    images = load_split(dataset, "training")
+    cfg = resolve_config(tiny_hybrid_config(method, fine_search=False))
+    model = HybridModel(cfg["model"], open_images(dataset).fmt)
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    batch = TripletSampler(images).sample(np.random.default_rng(1))
+    uniq, q, p, n = batch.unique()
+    x = images.images(uniq)
+    losses = []
+    for _ in range(12):
+        loss = triplet_loss(*batch_distances(model, x, batch, q, p, n), 0.2)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss.detach()))
+    assert min(losses[-4:]) < losses[0] - 0.05, losses
+
+
+def _run_cli(args: list[str], **kw) -> subprocess.Popen:
+    code = (
+        "import sys; sys.argv[0] = 'panonav'; from test_hybrid_train import _main; "
+        "sys.exit(_main(sys.argv[1:]))"
+    )
+    path = [str(Path(__file__).parent), str(REPO / "tests" / "helpers"), str(REPO)]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
+    return subprocess.Popen([sys.executable, "-c", code, *args], env=env, cwd=REPO, **kw)
+
+
+def _main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    return args.func(args)
+
+
+def _losses(run: Path) -> list[float]:
+    return [float(r.split(",")[2]) for r in (run / "losses.csv").read_text().splitlines()[1:]]
+
+
+@pytest.mark.slow
+def test_kill_and_resume_give_the_same_losses(dataset, tmp_path):
+    cfg = tiny_hybrid_config("minwarping", epochs=4, batches=3)
+    cfg_file = tmp_path / "tiny.yaml"
+    cfg_file.write_text(yaml.safe_dump({"kind": "hybrid", **cfg}))
+    full, broken = tmp_path / "full", tmp_path / "broken"
+    common = [str(cfg_file), "--dataset", str(dataset), "--json"]
+    assert _run_cli(["train", "hybrid", *common, "--out", str(full)], stdout=subprocess.PIPE).wait(300) == 0
+    proc = _run_cli(["train", "hybrid", *common, "--out", str(broken)], stdout=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    # last.pt is written (atomically) after each epoch's own checkpoint: once it exists, the run
+    # has a resumable state, and killing it then is a kill in the middle of training.
+    while not (broken / "last.pt").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(60)
+    done = read_checkpoint(broken, "hybrid")["epoch"]
+    assert done < 4, "the run finished before it could be killed"
+    out = _run_cli(["train", "hybrid", *common, "--out", str(broken), "--resume"], stdout=subprocess.PIPE)
+    stdout, _ = out.communicate(timeout=300)
+    assert out.returncode == 0
+    summary = json.loads(stdout.decode().strip().splitlines()[-1])
+    assert summary["epochs"] == 4 and {"val_pr_auc", "baseline_val_pr_auc", "triplets_per_s"} <= set(summary)
+    assert _losses(broken) == _losses(full)
+    assert (broken / "metrics.csv").is_file() and (broken / "curves.png").stat().st_size > 0
+
+
+def test_train_run_files_and_json_command(dataset, tmp_path, capsys):
+    cfg_file = tmp_path / "tiny.yaml"
+    cfg_file.write_text(yaml.safe_dump({"kind": "hybrid", **tiny_hybrid_config("compass", epochs=1)}))
+    assert (
+        _main(
+            [
+                "train",
+                "hybrid",
+                str(cfg_file),
+                "--dataset",
+                str(dataset),
+                "--out",
+                str(tmp_path / "r"),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (
+        summary["epochs"] == 1
+        and 0 <= summary["val_pr_auc"] <= 1
+        and 0 <= summary["baseline_val_pr_auc"] <= 1
+    )
+    assert summary["triplets_per_s"] > 0
+    for name in (
+        "config.yaml",
+        "last.pt",
+        "checkpoints/epoch_001.pt",
+        "metrics.csv",
+        "losses.csv",
+        "curves.png",
+    ):
+        assert (tmp_path / "r" / name).is_file(), name
+    model = load_hybrid(tmp_path / "r")
+    assert model.method == "compass" and not model.training
+    with pytest.raises(ValueError, match="already holds a training run; pass --resume"):
+        train_hybrid(tiny_hybrid_config("compass", epochs=1), dataset, tmp_path / "r", progress=False)
+
+
+def test_wrong_model_checkpoint_is_a_clear_error(dataset, tmp_path):
+    run = tmp_path / "vc"
+    train_hybrid(tiny_hybrid_config("compass", epochs=1, batches=1), dataset, run, progress=False)
+    with pytest.raises(ValueError, match="checkpoint is of a different model"):
+        train_hybrid(
+            tiny_hybrid_config("minwarping", epochs=2, batches=1), dataset, run, resume=True, progress=False
+        )
+    ckpt = torch.load(run / "last.pt", weights_only=False)
+    ckpt["kind"] = "retrieval"
+    torch.save(ckpt, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="a 'retrieval' checkpoint, expected a 'hybrid' one"):
+        load_hybrid(tmp_path / "other.pt")
+    ckpt["kind"] = "hybrid"
+    ckpt["model"] = {k: v for k, v in ckpt["model"].items() if not k.startswith("cnn.head")}
+    torch.save(ckpt, tmp_path / "broken.pt")
+    with pytest.raises(ValueError, match="missing keys \\['cnn.head.bias', 'cnn.head.weight'\\]"):
+        load_hybrid(tmp_path / "broken.pt")
+
+
+def test_dataset_without_illumination_variants(tmp_path):
+    root = write_training_dataset(tmp_path / "one", variants=("day",))
+    with pytest.raises(ValueError, match="no illumination variants for positives"):
+        train_hybrid(tiny_hybrid_config("compass"), root, tmp_path / "run", progress=False)
+
+
+def test_unknown_preset_and_keys():
+    with pytest.raises(ValueError, match="unknown hybrid training preset 'nope'; presets: .*hybrid-vc-small"):
+        load_config("nope", "hybrid")
+    with pytest.raises(ValueError, match="a 'retrieval' training config, expected kind 'hybrid'"):
+        load_config("retrieval-small", "hybrid")
+    with pytest.raises(ValueError, match="unknown training config key.*'training.epoch'"):
+        resolve_config({"training": {"epoch": 3}})
+    assert {"hybrid-vc", "hybrid-mw", "hybrid-mw-rpe", "hybrid-vc-small", "hybrid-mw-small"} <= set(
+        preset_names("hybrid")
+    )
+    for name in preset_names("hybrid"):
+        data = load_config(name, "hybrid")
+        data.pop("sweep", None)
+        resolve_config(data)
+
+
+def test_pose_objective_runs(dataset, tmp_path):
+    cfg = tiny_hybrid_config("minwarping", epochs=1, batches=2, fine_search=False)
+    cfg.update(
+        objective="pose",
+        pose={"pairs": 3, "max_node_distance": 2.0, "temperature": 1.0, "min_bearing_distance": 0.05},
+    )
+    summary = train_hybrid(cfg, dataset, tmp_path / "rpe", progress=False)
+    assert summary["objective"] == "pose" and np.isfinite(summary["val_pr_auc"])
+    with pytest.raises(ValueError, match="needs model.method 'minwarping'"):
+        resolve_config({"objective": "pose", "model": {"method": "compass"}})
+
+
+def test_cuda_device_without_gpu_is_a_clear_error(dataset, tmp_path):
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA GPU is present: the error path does not apply")
+    with pytest.raises(ValueError, match="no CUDA GPU is available"):
+        train_hybrid(tiny_hybrid_config("compass"), dataset, tmp_path / "run", device="cuda", progress=False)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA GPU on this machine")
+def test_cuda_training_runs(dataset, tmp_path):
+    summary = train_hybrid(
+        tiny_hybrid_config("minwarping", epochs=1, batches=2),
+        dataset,
+        tmp_path / "gpu",
+        device="cuda",
+        progress=False,
+    )
+    assert summary["device"].startswith("cuda") and summary["triplets_per_s"] > 0
+
+
+def test_format_of_the_checkpoint_round_trips(dataset, tmp_path):
+    train_hybrid(tiny_hybrid_config("compass", epochs=1, batches=1), dataset, tmp_path / "f", progress=False)
+    model = load_hybrid(tmp_path / "f")
+    np.testing.assert_allclose(model.in_fmt.elevations, get_format("pano288").elevations)
+
+
+def test_margin_sweep_command(dataset, tmp_path, capsys):
+    cfg = {"kind": "hybrid", **tiny_hybrid_config("compass", epochs=1, batches=1)}
+    cfg["sweep"] = {"key": "loss.margin", "values": [0.2, 0.6]}
+    cfg["validation"]["baseline"] = False
+    (tmp_path / "sweep.yaml").write_text(yaml.safe_dump(cfg))
+    argv = [
+        "train",
+        "hybrid",
+        str(tmp_path / "sweep.yaml"),
+        "--dataset",
+        str(dataset),
+        "--out",
+        str(tmp_path / "s"),
+    ]
+    assert _main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert doc["sweep"] == "loss.margin" and [r["value"] for r in doc["runs"]] == [0.2, 0.6]
+    assert (
+        yaml.safe_load((tmp_path / "s" / "margin-0.6" / "config.yaml").read_text())["loss"]["margin"] == 0.6
+    )
+    assert set(load_config("hybrid-vc-margin-sweep", "hybrid")["sweep"]["values"]) == {
+        0.2,
+        0.4,
+        0.6,
+        0.8,
+        1.0,
+    }

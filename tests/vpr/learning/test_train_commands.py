@@ -1,0 +1,72 @@
+"""``panonav train hybrid|retrieval``: registration, arguments and error paths of the commands."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+import torch
+
+from vpr.learning.cli import register_train_commands
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="panonav")
+    register_train_commands(p.add_subparsers(dest="command"))
+    return p.parse_args(argv)
+
+
+def test_arguments():
+    a = _parse(["train", "hybrid", "hybrid-vc-small", "--dataset", "D", "--out", "R", "--resume", "--json"])
+    assert (a.config, a.dataset, a.out, a.device, a.resume, a.json) == (
+        "hybrid-vc-small",
+        "D",
+        "R",
+        "cpu",
+        True,
+        True,
+    )
+    a = _parse(["train", "retrieval", "retrieval-small", "--dataset", "D", "--out", "R", "--device", "cuda"])
+    assert a.device == "cuda" and a.func.__name__ == "train_retrieval_command"
+    with pytest.raises(SystemExit):
+        _parse(["train", "hybrid", "x", "--out", "R"])  # --dataset is required
+
+
+def test_unknown_preset_is_a_clear_error(tmp_path):
+    a = _parse(["train", "hybrid", "hybrid-xx", "--dataset", str(tmp_path), "--out", str(tmp_path / "r")])
+    with pytest.raises(
+        ValueError, match="unknown hybrid training preset 'hybrid-xx'; presets: .*hybrid-mw-small"
+    ):
+        a.func(a)
+    a = _parse(["train", "retrieval", "nope", "--dataset", str(tmp_path), "--out", str(tmp_path / "r")])
+    with pytest.raises(
+        ValueError, match="unknown retrieval training preset 'nope'; presets: .*retrieval-small"
+    ):
+        a.func(a)
+
+
+def test_missing_dataset_is_a_clear_error(tmp_path):
+    a = _parse(
+        ["train", "hybrid", "hybrid-vc-small", "--dataset", str(tmp_path / "none"), "--out", str(tmp_path)]
+    )
+    with pytest.raises(FileNotFoundError, match="not a dataset folder"):
+        a.func(a)
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="a CUDA GPU is present: the error path does not apply")
+def test_cuda_without_gpu(tmp_path):
+    a = _parse(
+        [
+            "train",
+            "retrieval",
+            "retrieval-small",
+            "--dataset",
+            str(tmp_path),
+            "--out",
+            str(tmp_path / "r"),
+            "--device",
+            "cuda",
+        ]
+    )
+    with pytest.raises(ValueError, match="no CUDA GPU is available to torch"):
+        a.func(a)

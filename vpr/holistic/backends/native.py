@@ -1,0 +1,319 @@
+"""Python wrapper of the native (C++/SIMD) Visual Compass and MinWarping kernels.
+
+This module owns the validation of inputs and builds the kernels from the shared tables
+(:func:`vpr.holistic.scale_planes.magnification_tables`, :func:`vpr.holistic.template.build_template`);
+the compiled
+extension :mod:`vpr._native` is private. The kernels pick the best ISA at run time (AVX-512, AVX2 or a
+portable scalar build, see :func:`cpu_features`); every ISA gives bit-identical results.
+
+Quantisation (the native path is 8/16-bit integer arithmetic, like paper 001 Table B.19):
+
+1. Per image pair, both float inputs share one scale ``s`` (NSAD is invariant to scaling both
+   columns by the same factor, so no rescaling is needed afterwards). Signed inputs are stored as
+   ``q = trunc(s * v + 128.5)`` (offset 128, clamped to [0, 255]); when both images are non-negative
+   (raw, not edge-filtered) and for the NSADA set (absolute values) as ``q = trunc(s * v + 0.5)``.
+   The scale: if all values lie on the grid of an 8-bit source (integer multiples of 1/255, or
+   integers) and at most 1% of them exceed 127 (signed) / 255 grid steps, ``s`` = one quantum per grid
+   step (lossless; the rare strongest edges saturate); otherwise ``s = 127 / m`` (signed) or
+   ``255 / m`` with ``m = max(|S|, |C|)``. (A scale 127 / m that is not commensurate with the 1/255
+   grid distorts small edge values systematically: on rendered scene pairs it changed the pose in
+   2 of 12 pairs and lowered d_min by up to 4%; the grid scale agrees with the float reference on
+   12/12 with d_min within 0.6%.) All-zero images give ``s = 0`` (all D = 0). Magnification
+   (``row0``/``frac`` tables, float32) is applied to the float image before quantising.
+2. Per column pair and channel, numerator ``sum_r |qa - qb|`` (``vpsadbw``) and denominator
+   ``sum_r |qa - off| + |qb - off|`` are exact integers; ``D = sum_c num_c / max(den_c, 1)`` in
+   float32 (the mean distance averages the signed and absolute sets), so D lies in ``[0, c]``.
+3. The plane value is ``qD = trunc(D * qscale + 0.5)`` (uint8) with ``qscale = qmax / c`` and
+   ``qmax = min(255, 65535 // w)`` (227 for w = 288, so a w-column sum of uint16 values cannot
+   overflow). Dequantised values are ``qD / qscale`` (what :meth:`NativeWarp.planes` returns).
+
+Error versus float NSAD: step 3 adds at most ``0.5 / qscale`` (``c / 454`` at w = 288); step 1 is exact
+for grid inputs within range, otherwise it adds a relative error of about ``(h + D * h) / (s * den)``
+(``h`` rows; ``den`` the float denominator): small for columns whose values are comparable to the pair
+maximum, larger for very faint columns (a column that quantises to the offset counts as zero), plus
+the saturation of the few values beyond the range. Values below about ``1e-7`` are treated exactly as
+larger ones (the float reference's ``+1e-7`` in the denominator is not modelled). Channels: the
+kernel's D sums the per-channel distances (``[0, c]``); :mod:`vpr.holistic.distances` averages them.
+
+Search (exact on the quantised planes, integer arithmetic): the planes are stored sheared and
+decimated so that, for one psi step, the values of all ``n_alpha`` hypotheses of a template entry are
+contiguous bytes; the score is a uint8 vector min over the entries of each column offset, widened to
+uint16 and summed over the ``w`` columns. Runs of consecutive template shifts on one plane are covered
+by a precomputed level of minima over 4 consecutive rows (``ceil(L / 4)`` reads instead of ``L``;
+5782 instead of 17322 reads per psi step for pano288). Memory: about 3 MB of planes per kernel and
+per batch thread. Ties go to the smallest ``(alpha, psi)`` as in :mod:`vpr.holistic.reference`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from vpr import _native
+from vpr.data.formats import PanoramaFormat
+from vpr.holistic.scale_planes import ScaleSet, compass_scales, magnification_tables, minwarping_scales
+from vpr.holistic.template import Template, build_template
+
+__all__ = ["NativeWarp", "NativeCompass", "cpu_features", "DISTANCES"]
+
+DISTANCES = {"nsad": 0, "nsada": 1, "mean": 2}
+_ISAS = ("avx512", "avx2", "scalar")
+
+
+def cpu_features() -> str:
+    """Kernel ISAs this CPU supports, best first, space-separated (e.g. ``"avx512 avx2 scalar"``)."""
+    return str(_native.cpu_features())
+
+
+def _elevations(fmt_or_elevations: PanoramaFormat | Sequence[float] | np.ndarray) -> np.ndarray:
+    if isinstance(fmt_or_elevations, PanoramaFormat):
+        return np.asarray(fmt_or_elevations.elevations, dtype=np.float64)
+    elev = np.asarray(fmt_or_elevations, dtype=np.float64)
+    if elev.ndim != 1 or elev.size < 2 or not np.all(np.isfinite(elev)) or not np.all(np.diff(elev) < 0):
+        raise ValueError(
+            f"fmt_or_elevations: expected a PanoramaFormat or a strictly decreasing 1-D array of >= 2 "
+            f"finite elevations (radians), got shape {elev.shape}"
+        )
+    return elev
+
+
+def _geometry(fmt_or_elevations, width, channels) -> tuple[np.ndarray, int, int]:
+    elev = _elevations(fmt_or_elevations)
+    if isinstance(fmt_or_elevations, PanoramaFormat):
+        width = fmt_or_elevations.width if width is None else width
+        channels = fmt_or_elevations.channels if channels is None else channels
+    if width is None or int(width) != width or width < 4:
+        raise ValueError(f"width: expected an integer >= 4, got {width!r}")
+    if channels is None:
+        channels = 1
+    if int(channels) != channels or not 1 <= channels <= 64:
+        raise ValueError(f"channels: expected an integer in [1, 64], got {channels!r}")
+    return elev, int(width), int(channels)
+
+
+def _distance_code(distance: str) -> int:
+    if distance not in DISTANCES:
+        raise ValueError(f"distance: expected one of {sorted(DISTANCES)}, got {distance!r}")
+    return DISTANCES[distance]
+
+
+def _isa_arg(isa: str | None) -> str:
+    if isa is None:
+        return ""
+    supported = cpu_features().split()
+    if isa not in _ISAS:
+        raise ValueError(f"isa: expected one of {list(_ISAS)} or None, got {isa!r}")
+    if isa not in supported:
+        raise ValueError(f"isa: {isa!r} is not supported by this CPU (supported: {supported})")
+    return isa
+
+
+def _check_steps(width: int, n_alpha: int, n_psi: int) -> None:
+    for name, n in (("n_alpha", n_alpha), ("n_psi", n_psi)):
+        if int(n) != n or n < 1 or width % n:
+            raise ValueError(f"{name}: expected a positive divisor of width {width}, got {n!r}")
+
+
+class _ImageChecker:
+    """Validates float32 panoramas ``[h, w]`` / ``[h, w, c]`` and returns ``[h, w, c]`` C-contiguous views."""
+
+    def __init__(self, h: int, w: int, c: int) -> None:
+        self.h, self.w, self.c = h, w, c
+
+    def _expected(self, batch: bool) -> str:
+        lead = "N, " if batch else ""
+        grey = f" or ({lead}{self.h}, {self.w})" if self.c == 1 else ""
+        return f"float32 ({lead}{self.h}, {self.w}, {self.c}){grey}"
+
+    def image(self, name: str, a: np.ndarray) -> np.ndarray:
+        return self._check(name, a, batch=False)
+
+    def batch(self, name: str, a: np.ndarray) -> np.ndarray:
+        return self._check(name, a, batch=True)
+
+    def _check(self, name: str, a: np.ndarray, batch: bool) -> np.ndarray:
+        if not isinstance(a, np.ndarray):
+            want = self._expected(batch)
+            raise ValueError(f"{name}: expected a numpy array {want}, got {type(a).__name__}")
+        lead = a.shape[:1] if batch else ()
+        body = a.shape[1:] if batch else a.shape
+        ok_shape = body == (self.h, self.w, self.c) or (self.c == 1 and body == (self.h, self.w))
+        if a.dtype != np.float32 or not ok_shape or (batch and a.ndim < 1):
+            raise ValueError(f"{name}: expected {self._expected(batch)}, got {a.dtype} {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name}: expected finite values, got NaN or infinity")
+        return np.ascontiguousarray(a.reshape(lead + (self.h, self.w, self.c)))
+
+
+class _StackBase:
+    """Shared parts of the two wrappers (tables, validation, ISA)."""
+
+    _kernel: object
+
+    def __init__(self, fmt_or_elevations, width, channels, scales: ScaleSet, distance: str) -> None:
+        elev, self.width, self.channels = _geometry(fmt_or_elevations, width, channels)
+        self.height = int(elev.size)
+        self.scales = scales
+        self.distance = distance
+        self._code = _distance_code(distance)
+        tables = magnification_tables(elev, scales)
+        self._tables = (
+            np.ascontiguousarray(tables.side, dtype=np.int8),
+            np.ascontiguousarray(tables.row0, dtype=np.int32),
+            np.ascontiguousarray(tables.frac, dtype=np.float32),
+        )
+        self._check = _ImageChecker(self.height, self.width, self.channels)
+
+    @property
+    def isa(self) -> str:
+        """ISA the kernel runs on: ``"avx512"``, ``"avx2"`` or ``"scalar"``."""
+        return str(self._kernel.isa)
+
+    @property
+    def qscale(self) -> float:
+        """Quantisation scale: plane value ``q = trunc(D * qscale + 0.5)``, ``D = q / qscale``."""
+        return float(self._kernel.qscale)
+
+    def stack(self, snapshot: np.ndarray, current: np.ndarray) -> None:
+        """Compute the scale-plane stack of a pair (float32 ``[h, w]`` or ``[h, w, c]``, finite)."""
+        self._kernel.stack(self._check.image("snapshot", snapshot), self._check.image("current", current))
+
+    def planes(self) -> np.ndarray:
+        """float32 ``[K, w, w]``: dequantised ``D_k(i, j)`` (snapshot column i, current column j)."""
+        return self._kernel.planes()
+
+    def compass_sums(self) -> np.ndarray:
+        """float32 ``[w]``: ``c(psi) = sum_i min_k D_k(i, (i - psi) mod w)`` for psi in columns."""
+        return self._kernel.compass_sums()
+
+    def _batch_args(self, query: np.ndarray, maps: np.ndarray, threads: int) -> tuple[np.ndarray, np.ndarray]:
+        q = self._check.image("query", query)
+        m = self._check.batch("maps", maps)
+        if int(threads) != threads or threads < 0:
+            raise ValueError(f"threads: expected an integer >= 0 (0 = all cores), got {threads!r}")
+        return q, m
+
+
+class NativeWarp(_StackBase):
+    """MinWarping on the native kernel.
+
+    Args:
+        fmt_or_elevations: the images' format, or float ``[h]`` row elevations in radians (decreasing);
+            pass the format of the images given to :meth:`stack` (e.g. edge-filtered).
+        width, channels: image width ``w`` and channels ``c`` (default: from the format; c = 1).
+        scales: scale factors of the stack (default :func:`minwarping_scales`, 9 planes).
+        template: search template for ``width`` (default :func:`build_template` with ``scales``).
+        n_alpha, n_psi: search steps (divisors of ``w``).
+        distance: ``"nsad"``, ``"nsada"`` or ``"mean"``.
+        isa: force ``"avx512"``, ``"avx2"`` or ``"scalar"`` (default: best available).
+    """
+
+    def __init__(
+        self,
+        fmt_or_elevations: PanoramaFormat | Sequence[float] | np.ndarray,
+        width: int | None = None,
+        channels: int | None = None,
+        scales: ScaleSet | None = None,
+        template: Template | None = None,
+        n_alpha: int = 96,
+        n_psi: int = 96,
+        distance: str = "nsad",
+        isa: str | None = None,
+    ) -> None:
+        super().__init__(fmt_or_elevations, width, channels, scales or minwarping_scales(), distance)
+        _check_steps(self.width, n_alpha, n_psi)
+        self.n_alpha, self.n_psi = int(n_alpha), int(n_psi)
+        if template is None:
+            template = build_template(self.width, self.scales)
+        if template.width != self.width:
+            raise ValueError(
+                f"template: expected a template of width {self.width}, got width {template.width}"
+            )
+        if template.n_entries and (template.plane.min() < 0 or template.plane.max() >= self.scales.n_planes):
+            raise ValueError(f"template: plane indices must lie in [0, {self.scales.n_planes - 1}]")
+        self.template = template
+        side, row0, frac = self._tables
+        self._kernel = _native.WarpKernel(
+            self.height, self.width, self.channels, side, row0, frac,
+            np.ascontiguousarray(template.offsets, dtype=np.int32),
+            np.ascontiguousarray(template.shift, dtype=np.int32),
+            np.ascontiguousarray(template.plane, dtype=np.int32),
+            self.n_alpha, self.n_psi, self._code, _isa_arg(isa),
+        )
+
+    def _keep(self, keep_psi: int | None) -> int:
+        keep = 0 if keep_psi is None else keep_psi
+        if int(keep) != keep or not 0 <= keep <= self.n_psi:
+            raise ValueError(f"keep_psi: expected None or an integer in [0, {self.n_psi}], got {keep_psi!r}")
+        return int(keep)
+
+    def search(self, keep_psi: int | None = None, return_grid: bool = False):
+        """Coarse search of the current stack.
+
+        Args:
+            keep_psi: search only the ``keep_psi`` psi steps with the lowest compass sums
+                (None or 0: all ``n_psi``).
+            return_grid: also return the float32 ``[n_alpha, n_psi]`` score grid (inf: not searched).
+
+        Returns:
+            ``(a, p, score, grid)``: alpha and psi of the optimum in columns, its dequantised score
+            (``d_min = score / w``), the grid or None. Ties go to the smallest ``(a, p)``.
+        """
+        a, p, score, grid = self._kernel.search(self._keep(keep_psi), bool(return_grid))
+        return int(a), int(p), float(score), grid
+
+    def scores(self, pairs: np.ndarray) -> np.ndarray:
+        """float32 ``[n]`` dequantised scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
+        pr = np.asarray(pairs)
+        if pr.ndim != 2 or pr.shape[1] != 2 or not np.issubdtype(pr.dtype, np.integer):
+            raise ValueError(f"pairs: expected an integer array (n, 2), got {pr.dtype} {pr.shape}")
+        pr = np.ascontiguousarray(np.mod(pr, self.width), dtype=np.int32)
+        return self._kernel.scores(pr)
+
+    def search_batch(
+        self,
+        query: np.ndarray,
+        maps: np.ndarray,
+        query_is_snapshot: bool = True,
+        keep_psi: int | None = None,
+        threads: int = 0,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Search one query against N map images (float32 ``[N, h, w(, c)]``) in one call.
+
+        Returns int32 ``[N]`` alpha columns, int32 ``[N]`` psi columns and float32 ``[N]`` d_min.
+        ``threads``: worker threads (0 = hardware concurrency), one scratch each.
+        """
+        q, m = self._batch_args(query, maps, threads)
+        return self._kernel.search_batch(q, m, bool(query_is_snapshot), self._keep(keep_psi), int(threads))
+
+
+class NativeCompass(_StackBase):
+    """Visual Compass on the native kernel (arguments as :class:`NativeWarp`; 7 planes by default)."""
+
+    def __init__(
+        self,
+        fmt_or_elevations: PanoramaFormat | Sequence[float] | np.ndarray,
+        width: int | None = None,
+        channels: int | None = None,
+        scales: ScaleSet | None = None,
+        distance: str = "nsad",
+        isa: str | None = None,
+    ) -> None:
+        super().__init__(fmt_or_elevations, width, channels, scales or compass_scales(), distance)
+        side, row0, frac = self._tables
+        self._kernel = _native.CompassKernel(
+            self.height, self.width, self.channels, side, row0, frac, self._code, _isa_arg(isa)
+        )
+
+    def estimate(self) -> tuple[int, float]:
+        """``(psi_col, d_min)`` of the current stack: argmin of :meth:`compass_sums`, value / w."""
+        psi, dist = self._kernel.estimate()
+        return int(psi), float(dist)
+
+    def compass_batch(
+        self, query: np.ndarray, maps: np.ndarray, query_is_snapshot: bool = True, threads: int = 0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """int32 ``[N]`` psi columns and float32 ``[N]`` d_min of one query against N map images."""
+        q, m = self._batch_args(query, maps, threads)
+        return self._kernel.compass_batch(q, m, bool(query_is_snapshot), int(threads))

@@ -1,0 +1,200 @@
+"""``panonav bench minwarping``: per-phase timings of the MinWarping backends on one core.
+
+Measures, on seeded realistic 288x48 pairs (analytic landmark scenes from :mod:`vpr.holistic.synthetic`
+seen from random nearby poses, and low-pass filtered noise panoramas with a rotated, slightly
+perturbed partner), after the edge filter (not timed), milliseconds per pair for:
+
+- native: scale-plane stack, full search, their total, and the total with compass acceleration 0.3
+  (the kernel's single-pair path is single-threaded);
+- torch (``torch.set_num_threads(1)``): stack and search alone, stack + search forward, and
+  forward + backward of the score with respect to both images;
+- the numpy reference (:mod:`vpr.holistic.reference`): stack, search, total;
+
+plus native batch throughput (1 query against ``maps`` map images on ``threads`` threads, pairs/s)
+and the ratio of each figure to the numpy reference in the same run. Medians over the pairs.
+Figures depend on the machine; tests never assert on them (DESIGN.md "Performance").
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from vpr.data.formats import get_format
+from vpr.holistic.preprocessing import edge_filter
+from vpr.holistic.scale_planes import magnification_tables, minwarping_scales
+from vpr.holistic.synthetic import random_scene, render, smooth_noise_panorama
+from vpr.holistic.template import build_template
+
+__all__ = ["bench_pairs", "run_benchmark", "format_report"]
+
+N_ALPHA = N_PSI = 96
+KEEP_PSI = round(0.3 * N_PSI)
+
+
+def bench_pairs(n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` seeded raw uint8 ``[48, 288]`` (snapshot, current) pairs: landmark scenes and smooth noise."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        if k % 2 == 0:
+            scene = random_scene(seed=int(rng.integers(1 << 30)))
+            r, th = rng.uniform(0.1, 0.5), rng.uniform(-np.pi, np.pi)
+            yaw_s, yaw_c = rng.uniform(-np.pi, np.pi, 2)
+            out.append((render(scene, 0.0, 0.0, yaw_s), render(scene, r * np.cos(th), r * np.sin(th), yaw_c)))
+        else:
+            img = smooth_noise_panorama(rng)
+            rolled = np.roll(img, int(rng.integers(288)), axis=1)
+            noisy = np.clip(rolled + rng.normal(0, 6, img.shape), 0, 255)
+            out.append((img, noisy.astype(np.uint8)))
+    return out
+
+
+def _time(fn: Callable[[], object], repeat: int = 1) -> float:
+    """Milliseconds of the fastest of ``repeat`` calls."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best * 1e3
+
+
+def _native(pairs, elev, scales, template, out: dict) -> None:
+    from vpr.holistic.backends.native import NativeWarp, cpu_features
+
+    kern = NativeWarp(elev, 288, 1, scales, template, N_ALPHA, N_PSI, "nsad")
+    stack, search, comp = [], [], []
+    for s, c in pairs:
+        kern.stack(s, c)  # warm-up
+        stack.append(_time(lambda s=s, c=c: kern.stack(s, c), 5))
+        search.append(_time(lambda: kern.search(None, False), 3))
+        comp.append(_time(lambda s=s, c=c: (kern.stack(s, c), kern.search(KEEP_PSI, False)), 3))
+    out["native_isa"] = f"{kern.isa} (cpu: {cpu_features()})"
+    out["native_stack_ms"] = float(np.median(stack))
+    out["native_search_ms"] = float(np.median(search))
+    out["native_total_ms"] = out["native_stack_ms"] + out["native_search_ms"]
+    out["native_compass_total_ms"] = float(np.median(comp))
+
+
+def _batch(pairs, elev, scales, template, maps: int, threads: int, out: dict) -> None:
+    from vpr.holistic.backends.native import NativeWarp
+
+    kern = NativeWarp(elev, 288, 1, scales, template, N_ALPHA, N_PSI, "nsad")
+    query = pairs[0][1]
+    pool = np.stack([p[0] for p in pairs])
+    batch = pool[np.arange(maps) % len(pool)]
+    kern.search_batch(query, batch[: min(maps, 4)], False, None, threads)  # warm-up
+    ms = _time(lambda: kern.search_batch(query, batch, False, None, threads), 2)
+    out["batch_maps"], out["batch_threads"] = maps, threads
+    out["batch_pairs_per_s"] = maps / (ms / 1e3)
+    ms = _time(lambda: kern.search_batch(query, batch, False, KEEP_PSI, threads), 2)
+    out["batch_compass_pairs_per_s"] = maps / (ms / 1e3)
+
+
+def _torch(pairs, tables, template, out: dict) -> None:
+    import torch
+
+    from vpr.holistic.backends import torch_planes as wt
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        fwd, bwd, stk, srch = [], [], [], []
+        for s, c in pairs:
+            st = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
+            ct = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
+            with torch.no_grad():
+                stack = wt.scale_plane_stack(st, ct, tables)
+                stk.append(_time(lambda st=st, ct=ct: wt.scale_plane_stack(st, ct, tables)))
+                srch.append(_time(lambda stack=stack: wt.search(stack, template, N_ALPHA, N_PSI)))
+
+            def forward(st=st, ct=ct):
+                with torch.no_grad():
+                    return wt.search(wt.scale_plane_stack(st, ct, tables), template, N_ALPHA, N_PSI)
+
+            def backward(st=st, ct=ct):
+                sg, cg = st.clone().requires_grad_(True), ct.clone().requires_grad_(True)
+                score = wt.search(wt.scale_plane_stack(sg, cg, tables), template, N_ALPHA, N_PSI)[2]
+                score.sum().backward()
+
+            forward()
+            fwd.append(_time(forward))
+            bwd.append(_time(backward))
+        out["torch_stack_ms"] = float(np.median(stk))
+        out["torch_search_ms"] = float(np.median(srch))
+        out["torch_total_ms"] = float(np.median(fwd))
+        out["torch_forward_backward_ms"] = float(np.median(bwd))
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _numpy(pairs, tables, template, out: dict) -> None:
+    from vpr.holistic import reference as ref
+
+    stack, search = [], []
+    for s, c in pairs:
+        st = ref.scale_plane_stack(s, c, tables)
+        stack.append(_time(lambda s=s, c=c: ref.scale_plane_stack(s, c, tables)))
+        search.append(_time(lambda st=st: ref.search(st, template, N_ALPHA, N_PSI)))
+    out["numpy_stack_ms"] = float(np.median(stack))
+    out["numpy_search_ms"] = float(np.median(search))
+    out["numpy_total_ms"] = out["numpy_stack_ms"] + out["numpy_search_ms"]
+
+
+def run_benchmark(pairs: int = 10, maps: int = 1000, threads: int = 2, seed: int = 0) -> dict:
+    """Run every phase; return a flat dict of figures (ms per pair, pairs/s, ratios to numpy).
+
+    Args:
+        pairs: number of image pairs timed per backend (medians are reported).
+        maps: map images in the batch measurement; threads: its thread count.
+        seed: seed of the generated pairs.
+    """
+    if pairs < 1 or maps < 1 or threads < 1:
+        raise ValueError(f"pairs, maps and threads must be >= 1, got {pairs}, {maps}, {threads}")
+    elev = get_format("pano288").edge_filtered().elevations
+    scales = minwarping_scales()
+    tables = magnification_tables(elev, scales)
+    template = build_template(288, scales)
+    pre = [(edge_filter(s), edge_filter(c)) for s, c in bench_pairs(pairs, seed)]
+    out: dict = {"pairs": pairs, "width": 288, "height": 48, "n_alpha": N_ALPHA, "n_psi": N_PSI,
+                 "n_planes": scales.n_planes, "compass_keep_psi": KEEP_PSI}
+    _native(pre, elev, scales, template, out)
+    _batch(pre, elev, scales, template, maps, threads, out)
+    _torch(pre, tables, template, out)
+    _numpy(pre, tables, template, out)
+    ref = out["numpy_total_ms"]
+    for key in ("native_total_ms", "native_compass_total_ms", "torch_total_ms", "torch_forward_backward_ms"):
+        out[key.replace("_ms", "_vs_numpy")] = out[key] / ref
+    out["native_stack_vs_numpy"] = out["native_stack_ms"] / out["numpy_stack_ms"]
+    out["native_search_vs_numpy"] = out["native_search_ms"] / out["numpy_search_ms"]
+    return out
+
+
+def format_report(fig: dict) -> str:
+    """Human-readable table of :func:`run_benchmark`'s figures."""
+    rows = [
+        ("native stack", "native_stack_ms", "native_stack_vs_numpy"),
+        ("native search (full)", "native_search_ms", "native_search_vs_numpy"),
+        ("native total (full)", "native_total_ms", "native_total_vs_numpy"),
+        ("native total (compass 0.3)", "native_compass_total_ms", "native_compass_total_vs_numpy"),
+        ("torch stack", "torch_stack_ms", None),
+        ("torch search", "torch_search_ms", None),
+        ("torch forward", "torch_total_ms", "torch_total_vs_numpy"),
+        ("torch forward+backward", "torch_forward_backward_ms", "torch_forward_backward_vs_numpy"),
+        ("numpy stack", "numpy_stack_ms", None),
+        ("numpy search", "numpy_search_ms", None),
+        ("numpy total", "numpy_total_ms", None),
+    ]
+    lines = [f"MinWarping 288x48, {fig['n_alpha']}x{fig['n_psi']}, {fig['n_planes']} planes, "
+             f"{fig['pairs']} pairs, one core; native ISA {fig['native_isa']}",
+             f"{'phase':<30}{'ms/pair':>10}{'x numpy':>10}"]
+    for label, key, ratio in rows:
+        r = f"{fig[ratio]:>10.4f}" if ratio else f"{'1':>10}" if key == "numpy_total_ms" else ""
+        lines.append(f"{label:<30}{fig[key]:>10.3f}{r}")
+    lines.append(f"native batch: 1 query vs {fig['batch_maps']} maps on {fig['batch_threads']} threads: "
+                 f"{fig['batch_pairs_per_s']:.0f} pairs/s full, {fig['batch_compass_pairs_per_s']:.0f} "
+                 "pairs/s compass 0.3")
+    return "\n".join(lines)

@@ -1,0 +1,109 @@
+"""The ``panonav train`` commands (a thin layer over :mod:`vpr.learning.hybrid.train` and
+:mod:`vpr.learning.retrieval.train`).
+
+- ``panonav train hybrid CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device cpu|cuda]
+  [--resume] [--json]``: ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc``
+  (edge filtering, same validation draw), ``triplets_per_s`` (pairs/s for the pose variant) and
+  ``epochs``. A config with a ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the
+  preset ``hybrid-vc-margin-sweep``) trains one run per value into ``RUN_DIR/<key>-<value>`` and
+  prints ``{"sweep": key, "runs": [...]}``.
+- ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--resume]
+  [--json]``: ``--json`` prints ``val_recall_at_10``, ``val_recall_at_10_no_circular_padding`` and
+  ``images_per_s``.
+
+Presets are the YAML files of ``configs/training`` (``hybrid-vc``, ``hybrid-mw``, ``hybrid-mw-rpe``,
+``retrieval`` and their ``*-small`` CPU versions). ``vpr/cli.py`` adds the commands with one call,
+``register_train_commands(commands)``. Handlers return the exit code; ``ValueError`` /
+``FileNotFoundError`` are reported by the top-level CLI as one line (exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register_train_commands", "train_hybrid_command", "train_retrieval_command"]
+
+
+def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
+    out = copy.deepcopy(cfg)
+    node = out
+    parts = dotted.split(".")
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ValueError(f"sweep key {dotted!r}: {p!r} is not a section")
+    node[parts[-1]] = value
+    return out
+
+
+def _print(summary: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(summary))
+        return
+    for key, value in summary.items():
+        print(f"{key:40s} {value}")
+
+
+def train_hybrid_command(args: argparse.Namespace) -> int:
+    """Handler of ``panonav train hybrid``."""
+    from vpr.learning.hybrid.train import train_hybrid
+    from vpr.learning.runs import load_config
+
+    cfg = load_config(args.config, "hybrid")
+    sweep = cfg.pop("sweep", None) or {}
+    progress = not args.json
+    if not sweep:
+        _print(train_hybrid(cfg, args.dataset, args.out, args.device, args.resume, progress), args.json)
+        return 0
+    if set(sweep) != {"key", "values"} or not isinstance(sweep["values"], list) or not sweep["values"]:
+        raise ValueError(f"sweep: expected {{key: SECTION.KEY, values: [..]}}, got {sweep!r}")
+    results = []
+    for value in sweep["values"]:
+        sub = _set_key(cfg, sweep["key"], value)
+        sub["name"] = f"{cfg.get('name', 'hybrid')}-{sweep['key'].split('.')[-1]}-{value}"
+        run_dir = Path(args.out) / f"{sweep['key'].split('.')[-1]}-{value}"
+        results.append(
+            {"value": value, **train_hybrid(sub, args.dataset, run_dir, args.device, args.resume, progress)}
+        )
+    _print({"sweep": sweep["key"], "runs": results}, args.json)
+    return 0
+
+
+def train_retrieval_command(args: argparse.Namespace) -> int:
+    """Handler of ``panonav train retrieval``."""
+    from vpr.learning.retrieval.train import train_retrieval
+    from vpr.learning.runs import load_config
+
+    cfg = load_config(args.config, "retrieval")
+    summary = train_retrieval(cfg, args.dataset, args.out, args.device, args.resume, not args.json)
+    _print(summary, args.json)
+    return 0
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", metavar="CONFIG_OR_PRESET", help="a training YAML file or a preset name")
+    p.add_argument(
+        "--dataset", required=True, metavar="DIR", help="dataset folder (panonav dataset generate)"
+    )
+    p.add_argument(
+        "--out", required=True, metavar="RUN_DIR", help="run folder (checkpoints, metrics, curves)"
+    )
+    p.add_argument("--device", default="cpu", help="cpu (default) or cuda[:N]")
+    p.add_argument("--resume", action="store_true", help="continue the run in RUN_DIR from its last epoch")
+    p.add_argument("--json", action="store_true", help="print one JSON object (no progress bars)")
+
+
+def register_train_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``panonav train hybrid|retrieval`` to the top-level ``commands``."""
+    train = commands.add_parser("train", help="train hybrid models and the retrieval network")
+    sub = train.add_subparsers(dest="train_command", metavar="MODEL", required=True)
+    h = sub.add_parser("hybrid", help="CNN + Visual Compass / MinWarping (triplet or relative-pose loss)")
+    _common(h)
+    h.set_defaults(func=train_hybrid_command)
+    r = sub.add_parser("retrieval", help="CosPlace-style retrieval network (large-margin cosine loss)")
+    _common(r)
+    r.set_defaults(func=train_retrieval_command)

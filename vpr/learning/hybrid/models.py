@@ -1,0 +1,223 @@
+"""Hybrid models: the preprocessing CNN fused with the Visual Compass or MinWarping (paper 000).
+
+A :class:`HybridModel` maps a pair of raw panoramas ``(snapshot S, current C)`` to the image
+distance ``d_min`` of the holistic method run on the CNN outputs, differentiably through the torch
+backend (:mod:`vpr.holistic.backends.torch_planes`). For VPR the map image is the snapshot and the query
+the current
+view. ``d_min`` is the contract distance (per-channel mean NSAD, column sum / ``w``), which equals the
+paper's normalisation "divide the distance image by three times the image width" for 3 channels, so
+``d_min`` and the triplet margin share the range ``[0, 1]``.
+
+Optional input downsampling (``downsample = f``): an ``f x f`` average pool before the CNN (row
+elevations: the mean of each block's rows). It is off in the paper presets and on in the ``*-small``
+CPU presets.
+
+Inference on the native backend (:meth:`HybridModel.native_method`): the CNN outputs (float32
+``[h, w, 3]`` in ``[0, 1]``) feed :class:`vpr.holistic.minwarping.MinWarping` /
+:class:`vpr.holistic.compass.VisualCompass`
+with the edge filter off. Quantisation there (see :mod:`vpr.holistic.backends.native`): each pair is scaled to
+8 bit with ``q = trunc(255 v / max + 0.5)`` and plane values to ``qD = trunc(D qscale + 0.5)``,
+``qscale = min(255, 65535 // w) / 3``. The distance differs from the float (torch) path by at most
+``0.5 / qscale`` (guaranteed by the plane rounding; 0.0059 at w = 96, 0.0088 at w = 384 with
+``qscale`` 85 / 56); the errors of the ``w`` columns largely cancel, so measured differences are
+~1e-4 to 5e-4. Rankings agree with the torch path except among candidates whose torch distances
+lie within ``2e-3`` of each other (tested in ``tests/vpr/test_hybrid_models.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from vpr.data.formats import PanoramaFormat
+from vpr.holistic.backends import torch_planes as wt
+from vpr.holistic.backends import torch_search as wts
+from vpr.holistic.scale_planes import compass_scales, magnification_tables, minwarping_scales
+from vpr.holistic.template import build_template
+from vpr.learning.hybrid.cnn import PreprocessingCNN
+
+__all__ = ["MODEL_DEFAULTS", "METHODS", "resolve_model_conf", "HybridModel", "feature_format"]
+
+METHODS = ("compass", "minwarping")
+
+#: every key of a hybrid model config (``model:`` section of a training config)
+MODEL_DEFAULTS: dict[str, Any] = {
+    "method": "compass",  # "compass" (hybrid VC) or "minwarping" (hybrid MW)
+    "cnn_preset": None,  # "vc" / "mw"; None = by method
+    "cnn": {},  # overrides of vpr.learning.hybrid.cnn.DEFAULT_CONF
+    "downsample": 1,  # average-pool factor before the CNN
+    "distance": "nsad",
+    "n_planes": None,  # None = the method's default (7 compass, 9 MinWarping)
+    "n_alpha": 96,
+    "n_psi": 96,
+    "fine_search": True,  # paper 000: fine search on during training (MinWarping)
+    "fine_samples": 1024,
+    "fine_std": 0.03,
+}
+
+
+def resolve_model_conf(conf: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Defaults + ``conf``; unknown keys and bad values raise ``ValueError`` naming the valid ones."""
+    conf = dict(conf or {})
+    unknown = sorted(set(conf) - set(MODEL_DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown hybrid model key(s) {unknown}; valid keys: {sorted(MODEL_DEFAULTS)}")
+    out = {**MODEL_DEFAULTS, **conf}
+    if out["method"] not in METHODS:
+        raise ValueError(f"hybrid model 'method': expected one of {list(METHODS)}, got {out['method']!r}")
+    if out["cnn_preset"] is None:
+        out["cnn_preset"] = "vc" if out["method"] == "compass" else "mw"
+    if not isinstance(out["downsample"], int) or out["downsample"] < 1:
+        raise ValueError(f"hybrid model 'downsample': expected a positive integer, got {out['downsample']!r}")
+    out["cnn"] = dict(out["cnn"] or {})
+    return out
+
+
+def feature_format(fmt: PanoramaFormat, downsample: int, channels: int = 3) -> PanoramaFormat:
+    """Format of the CNN outputs for raw panoramas of ``fmt``: ``downsample`` blocks, ``channels``."""
+    f = int(downsample)
+    if fmt.height % f or fmt.width % f:
+        raise ValueError(f"downsample {f} must divide the image size {fmt.height} x {fmt.width}")
+    elev = np.asarray(fmt.elevations).reshape(-1, f).mean(1)
+    return PanoramaFormat(f"{fmt.name}-hybrid{f}", fmt.width // f, channels, elev)
+
+
+def images_to_tensor(images: np.ndarray) -> Tensor:
+    """Raw panoramas ``[N, h, w(, c)]`` (uint8, uint16 or float in [0, 1]) -> float32 ``[N x c x h x w]``."""
+    arr = np.asarray(images)
+    if arr.ndim == 3:
+        arr = arr[..., None]
+    if arr.dtype == np.uint8:
+        arr = arr.astype(np.float32) / 255.0
+    elif arr.dtype == np.uint16:
+        arr = arr.astype(np.float32) / 65535.0
+    return torch.from_numpy(np.ascontiguousarray(arr, dtype=np.float32)).permute(0, 3, 1, 2).contiguous()
+
+
+class HybridModel(nn.Module):
+    """CNN + Visual Compass or MinWarping, differentiable end to end.
+
+    Args:
+        conf: model config (:data:`MODEL_DEFAULTS`).
+        fmt: format of the raw input panoramas (width, channels, row elevations).
+
+    Attributes:
+        cnn: the :class:`PreprocessingCNN`.
+        feat_fmt: format of the CNN outputs (what the holistic method sees).
+    """
+
+    def __init__(self, conf: Mapping[str, Any] | None, fmt: PanoramaFormat) -> None:
+        super().__init__()
+        self.conf = resolve_model_conf(conf)
+        c = self.conf
+        self.in_fmt = fmt
+        cnn_conf = {"in_channels": fmt.channels, **c["cnn"]}
+        self.cnn = PreprocessingCNN(cnn_conf, preset=c["cnn_preset"])
+        self.feat_fmt = feature_format(fmt, c["downsample"], self.cnn.conf["out_channels"])
+        w = self.feat_fmt.width
+        if c["method"] == "compass":
+            self.scales = compass_scales(c["n_planes"] or 7)
+            self.template = None
+        else:
+            for key in ("n_alpha", "n_psi"):
+                if w % c[key]:
+                    raise ValueError(f"hybrid model {key!r}={c[key]} must divide the feature width {w}")
+            self.scales = minwarping_scales(c["n_planes"] or 9)
+            self.template = build_template(w, self.scales, 0.0, 100.0)
+        self.tables = magnification_tables(self.feat_fmt.elevations, self.scales)
+
+    @property
+    def method(self) -> str:
+        """``"compass"`` or ``"minwarping"``."""
+        return self.conf["method"]
+
+    def features(self, images: Tensor) -> Tensor:
+        """Raw ``[B x c x h x w]`` in [0, 1] -> CNN outputs ``[B x 3 x h/f x w/f]`` in (0, 1)."""
+        f = self.conf["downsample"]
+        if f > 1:
+            images = F.avg_pool2d(images, f)
+        return self.cnn(images)
+
+    def stack(self, snap_feat: Tensor, curr_feat: Tensor) -> Tensor:
+        """Scale-plane stack ``[B x K x w x w]`` of feature pairs ``[B x 3 x h x w]``."""
+        return wt.scale_plane_stack(snap_feat, curr_feat, self.tables, self.conf["distance"])
+
+    def feature_distance(
+        self, snap_feat: Tensor, curr_feat: Tensor, generator: torch.Generator | None = None
+    ) -> Tensor:
+        """``d_min`` ``[B]`` in [0, 1] of feature pairs (``[B x 3 x h x w]`` each).
+
+        MinWarping with ``fine_search`` adds ``fine_samples`` full-resolution hypotheses drawn from
+        normals (std ``fine_std * w``) around the coarse optimum (one draw per call from
+        ``generator``, or the global torch RNG) and keeps the minimum.
+        """
+        st = self.stack(snap_feat, curr_feat)
+        w = st.shape[-1]
+        if self.method == "compass":
+            return wt.compass_sums(st).amin(1) / w
+        c = self.conf
+        a, p, score, _ = wts.search(st, self.template, c["n_alpha"], c["n_psi"])
+        if c["fine_search"] and c["fine_samples"] > 0 and self.training:
+            ac = (a * w // c["n_alpha"]).double()
+            pc = (p * w // c["n_psi"]).double()
+            noise = torch.randn((2, c["fine_samples"]), generator=generator, dtype=torch.float64)
+            noise = noise.to(ac.device) * (c["fine_std"] * w)
+            scores = []
+            for b in range(st.shape[0]):
+                pairs = torch.stack([torch.round(ac[b] + noise[0]), torch.round(pc[b] + noise[1])], 1)
+                scores.append(wts.scores_at(st[b : b + 1], self.template, pairs.long() % w)[0].min())
+            score = torch.minimum(score, torch.stack(scores))
+        return score / w
+
+    def forward(self, snapshot: Tensor, current: Tensor) -> Tensor:
+        """``d_min`` ``[B]`` of raw panorama pairs ``[B x c x h x w]`` (snapshot = map image)."""
+        return self.feature_distance(self.features(snapshot), self.features(current))
+
+    # ------------------------------------------------------------------------------- inference
+    @torch.no_grad()
+    def feature_images(self, images: np.ndarray | Tensor, batch: int = 16) -> np.ndarray:
+        """CNN outputs of raw panoramas as float32 ``[N, h', w', 3]`` (eval mode, no gradient)."""
+        was = self.training
+        self.eval()
+        x = images if isinstance(images, Tensor) else images_to_tensor(images)
+        dev = next(self.parameters()).device
+        out = [
+            self.features(x[i : i + batch].to(dev)).permute(0, 2, 3, 1).cpu() for i in range(0, len(x), batch)
+        ]
+        self.train(was)
+        return np.ascontiguousarray(torch.cat(out).numpy(), dtype=np.float32)
+
+    def native_method(self, backend: str = "native", threads: int = 0, fine_search: bool = False):
+        """The holistic method configured for this model's CNN outputs (edge filter off).
+
+        ``fine_search`` (MinWarping): Offermann's fine search with the numpy-seeded draws of
+        :class:`vpr.holistic.minwarping.MinWarping` (off by default: the batched kernel path is much faster).
+        """
+        c = self.conf
+        common = {
+            "edge_filter": False,
+            "distance": c["distance"],
+            "backend": backend,
+            "threads": threads,
+            "format": self.feat_fmt,
+        }
+        if self.method == "compass":
+            from vpr.holistic.compass import VisualCompass
+
+            return VisualCompass(n_planes=c["n_planes"] or 7, **common)
+        from vpr.holistic.minwarping import MinWarping
+
+        return MinWarping(
+            n_planes=c["n_planes"] or 9,
+            n_alpha=c["n_alpha"],
+            n_psi=c["n_psi"],
+            fine_search=fine_search,
+            fine_samples=c["fine_samples"],
+            fine_std=c["fine_std"],
+            **common,
+        )

@@ -1,0 +1,119 @@
+"""Relative-pose variant of hybrid MinWarping ("hybrid MW RPE", paper 000 Fig. 17 / paper 001).
+
+Instead of the triplet loss, the CNN is trained so that MinWarping's pose estimate is right. The hard
+argmin over the hypothesis grid has no useful gradient, so the estimate is a **soft-argmin**: with the
+coarse grid ``G[a, p]`` of column sums (:func:`vpr.holistic.backends.torch_search.search`), the weights
+``W = softmax(-G / T)`` over all ``n_alpha x n_psi`` cells give the expected angles as circular means
+(:func:`vpr.holistic.backends.torch_search.soft_argmin_pose`)::
+
+    alpha_hat = atan2(sum W sin(alpha_a), sum W cos(alpha_a)),   psi_hat likewise over psi_p.
+
+The loss of a batch of pairs (snapshot S, current C) with true ``(alpha, psi)`` (DESIGN.md
+conventions, from the dataset poses) is the mean over pairs of::
+
+    (1 - cos(psi_hat - psi)) + [|SC| >= min_bearing_distance] * (1 - cos(alpha_hat - alpha))
+
+i.e. ``2 sin^2(error / 2)``: smooth, periodic, about ``error^2 / 2`` for small errors and bounded for
+large ones, so a few hopeless pairs do not dominate. The bearing term is left out for pairs closer
+than ``min_bearing_distance`` (paper 001 excludes bearings below 5 cm). ``T`` (``pose.temperature``)
+is in the grid's units (column sums, range ``[0, w]``); smaller ``T`` approaches the hard argmin.
+
+Pairs: both images from one training setting, C at a node at most ``max_node_distance`` grid
+spacings from S's node (the same node included), any variant (so illumination changes are part of
+the task), ``pose.pairs`` per batch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from vpr.holistic.backends import torch_search as wts
+from vpr.learning.triplets import SplitImages
+
+__all__ = ["PoseBatch", "PoseObjective", "pose_loss", "true_pose"]
+
+
+@dataclass(frozen=True)
+class PoseBatch:
+    """Image indices ``snapshot``, ``current`` int64 ``[B]`` and their true ``alpha``, ``psi``,
+    ``distance`` float64 ``[B]`` (radians, metres)."""
+
+    snapshot: np.ndarray
+    current: np.ndarray
+    alpha: np.ndarray
+    psi: np.ndarray
+    distance: np.ndarray
+
+
+def true_pose(xy_s: np.ndarray, yaw_s: np.ndarray, xy_c: np.ndarray, yaw_c: np.ndarray):
+    """Relative pose of C w.r.t. S: ``alpha`` (S -> C in S's frame), ``psi = yaw_C - yaw_S`` wrapped to
+    ``[-pi, pi)``, and the distance; inputs ``[B x 2]`` metres and ``[B]`` radians."""
+    d = np.asarray(xy_c, np.float64) - np.asarray(xy_s, np.float64)
+    alpha = np.arctan2(d[:, 1], d[:, 0]) - yaw_s
+    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
+    return wrap(alpha), wrap(np.asarray(yaw_c) - yaw_s), np.linalg.norm(d, axis=1)
+
+
+def pose_loss(alpha_hat: Tensor, psi_hat: Tensor, alpha: Tensor, psi: Tensor, use_bearing: Tensor) -> Tensor:
+    """Mean of ``(1 - cos(psi error)) + use_bearing * (1 - cos(alpha error))``; all ``[B]``."""
+    orient = 1 - torch.cos(psi_hat - psi)
+    bearing = (1 - torch.cos(alpha_hat - alpha)) * use_bearing
+    return (orient + bearing).mean()
+
+
+class PoseObjective:
+    """Sampling and loss of the relative-pose variant (the module docstring)."""
+
+    def __init__(self, cfg: Mapping[str, Any], images: SplitImages, device: torch.device) -> None:
+        p = cfg["pose"]
+        self.images, self.device = images, device
+        self.items_per_batch = int(p["pairs"])
+        self.temperature = float(p["temperature"])
+        self.min_bearing = float(p["min_bearing_distance"])
+        self.partners: list[np.ndarray] = []
+        for i in range(len(images)):
+            near = (
+                np.linalg.norm(images.node - images.node[i], axis=1) <= float(p["max_node_distance"]) + 1e-9
+            )
+            self.partners.append(
+                np.flatnonzero(near & (images.setting == images.setting[i]) & (np.arange(len(images)) != i))
+            )
+        self.snapshots = np.flatnonzero([q.size > 0 for q in self.partners])
+        if not self.snapshots.size:
+            raise ValueError(
+                "pose training: no training image has a partner within "
+                f"{p['max_node_distance']} grid spacings"
+            )
+
+    def sample(self, rng: np.random.Generator) -> PoseBatch:
+        s = rng.choice(self.snapshots, size=self.items_per_batch)
+        c = np.array([rng.choice(self.partners[i]) for i in s], dtype=np.int64)
+        im = self.images
+        xy = np.stack([im.table["x"][im.rows], im.table["y"][im.rows]], axis=1)
+        yaw = im.table["yaw"][im.rows]
+        alpha, psi, dist = true_pose(xy[s], yaw[s], xy[c], yaw[c])
+        return PoseBatch(s.astype(np.int64), c, alpha, psi, dist)
+
+    def loss(self, model, batch: PoseBatch) -> Tensor:
+        uniq, inv = np.unique(np.concatenate([batch.snapshot, batch.current]), return_inverse=True)
+        feats = model.features(self.images.images(uniq).to(self.device))
+        b = batch.snapshot.size
+        st = model.stack(feats[torch.from_numpy(inv[:b])], feats[torch.from_numpy(inv[b:])])
+        c = model.conf
+        _, _, _, grid = wts.search(st, model.template, c["n_alpha"], c["n_psi"])
+        a_hat, p_hat = wts.soft_argmin_pose(grid, self.temperature, st.shape[-1])
+        t = lambda v: torch.as_tensor(v, dtype=a_hat.dtype, device=a_hat.device)  # noqa: E731
+        use = t((batch.distance >= self.min_bearing).astype(np.float64))
+        return pose_loss(a_hat, p_hat, t(batch.alpha), t(batch.psi), use)
+
+
+def angular_error_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``|wrap(a - b)|`` in degrees."""
+    return np.degrees(np.abs((np.asarray(a) - np.asarray(b) + math.pi) % (2 * math.pi) - math.pi))
