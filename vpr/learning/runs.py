@@ -1,5 +1,7 @@
 """Run folders of the trainings (hybrid and retrieval): configs, checkpoints, metrics, curves.
 
+:func:`vpr.learning.fit.fit`, the training loop of both trainers, writes them.
+
 Layout of ``RUN_DIR``::
 
     config.yaml            the resolved training config (written at the start)
@@ -33,8 +35,6 @@ from vpr.data.atomic import atomic_write_bytes
 
 __all__ = [
     "start_run",
-    "epoch_batches",
-    "optimizer_step",
     "TRAINING_DIR",
     "preset_names",
     "load_config",
@@ -191,7 +191,6 @@ def read_checkpoint(path: str | Path, kind: str) -> dict[str, Any]:
     return ckpt
 
 
-
 def start_run(out: Path, resume: bool, training: Mapping[str, Any]) -> np.random.Generator:
     """Refuse to overwrite a run unless resuming, apply the thread count and seed torch; returns
     the numpy generator (seeded with ``training["seed"]``) that drives sampling.
@@ -207,25 +206,6 @@ def start_run(out: Path, resume: bool, training: Mapping[str, Any]) -> np.random
     torch.manual_seed(training["seed"])
     return np.random.default_rng(training["seed"])
 
-
-def epoch_batches(epoch: int, training: Mapping[str, Any], progress: bool) -> Any:
-    """Progress bar over the batch indices of one epoch (tqdm; silent when ``progress`` is false)."""
-    from tqdm import tqdm
-
-    return tqdm(
-        range(training["batches"]),
-        desc=f"epoch {epoch}/{training['epochs']}",
-        disable=not progress,
-        leave=False,
-    )
-
-
-def optimizer_step(opt: torch.optim.Optimizer, loss: torch.Tensor) -> float:
-    """One optimisation step on ``loss``; returns the loss as a float."""
-    opt.zero_grad(set_to_none=True)
-    loss.backward()
-    opt.step()
-    return float(loss.detach())
 
 def check_device(device: str) -> torch.device:
     """``"cpu"`` / ``"cuda"`` / ``"cuda:N"`` -> device; CUDA without a GPU raises ``ValueError``."""

@@ -1,4 +1,5 @@
-"""The per-epoch validation estimate of paper 000 for hybrid models.
+"""The per-epoch validation estimates of paper 000: PR AUC of reranked candidates (hybrid models)
+and recall@K of every variant pair (retrieval, :func:`validation_recalls`).
 
 Paper 000: "we draw 100 positions from any applicable variant [of the validation partition, upright
 images, 20 cm spacing]. We then use the trained model to rerank the top K = 10 images for each drawn
@@ -23,14 +24,25 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vpr.data.dataset import subsample_mask
-from vpr.learning.triplets import SplitImages
-from vpr.metrics.retrieval import VariantPairScores, pr_curve
+from vpr.learning.images import SplitImages
+from vpr.metrics.retrieval import VariantPairScores, macro_average, pr_curve, recall_at_ks
 
-__all__ = ["ValidationDraw", "draw_validation", "pr_auc_of", "baseline_method"]
+if TYPE_CHECKING:
+    from vpr.learning.retrieval.model import RetrievalModel
+
+__all__ = [
+    "ValidationDraw",
+    "draw_validation",
+    "pr_auc_of",
+    "baseline_method",
+    "validation_recalls",
+    "validation_recall",
+]
 
 DistanceFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (query index, map indices) -> d [N]
 
@@ -161,3 +173,36 @@ def baseline_pr_auc(images: SplitImages, draw: ValidationDraw, method: str) -> f
     impl = baseline_method(method, images.table.fmt.name)
     raw = {int(i): images.raw(np.array([i]))[0] for i in draw.images()}
     return pr_auc_of(draw, feature_distances(impl, raw))
+
+
+def validation_recalls(
+    model: RetrievalModel, images: SplitImages, ks: list[int], spacing: float = 0.2
+) -> np.ndarray:
+    """Macro-averaged recall@K ``[len(ks)]`` over every ordered variant pair of the applicable
+    validation images (upright, on a ``spacing`` grid)."""
+    ok = applicable(images, spacing)
+    idx = np.flatnonzero(ok)
+    desc = dict(zip(idx.tolist(), model.describe(images.images(idx)), strict=True))
+    values, settings = [], []
+    for s in images.spacing:
+        variants = list(dict.fromkeys(images.variant[ok & (images.setting == s)]))
+        for mv in variants:
+            maps = np.flatnonzero(ok & (images.setting == s) & (images.variant == mv))
+            for qv in (v for v in variants if v != mv):
+                qs = np.flatnonzero(ok & (images.setting == s) & (images.variant == qv))
+                sim = np.stack([desc[i] for i in qs]) @ np.stack([desc[i] for i in maps]).T
+                pos = (images.ix[qs][:, None] == images.ix[maps][None]) & (
+                    images.iy[qs][:, None] == images.iy[maps][None]
+                )
+                r = recall_at_ks(sim, pos, ks)
+                if np.all(np.isfinite(r)):
+                    values.append(r)
+                    settings.append(s)
+    if not values:
+        raise ValueError("validation: no validation setting has two upright variants with shared nodes")
+    return macro_average(np.stack(values), settings)
+
+
+def validation_recall(model: RetrievalModel, images: SplitImages, k: int = 10, spacing: float = 0.2) -> float:
+    """Recall@k of :func:`validation_recalls`."""
+    return float(validation_recalls(model, images, [k], spacing)[0])

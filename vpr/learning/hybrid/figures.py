@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from vpr.learning.images import load_split
 from vpr.learning.runs import atomic_write_bytes
-from vpr.learning.triplets import load_split
 
 __all__ = ["preprocessing_figure", "retrieval_recall_figure", "report_sections"]
 
@@ -132,7 +132,7 @@ def retrieval_recall_figure(
         ``{"k": [...], "<curve>": [...]}`` with curves ``"circular padding"`` and ``"zero padding"``
         for a single run.
     """
-    from vpr.learning.retrieval.train import validation_recalls
+    from vpr.learning.validation import validation_recalls
 
     images = load_split(dataset, "validation")
     runs = dict(run) if isinstance(run, Mapping) else {"": run}

@@ -40,6 +40,7 @@ from vpr.holistic.backends import torch_search as wts
 from vpr.holistic.scale_planes import compass_scales, magnification_tables, minwarping_scales
 from vpr.holistic.template import build_template
 from vpr.learning.hybrid.cnn import PreprocessingCNN
+from vpr.learning.images import images_to_tensor
 
 __all__ = ["MODEL_DEFAULTS", "METHODS", "resolve_model_conf", "HybridModel", "feature_format"]
 
@@ -85,18 +86,6 @@ def feature_format(fmt: PanoramaFormat, downsample: int, channels: int = 3) -> P
         raise ValueError(f"downsample {f} must divide the image size {fmt.height} x {fmt.width}")
     elev = np.asarray(fmt.elevations).reshape(-1, f).mean(1)
     return PanoramaFormat(f"{fmt.name}-hybrid{f}", fmt.width // f, channels, elev)
-
-
-def images_to_tensor(images: np.ndarray) -> Tensor:
-    """Raw panoramas ``[N, h, w(, c)]`` (uint8, uint16 or float in [0, 1]) -> float32 ``[N x c x h x w]``."""
-    arr = np.asarray(images)
-    if arr.ndim == 3:
-        arr = arr[..., None]
-    if arr.dtype == np.uint8:
-        arr = arr.astype(np.float32) / 255.0
-    elif arr.dtype == np.uint16:
-        arr = arr.astype(np.float32) / 65535.0
-    return torch.from_numpy(np.ascontiguousarray(arr, dtype=np.float32)).permute(0, 3, 1, 2).contiguous()
 
 
 class HybridModel(nn.Module):

@@ -35,7 +35,7 @@ import torch
 from torch import Tensor
 
 from vpr.holistic.backends import torch_search as wts
-from vpr.learning.triplets import SplitImages
+from vpr.learning.images import SplitImages
 
 __all__ = ["PoseBatch", "PoseObjective", "pose_loss", "true_pose"]
 

@@ -20,19 +20,18 @@ relative-pose variant (:mod:`vpr.learning.hybrid.pose_training`).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-import yaml
 
-from vpr.evaluation.data import open_images
 from vpr.learning import runs
+from vpr.learning.fit import fit
 from vpr.learning.hybrid.models import HybridModel, resolve_model_conf
-from vpr.learning.triplets import SplitImages, TripletSampler, batch_distances, load_split, triplet_loss
+from vpr.learning.images import SplitImages
+from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
 from vpr.learning.validation import baseline_pr_auc, draw_validation, feature_distances, pr_auc_of
 
 __all__ = ["DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid"]
@@ -156,111 +155,83 @@ def _validate(model: HybridModel, val: SplitImages, draw) -> float:
     )
 
 
+class _HybridTask:
+    """The hybrid specifics of :func:`vpr.learning.fit.fit`: objective, validation draw, baseline."""
+
+    kind, rate_key, best_key, loss_format = "hybrid", "items_per_s", None, ".4f"
+    curve_keys = ("train_loss", "val_pr_auc", "items_per_s")
+
+    def __init__(
+        self, cfg: Mapping[str, Any], train: SplitImages, val: SplitImages, dev: torch.device
+    ) -> None:
+        v_cfg = cfg["validation"]
+        self.cfg, self.train, self.val, self.dev = cfg, train, val, dev
+        self.objective = _objective(cfg, train, dev)
+        self.items_per_batch = self.objective.items_per_batch
+        self.model = HybridModel(cfg["model"], train.table.fmt).to(dev)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=float(cfg["training"]["lr"]))
+        self.draw = draw_validation(
+            val, v_cfg["positions"], v_cfg["top_k"], v_cfg["seed"], _retrieval_fn(v_cfg["retrieval"], val)
+        )
+        self.baseline: float | None = None
+
+    def restore(self, ckpt: Mapping[str, Any], where: Path) -> None:
+        cfg = self.cfg
+        if ckpt["config"]["model"] != cfg["model"] or ckpt["config"]["objective"] != cfg["objective"]:
+            raise ValueError(
+                f"{where}: the checkpoint is of a different model (its model config "
+                f"{ckpt['config']['model']}, objective {ckpt['config']['objective']!r}); "
+                f"this config has {cfg['model']}, objective {cfg['objective']!r}"
+            )
+        _load_weights(self.model, ckpt["model"], str(where / "last.pt"))
+        self.baseline = ckpt.get("baseline")
+
+    def prepare(self) -> None:
+        if self.baseline is None and self.cfg["validation"]["baseline"]:
+            self.baseline = baseline_pr_auc(self.val, self.draw, self.cfg["model"]["method"])
+        # Load the training images once, so the timing measures training and not PNG decoding.
+        self.train.images(np.arange(len(self.train)))
+
+    def batch_loss(self, rng: np.random.Generator) -> tuple[torch.Tensor, dict[str, Any]]:
+        return self.objective.loss(self.model, self.objective.sample(rng)), {}
+
+    def validate(self) -> dict[str, float]:
+        base = math.nan if self.baseline is None else self.baseline
+        return {"val_pr_auc": _validate(self.model, self.val, self.draw), "baseline_val_pr_auc": base}
+
+    def checkpoint_entries(self) -> dict[str, Any]:
+        f = self.train.table.fmt
+        fmt = {"name": f.name, "width": f.width, "channels": f.channels, "elevations": f.elevations.tolist()}
+        return {"format": fmt, "model": self.model.state_dict(), "baseline": self.baseline}
+
+    def epoch_message(self, row: Mapping[str, Any]) -> str:
+        base = self.baseline if self.baseline is not None else float("nan")
+        return (
+            f"epoch {row['epoch']}: loss {row['train_loss']:.4f}, val PR AUC {row['val_pr_auc']:.3f} "
+            f"(baseline {base:.3f})"
+        )
+
+    def summary(self, history: list[dict[str, Any]], out: Path) -> dict[str, Any]:
+        cfg, last = self.cfg, (history[-1] if history else {})
+        return {
+            "name": cfg["name"], "objective": cfg["objective"], "method": cfg["model"]["method"],
+            "val_pr_auc": last.get("val_pr_auc"), "baseline_val_pr_auc": self.baseline,
+            "triplets_per_s": float(np.mean([h["items_per_s"] for h in history])) if history else None,
+            "epochs": len(history), "device": str(self.dev), "threads": cfg["training"]["threads"],
+            "run_dir": str(out), "validation_positions": int(self.draw.query.size),
+        }  # fmt: skip
+
+
 def train_hybrid(
-    config: Mapping[str, Any],
-    dataset: str | Path,
-    out: str | Path,
-    device: str = "cpu",
-    resume: bool = False,
-    progress: bool = True,
-) -> dict[str, Any]:
-    """Train (or resume) a hybrid model; returns the summary (also ``out/summary.json``).
+    config: Mapping[str, Any], dataset: str | Path, out: str | Path, device: str = "cpu",
+    resume: bool = False, progress: bool = True,
+) -> dict[str, Any]:  # fmt: skip
+    """Train (or resume) a hybrid model with :func:`vpr.learning.fit.fit`; returns the summary
+    (also ``out/summary.json``).
 
     Raises:
         ValueError: bad config, device, dataset content (e.g. no illumination variants), an existing
             run without ``resume``, or a checkpoint of another model.
     """
-    from tqdm import tqdm
-
     cfg = resolve_config(config)
-    dev = runs.check_device(device)
-    out = Path(out)
-    t_cfg, v_cfg = cfg["training"], cfg["validation"]
-    rng = runs.start_run(out, resume, t_cfg)
-    table = open_images(dataset, cfg["format"])
-    train, val = load_split(table, "training"), load_split(table, "validation")
-    objective = _objective(cfg, train, dev)
-    model = HybridModel(cfg["model"], table.fmt).to(dev)
-    opt = torch.optim.Adam(model.parameters(), lr=float(t_cfg["lr"]))
-    draw = draw_validation(
-        val, v_cfg["positions"], v_cfg["top_k"], v_cfg["seed"], _retrieval_fn(v_cfg["retrieval"], val)
-    )
-    history: list[dict[str, Any]] = []
-    losses: list[dict[str, Any]] = []
-    start, baseline = 1, None
-    if resume and (out / "last.pt").exists():
-        ckpt = runs.read_checkpoint(out, "hybrid")
-        if ckpt["config"]["model"] != cfg["model"] or ckpt["config"]["objective"] != cfg["objective"]:
-            raise ValueError(
-                f"{out}: the checkpoint is of a different model (its model config "
-                f"{ckpt['config']['model']}, objective {ckpt['config']['objective']!r}); "
-                f"this config has {cfg['model']}, objective {cfg['objective']!r}"
-            )
-        _load_weights(model, ckpt["model"], str(out / "last.pt"))
-        opt.load_state_dict(ckpt["optimizer"])
-        runs.set_rng_state(rng, ckpt["rng"])
-        history, losses, baseline = ckpt["metrics"], ckpt["losses"], ckpt.get("baseline")
-        start = int(ckpt["epoch"]) + 1
-    out.mkdir(parents=True, exist_ok=True)
-    runs.atomic_write_bytes(out / "config.yaml", yaml.safe_dump(cfg, sort_keys=False).encode("utf-8"))
-    if baseline is None and v_cfg["baseline"]:
-        baseline = baseline_pr_auc(val, draw, cfg["model"]["method"])
-    fmt = {
-        "name": table.fmt.name,
-        "width": table.fmt.width,
-        "channels": table.fmt.channels,
-        "elevations": table.fmt.elevations.tolist(),
-    }
-    # Load the training images once, so the timing measures training and not PNG decoding.
-    train.images(np.arange(len(train)))
-    for epoch in range(start, t_cfg["epochs"] + 1):
-        model.train()
-        t0, ep_losses = time.perf_counter(), []
-        bar = runs.epoch_batches(epoch, t_cfg, progress)
-        for b in bar:
-            batch = objective.sample(rng)
-            loss = objective.loss(model, batch)
-            ep_losses.append(runs.optimizer_step(opt, loss))
-            losses.append({"epoch": epoch, "batch": b, "loss": ep_losses[-1]})
-            bar.set_postfix(loss=f"{ep_losses[-1]:.4f}")
-        seconds = time.perf_counter() - t0
-        val_auc = _validate(model, val, draw)
-        history.append({
-            "epoch": epoch, "train_loss": float(np.mean(ep_losses)), "val_pr_auc": val_auc,
-            "baseline_val_pr_auc": math.nan if baseline is None else baseline,
-            "items_per_s": objective.items_per_batch * t_cfg["batches"] / seconds, "train_seconds": seconds,
-        })  # fmt: skip
-        ckpt = {
-            "kind": "hybrid",
-            "epoch": epoch,
-            "config": cfg,
-            "format": fmt,
-            "model": model.state_dict(),
-            "optimizer": opt.state_dict(),
-            "rng": runs.rng_state(rng),
-            "metrics": history,
-            "losses": losses,
-            "baseline": baseline,
-        }
-        runs.atomic_save(ckpt, out / "checkpoints" / f"epoch_{epoch:03d}.pt")
-        runs.atomic_save(ckpt, out / "last.pt")
-        runs.write_csv(out / "metrics.csv", history)
-        runs.write_csv(out / "losses.csv", losses)
-        runs.plot_curves(
-            out / "curves.png", history, ["train_loss", "val_pr_auc", "items_per_s"], cfg["name"]
-        )
-        if progress:
-            tqdm.write(
-                f"epoch {epoch}: loss {history[-1]['train_loss']:.4f}, val PR AUC {val_auc:.3f} "
-                f"(baseline {baseline if baseline is not None else float('nan'):.3f})"
-            )
-    last = history[-1] if history else {}
-    summary = {
-        "name": cfg["name"], "objective": cfg["objective"], "method": cfg["model"]["method"],
-        "val_pr_auc": last.get("val_pr_auc"), "baseline_val_pr_auc": baseline,
-        "triplets_per_s": float(np.mean([h["items_per_s"] for h in history])) if history else None,
-        "epochs": len(history), "device": str(dev), "threads": t_cfg["threads"], "run_dir": str(out),
-        "validation_positions": int(draw.query.size),
-    }  # fmt: skip
-    runs.summary_json(out / "summary.json", summary)
-    return summary
+    return fit(_HybridTask, cfg, dataset, out, device=device, resume=resume, progress=progress)

@@ -173,7 +173,7 @@ class RetrievalModel(nn.Module):
     def describe(self, images: np.ndarray | Tensor, batch: int = 32) -> np.ndarray:
         """Descriptors of raw panoramas ``[N, h, w(, c)]`` (or a tensor ``[N x c x h x w]`` in [0, 1]):
         float32 ``[N, fc_dim]``, eval mode."""
-        from vpr.learning.hybrid.models import images_to_tensor
+        from vpr.learning.images import images_to_tensor
 
         was = self.training
         self.eval()

@@ -16,24 +16,21 @@ weights with the backbone's padding switched back to zeros (:meth:`RetrievalMode
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-import yaml
 
-from vpr.evaluation.data import open_images
 from vpr.learning import runs
+from vpr.learning.fit import fit
+from vpr.learning.images import SplitImages
 from vpr.learning.retrieval.loss import SettingHeads
 from vpr.learning.retrieval.model import MODEL_DEFAULTS, RetrievalModel, load_user_weights
-from vpr.learning.triplets import SplitImages, load_split
-from vpr.learning.validation import applicable
-from vpr.metrics.retrieval import macro_average, recall_at_ks
+from vpr.learning.validation import validation_recall
 
-__all__ = ["DEFAULTS", "resolve_config", "train_retrieval", "validation_recall", "validation_recalls"]
+__all__ = ["DEFAULTS", "resolve_config", "train_retrieval"]
 
 DEFAULTS: dict[str, Any] = {
     "kind": "retrieval",
@@ -79,39 +76,6 @@ def _classes(images: SplitImages) -> tuple[dict[str, int], np.ndarray]:
     return counts, labels
 
 
-def validation_recalls(
-    model: RetrievalModel, images: SplitImages, ks: list[int], spacing: float = 0.2
-) -> np.ndarray:
-    """Macro-averaged recall@K ``[len(ks)]`` over every ordered variant pair of the applicable
-    validation images (upright, on a ``spacing`` grid)."""
-    ok = applicable(images, spacing)
-    idx = np.flatnonzero(ok)
-    desc = dict(zip(idx.tolist(), model.describe(images.images(idx)), strict=True))
-    values, settings = [], []
-    for s in images.spacing:
-        variants = list(dict.fromkeys(images.variant[ok & (images.setting == s)]))
-        for mv in variants:
-            maps = np.flatnonzero(ok & (images.setting == s) & (images.variant == mv))
-            for qv in (v for v in variants if v != mv):
-                qs = np.flatnonzero(ok & (images.setting == s) & (images.variant == qv))
-                sim = np.stack([desc[i] for i in qs]) @ np.stack([desc[i] for i in maps]).T
-                pos = (images.ix[qs][:, None] == images.ix[maps][None]) & (
-                    images.iy[qs][:, None] == images.iy[maps][None]
-                )
-                r = recall_at_ks(sim, pos, ks)
-                if np.all(np.isfinite(r)):
-                    values.append(r)
-                    settings.append(s)
-    if not values:
-        raise ValueError("validation: no validation setting has two upright variants with shared nodes")
-    return macro_average(np.stack(values), settings)
-
-
-def validation_recall(model: RetrievalModel, images: SplitImages, k: int = 10, spacing: float = 0.2) -> float:
-    """Recall@k of :func:`validation_recalls`."""
-    return float(validation_recalls(model, images, [k], spacing)[0])
-
-
 def _jitter(cfg: Mapping[str, Any]):
     from torchvision.transforms import v2
 
@@ -121,123 +85,92 @@ def _jitter(cfg: Mapping[str, Any]):
     )
 
 
-def train_retrieval(
-    config: Mapping[str, Any],
-    dataset: str | Path,
-    out: str | Path,
-    device: str = "cpu",
-    resume: bool = False,
-    progress: bool = True,
-) -> dict[str, Any]:
-    """Train (or resume) the retrieval network; returns the summary (also ``out/summary.json``)."""
-    from tqdm import tqdm
+class _RetrievalTask:
+    """The retrieval specifics of :func:`vpr.learning.fit.fit`: per-setting heads, jitter, recall@10."""
 
-    cfg = resolve_config(config)
-    dev = runs.check_device(device)
-    out = Path(out)
-    t_cfg, m_cfg = cfg["training"], dict(cfg["model"])
-    rng = runs.start_run(out, resume, t_cfg)
-    table = open_images(dataset, cfg["format"])
-    train, val = load_split(table, "training"), load_split(table, "validation")
-    counts, labels = _classes(train)
-    init = m_cfg.pop("init_weights")
-    model = RetrievalModel(**m_cfg)
-    if init:
-        load_user_weights(model, init)
-    model.to(dev)
-    heads = SettingHeads(counts, m_cfg["fc_dim"], cfg["loss"]["s"], cfg["loss"]["m"]).to(dev)
-    opt = torch.optim.Adam(
-        [
-            {"params": model.parameters(), "lr": float(t_cfg["lr"])},
-            {"params": heads.parameters(), "lr": float(t_cfg["classifier_lr"])},
-        ]
-    )
-    jitter = _jitter(cfg)
-    history: list[dict[str, Any]] = []
-    losses: list[dict[str, Any]] = []
-    start, best = 1, -1.0
-    if resume and (out / "last.pt").exists():
-        ckpt = runs.read_checkpoint(out, "retrieval")
-        if ckpt["config"]["model"] != cfg["model"]:
+    kind, rate_key, best_key, loss_format = "retrieval", "images_per_s", "val_recall_at_10", ".3f"
+    curve_keys = ("train_loss", "val_recall_at_10", "images_per_s")
+
+    def __init__(
+        self, cfg: Mapping[str, Any], train: SplitImages, val: SplitImages, dev: torch.device
+    ) -> None:
+        t_cfg, self.m_cfg = cfg["training"], dict(cfg["model"])
+        self.cfg, self.train, self.val, self.dev = cfg, train, val, dev
+        counts, self.labels = _classes(train)
+        init = self.m_cfg.pop("init_weights")
+        self.model = RetrievalModel(**self.m_cfg)
+        if init:
+            load_user_weights(self.model, init)
+        self.model.to(dev)
+        self.heads = SettingHeads(counts, self.m_cfg["fc_dim"], cfg["loss"]["s"], cfg["loss"]["m"]).to(dev)
+        self.optimizer = torch.optim.Adam(
+            [
+                {"params": self.model.parameters(), "lr": float(t_cfg["lr"])},
+                {"params": self.heads.parameters(), "lr": float(t_cfg["classifier_lr"])},
+            ]
+        )
+        self.jitter = _jitter(cfg)
+        self.items_per_batch = t_cfg["batch_size"]
+        self.per_setting = {s: np.flatnonzero(train.setting == s) for s in counts}
+        self.names = list(counts)
+
+    def restore(self, ckpt: Mapping[str, Any], where: Path) -> None:
+        if ckpt["config"]["model"] != self.cfg["model"]:
             raise ValueError(
-                f"{out}: the checkpoint is of a different model ({ckpt['config']['model']}); "
-                f"this config has {cfg['model']}"
+                f"{where}: the checkpoint is of a different model ({ckpt['config']['model']}); "
+                f"this config has {self.cfg['model']}"
             )
-        model.load_state_dict(ckpt["model"])
-        heads.load_state_dict(ckpt["heads"])
-        opt.load_state_dict(ckpt["optimizer"])
-        runs.set_rng_state(rng, ckpt["rng"])
-        history, losses, best = ckpt["metrics"], ckpt["losses"], float(ckpt["best"])
-        start = int(ckpt["epoch"]) + 1
-    out.mkdir(parents=True, exist_ok=True)
-    runs.atomic_write_bytes(out / "config.yaml", yaml.safe_dump(cfg, sort_keys=False).encode("utf-8"))
-    per_setting = {s: np.flatnonzero(train.setting == s) for s in counts}
-    names = list(counts)
-    train.images(np.arange(len(train)))
-    for epoch in range(start, t_cfg["epochs"] + 1):
-        model.train()
-        t0, ep_losses = time.perf_counter(), []
-        bar = runs.epoch_batches(epoch, t_cfg, progress)
-        for b in bar:
-            s = names[int(rng.integers(len(names)))]
-            idx = rng.choice(per_setting[s], size=t_cfg["batch_size"])
-            x = train.images(idx)
-            if x.shape[1] == 1:
-                x = x.expand(-1, 3, -1, -1)
-            x = torch.stack([jitter(img) for img in x]).to(dev)
-            y = torch.from_numpy(labels[idx]).to(dev)
-            loss = heads.loss(s, model(RetrievalModel.normalise(x)), y)
-            ep_losses.append(runs.optimizer_step(opt, loss))
-            losses.append({"epoch": epoch, "batch": b, "setting": s, "loss": ep_losses[-1]})
-            bar.set_postfix(loss=f"{ep_losses[-1]:.3f}")
-        seconds = time.perf_counter() - t0
-        recall = validation_recall(model, val, cfg["validation"]["top_k"], cfg["validation"]["spacing"])
-        history.append(
-            {
-                "epoch": epoch,
-                "train_loss": float(np.mean(ep_losses)),
-                "val_recall_at_10": recall,
-                "images_per_s": t_cfg["batch_size"] * t_cfg["batches"] / seconds,
-                "train_seconds": seconds,
-            }
-        )
-        improved = recall > best
-        best = max(best, recall)
-        ckpt = {
-            "kind": "retrieval",
-            "epoch": epoch,
-            "config": cfg,
-            "model": model.state_dict(),
-            "heads": heads.state_dict(),
-            "optimizer": opt.state_dict(),
-            "rng": runs.rng_state(rng),
-            "metrics": history,
-            "losses": losses,
-            "best": best,
-        }
-        runs.atomic_save(ckpt, out / "checkpoints" / f"epoch_{epoch:03d}.pt")
-        if improved:
-            runs.atomic_save(ckpt, out / "best.pt")
-        runs.atomic_save(ckpt, out / "last.pt")
-        runs.write_csv(out / "metrics.csv", history)
-        runs.write_csv(out / "losses.csv", losses)
-        runs.plot_curves(
-            out / "curves.png", history, ["train_loss", "val_recall_at_10", "images_per_s"], cfg["name"]
-        )
-        if progress:
-            tqdm.write(f"epoch {epoch}: loss {history[-1]['train_loss']:.3f}, val recall@10 {recall:.3f}")
-    best_ckpt = runs.read_checkpoint(out / "best.pt", "retrieval")
-    kept = RetrievalModel(**m_cfg)
-    kept.load_state_dict(best_ckpt["model"])
-    kept.to(dev)
-    k, sp = cfg["validation"]["top_k"], cfg["validation"]["spacing"]
-    no_circ = validation_recall(kept.set_circular(False), val, k, sp) if m_cfg["circular"] else None
-    summary = {
-        "name": cfg["name"], "val_recall_at_10": float(best_ckpt["best"]),
-        "best_epoch": int(best_ckpt["epoch"]),
-        "val_recall_at_10_no_circular_padding": no_circ,
-        "images_per_s": float(np.mean([h["images_per_s"] for h in history])) if history else None,
-        "epochs": len(history), "device": str(dev), "threads": t_cfg["threads"], "run_dir": str(out),
-    }  # fmt: skip
-    runs.summary_json(out / "summary.json", summary)
-    return summary
+        self.model.load_state_dict(ckpt["model"])
+        self.heads.load_state_dict(ckpt["heads"])
+
+    def prepare(self) -> None:
+        self.train.images(np.arange(len(self.train)))
+
+    def batch_loss(self, rng: np.random.Generator) -> tuple[torch.Tensor, dict[str, Any]]:
+        s = self.names[int(rng.integers(len(self.names)))]
+        idx = rng.choice(self.per_setting[s], size=self.items_per_batch)
+        x = self.train.images(idx)
+        if x.shape[1] == 1:
+            x = x.expand(-1, 3, -1, -1)
+        x = torch.stack([self.jitter(img) for img in x]).to(self.dev)
+        y = torch.from_numpy(self.labels[idx]).to(self.dev)
+        return self.heads.loss(s, self.model(RetrievalModel.normalise(x)), y), {"setting": s}
+
+    def validate(self) -> dict[str, float]:
+        v = self.cfg["validation"]
+        return {"val_recall_at_10": validation_recall(self.model, self.val, v["top_k"], v["spacing"])}
+
+    def checkpoint_entries(self) -> dict[str, Any]:
+        return {"model": self.model.state_dict(), "heads": self.heads.state_dict()}
+
+    def epoch_message(self, row: Mapping[str, Any]) -> str:
+        r = row
+        return f"epoch {r['epoch']}: loss {r['train_loss']:.3f}, val recall@10 {r['val_recall_at_10']:.3f}"
+
+    def summary(self, history: list[dict[str, Any]], out: Path) -> dict[str, Any]:
+        best_ckpt = runs.read_checkpoint(out / "best.pt", "retrieval")
+        kept = RetrievalModel(**self.m_cfg)
+        kept.load_state_dict(best_ckpt["model"])
+        kept.to(self.dev)
+        k, sp = self.cfg["validation"]["top_k"], self.cfg["validation"]["spacing"]
+        no_circ = None
+        if self.m_cfg["circular"]:
+            no_circ = validation_recall(kept.set_circular(False), self.val, k, sp)
+        return {
+            "name": self.cfg["name"], "val_recall_at_10": float(best_ckpt["best"]),
+            "best_epoch": int(best_ckpt["epoch"]),
+            "val_recall_at_10_no_circular_padding": no_circ,
+            "images_per_s": float(np.mean([h["images_per_s"] for h in history])) if history else None,
+            "epochs": len(history), "device": str(self.dev), "threads": self.cfg["training"]["threads"],
+            "run_dir": str(out),
+        }  # fmt: skip
+
+
+def train_retrieval(
+    config: Mapping[str, Any], dataset: str | Path, out: str | Path, device: str = "cpu",
+    resume: bool = False, progress: bool = True,
+) -> dict[str, Any]:  # fmt: skip
+    """Train (or resume) the retrieval network with :func:`vpr.learning.fit.fit`; returns the
+    summary (also ``out/summary.json``)."""
+    cfg = resolve_config(config)
+    return fit(_RetrievalTask, cfg, dataset, out, device=device, resume=resume, progress=progress)

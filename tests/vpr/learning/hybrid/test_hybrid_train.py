@@ -23,7 +23,8 @@ from vpr.learning.cli import register_train_commands
 from vpr.learning.hybrid.models import HybridModel
 from vpr.learning.hybrid.train import load_hybrid, resolve_config, train_hybrid
 from vpr.learning.runs import load_config, preset_names, read_checkpoint
-from vpr.learning.triplets import TripletSampler, batch_distances, load_split, triplet_loss
+from vpr.learning.images import load_split
+from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
 
 REPO = Path(__file__).resolve().parents[4]
 
