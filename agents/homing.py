@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from vpr.data.angles import wrap_angle
+
 __all__ = [
     "steer",
     "HomingAgent",
@@ -53,7 +55,7 @@ def steer(
         float32 ``[2]``: forward ``speed * cos(h)^2`` (0 beyond ``turn_in_place``), turn
         ``clip(turn_gain * h, -1, 1)`` (fraction of the robot's turn-rate limit).
     """
-    h = math.remainder(float(home_vector), 2 * math.pi)
+    h = wrap_angle(float(home_vector))
     fwd = 0.0 if abs(h) > turn_in_place else float(speed) * math.cos(h) ** 2
     return np.array([min(max(fwd, 0.0), 1.0), min(max(turn_gain * h, -1.0), 1.0)], dtype=np.float32)
 

@@ -32,8 +32,8 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.config import HomingConfig
-from sim.envs.robot_world import wrap
 from sim.envs.world_env import WorldEnv
+from vpr.data.angles import wrap_angle
 
 __all__ = ["HomingEnv"]
 
@@ -62,7 +62,7 @@ class HomingEnv(WorldEnv):
         cfg, world = self.config, self.world
         sc = world.scene
         hx, hy, hyaw_deg = cfg.home_pose if cfg.home_pose is not None else sc.default_pose
-        self.home = np.array([hx, hy, wrap(math.radians(hyaw_deg))], dtype=np.float64)
+        self.home = np.array([hx, hy, wrap_angle(math.radians(hyaw_deg))], dtype=np.float64)
         if not world.is_free(hx, hy):
             raise ValueError(
                 f"home_pose ({hx:.3f}, {hy:.3f}) m: the robot (radius {world.robot_radius} m) "
@@ -121,8 +121,8 @@ class HomingEnv(WorldEnv):
             "pose": pose,
             "home_pose": self.home.copy(),
             "distance": float(math.hypot(dx, dy)),
-            "heading_error": wrap(math.atan2(dy, dx) - pose[2]),
-            "yaw_error": wrap(pose[2] - self.home[2]),
+            "heading_error": wrap_angle(math.atan2(dy, dx) - pose[2]),
+            "yaw_error": wrap_angle(pose[2] - self.home[2]),
             "tilt": np.array(self.world.robot.tilt(), dtype=np.float64),
             "speed": self.world.speed(),
             "path_length": s["path_length"],

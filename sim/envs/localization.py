@@ -30,8 +30,8 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.config import LocalizationConfig
-from sim.envs.robot_world import wrap
 from sim.envs.world_env import WorldEnv
+from vpr.data.angles import wrap_angle
 
 __all__ = ["LocalizationEnv", "grid_nodes"]
 
@@ -103,7 +103,7 @@ class LocalizationEnv(WorldEnv):
     def map_images(self) -> np.ndarray:
         """uint8 ``[n_nodes, *shape]`` map panoramas under the map variant (read-only)."""
         if self._map is None:
-            yaw = wrap(math.radians(self.config.map_yaw_deg))
+            yaw = wrap_angle(math.radians(self.config.map_yaw_deg))
             self._map = self.world.render_at([(x, y, yaw) for x, y in self.nodes])
             self._map.setflags(write=False)
         return self._map
@@ -130,7 +130,7 @@ class LocalizationEnv(WorldEnv):
             self._new_waypoint()
             dx, dy = self._waypoint[0] - pose[0], self._waypoint[1] - pose[1]
         p = self.world.robot.params
-        h = wrap(math.atan2(dy, dx) - pose[2])
+        h = wrap_angle(math.atan2(dy, dx) - pose[2])
         v = 0.0 if abs(h) > math.radians(45) else self.config.drive_speed * math.cos(h)
         self.world.step(v, float(np.clip(2.0 * h, -p.omega_max, p.omega_max)), self.config.control_period)
 

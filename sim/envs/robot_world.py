@@ -18,35 +18,13 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from sim.robot.cleaning_robot import Robot, RobotHandles, add_robot
+from sim.robot import Robot, RobotHandles, add_robot
 from sim.world.builder import Scene, build_scene
 from sim.world.ground import GROUND_PREFIX
 
-__all__ = ["RobotWorld", "wrap"]
+__all__ = ["RobotWorld"]
 
 ROBOT_NAME = "robot"
-
-
-def wrap(angle: float) -> float:
-    """Wrap radians to ``[-pi, pi)``."""
-    return float((angle + math.pi) % (2 * math.pi) - math.pi)
-
-
-def _geom_masks(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """(robot geom mask, ground geom mask) over ``m.geom``."""
-    robot = np.zeros(m.ngeom, dtype=bool)
-    ground = np.zeros(m.ngeom, dtype=bool)
-    for g in range(m.ngeom):
-        gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
-        bname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""
-        robot[g] = bname == ROBOT_NAME or bname.startswith(ROBOT_NAME + "/")
-        up_plane = False
-        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and m.geom_bodyid[g] == 0:
-            rot = np.zeros(9)
-            mujoco.mju_quat2Mat(rot, m.geom_quat[g])
-            up_plane = rot[8] > 0.9  # the plane's normal (local z) points up: a floor
-        ground[g] = not robot[g] and (gname.startswith(GROUND_PREFIX) or "floor" in gname.lower() or up_plane)
-    return robot, ground
 
 
 class _Built:
@@ -65,7 +43,6 @@ class _Built:
         self.robot = Robot(self.model, self.data, holder[0])
         self.face_size = face_size
         self._renderer = None
-        self.robot_geom, self.ground = _geom_masks(self.model)
 
     @property
     def renderer(self):
@@ -84,43 +61,13 @@ class _Built:
             self._renderer = None
 
 
-# Ray casts for placing the robot see only geoms of these groups: the scene builder's merged
-# visual meshes (sim.world.batching, group 2) lie exactly on the floor and other surfaces, and
-# looking "through" them would start the next ray inside the floor box.
-_PLACE_GROUPS = np.array([1, 1, 0, 1, 1, 1], dtype=np.uint8)
-
-
-def _support_height(b: _Built, x: float, y: float) -> float:
-    """Height of the highest colliding ground surface under ``(x, y)``, m (0 if none)."""
-    m, d = b.model, b.data
-    geomid = np.zeros(1, dtype=np.int32)
-    top, down = 20.0, np.array([0.0, 0.0, -1.0])
-    for _ in range(64):
-        dist = mujoco.mj_ray(m, d, np.array([x, y, top]), down, _PLACE_GROUPS, 1, -1, geomid)
-        if dist < 0:
-            return 0.0
-        g = int(geomid[0])
-        if b.ground[g] or (m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and d.geom_xmat[g][8] > 0.9):
-            return top - dist
-        top -= dist + 1e-6
-    return 0.0
-
-
 def _place(b: _Built, x: float, y: float, yaw: float, settle_s: float) -> None:
-    """:meth:`Robot.set_pose`, but on the highest colliding ground under the robot's footprint."""
-    robot, m, d = b.robot, b.model, b.data
-    robot.set_pose(x, y, yaw, settle_s=0.0)
-    qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, robot.handles.free_joint)])
-    d.qpos[qadr + 2] = 40.0  # out of the way of the rays
-    mujoco.mj_kinematics(m, d)
-    p, c, s = robot.params, math.cos(yaw), math.sin(yaw)
-    pts = [(0.0, 0.0), (p.caster_offset, 0.0), (0.0, p.wheel_base / 2), (0.0, -p.wheel_base / 2)]
-    pts += [(p.radius * math.cos(a), p.radius * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 12)]
-    z = max(_support_height(b, x + c * u - s * v, y + s * u + c * v) for u, v in pts)
-    d.qpos[qadr + 2] = z + 0.001
+    """:meth:`Robot.set_pose` with every velocity of the model zeroed before the settling."""
+    m, d = b.model, b.data
+    b.robot.set_pose(x, y, yaw, settle_s=0.0)
     d.qvel[:] = 0.0
     mujoco.mj_forward(m, d)
-    robot.stop(settle_s)
+    b.robot.stop(settle_s)
     mujoco.mj_forward(m, d)
 
 
@@ -163,7 +110,6 @@ class RobotWorld:
         m = self.model
         jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.robot.handles.free_joint)
         self._vadr = int(m.jnt_dofadr[jid])
-        self._robot_geom, self._ground = self._main.robot_geom, self._main.ground
 
     # ------------------------------------------------------------------ parts
     @property
@@ -222,22 +168,9 @@ class RobotWorld:
         return float(math.hypot(qv[0], qv[1]) + abs(qv[5]) * self.robot_radius)
 
     def in_collision(self) -> bool:
-        """True if the robot touches a wall or furniture: any contact with a geom that is not
-        ground (floor planes and boxes, ``ground/...`` geoms: ramps, thresholds, carpets, bumps)
-        and does not hold the robot up (normal within ~45 deg of up)."""
-        d = self.data
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            r1, r2 = self._robot_geom[g1], self._robot_geom[g2]
-            if r1 == r2 or c.dist > 0:
-                continue
-            if self._ground[g2 if r1 else g1]:
-                continue
-            up = c.frame[2] if r2 else -c.frame[2]  # normal from the other geom towards the robot
-            if up <= 0.7:
-                return True
-        return False
+        """True if the robot touches a wall or furniture (:meth:`sim.robot.Robot.in_collision`:
+        anything that is not ground and does not hold the robot up)."""
+        return self.robot.in_collision()
 
     def render(self) -> np.ndarray:
         """The current panorama under the current variant (a new array)."""

@@ -73,7 +73,7 @@ GROUND_FEATURE = F(
 )
 
 # Ground features: defaults per type (size [along, across] m, height m, bevel m), and the limits
-# within which the robot of sim.robot.cleaning_robot drives across (measured driving straight at 0.25 m/s: it
+# within which the robot of sim.robot drives across (measured driving straight at 0.25 m/s: it
 # climbs 8 deg ramps; it crosses a 1.9 cm threshold but not a 2 cm one, whose front caster then
 # pitches it onto its belly; a 1.5 cm carpet but not a 1.8 cm one; a 2 cm bump with a chord of
 # 4 heights but not of 2; no vertical or 60 deg step edge). The limits hold for crossing along

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim.robot.cleaning_robot import Robot, RobotHandles, add_robot, compose_rotation, decompose_rotation
+from sim.robot import Robot, RobotHandles, add_robot, compose_rotation, decompose_rotation
 from sim.world.ground import add_ground_feature
 
 RAMP_DEG = 5.0
@@ -205,7 +205,7 @@ _DETERMINISM_SCRIPT = """
 import hashlib, math
 import mujoco
 from sim.world.ground import add_ground_feature
-from sim.robot.cleaning_robot import Robot, add_robot
+from sim.robot import Robot, add_robot
 spec = mujoco.MjSpec()
 spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.1])
 add_ground_feature(spec, "threshold", pos=(0.5, 0.0), height=0.012)
@@ -409,7 +409,7 @@ def test_rendered_horizon_follows_the_body_tilt_fine() -> None:
 
 
 def test_robot_params_are_validated() -> None:
-    from sim.robot.cleaning_robot import RobotParams
+    from sim.robot import RobotParams
 
     with pytest.raises(ValueError, match="wheel_radius"):
         RobotParams(wheel_radius=-0.01)

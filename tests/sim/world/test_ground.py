@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.robot.cleaning_robot import Robot, add_robot
+from sim.robot import Robot, add_robot
 from sim.world.ground import GROUND_FEATURE_DEFAULTS, add_ground_feature, ground_feature_kinds
 
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from scenes import spec_path
-from sim.robot.cleaning_robot import Robot, add_robot
+from sim.robot import Robot, add_robot
 from sim.world.builder import RIG_BODY, build_scene
 from sim.world.ground import GROUND_PREFIX
 from sim.world.spec import load_spec
