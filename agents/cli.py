@@ -1,33 +1,46 @@
-"""The ``panonav`` command line: a thin layer over the library.
+"""The ``panonav`` command line (a thin layer over the library) and the ``agents`` commands.
 
-Each package owns its commands in its own ``cli`` module and adds them to the parser here through
-``register(commands, bench)``: ``commands`` is the top-level sub-parser action, ``bench`` the
-sub-parser action of ``panonav bench``. A command's handler is stored as ``func`` on its parser
-(``parser.set_defaults(func=...)``) and returns the process exit code.
+Every package owns its commands in its ``cli`` module, which has the same two functions:
+``register(subparsers)`` adds the package's commands to ``subparsers`` (the top-level sub-parser
+action) and ``register_bench(subparsers)``, where the package has benchmarks, adds them to the
+sub-parser action of ``panonav bench``. A package's ``register`` calls those of its sub-packages
+(``sim.capture.cli``, ``vpr.evaluation.cli``, ``vpr.learning.cli``). A command's handler is stored
+as ``func`` on its parser (``parser.set_defaults(func=...)``) and returns the process exit code.
 
 Errors the library raises for bad input (``ValueError``, ``FileNotFoundError``, ``KeyError``)
 become a one-line ``panonav: error: ...`` message with exit code 2, never a traceback.
+
+The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [--current-variant B]
+[--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
+homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, final distance
+(mean, median), SPL and steps/s; ``--json`` prints the summary as one JSON object.
+``panonav localization run --scene S ...`` does the same for ``panonav/Localization-v0``;
+``panonav bench homing`` times the homing closed loop.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from types import ModuleType
+
+from agents.homing import AGENTS
+
+__all__ = ["build_parser", "main", "register", "register_bench"]
 
 EXIT_USAGE = 2
 
 
-def _registrars() -> list[Callable[[argparse._SubParsersAction, argparse._SubParsersAction], None]]:
-    from agents.commands import register_agent_commands
+def _packages() -> list[ModuleType]:
+    """The ``cli`` modules of the packages, in the order their commands are listed."""
     from sim import cli as sim_cli
     from vpr import cli as vpr_cli
 
-    def agents_register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
-        register_agent_commands(commands, bench)
-
-    return [sim_cli.register, vpr_cli.register, agents_register]
+    return [sim_cli, vpr_cli, sys.modules[__name__]]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,8 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench_parser = commands.add_parser("bench", help="benchmarks that print their figures")
     bench = bench_parser.add_subparsers(dest="bench", metavar="BENCHMARK")
     bench.required = True
-    for register in _registrars():
-        register(commands, bench)
+    for package in _packages():
+        package.register(commands)
+        package.register_bench(bench)
     return parser
 
 
@@ -65,6 +79,164 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+
+
+def _finite(x: object) -> object:
+    """JSON has no NaN: NaN/inf become None."""
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def _cmd_homing_run(args: argparse.Namespace) -> int:
+    from agents.homing_run import run_homing
+
+    env_params = {}
+    if args.start_radius is not None:
+        env_params["start_radius"] = tuple(args.start_radius)
+    if args.max_steps is not None:
+        env_params["max_steps"] = args.max_steps
+    if args.control_period is not None:
+        env_params["control_period"] = args.control_period
+    res = run_homing(
+        scene=args.scene,
+        snapshot_variant=args.snapshot_variant,
+        current_variant=args.current_variant,
+        agent=args.agent,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
+        progress=not args.json,
+        env_params=env_params,
+    )
+    s = res.summary
+    if args.json:
+        print(json.dumps({k: _finite(v) for k, v in s.items()}))
+        return 0
+    print(
+        f"{s['scene']}  snapshot {s['snapshot_variant']}  current {s['current_variant']}  "
+        f"agent {s['agent']}  {s['episodes']} episodes (seed {s['seed']})"
+    )
+    print(
+        f"  success rate   {s['success_rate']:.3f}   (within {s['success_radius_m']} m and stopped; "
+        f"collisions {s['collision_rate']:.3f})"
+    )
+    print(
+        f"  final distance mean {s['final_distance_mean_m']:.3f} m   "
+        f"median {s['final_distance_median_m']:.3f} m"
+    )
+    print(f"  SPL            {s['spl']:.3f}")
+    print(
+        f"  steps/s        {s['steps_per_s']:.1f}   "
+        f"(per step: env {s['env_ms']:.1f} ms, agent {s['agent_ms']:.1f} ms)"
+    )
+    if args.out:
+        print(f"  trajectories and summary.json in {args.out}")
+    return 0
+
+
+def _cmd_localization_run(args: argparse.Namespace) -> int:
+    from agents.localization import LocalizationAgent, evaluate_localization
+    from sim.envs.localization import LocalizationEnv
+
+    env = LocalizationEnv(
+        scene=args.scene,
+        map_variant=args.map_variant,
+        current_variant=args.current_variant,
+        map_spacing=args.spacing,
+        max_steps=args.max_steps,
+    )
+    try:
+        agent = LocalizationAgent(args.method, threshold=args.threshold)
+        res = evaluate_localization(env, agent, episodes=args.episodes, seed=args.seed)
+        res = {
+            "scene": env.world.scene.name,
+            "map_variant": env.world.reference_variant,
+            "current_variant": env.world.current_variant,
+            "method": args.method,
+            "n_nodes": env.n_nodes,
+            **res,
+        }
+    finally:
+        env.close()
+    if args.json:
+        print(json.dumps({k: _finite(v) for k, v in res.items()}))
+    else:
+        for k, v in res.items():
+            print(f"  {k:<26} {v:.3f}" if isinstance(v, float) else f"  {k:<26} {v}")
+    return 0
+
+
+def _cmd_bench_homing(args: argparse.Namespace) -> int:
+    from agents.homing_run import bench_homing
+
+    res = bench_homing(scene=args.scene, steps=args.steps, seed=args.seed)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(
+        f"homing closed loop in {res['scene']} ({res['steps']} steps, MinWarping agent, one render per step)"
+    )
+    for key in ("physics_ms", "render_ms", "agent_ms", "env_step_ms"):
+        print(f"  {key:<12} {res[key]:7.2f} ms per step")
+    print(f"  steps/s      {res['steps_per_s']:7.1f}")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``panonav homing run`` and ``panonav localization run`` to the top-level ``subparsers``."""
+    homing = subparsers.add_parser("homing", help="closed-loop visual homing (panonav/Homing-v0)")
+    hsub = homing.add_subparsers(dest="homing_command", metavar="COMMAND")
+    hsub.required = True
+    run = hsub.add_parser("run", help="run homing episodes with an agent and print the metrics")
+    run.add_argument("--scene", default="computer-lab", help="scene name or spec path (default computer-lab)")
+    run.add_argument(
+        "--snapshot-variant", default=None, help="variant A of the home snapshot (default: first)"
+    )
+    run.add_argument("--current-variant", default=None, help="variant B of the current views (default: A)")
+    run.add_argument("--agent", choices=AGENTS, default="minwarping", help="agent (default minwarping)")
+    run.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
+    run.add_argument("--seed", type=int, default=0, help="episode i resets with seed + i (default 0)")
+    run.add_argument(
+        "--start-radius",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        default=None,
+        help="start distance range from home, m (default 0.5 2.0)",
+    )
+    run.add_argument("--max-steps", type=int, default=None, help="step limit per episode (default 400)")
+    run.add_argument("--control-period", type=float, default=None, help="seconds per env step (default 0.1)")
+    run.add_argument("--out", default=None, help="folder for trajectory PNGs and summary.json")
+    run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    run.set_defaults(func=_cmd_homing_run)
+
+    loc = subparsers.add_parser(
+        "localization", help="visual localization against a map (panonav/Localization-v0)"
+    )
+    lsub = loc.add_subparsers(dest="localization_command", metavar="COMMAND")
+    lsub.required = True
+    lrun = lsub.add_parser("run", help="run localization episodes and print accuracy and recall")
+    lrun.add_argument("--scene", default="computer-lab")
+    lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
+    lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
+    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass")
+    lrun.add_argument("--threshold", type=float, default=None, help="report none above this d_min")
+    lrun.add_argument("--spacing", type=float, default=0.5, help="map grid spacing, m (default 0.5)")
+    lrun.add_argument("--episodes", type=int, default=1)
+    lrun.add_argument("--max-steps", type=int, default=100)
+    lrun.add_argument("--seed", type=int, default=0)
+    lrun.add_argument("--json", action="store_true")
+    lrun.set_defaults(func=_cmd_localization_run)
+
+
+
+def register_bench(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``panonav bench homing`` to the ``subparsers`` of ``panonav bench``."""
+    b = subparsers.add_parser("homing", help="steps/s of the homing closed loop (env + MinWarping agent)")
+    b.add_argument("--scene", default="computer-lab")
+    b.add_argument("--steps", type=int, default=100)
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=_cmd_bench_homing)
 
 
 if __name__ == "__main__":  # pragma: no cover

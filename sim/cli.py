@@ -150,11 +150,12 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
-    """Add this package's commands to ``commands`` and its benchmarks to ``bench``."""
-    from sim.render.bench import add_bench_render_parser
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``scenes``, ``render`` and (:mod:`sim.capture.cli`) ``dataset`` to the top-level
+    ``subparsers``."""
+    from sim.capture import cli as capture_cli
 
-    sc = commands.add_parser(
+    sc = subparsers.add_parser(
         "scenes",
         help="list the settings and their variants; export; gallery",
         description="List the shipped settings with their variants.",
@@ -176,7 +177,7 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     ga.add_argument("--scenes", nargs="*", default=None, help="settings to include (default: all)")
     ga.set_defaults(func=_cmd_gallery)
 
-    rd = commands.add_parser(
+    rd = subparsers.add_parser(
         "render",
         help="render one image of a scene at a pose",
         description="Render one panorama or fisheye image from the gantry/PTU rig.",
@@ -196,8 +197,11 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     rd.add_argument("--out", required=True, help="output PNG file")
     rd.add_argument("--json", action="store_true", help="print pose, camera model and image shape as JSON")
     rd.set_defaults(func=_cmd_render)
-    add_bench_render_parser(bench)
+    capture_cli.register(subparsers)
 
-    from sim.capture.cli import register_dataset_commands
 
-    register_dataset_commands(commands)
+def register_bench(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``render`` (:mod:`sim.render.bench`) to the ``subparsers`` of ``panonav bench``."""
+    from sim.render.bench import add_bench_render_parser
+
+    add_bench_render_parser(subparsers)

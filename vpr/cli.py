@@ -15,7 +15,7 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["register", "read_panorama", "home"]
+__all__ = ["register", "register_bench", "read_panorama", "home"]
 
 #: the backends of :mod:`vpr.holistic.compass` / :mod:`vpr.holistic.minwarping` (not imported here: keeps
 #: the CLI light)
@@ -95,11 +95,14 @@ def bench_minwarping(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
-    """Add this package's commands to ``commands`` and its benchmarks to ``bench``."""
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``home``, (:mod:`vpr.evaluation.cli`) ``evaluate`` and (:mod:`vpr.learning.cli`)
+    ``train`` to the top-level ``subparsers``."""
     from vpr.data.formats import format_names
+    from vpr.evaluation import cli as evaluation_cli
+    from vpr.learning import cli as learning_cli
 
-    p = commands.add_parser("home", help="relative pose and home vector of two panoramas")
+    p = subparsers.add_parser("home", help="relative pose and home vector of two panoramas")
     p.add_argument("snapshot", help="snapshot panorama image (e.g. PNG)")
     p.add_argument("current", help="current-view panorama image")
     p.add_argument("--method", choices=("minwarping", "compass"), default="minwarping")
@@ -108,19 +111,16 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     p.add_argument("--format", choices=format_names(), default="pano288", help="panorama format")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=home)
+    evaluation_cli.register(subparsers)
+    learning_cli.register(subparsers)
 
-    b = bench.add_parser("minwarping", help="MinWarping per-phase timings per backend")
+
+def register_bench(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``minwarping`` to the ``subparsers`` of ``panonav bench``."""
+    b = subparsers.add_parser("minwarping", help="MinWarping per-phase timings per backend")
     b.add_argument("--pairs", type=int, default=10, help="image pairs timed per backend")
     b.add_argument("--maps", type=int, default=1000, help="map images in the batch measurement")
     b.add_argument("--threads", type=int, default=2, help="threads of the batch measurement")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_minwarping)
-
-    from vpr.evaluation.cli import register_evaluate_command
-
-    register_evaluate_command(commands)
-
-    from vpr.learning.cli import register_train_commands
-
-    register_train_commands(commands)

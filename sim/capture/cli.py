@@ -1,6 +1,6 @@
 """The ``panonav dataset`` commands: ``generate``, ``info`` and ``verify`` (a thin CLI layer).
 
-``sim/cli.py`` adds them with one call, ``register_dataset_commands(commands)``; the same parser
+``sim/cli.py`` adds them with one call, ``register(subparsers)``; the same parser
 runs standalone as ``python -m sim.capture generate|info|verify ...``. Handlers return the exit
 code: 0 OK, 1 ``verify`` found problems, 2 bad input (raised as ``ValueError`` and reported by
 the top-level CLI as one line).
@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from sim.capture.engine import GenerateResult
 
-__all__ = ["register_dataset_commands", "main"]
+__all__ = ["register", "main"]
 
 
 def _positive_int(text: str) -> int:
@@ -94,11 +94,11 @@ def _verify(args: argparse.Namespace) -> int:
     return 1
 
 
-def register_dataset_commands(commands: argparse._SubParsersAction) -> None:
-    """Add ``dataset generate|info|verify`` to the top-level sub-parser action ``commands``."""
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``dataset generate|info|verify`` to the top-level sub-parser action ``subparsers``."""
     from sim.capture.spec import preset_names
 
-    ds = commands.add_parser("dataset", help="generate, describe and verify grid datasets",
+    ds = subparsers.add_parser("dataset", help="generate, describe and verify grid datasets",
                              description="Grid datasets of panoramic images (papers 000 and 001).")
     sub = ds.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
     sub.required = True
@@ -129,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Standalone ``python -m sim.capture SUBCOMMAND ...`` (same errors and exit codes)."""
     parser = argparse.ArgumentParser(prog="python -m sim.capture")
     commands = parser.add_subparsers(dest="command")
-    register_dataset_commands(commands)
+    register(commands)
     args = parser.parse_args(["dataset", *(sys.argv[1:] if argv is None else argv)])
     try:
         return int(args.func(args) or 0)

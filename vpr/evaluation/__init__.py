@@ -7,7 +7,7 @@
 - :mod:`.report`, :mod:`.report_vpr`, :mod:`.plots`, :mod:`.findings`: Markdown/CSV/PNG reports with
   the papers' numbers and the papers' qualitative findings checked on the results.
 - :mod:`.runner`: :func:`evaluate`, the library side of ``panonav evaluate``;
-  :mod:`.commands`: the CLI command (``register_evaluate_command``).
+  :mod:`.cli`: the CLI command (``register(subparsers)``).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-__all__ = ["register_evaluate_command"]
+__all__ = ["register"]
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -71,11 +71,11 @@ def _print_summary(doc: dict, out: str) -> None:
                   f"({', '.join(held) or 'none'}); report: {out}/report.md")
 
 
-def register_evaluate_command(commands: argparse._SubParsersAction) -> None:
-    """Add ``evaluate`` to the top-level sub-parser action of ``panonav``."""
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``evaluate`` to the top-level ``subparsers`` of ``panonav``."""
     from vpr.evaluation.config import experiment_names
 
-    p = commands.add_parser(
+    p = subparsers.add_parser(
         "evaluate", help="run an evaluation experiment on a dataset and write a report",
         description="Run a paper's evaluation protocol on a grid dataset: tables, figures and a "
                     "Markdown report in REPORT_DIR. Built-in experiments: " + ", ".join(experiment_names()))

@@ -13,7 +13,7 @@
 
 Presets are the YAML files of ``configs/training`` (``hybrid-vc``, ``hybrid-mw``, ``hybrid-mw-rpe``,
 ``retrieval`` and their ``*-small`` CPU versions). ``vpr/cli.py`` adds the commands with one call,
-``register_train_commands(commands)``. Handlers return the exit code; ``ValueError`` /
+``register(subparsers)``. Handlers return the exit code; ``ValueError`` /
 ``FileNotFoundError`` are reported by the top-level CLI as one line (exit code 2).
 """
 
@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register_train_commands", "train_hybrid_command", "train_retrieval_command"]
+__all__ = ["register", "train_hybrid_command", "train_retrieval_command"]
 
 
 def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
@@ -97,9 +97,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object (no progress bars)")
 
 
-def register_train_commands(commands: argparse._SubParsersAction) -> None:
-    """Add ``panonav train hybrid|retrieval`` to the top-level ``commands``."""
-    train = commands.add_parser("train", help="train hybrid models and the retrieval network")
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``panonav train hybrid|retrieval`` to the top-level ``subparsers``."""
+    train = subparsers.add_parser("train", help="train hybrid models and the retrieval network")
     sub = train.add_subparsers(dest="train_command", metavar="MODEL", required=True)
     h = sub.add_parser("hybrid", help="CNN + Visual Compass / MinWarping (triplet or relative-pose loss)")
     _common(h)

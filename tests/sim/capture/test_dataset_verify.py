@@ -127,7 +127,7 @@ def test_panonav_cli_dataset_commands(ds: Path, capsys: pytest.CaptureFixture[st
     try:
         build_parser().parse_args(["dataset", "info", str(ds)])
     except SystemExit:
-        pytest.skip("`panonav dataset` not wired yet: sim/cli.py must call register_dataset_commands")
+        pytest.skip("`panonav dataset` not wired yet: sim/cli.py must call sim.capture.cli.register")
     assert panonav(["dataset", "info", str(ds), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["images"] == 24
     assert panonav(["dataset", "verify", str(ds)]) == 0

@@ -11,7 +11,7 @@ import pytest
 import yaml
 from evaluation_data import pose_spec, vpr_spec, write_dataset
 
-from vpr.evaluation.cli import register_evaluate_command
+from vpr.evaluation import cli as evaluation_cli
 from vpr.evaluation.config import EXPERIMENT_DIR, PoseProtocol
 from vpr.evaluation.data import open_images
 from vpr.evaluation.methods import EvalMethod, Retrieval, register_method, register_retrieval
@@ -44,7 +44,7 @@ def _experiment(tmp_path: Path, name: str, section: str, **overrides) -> Path:
 
 def _run_cli(argv: list[str], capsys) -> dict:
     parser = argparse.ArgumentParser(prog="panonav")
-    register_evaluate_command(parser.add_subparsers(dest="command"))
+    evaluation_cli.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(argv)
     assert args.func(args) == 0
     return json.loads(capsys.readouterr().out)

@@ -7,12 +7,12 @@ import argparse
 import pytest
 import torch
 
-from vpr.learning.cli import register_train_commands
+from vpr.learning import cli as learning_cli
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="panonav")
-    register_train_commands(p.add_subparsers(dest="command"))
+    learning_cli.register(p.add_subparsers(dest="command"))
     return p.parse_args(argv)
 
 

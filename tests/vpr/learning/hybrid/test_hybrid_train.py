@@ -19,11 +19,11 @@ from hybrid_data import tiny_hybrid_config, write_training_dataset
 
 from vpr.data.formats import get_format
 from vpr.evaluation.data import open_images
-from vpr.learning.cli import register_train_commands
+from vpr.learning import cli as learning_cli
 from vpr.learning.hybrid.models import HybridModel
 from vpr.learning.hybrid.train import load_hybrid, resolve_config, train_hybrid
-from vpr.learning.runs import load_config, preset_names, read_checkpoint
 from vpr.learning.images import load_split
+from vpr.learning.runs import load_config, preset_names, read_checkpoint
 from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
 
 REPO = Path(__file__).resolve().parents[4]
@@ -36,7 +36,7 @@ def dataset(tmp_path_factory) -> Path:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="panonav")
-    register_train_commands(p.add_subparsers(dest="command"))
+    learning_cli.register(p.add_subparsers(dest="command"))
     return p
 
 
