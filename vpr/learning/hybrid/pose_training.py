@@ -25,7 +25,6 @@ the task), ``pose.pairs`` per batch.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -34,6 +33,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from vpr.data.angles import wrap_angle
 from vpr.holistic.backends import torch_search as wts
 from vpr.learning.images import SplitImages
 
@@ -57,8 +57,7 @@ def true_pose(xy_s: np.ndarray, yaw_s: np.ndarray, xy_c: np.ndarray, yaw_c: np.n
     ``[-pi, pi)``, and the distance; inputs ``[B x 2]`` metres and ``[B]`` radians."""
     d = np.asarray(xy_c, np.float64) - np.asarray(xy_s, np.float64)
     alpha = np.arctan2(d[:, 1], d[:, 0]) - yaw_s
-    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
-    return wrap(alpha), wrap(np.asarray(yaw_c) - yaw_s), np.linalg.norm(d, axis=1)
+    return wrap_angle(alpha), wrap_angle(np.asarray(yaw_c) - yaw_s), np.linalg.norm(d, axis=1)
 
 
 def pose_loss(alpha_hat: Tensor, psi_hat: Tensor, alpha: Tensor, psi: Tensor, use_bearing: Tensor) -> Tensor:
@@ -116,4 +115,4 @@ class PoseObjective:
 
 def angular_error_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``|wrap(a - b)|`` in degrees."""
-    return np.degrees(np.abs((np.asarray(a) - np.asarray(b) + math.pi) % (2 * math.pi) - math.pi))
+    return np.degrees(np.abs(wrap_angle(np.asarray(a) - np.asarray(b))))
