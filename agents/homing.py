@@ -24,10 +24,13 @@ Units: radians, metres, seconds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from vpr.holistic.minwarping import MinWarpingParams
 
 __all__ = [
     "steer",
@@ -77,6 +80,12 @@ class HomingAgent:
         raise NotImplementedError
 
 
+def _symmetric_minwarping() -> MinWarpingParams:
+    from vpr.holistic.minwarping import MinWarpingParams  # lazy: the CLI imports this module
+
+    return MinWarpingParams(symmetric=True)
+
+
 @dataclass(frozen=True)
 class MinWarpingHomingParams:
     """Parameters of :class:`MinWarpingHomingAgent` (image distances are ``d_min`` in [0, 1]).
@@ -99,7 +108,8 @@ class MinWarpingHomingParams:
         min_travel_m: estimated travel (m) before the minimum detection is armed.
         turn_gain, turn_in_place: steering (see :func:`steer`).
         v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
-        minwarping: :class:`vpr.holistic.minwarping.MinWarping` parameter overrides (as a tuple of pairs).
+        minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
+            the defaults with the symmetric search).
     """
 
     d_stop: float = 0.0
@@ -116,7 +126,7 @@ class MinWarpingHomingParams:
     turn_in_place: float = math.radians(60.0)
     v_max: float = 0.3
     control_period: float = 0.1
-    minwarping: tuple[tuple[str, Any], ...] = (("symmetric", True),)
+    minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -153,7 +163,7 @@ class MinWarpingHomingAgent(HomingAgent):
         self.params = MinWarpingHomingParams(**{**{f: getattr(base, f) for f in valid}, **overrides})
         from vpr.holistic.minwarping import MinWarping
 
-        self.minwarping = MinWarping(**dict(self.params.minwarping))
+        self.minwarping = MinWarping(self.params.minwarping)
         self._reset_state()
 
     def _reset_state(self) -> None:

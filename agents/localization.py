@@ -10,9 +10,13 @@ usual VPR figures (accuracy, recall of the best match, mean reported-node distan
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from vpr.holistic.compass import CompassParams
+    from vpr.holistic.minwarping import MinWarpingParams
 
 __all__ = ["LocalizationAgent", "METHODS", "evaluate_localization"]
 
@@ -25,11 +29,19 @@ class LocalizationAgent:
     Args:
         method: ``"compass"`` (fast) or ``"minwarping"``.
         threshold: largest accepted ``d_min`` (None = always report the best node).
-        **params: parameters of :class:`vpr.holistic.compass.VisualCompass` /
-            :class:`vpr.holistic.minwarping.MinWarping`.
+        params: the method's parameters (:class:`vpr.holistic.compass.CompassParams` /
+            :class:`vpr.holistic.minwarping.MinWarpingParams`; None = its defaults).
+        backend, threads: runtime options of the method (backend name, batch threads).
     """
 
-    def __init__(self, method: str = "compass", threshold: float | None = None, **params: Any) -> None:
+    def __init__(
+        self,
+        method: str = "compass",
+        threshold: float | None = None,
+        params: CompassParams | MinWarpingParams | None = None,
+        backend: str = "native",
+        threads: int = 0,
+    ) -> None:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
         if threshold is not None and not (isinstance(threshold, int | float) and 0 <= threshold <= 1):
@@ -38,11 +50,11 @@ class LocalizationAgent:
         if method == "compass":
             from vpr.holistic.compass import VisualCompass
 
-            self._matcher = VisualCompass(**params)
+            self._matcher = VisualCompass(params, backend=backend, threads=threads)
         else:
             from vpr.holistic.minwarping import MinWarping
 
-            self._matcher = MinWarping(**params)
+            self._matcher = MinWarping(params, backend=backend, threads=threads)
         self.diagnostics: dict[str, float] = {}
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:

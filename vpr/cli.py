@@ -17,9 +17,6 @@ from pathlib import Path
 
 __all__ = ["register", "read_panorama", "home"]
 
-#: the backends of :mod:`vpr.holistic.compass` / :mod:`vpr.holistic.minwarping` (not imported here: keeps
-#: the CLI light)
-BACKENDS = ("native", "torch", "numpy")
 
 
 def read_panorama(path: str | Path, channels: int) -> object:
@@ -53,9 +50,10 @@ def home(args: argparse.Namespace) -> int:
     if args.method == "compass":
         if args.preset is not None:
             raise ValueError("--preset applies to --method minwarping only")
-        from vpr.holistic.compass import VisualCompass
+        from vpr.holistic.compass import CompassParams, VisualCompass
 
-        r = VisualCompass(backend=args.backend, format=args.format).estimate(snapshot, current)
+        vc = VisualCompass(CompassParams(format=args.format), backend=args.backend)
+        r = vc.estimate(snapshot, current)
         alpha, psi, home_vec, dist = None, r.psi, None, r.distance
     else:
         from vpr.holistic.minwarping import MinWarping
@@ -98,12 +96,13 @@ def bench_minwarping(args: argparse.Namespace) -> int:
 def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
     """Add this package's commands to ``commands`` and its benchmarks to ``bench``."""
     from vpr.data.formats import format_names
+    from vpr.holistic.backends import backend_names  # the registry's names (imports no backend)
 
     p = commands.add_parser("home", help="relative pose and home vector of two panoramas")
     p.add_argument("snapshot", help="snapshot panorama image (e.g. PNG)")
     p.add_argument("current", help="current-view panorama image")
     p.add_argument("--method", choices=("minwarping", "compass"), default="minwarping")
-    p.add_argument("--backend", choices=BACKENDS, default="native")
+    p.add_argument("--backend", choices=backend_names(), default="native")
     p.add_argument("--preset", default=None, help="MinWarping preset (default, fleer, offermann, fast)")
     p.add_argument("--format", choices=format_names(), default="pano288", help="panorama format")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from agents.cli import main
-from vpr.holistic.compass import BACKENDS
+from vpr.holistic.backends import backend_names
 from vpr.holistic.synthetic import random_scene, relative_pose, render
 
 
@@ -42,7 +42,7 @@ def test_home_json_minwarping(pngs, capsys):
     assert out["home_vector_deg"] == pytest.approx(home)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("backend", backend_names())
 def test_home_text_and_compass(pngs, capsys, backend):
     paths, (_, psi) = pngs
     args = ["home", paths["snapshot"], paths["current"], "--method", "compass", "--backend", backend]

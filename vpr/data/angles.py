@@ -10,6 +10,8 @@ __all__ = ["wrap_angle", "column_angle"]
 def wrap_angle(angle: float | np.ndarray) -> float | np.ndarray:
     """Wrap radians to ``[-pi, pi)`` (float in, float out; arrays elementwise, float64)."""
     out = (np.asarray(angle, dtype=np.float64) + np.pi) % (2 * np.pi) - np.pi
+    # mod can return 2*pi for tiny negative inputs through rounding; keep the half-open range
+    out = np.where(out >= np.pi, out - 2 * np.pi, out)
     return float(out) if np.ndim(out) == 0 else out
 
 

@@ -16,8 +16,10 @@ config may also name a factory directly as ``method: "package.module:factory"`` 
 experiment runs), so a new method needs no change here at all.
 
 Built-in methods: ``minwarping`` (:class:`vpr.holistic.minwarping.MinWarping`) and ``compass``
-(:class:`vpr.holistic.compass.VisualCompass`); their ``params`` are the classes' own (unknown keys are
-rejected with the valid list). ``format`` is filled in from the dataset.
+(:class:`vpr.holistic.compass.VisualCompass`); their ``params`` are the fields of
+:class:`~vpr.holistic.minwarping.MinWarpingParams` / :class:`~vpr.holistic.compass.CompassParams`
+(unknown keys are rejected with the valid list) plus the runtime options ``backend``, ``device``
+and ``threads`` and, for MinWarping, ``preset``. ``format`` is filled in from the dataset.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from vpr.data.angles import column_angle
 from vpr.data.formats import PanoramaFormat
 from vpr.evaluation.config import MethodConfig
 
@@ -199,6 +202,9 @@ def build_retrieval(cfg: MethodConfig, fmt: PanoramaFormat) -> Retrieval:
 
 
 # ------------------------------------------------------------------------------- built-ins
+_RUNTIME_KEYS = ("backend", "device", "threads")  # runtime options of the holistic methods
+
+
 def _geometry_params(params: dict[str, Any], fmt: PanoramaFormat) -> dict[str, Any]:
     """Fill in the dataset's format name unless the config sets it."""
     out = dict(params)
@@ -251,8 +257,8 @@ class MinWarpingMethod(_HolisticMethod):
 
     Timed estimates split the work like paper 001 Table 9: preprocessing of one image (the
     "unfolding / preprocessing" row), the scale-plane stack ("column distances") and the search.
-    The split uses the engine's pair/search steps; with the symmetric or fine search on, those
-    extra steps are timed together as "search".
+    The split times the backend's ``stack`` and ``Stack.search``; with the symmetric or fine
+    search on, everything after the preprocessing is timed together as "search".
     """
 
     gives_bearing = True
@@ -265,44 +271,48 @@ class MinWarpingMethod(_HolisticMethod):
         stage = {"preprocessing": self.preprocess_ms(current)}
         s, c = self.impl.geometry.pair(snapshot, current)
         prm = self.impl.params
-        if prm.symmetric or prm.fine_search or not hasattr(self.impl, "engine"):
+        if prm.symmetric or prm.fine_search:
             t0 = time.perf_counter()
-            r = self.impl._estimate_pre(s, c, False)
+            r = self.impl.estimate_preprocessed(s, c)
             stage["column distances"], stage["search"] = float("nan"), _ms(t0)
             return PoseEstimate(float(r.alpha), float(r.psi), float(r.distance), stage)
         t0 = time.perf_counter()
-        pair = self.impl.engine.pair(s, c)
+        stack = self.impl.backend.stack(s, c)
         stage["column distances"] = _ms(t0)
         t0 = time.perf_counter()
-        a, p, score, _ = pair.search(self.impl.keep_psi, False)
+        r = stack.search(self.impl.keep_psi, False)
         stage["search"] = _ms(t0)
         w = self.impl.width
-        alpha = float(wrap_2pi(2 * np.pi * (a * w // prm.n_alpha) / w))
-        psi = float(wrap_2pi(2 * np.pi * (p * w // prm.n_psi) / w))
-        return PoseEstimate(alpha, psi, float(score) / w, stage)
+        alpha, psi = float(column_angle(r.alpha_col, w)), float(column_angle(r.psi_col, w))
+        return PoseEstimate(alpha, psi, r.distance, stage)
 
 
-def wrap_2pi(angle: float) -> float:
-    """Wrap radians to ``[-pi, pi)``."""
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+def _split_runtime(params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A method's config ``params`` -> (method parameters, runtime options)."""
+    runtime = {k: params[k] for k in _RUNTIME_KEYS if k in params}
+    return {k: v for k, v in params.items() if k not in _RUNTIME_KEYS}, runtime
 
 
 @register_method("minwarping")
 def _minwarping(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
-    from vpr.holistic.minwarping import PRESETS, MinWarping
+    from vpr.holistic.geometry import params_from_dict
+    from vpr.holistic.minwarping import PRESETS, MinWarping, MinWarpingParams
 
-    params = dict(params)
-    preset = params.pop("preset", "default")
+    values, runtime = _split_runtime(_geometry_params(params, fmt))
+    preset = values.pop("preset", "default")
     if preset not in PRESETS:
         raise ValueError(f"method {name!r}: unknown MinWarping preset {preset!r}; valid: {sorted(PRESETS)}")
-    return MinWarpingMethod(name, MinWarping(**{**PRESETS[preset], **_geometry_params(params, fmt)}))
+    p = params_from_dict(MinWarpingParams, values, base=PRESETS[preset])
+    return MinWarpingMethod(name, MinWarping(p, **runtime))
 
 
 @register_method("compass")
 def _compass(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMethod:
-    from vpr.holistic.compass import VisualCompass
+    from vpr.holistic.compass import CompassParams, VisualCompass
+    from vpr.holistic.geometry import params_from_dict
 
-    return CompassMethod(name, VisualCompass(**_geometry_params(params, fmt)))
+    values, runtime = _split_runtime(_geometry_params(params, fmt))
+    return CompassMethod(name, VisualCompass(params_from_dict(CompassParams, values), **runtime))
 
 
 @register_retrieval("exhaustive")

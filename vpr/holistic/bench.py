@@ -1,8 +1,11 @@
 """``panonav bench minwarping``: per-phase timings of the MinWarping backends on one core.
 
-Measures, on seeded realistic 288x48 pairs (analytic landmark scenes from :mod:`vpr.holistic.synthetic`
-seen from random nearby poses, and low-pass filtered noise panoramas with a rotated, slightly
-perturbed partner), after the edge filter (not timed), milliseconds per pair for:
+All three backends come from the one registry (:func:`vpr.holistic.backends.make_backend`) and are
+timed through the backend protocol (``stack``, ``Stack.search``, ``search_batch``); only the torch
+backward pass calls :mod:`vpr.holistic.backends.torch_search` directly (the protocol has no
+gradients). Measures, on seeded realistic 288x48 pairs (analytic landmark scenes from
+:mod:`vpr.holistic.synthetic` seen from random nearby poses, and low-pass filtered noise panoramas
+with a rotated, slightly perturbed partner), after the edge filter (not timed), milliseconds per pair for:
 
 - native: scale-plane stack, full search, their total, and the total with compass acceleration 0.3
   (the kernel's single-pair path is single-threaded);
@@ -23,8 +26,10 @@ from collections.abc import Callable
 import numpy as np
 
 from vpr.data.formats import get_format
+from vpr.holistic.backends import make_backend
+from vpr.holistic.backends.base import BackendSetup
 from vpr.holistic.preprocessing import edge_filter
-from vpr.holistic.scale_planes import magnification_tables, minwarping_scales
+from vpr.holistic.scale_planes import minwarping_scales
 from vpr.holistic.synthetic import random_scene, render, smooth_noise_panorama
 from vpr.holistic.template import build_template
 
@@ -62,16 +67,16 @@ def _time(fn: Callable[[], object], repeat: int = 1) -> float:
     return best * 1e3
 
 
-def _native(pairs, elev, scales, template, out: dict) -> None:
-    from vpr.holistic.backends.native import NativeWarp, cpu_features
+def _native(pairs, setup: BackendSetup, out: dict) -> None:
+    from vpr.holistic.backends.native import cpu_features
 
-    kern = NativeWarp(elev, 288, 1, scales, template, N_ALPHA, N_PSI, "nsad")
+    kern = make_backend("native", setup)
     stack, search, comp = [], [], []
     for s, c in pairs:
-        kern.stack(s, c)  # warm-up
+        st = kern.stack(s, c)  # warm-up
         stack.append(_time(lambda s=s, c=c: kern.stack(s, c), 5))
-        search.append(_time(lambda: kern.search(None, False), 3))
-        comp.append(_time(lambda s=s, c=c: (kern.stack(s, c), kern.search(KEEP_PSI, False)), 3))
+        search.append(_time(lambda st=st: st.search(None, False), 3))
+        comp.append(_time(lambda s=s, c=c: kern.stack(s, c).search(KEEP_PSI, False), 3))
     out["native_isa"] = f"{kern.isa} (cpu: {cpu_features()})"
     out["native_stack_ms"] = float(np.median(stack))
     out["native_search_ms"] = float(np.median(search))
@@ -79,10 +84,8 @@ def _native(pairs, elev, scales, template, out: dict) -> None:
     out["native_compass_total_ms"] = float(np.median(comp))
 
 
-def _batch(pairs, elev, scales, template, maps: int, threads: int, out: dict) -> None:
-    from vpr.holistic.backends.native import NativeWarp
-
-    kern = NativeWarp(elev, 288, 1, scales, template, N_ALPHA, N_PSI, "nsad")
+def _batch(pairs, setup: BackendSetup, maps: int, threads: int, out: dict) -> None:
+    kern = make_backend("native", setup)
     query = pairs[0][1]
     pool = np.stack([p[0] for p in pairs])
     batch = pool[np.arange(maps) % len(pool)]
@@ -94,34 +97,31 @@ def _batch(pairs, elev, scales, template, maps: int, threads: int, out: dict) ->
     out["batch_compass_pairs_per_s"] = maps / (ms / 1e3)
 
 
-def _torch(pairs, tables, template, out: dict) -> None:
+def _torch(pairs, setup: BackendSetup, out: dict) -> None:
     import torch
 
-    from vpr.holistic.backends import torch_planes as wt
+    from vpr.holistic.backends import torch_planes as tp
+    from vpr.holistic.backends import torch_search as ts
 
+    tables, template = setup.tables, setup.template
+    kern = make_backend("torch", setup)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         fwd, bwd, stk, srch = [], [], [], []
         for s, c in pairs:
-            st = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
-            ct = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
-            with torch.no_grad():
-                stack = wt.scale_plane_stack(st, ct, tables)
-                stk.append(_time(lambda st=st, ct=ct: wt.scale_plane_stack(st, ct, tables)))
-                srch.append(_time(lambda stack=stack: wt.search(stack, template, N_ALPHA, N_PSI)))
+            st = kern.stack(s, c)
+            stk.append(_time(lambda s=s, c=c: kern.stack(s, c)))
+            srch.append(_time(lambda st=st: st.search(None, False)))
+            fwd.append(_time(lambda s=s, c=c: kern.stack(s, c).search(None, False)))
+            sg = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
+            cg = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
 
-            def forward(st=st, ct=ct):
-                with torch.no_grad():
-                    return wt.search(wt.scale_plane_stack(st, ct, tables), template, N_ALPHA, N_PSI)
-
-            def backward(st=st, ct=ct):
-                sg, cg = st.clone().requires_grad_(True), ct.clone().requires_grad_(True)
-                score = wt.search(wt.scale_plane_stack(sg, cg, tables), template, N_ALPHA, N_PSI)[2]
+            def backward(sg=sg, cg=cg):  # the protocol has no gradients: the torch functions directly
+                a, b = sg.clone().requires_grad_(True), cg.clone().requires_grad_(True)
+                score = ts.search(tp.scale_plane_stack(a, b, tables), template, N_ALPHA, N_PSI)[2]
                 score.sum().backward()
 
-            forward()
-            fwd.append(_time(forward))
             bwd.append(_time(backward))
         out["torch_stack_ms"] = float(np.median(stk))
         out["torch_search_ms"] = float(np.median(srch))
@@ -131,14 +131,13 @@ def _torch(pairs, tables, template, out: dict) -> None:
         torch.set_num_threads(threads)
 
 
-def _numpy(pairs, tables, template, out: dict) -> None:
-    from vpr.holistic import reference as ref
-
+def _numpy(pairs, setup: BackendSetup, out: dict) -> None:
+    kern = make_backend("numpy", setup)
     stack, search = [], []
     for s, c in pairs:
-        st = ref.scale_plane_stack(s, c, tables)
-        stack.append(_time(lambda s=s, c=c: ref.scale_plane_stack(s, c, tables)))
-        search.append(_time(lambda st=st: ref.search(st, template, N_ALPHA, N_PSI)))
+        st = kern.stack(s, c)
+        stack.append(_time(lambda s=s, c=c: kern.stack(s, c)))
+        search.append(_time(lambda st=st: st.search(None, False)))
     out["numpy_stack_ms"] = float(np.median(stack))
     out["numpy_search_ms"] = float(np.median(search))
     out["numpy_total_ms"] = out["numpy_stack_ms"] + out["numpy_search_ms"]
@@ -156,15 +155,14 @@ def run_benchmark(pairs: int = 10, maps: int = 1000, threads: int = 2, seed: int
         raise ValueError(f"pairs, maps and threads must be >= 1, got {pairs}, {maps}, {threads}")
     elev = get_format("pano288").edge_filtered().elevations
     scales = minwarping_scales()
-    tables = magnification_tables(elev, scales)
-    template = build_template(288, scales)
+    setup = BackendSetup(elev, 288, 1, scales, "nsad", build_template(288, scales), N_ALPHA, N_PSI)
     pre = [(edge_filter(s), edge_filter(c)) for s, c in bench_pairs(pairs, seed)]
     out: dict = {"pairs": pairs, "width": 288, "height": 48, "n_alpha": N_ALPHA, "n_psi": N_PSI,
                  "n_planes": scales.n_planes, "compass_keep_psi": KEEP_PSI}
-    _native(pre, elev, scales, template, out)
-    _batch(pre, elev, scales, template, maps, threads, out)
-    _torch(pre, tables, template, out)
-    _numpy(pre, tables, template, out)
+    _native(pre, setup, out)
+    _batch(pre, setup, maps, threads, out)
+    _torch(pre, setup, out)
+    _numpy(pre, setup, out)
     ref = out["numpy_total_ms"]
     for key in ("native_total_ms", "native_compass_total_ms", "torch_total_ms", "torch_forward_backward_ms"):
         out[key.replace("_ms", "_vs_numpy")] = out[key] / ref

@@ -2,15 +2,29 @@
 
 The method of DESIGN.md "Holistic methods": edge filter, 9-plane scale-plane stack of NSAD column
 distances, then the template search over ``n_alpha x n_psi`` hypotheses (full search by default;
-compass acceleration, Offermann's fine search and the symmetric search are options). Defaults are
-paper 001 Table B.19 except where DESIGN.md says otherwise (NSAD, full search). Angles follow
+compass acceleration, Offermann's fine search and the symmetric search are options). Angles follow
 DESIGN.md "Conventions": ``psi = yaw_C - yaw_S``, ``alpha`` the direction S -> C in S's frame, the
 home vector ``alpha + pi - psi`` (C's frame), all radians in ``[-pi, pi)``.
 
-Backends (one interface, tested against each other): ``"native"`` (C++ SIMD, 8/16-bit, see
-:mod:`vpr.holistic.backends.native`), ``"torch"`` (:mod:`vpr.holistic.backends.torch_planes`, float32),
-``"numpy"`` (the
-float64 reference :mod:`vpr.holistic.reference`).
+Parameters (:class:`MinWarpingParams`, which decide the results) are apart from the runtime
+options (``backend``, ``device``, ``threads``). Named configurations (:data:`PRESETS`):
+
+- ``default``: paper 001 Table B.19 with the two DESIGN.md deviations: NSAD alone (the paper's text
+  averages NSAD and NSADA) and the full search (no compass acceleration; it inflates the error
+  tails on realistic pairs).
+- ``fleer``: paper 001 Table B.19 as published: compass acceleration 0.3 and the distance of the
+  paper's text, the mean of NSAD and NSADA (``distance="mean"``); 96 x 96 steps, 9 planes up to
+  factor 2.0 / threshold 2.5, rho 0 - 100 (off), no fine search.
+- ``offermann``: paper 000 / the reference implementation: Offermann's fine search and the
+  symmetric search on top of the defaults (slowest, most accurate).
+- ``fast``: the speed-oriented choice: NSAD (one value set) with compass acceleration 0.3, so only
+  29 of 96 psi steps are searched (about 2x faster per pair than ``default``, with heavier error
+  tails; see ``panonav bench minwarping``).
+
+Backends (one protocol, :mod:`vpr.holistic.backends.base`, tested against each other): ``"native"``
+(C++ SIMD, 8/16-bit, :mod:`vpr.holistic.backends.native`), ``"torch"`` (float32,
+:mod:`vpr.holistic.backends.torch_backend`), ``"numpy"`` (the float64 reference
+:mod:`vpr.holistic.reference`).
 
 Example:
     >>> from vpr.holistic.synthetic import random_scene, render
@@ -23,37 +37,31 @@ Example:
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from vpr.checks import check_choice, check_divisible
+from vpr.data.angles import column_angle, wrap_angle
 from vpr.data.formats import PanoramaFormat
-from vpr.holistic.compass import (
-    QUERY_ROLES,
-    MethodGeometry,
-    column_angle,
-    make_params,
-    native_backend,
-    wrap_angle,
-)
-from vpr.holistic.scale_planes import magnification_tables, minwarping_scales
+from vpr.holistic.backends import make_backend
+from vpr.holistic.backends.base import BackendSetup, Stack
+from vpr.holistic.geometry import QUERY_ROLES, MethodGeometry, RuntimeOptions
+from vpr.holistic.scale_planes import minwarping_scales
 from vpr.holistic.template import build_template
 
 __all__ = ["MinWarpingParams", "MinWarping", "WarpResult", "PRESETS"]
 
-_TORCH_BATCH = 8  # map images per torch stack in batched distances
-
 
 @dataclass(frozen=True)
 class MinWarpingParams:
-    """Defaults of :class:`MinWarping` (paper 001 Table B.19, DESIGN.md deviations noted).
+    """Parameters of :class:`MinWarping` (paper 001 Table B.19, DESIGN.md deviations noted).
 
     Attributes:
         n_alpha, n_psi: search steps (Table B.19: 96 each; both must divide the width).
         n_planes, max_factor, max_threshold: scale planes (9 planes 0.5 .. 2.0, max threshold 2.5).
         rho_min, rho_max: admissible ``d/r`` range of the template (0 - 100 = off).
-        distance: ``"nsad"`` (DESIGN.md; Table B.19's text averages: ``"mean"``), ``"nsada"``.
+        distance: ``"nsad"`` (DESIGN.md; the paper's text averages: ``"mean"``), ``"nsada"``.
         edge_filter, equalize, prefilter: preprocessing (:class:`vpr.holistic.preprocessing.Preprocessing`).
         compass_fraction: compass acceleration, fraction of psi steps searched (None = full
             search, the DESIGN.md default; Table B.19: 0.3).
@@ -61,8 +69,6 @@ class MinWarpingParams:
             std ``0.03 * w`` columns, seeded numpy Generator; off as in Table B.19).
         symmetric: also search with the roles swapped and add the score grids.
         format, elevations: the raw panoramas' format and optional custom row elevations (radians).
-        backend: ``"native"``, ``"torch"`` or ``"numpy"``; threads: batch threads (0 = all cores);
-        device: torch device for the torch backend.
     """
 
     n_alpha: int = 96
@@ -84,17 +90,19 @@ class MinWarpingParams:
     symmetric: bool = False
     format: str | PanoramaFormat = "pano288"
     elevations: tuple[float, ...] | None = None
-    backend: str = "native"
-    threads: int = 0
-    device: str = "cpu"
+
+    @classmethod
+    def preset(cls, name: str) -> MinWarpingParams:
+        """The named configuration ``name`` of :data:`PRESETS` (``ValueError`` listing the names)."""
+        return PRESETS[check_choice("preset", name, sorted(PRESETS))]
 
 
-#: named configurations: overrides of :class:`MinWarpingParams`
-PRESETS: dict[str, dict] = {
-    "default": {},
-    "fleer": {"compass_fraction": 0.3},  # paper 001 Table B.19 as published (NSAD, see DESIGN.md)
-    "offermann": {"fine_search": True, "symmetric": True},  # paper 000 / reference defaults
-    "fast": {"compass_fraction": 0.3},
+#: named configurations (see the module docstring); vary one with ``dataclasses.replace``
+PRESETS: dict[str, MinWarpingParams] = {
+    "default": MinWarpingParams(),
+    "fleer": MinWarpingParams(distance="mean", compass_fraction=0.3),
+    "offermann": MinWarpingParams(fine_search=True, symmetric=True),
+    "fast": MinWarpingParams(compass_fraction=0.3),
 }
 
 
@@ -121,14 +129,32 @@ class WarpResult:
 
 
 class MinWarping:
-    """MinWarping with defaults :class:`MinWarpingParams`; ``**params`` override them.
+    """MinWarping (see the module docstring).
 
-    Unknown parameter names raise ``ValueError`` listing the valid ones.
+    Args:
+        params: the method's parameters (default :class:`MinWarpingParams`; named ones:
+            :meth:`preset`).
+        backend: a registered backend (``"native"``, ``"torch"``, ``"numpy"``).
+        device: torch device for the torch backend.
+        threads: worker threads of batched native calls (0 = all cores).
+
+    Raises:
+        ValueError: an invalid parameter (the message names it), an unknown backend (listing the
+            valid ones) or an unavailable one.
     """
 
-    def __init__(self, **params) -> None:
-        self.params: MinWarpingParams = make_params(MinWarpingParams, params)
-        p = self.params
+    def __init__(
+        self,
+        params: MinWarpingParams | None = None,
+        backend: str = "native",
+        device: str = "cpu",
+        threads: int = 0,
+    ) -> None:
+        p = MinWarpingParams() if params is None else params
+        if not isinstance(p, MinWarpingParams):
+            raise TypeError(f"params: expected MinWarpingParams, got {type(p).__name__}")
+        self.params = p
+        self.options = RuntimeOptions(backend=backend, device=device, threads=threads)
         self.geometry = MethodGeometry.from_params(p)
         w = self.geometry.fmt.width
         check_divisible("image width", w, "n_alpha", p.n_alpha)
@@ -138,15 +164,27 @@ class MinWarping:
         if p.fine_samples < 0 or p.fine_std < 0:
             raise ValueError(f"fine_samples and fine_std must be >= 0, got {p.fine_samples}, {p.fine_std}")
         self.scales = minwarping_scales(p.n_planes, p.max_factor, p.max_threshold)
-        self.tables = magnification_tables(self.geometry.elevations, self.scales)
         self.template = build_template(w, self.scales, p.rho_min, p.rho_max)
-        self.engine = _make_engine(self)
+        g = self.geometry
+        setup = BackendSetup(g.elevations, w, g.fmt.channels, self.scales, p.distance, self.template,
+                             p.n_alpha, p.n_psi, device)  # fmt: skip
+        self.tables = setup.tables
+        self.backend = make_backend(backend, setup)
 
     @classmethod
-    def preset(cls, name: str, **overrides) -> MinWarping:
-        """A named configuration (:data:`PRESETS`), optionally with further overrides."""
-        check_choice("preset", name, sorted(PRESETS))
-        return cls(**{**PRESETS[name], **overrides})
+    def preset(
+        cls,
+        name: str,
+        backend: str = "native",
+        device: str = "cpu",
+        threads: int = 0,
+        format: str | PanoramaFormat | None = None,  # noqa: A002  (the parameter's public name)
+    ) -> MinWarping:
+        """The named configuration ``name`` (:data:`PRESETS`), optionally for another ``format``."""
+        p = MinWarpingParams.preset(name)
+        if format is not None:
+            p = replace(p, format=format)
+        return cls(p, backend=backend, device=device, threads=threads)
 
     @property
     def width(self) -> int:
@@ -160,8 +198,8 @@ class MinWarping:
         return None if f is None else max(1, int(round(f * self.params.n_psi)))
 
     def config(self) -> dict:
-        """The parameters as a plain dict."""
-        return asdict(self.params)
+        """The parameters and runtime options as a plain dict."""
+        return {**asdict(self.params), **asdict(self.options)}
 
     # ------------------------------------------------------------------------------ one pair
     def _grid_pose(self, a: int, p: int) -> tuple[int, int]:
@@ -184,32 +222,29 @@ class MinWarping:
         total = g1 + g2[a2, p2]
         return total if np.isfinite(total).any() else 2 * g1  # compass-pruned sets may not overlap
 
-    def _estimate_pre(self, s: np.ndarray, c: np.ndarray, return_grid: bool) -> WarpResult:
+    def search_stacks(self, fwd: Stack, bwd: Stack | None, return_grid: bool = False) -> WarpResult:
+        """The estimate from the stack of (snapshot, current) and, for the symmetric search, the
+        stack of (current, snapshot): coarse search, symmetric grid and fine search as configured."""
         prm, w = self.params, self.width
-        need_grid = return_grid or prm.symmetric
-        fwd = self.engine.pair(s, c)
-        a, p, score, grid = fwd.search(self.keep_psi, need_grid)
-        bwd = None
+        if prm.symmetric and bwd is None:
+            raise ValueError("bwd: the symmetric search needs the stack of the swapped pair")
+        r = fwd.search(self.keep_psi, return_grid or prm.symmetric)
+        ac, pc, score, grid = r.alpha_col, r.psi_col, r.score, r.grid
         if prm.symmetric:
-            bwd = self.engine.pair(c, s)
-            _, _, _, grid2 = bwd.search(self.keep_psi, True)
-            grid = self._symmetric_grid(np.asarray(grid, np.float64), np.asarray(grid2, np.float64))
+            grid = self._symmetric_grid(grid, bwd.search(self.keep_psi, True).grid)
             a, p = divmod(int(np.argmin(grid)), prm.n_psi)
             score = float(grid[a, p])
-        ac, pc = self._grid_pose(a, p)
+            ac, pc = self._grid_pose(a, p)
         if prm.fine_search and prm.fine_samples > 0:
             rng = np.random.default_rng(prm.seed)
             std = prm.fine_std * w
             n = prm.fine_samples
             extra = np.stack([np.rint(rng.normal(ac, std, n)), np.rint(rng.normal(pc, std, n))], axis=1)
             extra = extra.astype(np.int64) % w
-            if bwd is not None and self.engine.stateful:
-                fwd = self.engine.pair(s, c)  # the native kernel holds one stack at a time
-            sc = np.asarray(fwd.scores(extra), np.float64)
-            if bwd is not None:
+            sc = fwd.scores(extra)
+            if prm.symmetric:
                 ac2, pc2 = self._swap_cols(extra[:, 0], extra[:, 1])
-                bwd = self.engine.pair(c, s) if self.engine.stateful else bwd
-                sc = sc + np.asarray(bwd.scores(np.stack([ac2, pc2], axis=1)), np.float64)
+                sc = sc + bwd.scores(np.stack([ac2, pc2], axis=1))
             best = int(np.argmin(sc))
             if sc[best] < score:
                 ac, pc, score = int(extra[best, 0]), int(extra[best, 1]), float(sc[best])
@@ -225,6 +260,12 @@ class MinWarping:
             grid=np.asarray(grid, np.float64) / norm if return_grid else None,
         )
 
+    def estimate_preprocessed(self, s: np.ndarray, c: np.ndarray, return_grid: bool = False) -> WarpResult:
+        """:meth:`estimate` of an already preprocessed pair (float32 ``[h', w, c]``, e.g. from
+        ``self.geometry.pair``)."""
+        bwd = self.backend.stack(c, s) if self.params.symmetric else None
+        return self.search_stacks(self.backend.stack(s, c), bwd, return_grid)
+
     def estimate(self, snapshot: np.ndarray, current: np.ndarray, return_grid: bool = False) -> WarpResult:
         """Relative pose of ``current`` w.r.t. ``snapshot`` and their distance.
 
@@ -234,12 +275,12 @@ class MinWarping:
             return_grid: also return the ``[n_alpha, n_psi]`` grid of ``score / w``.
         """
         s, c = self.geometry.pair(snapshot, current)
-        return self._estimate_pre(s, c, return_grid)
+        return self.estimate_preprocessed(s, c, return_grid)
 
     # ------------------------------------------------------------------------------ batches
     def distances(
         self, query: np.ndarray, maps: np.ndarray, query_role: str = "current", return_pose: bool = False
-    ):
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]:
         """MinWarping distance of one query to each of N map images.
 
         Args:
@@ -256,137 +297,15 @@ class MinWarping:
         q_snap = query_role == "snapshot"
         prm, w = self.params, self.width
         if not (prm.symmetric or prm.fine_search):
-            ac, pc, d = self.engine.batch(q, m, q_snap, self.keep_psi, prm.threads)
+            r = self.backend.search_batch(q, m, q_snap, self.keep_psi, self.options.threads)
+            ac, pc, d = r.alpha_col, r.psi_col, r.distance
         else:
-            res = [self._estimate_pre(q, x, False) if q_snap else self._estimate_pre(x, q, False) for x in m]
-            ac = np.array([r.alpha_col for r in res])
-            pc = np.array([r.psi_col for r in res])
+            one = self.estimate_preprocessed
+            res = [one(q, x) if q_snap else one(x, q) for x in m]
+            ac = np.array([r.alpha_col for r in res], np.int64)
+            pc = np.array([r.psi_col for r in res], np.int64)
             d = np.array([r.distance for r in res])
         d = np.asarray(d, np.float32)
         if not return_pose:
             return d
-        return d, column_angle(np.asarray(ac), w), column_angle(np.asarray(pc), w)
-
-
-# ---------------------------------------------------------------------------------- backends
-# An engine turns preprocessed float32 [h', w, c] pairs into a "pair" object with
-# search(keep_psi, return_grid) -> (a, p, score, grid) in grid steps and score = column sum,
-# and scores(pairs int [n, 2]) -> [n]; batch(...) -> (alpha_col [N], psi_col [N], d_min [N]).
-
-
-class _NumpyPair:
-    def __init__(self, mw: MinWarping, s: np.ndarray, c: np.ndarray) -> None:
-        from vpr.holistic import reference as ref
-
-        self._ref, self._mw = ref, mw
-        self.stack = ref.scale_plane_stack(s, c, mw.tables, mw.params.distance)
-
-    def search(self, keep_psi: int | None, return_grid: bool):
-        prm = self._mw.params
-        return self._ref.search(self.stack, self._mw.template, prm.n_alpha, prm.n_psi, keep_psi)
-
-    def scores(self, pairs: np.ndarray) -> np.ndarray:
-        return self._ref.scores_at(self.stack, self._mw.template, pairs)
-
-
-class _TorchPair:
-    def __init__(self, mw: MinWarping, s: np.ndarray, c: np.ndarray) -> None:
-        import torch
-
-        from vpr.holistic.backends import torch_planes as wt
-
-        self._wt, self._torch, self._mw = wt, torch, mw
-        dev = torch.device(mw.params.device)
-        st = torch.from_numpy(np.ascontiguousarray(s)).permute(2, 0, 1)[None].to(dev)
-        ct = torch.from_numpy(np.ascontiguousarray(c)).permute(2, 0, 1)[None].to(dev)
-        with torch.no_grad():
-            self.stack = wt.scale_plane_stack(st, ct, mw.tables, mw.params.distance)
-
-    def search(self, keep_psi: int | None, return_grid: bool):
-        prm = self._mw.params
-        with self._torch.no_grad():
-            a, p, score, grid = self._wt.search(
-                self.stack, self._mw.template, prm.n_alpha, prm.n_psi, keep_psi
-            )
-        return int(a[0]), int(p[0]), float(score[0]), grid[0].double().cpu().numpy()
-
-    def scores(self, pairs: np.ndarray) -> np.ndarray:
-        pr = self._torch.from_numpy(np.asarray(pairs, np.int64))
-        with self._torch.no_grad():
-            return self._wt.scores_at(self.stack, self._mw.template, pr)[0].double().cpu().numpy()
-
-
-class _NativePair:
-    def __init__(self, mw: MinWarping, s: np.ndarray, c: np.ndarray) -> None:
-        self._k, self._norm = mw.engine.kernel, mw.engine.norm
-        self._sa, self._sp = mw.width // mw.params.n_alpha, mw.width // mw.params.n_psi
-        self._k.stack(s, c)
-
-    def search(self, keep_psi: int | None, return_grid: bool):
-        ac, pc, score, grid = self._k.search(keep_psi, return_grid)  # the kernel answers in columns
-        grid = None if grid is None else np.asarray(grid, np.float64) / self._norm
-        return int(ac) // self._sa, int(pc) // self._sp, float(score) / self._norm, grid
-
-    def scores(self, pairs: np.ndarray) -> np.ndarray:
-        return np.asarray(self._k.scores(np.asarray(pairs, np.int64)), np.float64) / self._norm
-
-
-class _Engine:
-    """Backend dispatch of one :class:`MinWarping` (see the comment above)."""
-
-    def __init__(self, mw: MinWarping) -> None:
-        self.mw, self.backend = mw, mw.params.backend
-        self.kernel = None
-        self.stateful = self.backend == "native"  # pair objects share the kernel's one stack
-        # The native kernel sums the per-channel distances (D in [0, c]); the contract averages them.
-        self.norm = float(mw.geometry.fmt.channels)
-        if self.backend == "native":
-            g, prm = mw.geometry, mw.params
-            self.kernel = native_backend().NativeWarp(
-                g.elevations, g.fmt.width, g.fmt.channels, mw.scales, mw.template,
-                prm.n_alpha, prm.n_psi, prm.distance,
-            )  # fmt: skip
-
-    def pair(self, s: np.ndarray, c: np.ndarray):
-        cls = {"numpy": _NumpyPair, "torch": _TorchPair, "native": _NativePair}[self.backend]
-        return cls(self.mw, s, c)
-
-    def batch(self, q: np.ndarray, maps: np.ndarray, q_snap: bool, keep_psi: int | None, threads: int):
-        prm, w = self.mw.params, self.mw.width
-        if self.backend == "native":
-            ac, pc, d = self.kernel.search_batch(q, maps, q_snap, keep_psi, threads)
-            return np.asarray(ac, np.int64), np.asarray(pc, np.int64), np.asarray(d, np.float64) / self.norm
-        if self.backend == "torch":
-            return self._torch_batch(q, maps, q_snap, keep_psi)
-        res = np.array(
-            [(self.pair(q, m) if q_snap else self.pair(m, q)).search(keep_psi, False)[:3] for m in maps],
-            dtype=np.float64,
-        ).reshape(-1, 3)
-        a, p = res[:, 0].astype(np.int64), res[:, 1].astype(np.int64)
-        return a * w // prm.n_alpha, p * w // prm.n_psi, res[:, 2] / w
-
-    def _torch_batch(self, q: np.ndarray, maps: np.ndarray, q_snap: bool, keep_psi: int | None):
-        import torch
-
-        from vpr.holistic.backends import torch_planes as wt
-
-        mw, prm, w = self.mw, self.mw.params, self.mw.width
-        dev = torch.device(prm.device)
-        qt = torch.from_numpy(q).permute(2, 0, 1)[None].to(dev)
-        a_all, p_all, d_all = [], [], []
-        with torch.no_grad():
-            for lo in range(0, len(maps), _TORCH_BATCH):
-                mt = torch.from_numpy(maps[lo : lo + _TORCH_BATCH]).permute(0, 3, 1, 2).to(dev)
-                qb = qt.expand(mt.shape[0], -1, -1, -1)
-                s, c = (qb, mt) if q_snap else (mt, qb)
-                stack = wt.scale_plane_stack(s, c, mw.tables, prm.distance)
-                a, p, score, _ = wt.search(stack, mw.template, prm.n_alpha, prm.n_psi, keep_psi)
-                a_all.append(a.cpu().numpy())
-                p_all.append(p.cpu().numpy())
-                d_all.append(score.double().cpu().numpy() / w)
-        a, p = np.concatenate(a_all).astype(np.int64), np.concatenate(p_all).astype(np.int64)
-        return a * w // prm.n_alpha, p * w // prm.n_psi, np.concatenate(d_all)
-
-
-def _make_engine(mw: MinWarping) -> _Engine:
-    return _Engine(mw)
+        return d, column_angle(ac, w), column_angle(pc, w)

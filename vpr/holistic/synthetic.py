@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vpr.data.angles import wrap_angle
 from vpr.data.formats import PanoramaFormat, get_format
 from vpr.holistic.preprocessing import to_uint8
 
@@ -160,11 +161,7 @@ def relative_pose(snapshot_pose: tuple[float, float, float], current_pose: tuple
     xc, yc, yawc = current_pose
     alpha = np.arctan2(yc - ys, xc - xs) - yaws
     psi = yawc - yaws
-
-    def wrap(a: float) -> float:
-        return float((a + np.pi) % (2 * np.pi) - np.pi)
-
-    return wrap(alpha), wrap(psi)
+    return float(wrap_angle(alpha)), float(wrap_angle(psi))
 
 
 def smooth_noise_panorama(

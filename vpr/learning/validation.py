@@ -148,12 +148,12 @@ def feature_distances(method, feats: dict[int, np.ndarray]) -> DistanceFn:
 def baseline_method(method: str, fmt_name: str):
     """The edge-filtering baseline (native backend, the method's defaults) for raw panoramas."""
     if method == "compass":
-        from vpr.holistic.compass import VisualCompass
+        from vpr.holistic.compass import CompassParams, VisualCompass
 
-        return VisualCompass(format=fmt_name)
-    from vpr.holistic.minwarping import MinWarping
+        return VisualCompass(CompassParams(format=fmt_name))
+    from vpr.holistic.minwarping import MinWarping, MinWarpingParams
 
-    return MinWarping(format=fmt_name)
+    return MinWarping(MinWarpingParams(format=fmt_name))
 
 
 def baseline_pr_auc(images: SplitImages, draw: ValidationDraw, method: str) -> float:

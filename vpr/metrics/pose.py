@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vpr.data.angles import wrap_angle
+
 __all__ = [
     "MIN_BEARING_DISTANCE",
     "BIN_WIDTH",
@@ -43,14 +45,6 @@ BIN_WIDTH = 0.10  # metres
 # on the 5-15 / 15-25 cm edge) up to rounding: within this tolerance (metres) a distance counts as
 # lying on the edge, which belongs to the upper bin, and as reaching the bearing limit.
 DISTANCE_TOLERANCE = 1e-9
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
-    """Wrap angles (radians) to ``[-pi, pi)``; float64 array of the input's shape."""
-    a = np.asarray(angle, dtype=np.float64)
-    w = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
-    # mod can return 2*pi for tiny negative inputs through rounding; keep the half-open range
-    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
 
 
 def angular_error(estimate: np.ndarray | float, truth: np.ndarray | float) -> np.ndarray:

@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vpr.holistic.compass import VisualCompass, column_angle, wrap_angle
+from vpr.data.angles import column_angle, wrap_angle
+from vpr.holistic.compass import CompassParams, VisualCompass
 from vpr.holistic.synthetic import random_scene, render, smooth_noise_panorama
 
 BACKENDS = ["native", "torch", "numpy"]
@@ -100,19 +101,23 @@ def test_colour_format():
     img = render(scene, 0.0, 0.0, 0.0, fmt="pano384")
     assert img.shape == (64, 384, 3)
     for b in ("native", "numpy"):
-        r = VisualCompass(backend=b, format="pano384").estimate(img, np.roll(img, 20, axis=1))
+        r = VisualCompass(CompassParams(format="pano384"), backend=b).estimate(img, np.roll(img, 20, axis=1))
         assert r.psi_col == 364 and r.distance == pytest.approx(0.0, abs=1e-6)
 
 
 def test_errors():
     vc = VisualCompass(backend="numpy")
     good = np.zeros((48, 288), np.uint8)
-    with pytest.raises(ValueError, match="valid parameters"):
-        VisualCompass(planes=7)
-    with pytest.raises(ValueError, match="backend"):
+    with pytest.raises(TypeError, match="planes"):
+        CompassParams(planes=7)
+    with pytest.raises(TypeError, match="params: expected CompassParams"):
+        VisualCompass({"n_planes": 7})
+    with pytest.raises(ValueError, match=r"backend 'cuda'; expected one of \['native', 'torch', 'numpy'\]"):
         VisualCompass(backend="cuda")
+    with pytest.raises(ValueError, match="threads"):
+        VisualCompass(backend="numpy", threads=-1)
     with pytest.raises(ValueError, match="distance"):
-        VisualCompass(distance="l2")
+        VisualCompass(CompassParams(distance="l2"))
     with pytest.raises(ValueError, match="argument 'current'.*shape"):
         vc.estimate(good, np.zeros((48, 287), np.uint8))
     with pytest.raises(ValueError, match="argument 'snapshot'.*dtype"):

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vpr.holistic.compass import wrap_angle
+from vpr.data.angles import wrap_angle
 from vpr.holistic.minwarping import PRESETS, MinWarping, MinWarpingParams
 from vpr.holistic.synthetic import random_scene, relative_pose, render, smooth_noise_panorama
 
@@ -100,32 +102,48 @@ def test_compass_acceleration_and_presets(pairs):
     assert abs(wrap_angle(r.psi - psi)) <= STEP + 1e-9
     assert set(PRESETS) >= {"default", "fleer", "offermann", "fast"}
     assert MinWarping.preset("offermann").params.fine_search
-    assert MinWarping.preset("fleer", n_psi=48).params.n_psi == 48
+    assert replace(MinWarpingParams.preset("fleer"), n_psi=48).n_psi == 48
+    assert MinWarping.preset("fleer", format="pano384").geometry.fmt.name == "pano384"
     with pytest.raises(ValueError, match="expected one of"):
         MinWarping.preset("warp9000")
+
+
+def test_presets_differ_and_follow_the_papers():
+    """Every preset is its own configuration; ``fleer`` is paper 001 Table B.19 as published."""
+    params = list(PRESETS.values())
+    assert len(set(params)) == len(params)
+    fleer = PRESETS["fleer"]
+    assert (fleer.n_alpha, fleer.n_psi, fleer.n_planes, fleer.max_factor, fleer.max_threshold) == (
+        96, 96, 9, 2.0, 2.5)  # fmt: skip
+    assert (fleer.compass_fraction, fleer.distance, fleer.fine_search) == (0.3, "mean", False)
+    assert (fleer.rho_min, fleer.rho_max) == (0.0, 100.0)
+    assert PRESETS["default"] == MinWarpingParams()
+    fast = PRESETS["fast"]
+    assert fast.compass_fraction == 0.3 and fast.distance == "nsad" and not fast.symmetric
+    assert PRESETS["offermann"].symmetric and PRESETS["offermann"].fine_search
 
 
 def test_fine_search_improves_and_is_seeded(pairs):
     s, c, alpha, psi = pairs[2]
     coarse = MinWarping(backend="numpy").estimate(s, c)
-    fine = MinWarping(backend="numpy", fine_search=True, seed=3)
+    fine = MinWarping(MinWarpingParams(fine_search=True, seed=3), backend="numpy")
     r1, r2 = fine.estimate(s, c), fine.estimate(s, c)
     assert r1 == r2 and r1.distance <= coarse.distance
     assert abs(wrap_angle(r1.psi - psi)) <= STEP and abs(wrap_angle(r1.alpha - alpha)) <= 2 * STEP
-    rn = MinWarping(fine_search=True, seed=3).estimate(s, c)
+    rn = MinWarping(MinWarpingParams(fine_search=True, seed=3)).estimate(s, c)
     assert abs(wrap_angle(rn.psi - r1.psi)) <= STEP
 
 
 def test_symmetric_search_is_role_consistent(pairs):
     s, c, alpha, psi = pairs[3]
-    mw = MinWarping(backend="numpy", symmetric=True)
+    mw = MinWarping(MinWarpingParams(symmetric=True), backend="numpy")
     fwd, bwd = mw.estimate(s, c), mw.estimate(c, s)
     # swapped roles: (alpha', psi') = (alpha + pi - psi, -psi)
     assert bwd.psi == pytest.approx(wrap_angle(-fwd.psi))
     assert bwd.alpha == pytest.approx(wrap_angle(fwd.alpha + np.pi - fwd.psi))
     assert bwd.distance == pytest.approx(fwd.distance)
     assert abs(wrap_angle(fwd.psi - psi)) <= STEP and abs(wrap_angle(fwd.alpha - alpha)) <= 2 * STEP
-    rn = MinWarping(symmetric=True, fine_search=True).estimate(s, c)
+    rn = MinWarping(MinWarpingParams(symmetric=True, fine_search=True)).estimate(s, c)
     assert abs(wrap_angle(rn.psi - psi)) <= STEP
 
 
@@ -170,16 +188,24 @@ def test_constant_and_zero_images(backend):
 def test_parameters_and_errors():
     assert MinWarpingParams().n_alpha == 96 and MinWarpingParams().distance == "nsad"
     good = np.zeros((48, 288), np.uint8)
-    with pytest.raises(ValueError, match="valid parameters"):
-        MinWarping(n_alfa=96)
+    with pytest.raises(TypeError, match="n_alfa"):
+        MinWarpingParams(n_alfa=96)
+    with pytest.raises(TypeError, match="params: expected MinWarpingParams"):
+        MinWarping({"n_alpha": 96})
     with pytest.raises(ValueError, match="multiple of n_alpha"):
-        MinWarping(n_alpha=100)
+        MinWarping(MinWarpingParams(n_alpha=100))
     with pytest.raises(ValueError, match="multiple of n_psi"):
-        MinWarping(n_psi=7, backend="numpy")
+        MinWarping(MinWarpingParams(n_psi=7), backend="numpy")
     with pytest.raises(ValueError, match="compass_fraction"):
-        MinWarping(compass_fraction=1.5)
+        MinWarping(MinWarpingParams(compass_fraction=1.5))
     with pytest.raises(ValueError, match="unknown panorama format"):
-        MinWarping(format="pano1000")
+        MinWarping(MinWarpingParams(format="pano1000"))
+    with pytest.raises(ValueError, match=r"backend 'cuda'; expected one of \['native', 'torch', 'numpy'\]"):
+        MinWarping(backend="cuda")
+    with pytest.raises(ValueError, match="threads"):
+        MinWarping(backend="numpy", threads=-2)
+    with pytest.raises(TypeError, match="device"):
+        MinWarping(backend="numpy", device=0)
     mw = MinWarping(backend="numpy")
     with pytest.raises(ValueError, match="argument 'current'"):
         mw.estimate(good, np.zeros((48, 287), np.uint8))
@@ -204,9 +230,10 @@ def test_custom_elevations_and_width():
     scene = random_scene(seed=5)
     s, c = render(scene, 0, 0, 0, fmt=fmt), render(scene, 0.3, 0.0, 0.5, fmt=fmt)
     for b in ("native", "numpy"):
-        r = MinWarping(format=fmt, n_alpha=48, n_psi=48, backend=b).estimate(s, c)
+        r = MinWarping(MinWarpingParams(format=fmt, n_alpha=48, n_psi=48), backend=b).estimate(s, c)
         assert abs(wrap_angle(r.psi - 0.5)) <= 2 * np.pi / 48
-    r2 = MinWarping(elevations=tuple(np.deg2rad(75 * (1 - np.arange(48) / 47))), backend="numpy")
+    elev = tuple(np.deg2rad(75 * (1 - np.arange(48) / 47)))
+    r2 = MinWarping(MinWarpingParams(elevations=elev), backend="numpy")
     assert r2.geometry.fmt.height == 48
 
 
@@ -215,9 +242,10 @@ def test_colour_backends_agree():
     s = np.stack([smooth_noise_panorama(rng, 64, 384) for _ in range(3)], axis=-1)
     c = np.roll(s, 17, axis=1)
     c[..., 1] = np.roll(c[..., 1], 2, axis=0)
-    ref = MinWarping(backend="numpy", format="pano384").estimate(s, c)
+    colour = MinWarpingParams(format="pano384")
+    ref = MinWarping(colour, backend="numpy").estimate(s, c)
     for b in ("native", "torch"):
-        r = MinWarping(backend=b, format="pano384").estimate(s, c)
+        r = MinWarping(colour, backend=b).estimate(s, c)
         assert (r.alpha_col, r.psi_col) == (ref.alpha_col, ref.psi_col)
         assert r.distance == pytest.approx(ref.distance, rel=0.01)  # channels averaged, D in [0, 1]
 
@@ -256,9 +284,10 @@ def test_small_images_never_crash_and_track_reference(kind, seed, distance):
         "rolled": np.roll(s, 2 * int(rng.integers(8)), 1),
     }[kind]
     fmt = _small_format()
-    ref = MinWarping(backend="numpy", format=fmt, n_alpha=8, n_psi=8, distance=distance).estimate(s, c, True)
+    prm = MinWarpingParams(format=fmt, n_alpha=8, n_psi=8, distance=distance)
+    ref = MinWarping(prm, backend="numpy").estimate(s, c, True)
     for b in ("native", "torch"):
-        r = MinWarping(backend=b, format=fmt, n_alpha=8, n_psi=8, distance=distance).estimate(s, c, True)
+        r = MinWarping(prm, backend=b).estimate(s, c, True)
         assert 0 <= r.alpha_col < 16 and 0 <= r.psi_col < 16 and 0.0 <= r.distance <= 1.0
         tol = 1e-5 if b == "torch" else 0.03  # native: 8-bit inputs and planes
         np.testing.assert_allclose(r.grid, ref.grid, atol=tol)
@@ -276,7 +305,7 @@ def test_missing_native_extension_is_a_clear_error(monkeypatch):
         MinWarping()
     with pytest.raises(ValueError, match="backend='numpy'"):
         VisualCompass()
-    assert MinWarping(backend="numpy").params.backend == "numpy"
+    assert MinWarping(backend="numpy").options.backend == "numpy"
 
 
 @pytest.mark.slow
@@ -300,7 +329,7 @@ def test_mujoco_renders_geometry():
         pytest.skip(f"MuJoCo rendering unavailable: {exc}")
     x0, y0, _ = scene.default_pose
     rng = np.random.default_rng(0)
-    mw, mws = MinWarping(), MinWarping(symmetric=True)
+    mw, mws = MinWarping(), MinWarping(MinWarpingParams(symmetric=True))
     err = []
     with renderer:
         while len(err) < 12:

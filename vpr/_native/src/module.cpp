@@ -1,5 +1,6 @@
-// nanobind bindings: WarpKernel (MinWarping), CompassKernel (Visual Compass), ISA selection.
-// Validation of user input lives in vpr/native_backend.py; the checks here only keep the
+// nanobind bindings: WarpKernel (MinWarping), CompassKernel (Visual Compass), the Stack objects they
+// build (one per pair, independent of each other), ISA selection.
+// Validation of user input lives in vpr/holistic/backends/native.py; the checks here only keep the
 // extension memory-safe (shapes, index ranges, finite values) and raise ValueError otherwise.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -11,6 +12,8 @@
 #include <cstring>
 #include <exception>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -74,66 +77,38 @@ Geometry geometry_from(int h, int w, int c, const In<int8_t, 1>& side, const In<
     return pn::make_geometry(h, w, c, side.data(), static_cast<int>(K), row0.data(), frac.data(), distance, sa, dup);
 }
 
-// Stack state shared by both kernels: geometry, ISA, one scratch.
-struct Core {
+// What a kernel fixes once and every stack of it shares: geometry, ISA, template runs, and a pool
+// of scratch buffers (a stack takes one; its destructor gives it back, so creating and dropping a
+// stack per pair allocates nothing in steady state).
+struct Config {
     Geometry g;
     Isa isa;
     const Ops* ops;
-    Scratch s;
-    bool ready = false;
-    std::vector<uint32_t> csum;
+    Runs runs;        // empty for a compass kernel
+    int n_psi = 0;    // 0 for a compass kernel (no search)
+    std::mutex mu;
+    std::vector<std::unique_ptr<Scratch>> pool;
+    static constexpr std::size_t kPoolMax = 4;
 
-    Core(Geometry geo, Isa i) : g(std::move(geo)), isa(i), ops(&pn::ops_for(i)) {
-        s.init(g);
-        csum.assign(g.w, 0);
-    }
+    Config(Geometry geo, Isa i) : g(std::move(geo)), isa(i), ops(&pn::ops_for(i)) {}
 
-    void stack(const In<float, 3>& snap, const In<float, 3>& cur) {
-        check_image(snap, g, "snapshot");
-        check_image(cur, g, "current");
-        bool ok;
+    std::unique_ptr<Scratch> take() {
         {
-            nb::gil_scoped_release rel;
-            ok = ops->prepare(g, snap.data(), cur.data(), s);
-            if (ok) ops->planes(g, s);
+            std::lock_guard<std::mutex> lock(mu);
+            if (!pool.empty()) {
+                auto s = std::move(pool.back());
+                pool.pop_back();
+                return s;
+            }
         }
-        ready = ok;
-        if (!ok) throw std::invalid_argument("snapshot/current contain NaN or infinite values");
+        auto s = std::make_unique<Scratch>();
+        s->init(g);
+        return s;
     }
 
-    void require() const {
-        if (!ready) throw std::runtime_error("call stack(snapshot, current) first");
-    }
-
-    Out<float> planes() const {
-        require();
-        const int w = g.w, K = g.K;
-        float* d;
-        auto out = new_array<float>({static_cast<std::size_t>(K), static_cast<std::size_t>(w),
-                                     static_cast<std::size_t>(w)},
-                                    &d);
-        const uint8_t* P = s.P();
-        for (int k = 0; k < K; ++k)
-            for (int i = 0; i < w; ++i)
-                for (int j = 0; j < w; ++j) {
-                    const int delta = ((j - i) % w + w) % w;
-                    const uint8_t q =
-                        P[((static_cast<std::size_t>(k) * w + delta) * g.sa + i % g.sa) * g.LP + i / g.sa];
-                    d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
-                }
-        return out;
-    }
-
-    Out<float> compass_sums() {
-        require();
-        {
-            nb::gil_scoped_release rel;
-            ops->compass(g, s.P(), csum.data());
-        }
-        float* d;
-        auto out = new_array<float>({static_cast<std::size_t>(g.w)}, &d);
-        for (int i = 0; i < g.w; ++i) d[i] = static_cast<float>(csum[i]) / g.qscale;
-        return out;
+    void give(std::unique_ptr<Scratch> s) noexcept {
+        std::lock_guard<std::mutex> lock(mu);
+        if (pool.size() < kPoolMax) pool.push_back(std::move(s));
     }
 };
 
@@ -174,6 +149,118 @@ SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const 
     return {ba * g.sa, bp * sp, best};
 }
 
+std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.na + 31) / 32 * 32); }
+
+// The scale-plane stack of one pair: owns its planes, immutable once built (every method is const
+// and keeps its working memory local), so any number of stacks of one kernel can live at once and
+// be read from several threads.
+class Stack {
+public:
+    Stack(std::shared_ptr<Config> cfg, std::unique_ptr<Scratch> s) : cfg_(std::move(cfg)), s_(std::move(s)) {}
+    Stack(Stack&&) noexcept = default;
+    Stack& operator=(Stack&&) = delete;
+    Stack(const Stack&) = delete;
+    ~Stack() {
+        if (s_) cfg_->give(std::move(s_));
+    }
+
+    Out<float> planes() const {
+        const Geometry& g = cfg_->g;
+        const int w = g.w, K = g.K;
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(K), static_cast<std::size_t>(w),
+                                     static_cast<std::size_t>(w)},
+                                    &d);
+        const uint8_t* P = s_->P();
+        for (int k = 0; k < K; ++k)
+            for (int i = 0; i < w; ++i)
+                for (int j = 0; j < w; ++j) {
+                    const int delta = ((j - i) % w + w) % w;
+                    const uint8_t q =
+                        P[((static_cast<std::size_t>(k) * w + delta) * g.sa + i % g.sa) * g.LP + i / g.sa];
+                    d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
+                }
+        return out;
+    }
+
+    Out<float> compass_sums() const {
+        const Geometry& g = cfg_->g;
+        std::vector<uint32_t> csum(g.w, 0);
+        {
+            nb::gil_scoped_release rel;
+            cfg_->ops->compass(g, s_->P(), csum.data());
+        }
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(g.w)}, &d);
+        for (int i = 0; i < g.w; ++i) d[i] = static_cast<float>(csum[i]) / g.qscale;
+        return out;
+    }
+
+    nb::tuple estimate() const {
+        const Geometry& g = cfg_->g;
+        std::vector<uint32_t> csum(g.w, 0);
+        {
+            nb::gil_scoped_release rel;
+            cfg_->ops->compass(g, s_->P(), csum.data());
+        }
+        const auto it = std::min_element(csum.begin(), csum.end());
+        const int psi = static_cast<int>(it - csum.begin());
+        return nb::make_tuple(psi, static_cast<float>(*it) / g.qscale / static_cast<float>(g.w));
+    }
+
+    nb::tuple search(int keep_psi, bool return_grid) const {
+        require_search();
+        const Config& cf = *cfg_;
+        const Geometry& g = cf.g;
+        if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
+        std::vector<uint32_t> grid;
+        if (return_grid) grid.assign(static_cast<std::size_t>(g.na) * cf.n_psi, std::numeric_limits<uint32_t>::max());
+        std::vector<uint16_t> buf(search_buf_len(g), 0);
+        std::vector<uint32_t> csum(g.w, 0);
+        std::vector<int> order;
+        SearchResult res;
+        {
+            nb::gil_scoped_release rel;
+            res = run_search(g, cf.runs, *cf.ops, s_->P(), cf.n_psi, keep_psi, return_grid ? grid.data() : nullptr,
+                             buf, csum, order);
+        }
+        const float score = static_cast<float>(res.best) / g.qscale;
+        if (!return_grid) return nb::make_tuple(res.a, res.p, score, nb::none());
+        float* d;
+        auto out = new_array<float>({static_cast<std::size_t>(g.na), static_cast<std::size_t>(cf.n_psi)}, &d);
+        for (std::size_t i = 0; i < grid.size(); ++i)
+            d[i] = grid[i] == std::numeric_limits<uint32_t>::max() ? std::numeric_limits<float>::infinity()
+                                                                   : static_cast<float>(grid[i]) / g.qscale;
+        return nb::make_tuple(res.a, res.p, score, out);
+    }
+
+    Out<float> scores(In<int32_t, 2> pairs) const {
+        require_search();
+        if (pairs.shape(1) != 2) throw std::invalid_argument("pairs must have shape (n, 2)");
+        const Config& cf = *cfg_;
+        const std::size_t n = pairs.shape(0);
+        float* d;
+        auto out = new_array<float>({n}, &d);
+        const int32_t* pr = pairs.data();
+        {
+            nb::gil_scoped_release rel;
+            for (std::size_t i = 0; i < n; ++i)
+                d[i] = static_cast<float>(pn::score_pair(cf.g, cf.runs, s_->P(), pr[2 * i], pr[2 * i + 1])) /
+                       cf.g.qscale;
+        }
+        return out;
+    }
+
+private:
+    void require_search() const {
+        if (cfg_->n_psi == 0)
+            throw std::runtime_error("search and scores need a stack of a WarpKernel (this one is a CompassKernel's)");
+    }
+
+    std::shared_ptr<Config> cfg_;
+    std::unique_ptr<Scratch> s_;
+};
+
 int resolve_threads(int threads, std::size_t n) {
     if (threads < 0) throw std::invalid_argument("threads must be >= 0 (0 = hardware concurrency)");
     int t = threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads;
@@ -183,17 +270,17 @@ int resolve_threads(int threads, std::size_t n) {
 
 // Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each.
 template <class F>
-void parallel_pairs(const Geometry& g, std::size_t n, int threads, F&& body) {
+void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     std::atomic<std::size_t> next{0};
     std::atomic<bool> bad{false};
     std::exception_ptr err;
     std::atomic<bool> has_err{false};
     auto worker = [&]() {
         try {
-            Scratch s;
-            s.init(g);
+            std::unique_ptr<Scratch> s = cf.take();
             for (std::size_t i = next++; i < n; i = next++)
-                if (!body(s, i)) bad = true;
+                if (!body(*s, i)) bad = true;
+            cf.give(std::move(s));
         } catch (...) {
             bool expected = false;
             if (has_err.compare_exchange_strong(expected, true)) err = std::current_exception();
@@ -214,140 +301,31 @@ void parallel_pairs(const Geometry& g, std::size_t n, int threads, F&& body) {
     if (bad) throw std::invalid_argument("query/maps contain NaN or infinite values");
 }
 
-class WarpKernel {
+// What both kernels share: building stacks, the batched compass, ISA and quantisation scale.
+class KernelBase {
 public:
-    WarpKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac,
-               In<int32_t, 1> offsets, In<int32_t, 1> shift, In<int32_t, 1> plane, int n_alpha, int n_psi,
-               int distance, const std::string& isa)
-        : core_(make_geo(h, w, c, side, row0, frac, n_alpha, n_psi, distance), pick_isa(isa)), n_psi_(n_psi) {
-        if (offsets.shape(0) != static_cast<std::size_t>(w) + 1 || shift.shape(0) != plane.shape(0))
-            throw std::invalid_argument("template: offsets must be [w + 1], shift and plane [E]");
-        runs_ = pn::make_runs(core_.g, offsets.data(), shift.data(), plane.data(),
-                              static_cast<int>(shift.shape(0)));
-        buf_.assign(static_cast<std::size_t>((core_.g.na + 31) / 32 * 32), 0);
-    }
+    explicit KernelBase(std::shared_ptr<Config> cfg) : cfg_(std::move(cfg)) {}
 
-    void stack(const In<float, 3>& s, const In<float, 3>& c) { core_.stack(s, c); }
-    Out<float> planes() const { return core_.planes(); }
-    Out<float> compass_sums() { return core_.compass_sums(); }
-
-    nb::tuple search(int keep_psi, bool return_grid) {
-        core_.require();
-        check_keep(keep_psi);
-        const Geometry& g = core_.g;
-        std::vector<uint32_t> grid;
-        if (return_grid) grid.assign(static_cast<std::size_t>(g.na) * n_psi_, std::numeric_limits<uint32_t>::max());
-        SearchResult res;
+    Stack stack(const In<float, 3>& snap, const In<float, 3>& cur) {
+        const Geometry& g = cfg_->g;
+        check_image(snap, g, "snapshot");
+        check_image(cur, g, "current");
+        std::unique_ptr<Scratch> s = cfg_->take();
+        bool ok;
         {
             nb::gil_scoped_release rel;
-            res = run_search(g, runs_, *core_.ops, core_.s.P(), n_psi_, keep_psi, return_grid ? grid.data() : nullptr,
-                             buf_, core_.csum, order_);
+            ok = cfg_->ops->prepare(g, snap.data(), cur.data(), *s);
+            if (ok) cfg_->ops->planes(g, *s);
         }
-        const float score = static_cast<float>(res.best) / g.qscale;
-        if (!return_grid) return nb::make_tuple(res.a, res.p, score, nb::none());
-        float* d;
-        auto out = new_array<float>({static_cast<std::size_t>(g.na), static_cast<std::size_t>(n_psi_)}, &d);
-        for (std::size_t i = 0; i < grid.size(); ++i)
-            d[i] = grid[i] == std::numeric_limits<uint32_t>::max() ? std::numeric_limits<float>::infinity()
-                                                                   : static_cast<float>(grid[i]) / g.qscale;
-        return nb::make_tuple(res.a, res.p, score, out);
-    }
-
-    Out<float> scores(In<int32_t, 2> pairs) {
-        core_.require();
-        if (pairs.shape(1) != 2) throw std::invalid_argument("pairs must have shape (n, 2)");
-        const std::size_t n = pairs.shape(0);
-        float* d;
-        auto out = new_array<float>({n}, &d);
-        const int32_t* pr = pairs.data();
-        {
-            nb::gil_scoped_release rel;
-            for (std::size_t i = 0; i < n; ++i)
-                d[i] = static_cast<float>(pn::score_pair(core_.g, runs_, core_.s.P(), pr[2 * i], pr[2 * i + 1])) /
-                       core_.g.qscale;
+        if (!ok) {
+            cfg_->give(std::move(s));
+            throw std::invalid_argument("snapshot/current contain NaN or infinite values");
         }
-        return out;
-    }
-
-    nb::tuple search_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int keep_psi,
-                           int threads) {
-        const Geometry& g = core_.g;
-        check_image(query, g, "query");
-        check_maps(maps, g);
-        check_keep(keep_psi);
-        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
-        int32_t *pa, *pp;
-        float* pd;
-        auto oa = new_array<int32_t>({n}, &pa);
-        auto op = new_array<int32_t>({n}, &pp);
-        auto od = new_array<float>({n}, &pd);
-        const float* q = query.data();
-        const float* m = maps.data();
-        const Ops& ops = *core_.ops;
-        const int n_psi = n_psi_;
-        parallel_pairs(g, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
-            thread_local std::vector<uint16_t> buf;
-            thread_local std::vector<uint32_t> csum;
-            thread_local std::vector<int> order;
-            buf.assign(static_cast<std::size_t>((g.na + 31) / 32 * 32), 0);
-            csum.assign(g.w, 0);
-            const float* mi = m + i * npx;
-            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
-            ops.planes(g, s);
-            SearchResult r = run_search(g, runs_, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
-            pa[i] = r.a;
-            pp[i] = r.p;
-            pd[i] = static_cast<float>(r.best) / g.qscale / static_cast<float>(g.w);
-            return true;
-        });
-        return nb::make_tuple(oa, op, od);
-    }
-
-    std::string isa() const { return pn::isa_name(core_.isa); }
-    float qscale() const { return core_.g.qscale; }
-    int qmax() const { return core_.g.qmax; }
-
-private:
-    static Geometry make_geo(int h, int w, int c, const In<int8_t, 1>& side, const In<int32_t, 2>& row0,
-                             const In<float, 2>& frac, int n_alpha, int n_psi, int distance) {
-        if (n_alpha < 1 || n_psi < 1 || w % n_alpha != 0 || w % n_psi != 0)
-            throw std::invalid_argument("w must be a multiple of n_alpha and n_psi");
-        return geometry_from(h, w, c, side, row0, frac, distance, w / n_alpha, true);
-    }
-    void check_keep(int keep) const {
-        if (keep < 0 || keep > n_psi_) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
-    }
-
-    Core core_;
-    int n_psi_;
-    Runs runs_;
-    std::vector<uint16_t> buf_;
-    std::vector<int> order_;
-};
-
-class CompassKernel {
-public:
-    CompassKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac, int distance,
-                  const std::string& isa)
-        : core_(geometry_from(h, w, c, side, row0, frac, distance, 1, false), pick_isa(isa)) {}
-
-    void stack(const In<float, 3>& s, const In<float, 3>& c) { core_.stack(s, c); }
-    Out<float> planes() const { return core_.planes(); }
-    Out<float> compass_sums() { return core_.compass_sums(); }
-
-    nb::tuple estimate() {
-        core_.require();
-        {
-            nb::gil_scoped_release rel;
-            core_.ops->compass(core_.g, core_.s.P(), core_.csum.data());
-        }
-        const auto it = std::min_element(core_.csum.begin(), core_.csum.end());
-        const int psi = static_cast<int>(it - core_.csum.begin());
-        return nb::make_tuple(psi, static_cast<float>(*it) / core_.g.qscale / static_cast<float>(core_.g.w));
+        return Stack(cfg_, std::move(s));
     }
 
     nb::tuple compass_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int threads) {
-        const Geometry& g = core_.g;
+        const Geometry& g = cfg_->g;
         check_image(query, g, "query");
         check_maps(maps, g);
         const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
@@ -357,8 +335,8 @@ public:
         auto od = new_array<float>({n}, &pd);
         const float* q = query.data();
         const float* m = maps.data();
-        const Ops& ops = *core_.ops;
-        parallel_pairs(g, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
+        const Ops& ops = *cfg_->ops;
+        parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
             thread_local std::vector<uint32_t> csum;
             csum.assign(g.w, 0);
             const float* mi = m + i * npx;
@@ -373,13 +351,96 @@ public:
         return nb::make_tuple(op, od);
     }
 
-    std::string isa() const { return pn::isa_name(core_.isa); }
-    float qscale() const { return core_.g.qscale; }
-    int qmax() const { return core_.g.qmax; }
+    std::string isa() const { return pn::isa_name(cfg_->isa); }
+    float qscale() const { return cfg_->g.qscale; }
+    int qmax() const { return cfg_->g.qmax; }
+
+protected:
+    std::shared_ptr<Config> cfg_;
+};
+
+class WarpKernel : public KernelBase {
+public:
+    WarpKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac,
+               In<int32_t, 1> offsets, In<int32_t, 1> shift, In<int32_t, 1> plane, int n_alpha, int n_psi,
+               int distance, const std::string& isa)
+        : KernelBase(std::make_shared<Config>(make_geo(h, w, c, side, row0, frac, n_alpha, n_psi, distance),
+                                              pick_isa(isa))) {
+        if (offsets.shape(0) != static_cast<std::size_t>(w) + 1 || shift.shape(0) != plane.shape(0))
+            throw std::invalid_argument("template: offsets must be [w + 1], shift and plane [E]");
+        cfg_->runs = pn::make_runs(cfg_->g, offsets.data(), shift.data(), plane.data(),
+                                   static_cast<int>(shift.shape(0)));
+        cfg_->n_psi = n_psi;
+    }
+
+    nb::tuple search_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int keep_psi,
+                           int threads) {
+        const Config& cf = *cfg_;
+        const Geometry& g = cf.g;
+        check_image(query, g, "query");
+        check_maps(maps, g);
+        if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
+        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
+        int32_t *pa, *pp;
+        float* pd;
+        auto oa = new_array<int32_t>({n}, &pa);
+        auto op = new_array<int32_t>({n}, &pp);
+        auto od = new_array<float>({n}, &pd);
+        const float* q = query.data();
+        const float* m = maps.data();
+        const Ops& ops = *cf.ops;
+        const int n_psi = cf.n_psi;
+        parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
+            thread_local std::vector<uint16_t> buf;
+            thread_local std::vector<uint32_t> csum;
+            thread_local std::vector<int> order;
+            buf.assign(search_buf_len(g), 0);
+            csum.assign(g.w, 0);
+            const float* mi = m + i * npx;
+            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
+            ops.planes(g, s);
+            SearchResult r = run_search(g, cf.runs, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
+            pa[i] = r.a;
+            pp[i] = r.p;
+            pd[i] = static_cast<float>(r.best) / g.qscale / static_cast<float>(g.w);
+            return true;
+        });
+        return nb::make_tuple(oa, op, od);
+    }
 
 private:
-    Core core_;
+    static Geometry make_geo(int h, int w, int c, const In<int8_t, 1>& side, const In<int32_t, 2>& row0,
+                             const In<float, 2>& frac, int n_alpha, int n_psi, int distance) {
+        if (n_alpha < 1 || n_psi < 1 || w % n_alpha != 0 || w % n_psi != 0)
+            throw std::invalid_argument("w must be a multiple of n_alpha and n_psi");
+        return geometry_from(h, w, c, side, row0, frac, distance, w / n_alpha, true);
+    }
 };
+
+class CompassKernel : public KernelBase {
+public:
+    CompassKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac, int distance,
+                  const std::string& isa)
+        : KernelBase(std::make_shared<Config>(geometry_from(h, w, c, side, row0, frac, distance, 1, false),
+                                              pick_isa(isa))) {}
+};
+
+// Binds the members every kernel class has (nanobind sees each class on its own).
+template <class K, class C>
+void bind_common(C& cls) {
+    cls.def("stack", [](K& k, const In<float, 3>& s, const In<float, 3>& c) { return k.stack(s, c); },
+            "snapshot"_a.noconvert(), "current"_a.noconvert(),
+            "A new, independent scale-plane stack of one pair (float32 [h, w, c] each).")
+        .def("compass_batch",
+             [](K& k, const In<float, 3>& q, const In<float, 4>& m, bool qs, int t) {
+                 return k.compass_batch(q, m, qs, t);
+             },
+             "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a, "threads"_a = 0,
+             "int32 [N] psi columns and float32 [N] d_min of one query against N maps.")
+        .def_prop_ro("isa", [](const K& k) { return k.isa(); })
+        .def_prop_ro("qscale", [](const K& k) { return k.qscale(); })
+        .def_prop_ro("qmax", [](const K& k) { return k.qmax(); });
+}
 
 std::string cpu_features() {
     std::string s;
@@ -397,32 +458,26 @@ NB_MODULE(_kernels, m) {
           "name"_a, "Default ISA for kernels built afterwards ('' = best available).");
     m.def("get_isa", []() { return std::string(pn::isa_name(g_default_isa)); });
 
-    nb::class_<WarpKernel>(m, "WarpKernel")
+    nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
+        .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
+        .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
+        .def("estimate", &Stack::estimate, "(psi_col, d_min) of the compass sums.")
+        .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
+             "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")
+        .def("scores", &Stack::scores, "pairs"_a.noconvert(),
+             "float32 [n] scores of int32 [n, 2] (alpha_col, psi_col) pairs (WarpKernel stacks).");
+
+    auto warp = nb::class_<WarpKernel>(m, "WarpKernel", "MinWarping kernel: tables, template, search steps.")
         .def(nb::init<int, int, int, In<int8_t, 1>, In<int32_t, 2>, In<float, 2>, In<int32_t, 1>, In<int32_t, 1>,
                       In<int32_t, 1>, int, int, int, const std::string&>(),
              "h"_a, "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "tmpl_offsets"_a.noconvert(), "tmpl_shift"_a.noconvert(), "tmpl_plane"_a.noconvert(),
              "n_alpha"_a, "n_psi"_a, "distance"_a, "isa"_a = "")
-        .def("stack", &WarpKernel::stack, "snapshot"_a.noconvert(), "current"_a.noconvert())
-        .def("planes", &WarpKernel::planes)
-        .def("compass_sums", &WarpKernel::compass_sums)
-        .def("search", &WarpKernel::search, "keep_psi"_a = 0, "return_grid"_a = false)
-        .def("scores", &WarpKernel::scores, "pairs"_a.noconvert())
         .def("search_batch", &WarpKernel::search_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a, "keep_psi"_a = 0,
-             "threads"_a = 0)
-        .def_prop_ro("isa", &WarpKernel::isa)
-        .def_prop_ro("qscale", &WarpKernel::qscale)
-        .def_prop_ro("qmax", &WarpKernel::qmax);
+             "threads"_a = 0, "int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.");
+    bind_common<WarpKernel>(warp);
 
-    nb::class_<CompassKernel>(m, "CompassKernel")
+    auto comp = nb::class_<CompassKernel>(m, "CompassKernel", "Visual Compass kernel: tables only.")
         .def(nb::init<int, int, int, In<int8_t, 1>, In<int32_t, 2>, In<float, 2>, int, const std::string&>(), "h"_a,
-             "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "distance"_a, "isa"_a = "")
-        .def("stack", &CompassKernel::stack, "snapshot"_a.noconvert(), "current"_a.noconvert())
-        .def("planes", &CompassKernel::planes)
-        .def("compass_sums", &CompassKernel::compass_sums)
-        .def("estimate", &CompassKernel::estimate)
-        .def("compass_batch", &CompassKernel::compass_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a,
-             "threads"_a = 0)
-        .def_prop_ro("isa", &CompassKernel::isa)
-        .def_prop_ro("qscale", &CompassKernel::qscale)
-        .def_prop_ro("qmax", &CompassKernel::qmax);
+             "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "distance"_a, "isa"_a = "");
+    bind_common<CompassKernel>(comp);
 }

@@ -1,4 +1,7 @@
-"""Python wrapper of the native (C++/SIMD) Visual Compass and MinWarping kernels.
+"""Native (C++/SIMD) backend of the Visual Compass and MinWarping (:mod:`vpr.holistic.backends.base`).
+
+:class:`NativeWarp` and :class:`NativeCompass` are the backends; their :meth:`~NativeWarp.stack`
+returns a :class:`NativeStack` that owns its planes (several live at once, independent).
 
 This module owns the validation of inputs and builds the kernels from the shared tables
 (:func:`vpr.holistic.scale_planes.magnification_tables`, :func:`vpr.holistic.template.build_template`);
@@ -25,7 +28,7 @@ Quantisation (the native path is 8/16-bit integer arithmetic, like paper 001 Tab
    float32 (the mean distance averages the signed and absolute sets), so D lies in ``[0, c]``.
 3. The plane value is ``qD = trunc(D * qscale + 0.5)`` (uint8) with ``qscale = qmax / c`` and
    ``qmax = min(255, 65535 // w)`` (227 for w = 288, so a w-column sum of uint16 values cannot
-   overflow). Dequantised values are ``qD / qscale`` (what :meth:`NativeWarp.planes` returns).
+   overflow). Dequantised values are ``qD / qscale``.
 
 Error versus float NSAD: step 3 adds at most ``0.5 / qscale`` (``c / 454`` at w = 288); step 1 is exact
 for grid inputs within range, otherwise it adds a relative error of about ``(h + D * h) / (s * den)``
@@ -33,15 +36,17 @@ for grid inputs within range, otherwise it adds a relative error of about ``(h +
 maximum, larger for very faint columns (a column that quantises to the offset counts as zero), plus
 the saturation of the few values beyond the range. Values below about ``1e-7`` are treated exactly as
 larger ones (the float reference's ``+1e-7`` in the denominator is not modelled). Channels: the
-kernel's D sums the per-channel distances (``[0, c]``); :mod:`vpr.holistic.distances` averages them.
+kernel's D sums the per-channel distances (``[0, c]``); this wrapper divides every value it returns
+by ``c`` (the mean, as :mod:`vpr.holistic.distances` and the other backends).
 
 Search (exact on the quantised planes, integer arithmetic): the planes are stored sheared and
 decimated so that, for one psi step, the values of all ``n_alpha`` hypotheses of a template entry are
 contiguous bytes; the score is a uint8 vector min over the entries of each column offset, widened to
 uint16 and summed over the ``w`` columns. Runs of consecutive template shifts on one plane are covered
 by a precomputed level of minima over 4 consecutive rows (``ceil(L / 4)`` reads instead of ``L``;
-5782 instead of 17322 reads per psi step for pano288). Memory: about 3 MB of planes per kernel and
-per batch thread. Ties go to the smallest ``(alpha, psi)`` as in :mod:`vpr.holistic.reference`.
+5782 instead of 17322 reads per psi step for pano288). Memory: about 3 MB of planes per live stack
+and per batch thread (a kernel keeps up to 4 freed buffers for reuse). Ties go to the smallest
+``(alpha, psi)`` as in :mod:`vpr.holistic.reference`.
 """
 
 from __future__ import annotations
@@ -52,10 +57,19 @@ import numpy as np
 
 from vpr import _native
 from vpr.data.formats import PanoramaFormat
+from vpr.holistic.backends.base import (
+    BackendSetup,
+    BatchResult,
+    ImageChecker,
+    SearchResult,
+    check_keep,
+    check_pairs,
+    check_threads,
+)
 from vpr.holistic.scale_planes import ScaleSet, compass_scales, magnification_tables, minwarping_scales
 from vpr.holistic.template import Template, build_template
 
-__all__ = ["NativeWarp", "NativeCompass", "cpu_features", "DISTANCES"]
+__all__ = ["NativeWarp", "NativeCompass", "NativeStack", "cpu_features", "make_backend", "DISTANCES"]
 
 DISTANCES = {"nsad": 0, "nsada": 1, "mean": 2}
 _ISAS = ("avx512", "avx2", "scalar")
@@ -115,41 +129,55 @@ def _check_steps(width: int, n_alpha: int, n_psi: int) -> None:
             raise ValueError(f"{name}: expected a positive divisor of width {width}, got {n!r}")
 
 
-class _ImageChecker:
-    """Validates float32 panoramas ``[h, w]`` / ``[h, w, c]`` and returns ``[h, w, c]`` C-contiguous views."""
+class NativeStack:
+    """Immutable scale-plane stack of one pair on the native kernel (:class:`~.base.Stack`).
 
-    def __init__(self, h: int, w: int, c: int) -> None:
-        self.h, self.w, self.c = h, w, c
+    Made by :meth:`NativeWarp.stack` / :meth:`NativeCompass.stack`; owns its planes, so stacks of
+    one kernel are independent. Values are divided by the channel count (the mean distance).
+    """
 
-    def _expected(self, batch: bool) -> str:
-        lead = "N, " if batch else ""
-        grey = f" or ({lead}{self.h}, {self.w})" if self.c == 1 else ""
-        return f"float32 ({lead}{self.h}, {self.w}, {self.c}){grey}"
+    def __init__(self, raw: object, owner: _KernelBase) -> None:
+        self._raw, self._owner = raw, owner
+        self._norm = float(owner.channels)
 
-    def image(self, name: str, a: np.ndarray) -> np.ndarray:
-        return self._check(name, a, batch=False)
+    def planes(self) -> np.ndarray:
+        """float32 ``[K, w, w]``: dequantised ``D_k(i, j)`` (snapshot column i, current column j)."""
+        p = self._raw.planes()
+        return p if self._norm == 1.0 else p / np.float32(self._norm)
 
-    def batch(self, name: str, a: np.ndarray) -> np.ndarray:
-        return self._check(name, a, batch=True)
+    def compass_sums(self) -> np.ndarray:
+        """float64 ``[w]``: ``c(psi) = sum_i min_k D_k(i, (i - psi) mod w)`` for psi in columns."""
+        return np.asarray(self._raw.compass_sums(), np.float64) / self._norm
 
-    def _check(self, name: str, a: np.ndarray, batch: bool) -> np.ndarray:
-        if not isinstance(a, np.ndarray):
-            want = self._expected(batch)
-            raise ValueError(f"{name}: expected a numpy array {want}, got {type(a).__name__}")
-        lead = a.shape[:1] if batch else ()
-        body = a.shape[1:] if batch else a.shape
-        ok_shape = body == (self.h, self.w, self.c) or (self.c == 1 and body == (self.h, self.w))
-        if a.dtype != np.float32 or not ok_shape or (batch and a.ndim < 1):
-            raise ValueError(f"{name}: expected {self._expected(batch)}, got {a.dtype} {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{name}: expected finite values, got NaN or infinity")
-        return np.ascontiguousarray(a.reshape(lead + (self.h, self.w, self.c)))
+    def search(self, keep_psi: int | None = None, return_grid: bool = False) -> SearchResult:
+        """Coarse search (exact on the quantised planes; ties: lowest ``(alpha, psi)``).
+
+        Args:
+            keep_psi: search only the ``keep_psi`` psi steps with the lowest compass sums
+                (None or 0: all ``n_psi``).
+            return_grid: also return the float64 ``[n_alpha, n_psi]`` score grid (inf: not searched).
+        """
+        o = self._owner
+        if not isinstance(o, NativeWarp):
+            raise ValueError("search: needs a stack of a NativeWarp (a NativeCompass has no template)")
+        a, p, score, grid = self._raw.search(check_keep(keep_psi, o.n_psi), bool(return_grid))
+        grid = None if grid is None else np.asarray(grid, np.float64) / self._norm
+        return SearchResult(int(a), int(p), float(score) / self._norm, o.width, grid)
+
+    def scores(self, pairs: np.ndarray) -> np.ndarray:
+        """float64 ``[n]`` scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
+        o = self._owner
+        if not isinstance(o, NativeWarp):
+            raise ValueError("scores: needs a stack of a NativeWarp (a NativeCompass has no template)")
+        pr = check_pairs(pairs, o.width).astype(np.int32)
+        return np.asarray(self._raw.scores(pr), np.float64) / self._norm
 
 
-class _StackBase:
-    """Shared parts of the two wrappers (tables, validation, ISA)."""
+class _KernelBase:
+    """Shared parts of the two backends (tables, validation, ISA, stacks, compass batches)."""
 
     _kernel: object
+    name = "native"
 
     def __init__(self, fmt_or_elevations, width, channels, scales: ScaleSet, distance: str) -> None:
         elev, self.width, self.channels = _geometry(fmt_or_elevations, width, channels)
@@ -163,7 +191,7 @@ class _StackBase:
             np.ascontiguousarray(tables.row0, dtype=np.int32),
             np.ascontiguousarray(tables.frac, dtype=np.float32),
         )
-        self._check = _ImageChecker(self.height, self.width, self.channels)
+        self._check = ImageChecker(self.height, self.width, self.channels)
 
     @property
     def isa(self) -> str:
@@ -172,30 +200,32 @@ class _StackBase:
 
     @property
     def qscale(self) -> float:
-        """Quantisation scale: plane value ``q = trunc(D * qscale + 0.5)``, ``D = q / qscale``."""
+        """Quantisation scale: plane value ``q = trunc(D * qscale + 0.5)`` with ``D`` the channel sum."""
         return float(self._kernel.qscale)
 
-    def stack(self, snapshot: np.ndarray, current: np.ndarray) -> None:
-        """Compute the scale-plane stack of a pair (float32 ``[h, w]`` or ``[h, w, c]``, finite)."""
-        self._kernel.stack(self._check.image("snapshot", snapshot), self._check.image("current", current))
-
-    def planes(self) -> np.ndarray:
-        """float32 ``[K, w, w]``: dequantised ``D_k(i, j)`` (snapshot column i, current column j)."""
-        return self._kernel.planes()
-
-    def compass_sums(self) -> np.ndarray:
-        """float32 ``[w]``: ``c(psi) = sum_i min_k D_k(i, (i - psi) mod w)`` for psi in columns."""
-        return self._kernel.compass_sums()
+    def stack(self, snapshot: np.ndarray, current: np.ndarray) -> NativeStack:
+        """A new stack of one pair (float32 ``[h, w]`` or ``[h, w, c]``, finite)."""
+        s = self._check.image("snapshot", snapshot)
+        c = self._check.image("current", current)
+        return NativeStack(self._kernel.stack(s, c), self)
 
     def _batch_args(self, query: np.ndarray, maps: np.ndarray, threads: int) -> tuple[np.ndarray, np.ndarray]:
         q = self._check.image("query", query)
         m = self._check.batch("maps", maps)
-        if int(threads) != threads or threads < 0:
-            raise ValueError(f"threads: expected an integer >= 0 (0 = all cores), got {threads!r}")
+        check_threads(threads)
         return q, m
 
+    def compass_batch(
+        self, query: np.ndarray, maps: np.ndarray, query_is_snapshot: bool = True, threads: int = 0
+    ) -> BatchResult:
+        """Visual Compass of one query against N maps (float32 ``[N, h, w(, c)]``), ``threads`` workers
+        (0 = hardware concurrency)."""
+        q, m = self._batch_args(query, maps, threads)
+        p, d = self._kernel.compass_batch(q, m, bool(query_is_snapshot), int(threads))
+        return BatchResult(np.asarray(p, np.int64), np.asarray(d, np.float64) / self.channels)
 
-class NativeWarp(_StackBase):
+
+class NativeWarp(_KernelBase):
     """MinWarping on the native kernel.
 
     Args:
@@ -240,36 +270,7 @@ class NativeWarp(_StackBase):
             np.ascontiguousarray(template.shift, dtype=np.int32),
             np.ascontiguousarray(template.plane, dtype=np.int32),
             self.n_alpha, self.n_psi, self._code, _isa_arg(isa),
-        )
-
-    def _keep(self, keep_psi: int | None) -> int:
-        keep = 0 if keep_psi is None else keep_psi
-        if int(keep) != keep or not 0 <= keep <= self.n_psi:
-            raise ValueError(f"keep_psi: expected None or an integer in [0, {self.n_psi}], got {keep_psi!r}")
-        return int(keep)
-
-    def search(self, keep_psi: int | None = None, return_grid: bool = False):
-        """Coarse search of the current stack.
-
-        Args:
-            keep_psi: search only the ``keep_psi`` psi steps with the lowest compass sums
-                (None or 0: all ``n_psi``).
-            return_grid: also return the float32 ``[n_alpha, n_psi]`` score grid (inf: not searched).
-
-        Returns:
-            ``(a, p, score, grid)``: alpha and psi of the optimum in columns, its dequantised score
-            (``d_min = score / w``), the grid or None. Ties go to the smallest ``(a, p)``.
-        """
-        a, p, score, grid = self._kernel.search(self._keep(keep_psi), bool(return_grid))
-        return int(a), int(p), float(score), grid
-
-    def scores(self, pairs: np.ndarray) -> np.ndarray:
-        """float32 ``[n]`` dequantised scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
-        pr = np.asarray(pairs)
-        if pr.ndim != 2 or pr.shape[1] != 2 or not np.issubdtype(pr.dtype, np.integer):
-            raise ValueError(f"pairs: expected an integer array (n, 2), got {pr.dtype} {pr.shape}")
-        pr = np.ascontiguousarray(np.mod(pr, self.width), dtype=np.int32)
-        return self._kernel.scores(pr)
+        )  # fmt: skip
 
     def search_batch(
         self,
@@ -278,17 +279,20 @@ class NativeWarp(_StackBase):
         query_is_snapshot: bool = True,
         keep_psi: int | None = None,
         threads: int = 0,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> BatchResult:
         """Search one query against N map images (float32 ``[N, h, w(, c)]``) in one call.
 
-        Returns int32 ``[N]`` alpha columns, int32 ``[N]`` psi columns and float32 ``[N]`` d_min.
         ``threads``: worker threads (0 = hardware concurrency), one scratch each.
         """
         q, m = self._batch_args(query, maps, threads)
-        return self._kernel.search_batch(q, m, bool(query_is_snapshot), self._keep(keep_psi), int(threads))
+        keep = check_keep(keep_psi, self.n_psi)
+        a, p, d = self._kernel.search_batch(q, m, bool(query_is_snapshot), keep, int(threads))
+        return BatchResult(
+            np.asarray(p, np.int64), np.asarray(d, np.float64) / self.channels, np.asarray(a, np.int64)
+        )
 
 
-class NativeCompass(_StackBase):
+class NativeCompass(_KernelBase):
     """Visual Compass on the native kernel (arguments as :class:`NativeWarp`; 7 planes by default)."""
 
     def __init__(
@@ -306,14 +310,24 @@ class NativeCompass(_StackBase):
             self.height, self.width, self.channels, side, row0, frac, self._code, _isa_arg(isa)
         )
 
-    def estimate(self) -> tuple[int, float]:
-        """``(psi_col, d_min)`` of the current stack: argmin of :meth:`compass_sums`, value / w."""
-        psi, dist = self._kernel.estimate()
-        return int(psi), float(dist)
+    def search_batch(
+        self,
+        query: np.ndarray,
+        maps: np.ndarray,
+        query_is_snapshot: bool = True,
+        keep_psi: int | None = None,
+        threads: int = 0,
+    ) -> BatchResult:
+        """Not available: a compass kernel has no template (use :class:`NativeWarp`)."""
+        raise ValueError("search_batch: needs a NativeWarp (a NativeCompass has no template)")
 
-    def compass_batch(
-        self, query: np.ndarray, maps: np.ndarray, query_is_snapshot: bool = True, threads: int = 0
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """int32 ``[N]`` psi columns and float32 ``[N]`` d_min of one query against N map images."""
-        q, m = self._batch_args(query, maps, threads)
-        return self._kernel.compass_batch(q, m, bool(query_is_snapshot), int(threads))
+
+def make_backend(setup: BackendSetup) -> NativeWarp | NativeCompass:
+    """The registry's factory: :class:`NativeWarp` with a template, :class:`NativeCompass` without."""
+    elev = setup.elevations
+    if setup.template is None:
+        return NativeCompass(elev, setup.width, setup.channels, setup.scales, setup.distance)
+    return NativeWarp(
+        elev, setup.width, setup.channels, setup.scales, setup.template, setup.n_alpha, setup.n_psi,
+        setup.distance,
+    )  # fmt: skip

@@ -12,8 +12,9 @@ float64) and is differentiable with respect to both images:
   per-column sums.
 - :func:`compass_sums`, :func:`compass`: the Visual Compass; hard minima by default (forward value
   and its subgradient), soft minima ``-T * logsumexp(-x / T)`` with a ``temperature``.
-- :func:`search`, :func:`scores_at`, :func:`soft_argmin_pose` (MinWarping) live in
-  ``vpr.holistic.backends.torch_search`` and are re-exported here.
+- The MinWarping search (``search``, ``scores_at``, ``soft_argmin_pose``) is
+  :mod:`vpr.holistic.backends.torch_search`, which builds on this module (one direction: this
+  module imports nothing from it).
 
 Temperatures: ``None`` = hard minima; a float ``T`` applies to both levels of minimisation; a pair
 ``(T_inner, T_outer)`` sets them apart. The inner level minimises per-column distances (in
@@ -45,9 +46,6 @@ __all__ = [
     "compass_sums",
     "compass",
     "softmin",
-    "search",  # noqa: F822 (lazy re-export, see __getattr__)
-    "scores_at",  # noqa: F822 (lazy re-export, see __getattr__)
-    "soft_argmin_pose",  # noqa: F822 (lazy re-export, see __getattr__)
 ]
 
 DISTANCES = ("nsad", "nsada", "mean")
@@ -286,16 +284,3 @@ def compass(
     else:
         dist = softmin(sums, t_shifts, 1)
     return psi_col, dist / w
-
-
-_SEARCH_NAMES = ("search", "scores_at", "soft_argmin_pose")
-
-
-def __getattr__(name: str) -> Any:
-    """Re-export the MinWarping search (``vpr.holistic.backends.torch_search``) lazily, avoiding an
-    import cycle."""
-    if name in _SEARCH_NAMES:
-        from vpr.holistic.backends import torch_search as warping_torch_search
-
-        return getattr(warping_torch_search, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

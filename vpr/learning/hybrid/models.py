@@ -199,25 +199,23 @@ class HybridModel(nn.Module):
         :class:`vpr.holistic.minwarping.MinWarping` (off by default: the batched kernel path is much faster).
         """
         c = self.conf
-        common = {
-            "edge_filter": False,
-            "distance": c["distance"],
-            "backend": backend,
-            "threads": threads,
-            "format": self.feat_fmt,
-        }
         if self.method == "compass":
-            from vpr.holistic.compass import VisualCompass
+            from vpr.holistic.compass import CompassParams, VisualCompass
 
-            return VisualCompass(n_planes=c["n_planes"] or 7, **common)
-        from vpr.holistic.minwarping import MinWarping
+            p = CompassParams(n_planes=c["n_planes"] or 7, distance=c["distance"], edge_filter=False,
+                              format=self.feat_fmt)  # fmt: skip
+            return VisualCompass(p, backend=backend, threads=threads)
+        from vpr.holistic.minwarping import MinWarping, MinWarpingParams
 
-        return MinWarping(
+        p = MinWarpingParams(
             n_planes=c["n_planes"] or 9,
             n_alpha=c["n_alpha"],
             n_psi=c["n_psi"],
             fine_search=fine_search,
             fine_samples=c["fine_samples"],
             fine_std=c["fine_std"],
-            **common,
+            distance=c["distance"],
+            edge_filter=False,
+            format=self.feat_fmt,
         )
+        return MinWarping(p, backend=backend, threads=threads)

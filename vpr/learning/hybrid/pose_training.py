@@ -34,6 +34,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from vpr.data.angles import wrap_angle
 from vpr.holistic.backends import torch_search as wts
 from vpr.learning.triplets import SplitImages
 
@@ -57,8 +58,7 @@ def true_pose(xy_s: np.ndarray, yaw_s: np.ndarray, xy_c: np.ndarray, yaw_c: np.n
     ``[-pi, pi)``, and the distance; inputs ``[B x 2]`` metres and ``[B]`` radians."""
     d = np.asarray(xy_c, np.float64) - np.asarray(xy_s, np.float64)
     alpha = np.arctan2(d[:, 1], d[:, 0]) - yaw_s
-    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
-    return wrap(alpha), wrap(np.asarray(yaw_c) - yaw_s), np.linalg.norm(d, axis=1)
+    return wrap_angle(alpha), wrap_angle(np.asarray(yaw_c) - yaw_s), np.linalg.norm(d, axis=1)
 
 
 def pose_loss(alpha_hat: Tensor, psi_hat: Tensor, alpha: Tensor, psi: Tensor, use_bearing: Tensor) -> Tensor:

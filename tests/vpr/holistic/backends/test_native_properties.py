@@ -62,16 +62,17 @@ def test_warp_planes_exact_emulation_isas_identical_and_search_consistent(prob):
     results = []
     for isa in ISAS:
         k = NativeWarp(_elev(h), w, c, n_alpha=n, n_psi=n, distance=distance, isa=isa)
-        k.stack(s, cur)
-        a, p, score, grid = k.search(None, True)
-        results.append((k.planes(), k.compass_sums(), grid, a, p, score))
+        st = k.stack(s, cur)
+        r = st.search(None, True)
+        results.append((st.planes(), st.compass_sums(), r.grid, r.alpha_col, r.psi_col, r.score))
     planes, sums, grid, a, p, score = results[0]
     for other in results[1:]:
         for x, y in zip(results[0], other, strict=True):
             np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
     # exact emulation of the quantised kernel
-    np.testing.assert_allclose(planes, emulate_planes(s, cur, tables_for(h), distance), atol=1e-6)
-    assert np.all(planes >= 0) and np.all(planes <= c + 1e-6)
+    # exact emulation of the quantised kernel (which sums the channels; the wrapper averages them)
+    np.testing.assert_allclose(planes * c, emulate_planes(s, cur, tables_for(h), distance), atol=1e-5)
+    assert np.all(planes >= 0) and np.all(planes <= 1 + 1e-6)
     # search and compass are exact on the kernel's own planes
     st64 = planes.astype(np.float64)
     np.testing.assert_allclose(sums, ref.compass_sums(st64), rtol=1e-5, atol=1e-4)
@@ -86,16 +87,15 @@ def test_warp_planes_exact_emulation_isas_identical_and_search_consistent(prob):
 def test_warp_planes_close_to_float_reference(prob):
     h, w, c, n, distance, s, cur = prob
     k = NativeWarp(_elev(h), w, c, n_alpha=n, n_psi=n, distance=distance)
-    k.stack(s, cur)
-    want = ref.scale_plane_stack(*normalised(s, cur), tables_for(h), distance) * c
-    err = np.abs(k.planes() - want)
+    want = ref.scale_plane_stack(*normalised(s, cur), tables_for(h), distance)
+    err = np.abs(k.stack(s, cur).planes() - want)
     # per column pair: 0.5 / qscale from the plane quantisation plus about 2 h input quanta relative
     # to the quantised denominator (documented in vpr.holistic.backends.native); this bound is loose on faint
     # columns, so check it on average and bound the worst case by the largest possible distance
-    assert err.max() <= c + 1e-6
+    assert err.max() <= 1 + 1e-6
     dense = not (np.count_nonzero(s) < s.size or np.count_nonzero(cur) < cur.size)
     if dense:
-        assert err.mean() <= c * 0.2
+        assert err.mean() <= 0.2
 
 
 @given(problems(), st.integers(1, 6))
@@ -104,21 +104,24 @@ def test_compass_acceleration_and_batches(prob, keep):
     h, w, c, n, distance, s, cur = prob
     keep = min(keep, n)
     k = NativeWarp(_elev(h), w, c, n_alpha=n, n_psi=n, distance=distance)
-    k.stack(s, cur)
-    a, p, score, grid = k.search(keep, True)
-    ra, rp, rscore, rgrid = ref.search(k.planes().astype(np.float64), k.template, n, n, keep)
-    np.testing.assert_allclose(grid, rgrid, rtol=1e-5, atol=1e-4)
-    assert np.isfinite(grid).sum(axis=1).max() == keep
+    st = k.stack(s, cur)
+    r = st.search(keep, True)
+    ra, rp, rscore, rgrid = ref.search(st.planes().astype(np.float64), k.template, n, n, keep)
+    np.testing.assert_allclose(r.grid, rgrid, rtol=1e-5, atol=1e-4)
+    assert np.isfinite(r.grid).sum(axis=1).max() == keep
     maps = np.stack([cur, s, cur])
-    ba, bp, bd = k.search_batch(s, maps, True, keep, threads=2)
-    assert (ba[0], bp[0]) == (a, p) and bd[0] == pytest.approx(score / w, rel=1e-6, abs=1e-9)
+    b = k.search_batch(s, maps, True, keep, threads=2)
+    assert (b.alpha_col[0], b.psi_col[0]) == (r.alpha_col, r.psi_col)
+    assert b.distance[0] == pytest.approx(r.distance, rel=1e-6, abs=1e-9)
     comp = NativeCompass(_elev(h), w, c, distance=distance)
-    comp.stack(s, cur)
-    psi, dist = comp.estimate()
-    sums = comp.compass_sums()
-    assert psi == int(np.argmin(sums)) and dist == pytest.approx(sums.min() / w, rel=1e-6, abs=1e-9)
+    cst = comp.stack(s, cur)
+    sums = cst.compass_sums()
+    psi = int(np.argmin(sums))
     np.testing.assert_allclose(
-        comp.planes(), emulate_planes(s, cur, tables_for(h, compass_scales()), distance), atol=1e-6
+        cst.planes() * c, emulate_planes(s, cur, tables_for(h, compass_scales()), distance), atol=1e-5
     )
-    cp, cd = comp.compass_batch(cur, np.stack([s, s]), False, 2)
-    assert list(cp) == [psi, psi]
+    cb = comp.compass_batch(cur, np.stack([s, s]), False, 2)
+    cb_swapped = comp.compass_batch(s, np.stack([cur, cur]), True, 2)
+    assert list(cb_swapped.psi_col) == [psi, psi]
+    assert cb_swapped.distance[0] == pytest.approx(sums.min() / w, rel=1e-6, abs=1e-9)
+    assert list(cb.psi_col) == [psi, psi]

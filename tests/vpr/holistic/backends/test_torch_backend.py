@@ -119,8 +119,8 @@ def test_search_matches_reference(w, n_alpha, n_psi):
     tab, tpl = _tables(5), build_template(w, minwarping_scales())
     s, c = _images(rng, 3, 5, w, 1), _images(rng, 3, 5, w, 1)
     stacks = np.stack([ref.scale_plane_stack(s[b], c[b], tab) for b in range(3)])
-    a, p, score, grid = wt.search(torch.from_numpy(stacks), tpl, n_alpha, n_psi)
-    a32, p32, _, _ = wt.search(wt.scale_plane_stack(_t(s), _t(c), tab), tpl, n_alpha, n_psi)
+    a, p, score, grid = wts.search(torch.from_numpy(stacks), tpl, n_alpha, n_psi)
+    a32, p32, _, _ = wts.search(wt.scale_plane_stack(_t(s), _t(c), tab), tpl, n_alpha, n_psi)
     for b in range(3):
         ra, rp, rs, rg = ref.search(stacks[b], tpl, n_alpha, n_psi)
         np.testing.assert_allclose(grid[b].numpy(), rg, atol=1e-10)
@@ -134,7 +134,7 @@ def test_compass_acceleration_matches_reference(keep):
     w = 16
     tab, tpl = _tables(4), build_template(w, minwarping_scales())
     stacks = np.stack([ref.scale_plane_stack(*_images(rng, 2, 4, w, 1), tab) for _ in range(2)])
-    a, p, score, grid = wt.search(torch.from_numpy(stacks), tpl, 8, 8, keep_psi=keep)
+    a, p, score, grid = wts.search(torch.from_numpy(stacks), tpl, 8, 8, keep_psi=keep)
     for b in range(2):
         ra, rp, rs, rg = ref.search(stacks[b], tpl, 8, 8, keep_psi=keep)
         np.testing.assert_array_equal(np.isinf(grid[b].numpy()), np.isinf(rg))
@@ -147,7 +147,7 @@ def test_search_grid_not_dividing_width_matches_oracle():
     w = 12
     tpl = build_template(w, minwarping_scales())
     stack = rng.random((1, 9, w, w))
-    _, _, _, grid = wt.search(torch.from_numpy(stack), tpl, 5, 7)
+    _, _, _, grid = wts.search(torch.from_numpy(stack), tpl, 5, 7)
     want = _oracle_grid(stack[0], tpl, [a * w // 5 for a in range(5)], [p * w // 7 for p in range(7)])
     np.testing.assert_allclose(grid[0].numpy(), want, atol=1e-10)
 
@@ -158,7 +158,7 @@ def test_compass_acceleration_grid_not_dividing_width():
     tpl = build_template(w, minwarping_scales())
     stack = rng.random((2, 9, w, w))
     for temperature in (None, 1e-9):
-        _, _, _, grid = wt.search(torch.from_numpy(stack), tpl, 5, 7, keep_psi=3, temperature=temperature)
+        _, _, _, grid = wts.search(torch.from_numpy(stack), tpl, 5, 7, keep_psi=3, temperature=temperature)
         for b in range(2):
             psis = [p * w // 7 for p in range(7)]
             coarse = ref.compass_sums(stack[b])[psis]
@@ -175,7 +175,7 @@ def test_scores_at_matches_reference():
     tpl = build_template(w, minwarping_scales())
     stacks = rng.random((2, 9, w, w))
     pairs = rng.integers(-40, 40, size=(50, 2))
-    got = wt.scores_at(torch.from_numpy(stacks), tpl, torch.from_numpy(pairs))
+    got = wts.scores_at(torch.from_numpy(stacks), tpl, torch.from_numpy(pairs))
     for b in range(2):
         np.testing.assert_allclose(got[b].numpy(), ref.scores_at(stacks[b], tpl, pairs), atol=1e-10)
 
@@ -186,7 +186,7 @@ def test_empty_template_columns_contribute_zero():
     tpl = build_template(w, minwarping_scales(), rho_min=0.3, rho_max=0.5)
     assert np.any(np.diff(tpl.offsets) == 0)
     stack = rng.random((9, w, w))
-    _, _, _, grid = wt.search(torch.from_numpy(stack[None]), tpl, 8, 8)
+    _, _, _, grid = wts.search(torch.from_numpy(stack[None]), tpl, 8, 8)
     np.testing.assert_allclose(grid[0].numpy(), ref.search(stack, tpl, 8, 8)[3], atol=1e-10)
 
 
@@ -196,9 +196,9 @@ def test_batch_equals_single_pairs():
     tab, tpl = _tables(6), build_template(w, minwarping_scales())
     s, c = _t(_images(rng, 4, 6, w, 1)), _t(_images(rng, 4, 6, w, 1))
     stack = wt.scale_plane_stack(s, c, tab)
-    batch = wt.search(stack, tpl, 12, 12, keep_psi=5)
+    batch = wts.search(stack, tpl, 12, 12, keep_psi=5)
     for b in range(4):
-        single = wt.search(wt.scale_plane_stack(s[b : b + 1], c[b : b + 1], tab), tpl, 12, 12, keep_psi=5)
+        single = wts.search(wt.scale_plane_stack(s[b : b + 1], c[b : b + 1], tab), tpl, 12, 12, keep_psi=5)
         for x, y in zip(batch, single, strict=True):
             torch.testing.assert_close(x[b : b + 1], y, atol=1e-5, rtol=0)
 
@@ -208,10 +208,10 @@ def test_temperature_to_zero_approaches_hard_min():
     w = 16
     tpl = build_template(w, minwarping_scales())
     stack = torch.from_numpy(rng.random((2, 9, w, w)))
-    _, _, hard, hard_grid = wt.search(stack, tpl, 8, 8)
+    _, _, hard, hard_grid = wts.search(stack, tpl, 8, 8)
     errs = []
     for t in (1e-1, 1e-2, 1e-3, 1e-4):
-        _, _, soft, soft_grid = wt.search(stack, tpl, 8, 8, temperature=t)
+        _, _, soft, soft_grid = wts.search(stack, tpl, 8, 8, temperature=t)
         assert torch.all(soft <= hard + 1e-12)  # a soft-min never exceeds the hard min
         errs.append(float((soft_grid - hard_grid).abs().max()))
     assert errs == sorted(errs, reverse=True) and errs[-1] < w * 1e-3
@@ -245,7 +245,7 @@ def test_realistic_pairs_match_reference():
     snaps = np.stack([edge_filter(render(scene, *ps)) for ps, _ in poses])
     curs = np.stack([edge_filter(render(scene, *pc)) for _, pc in poses])
     stack = wt.scale_plane_stack(_t(snaps), _t(curs), tab)
-    a, p, score, _ = wt.search(stack, tpl, 96, 96)
+    a, p, score, _ = wts.search(stack, tpl, 96, 96)
     for b in range(len(poses)):
         rstack = ref.scale_plane_stack(snaps[b], curs[b], tab)
         np.testing.assert_allclose(stack[b].numpy(), rstack, atol=1e-5)
@@ -269,7 +269,7 @@ def test_property_stack_and_argmin_match_reference(h, w, c, seed, distance):
     stack = wt.scale_plane_stack(_t(s), _t(cur), tab, distance)
     rstack = ref.scale_plane_stack(s[0], cur[0], tab, distance)
     np.testing.assert_allclose(stack[0].numpy(), rstack, atol=1e-5)
-    a, p, _, grid = wt.search(stack.double(), tpl, w // 2, w)
+    a, p, _, grid = wts.search(stack.double(), tpl, w // 2, w)
     ra, rp, _, rg = ref.search(rstack, tpl, w // 2, w)
     np.testing.assert_allclose(grid[0].numpy(), rg, atol=1e-4)
     if np.sort(rg.ravel())[1] - rg.min() > 1e-4:  # argmin compared where it is not a near-tie
@@ -312,19 +312,19 @@ def test_bad_inputs_raise_clear_errors():
         wt.scale_plane_stack(np.zeros((1, 1, 4, 8)), ok, tab)
     stack = torch.zeros(1, 9, 8, 8)
     with pytest.raises(ValueError, match=r"stack: expected shape \[B x K x w x w\]"):
-        wt.search(torch.zeros(9, 8, 8), tpl, 4, 4)
+        wts.search(torch.zeros(9, 8, 8), tpl, 4, 4)
     with pytest.raises(ValueError, match=r"n_alpha: expected an integer in \[1, 8\]"):
-        wt.search(stack, tpl, 0, 4)
+        wts.search(stack, tpl, 0, 4)
     with pytest.raises(ValueError, match=r"keep_psi: expected None or an integer in \[1, n_psi=4\]"):
-        wt.search(stack, tpl, 4, 4, keep_psi=5)
+        wts.search(stack, tpl, 4, 4, keep_psi=5)
     with pytest.raises(ValueError, match="template: built for width 8"):
-        wt.search(torch.zeros(1, 9, 12, 12), tpl, 4, 4)
+        wts.search(torch.zeros(1, 9, 12, 12), tpl, 4, 4)
     with pytest.raises(ValueError, match=r"template: uses plane \d+, the stack has 3 planes"):
-        wt.search(torch.zeros(1, 3, 8, 8), tpl, 4, 4)
+        wts.search(torch.zeros(1, 3, 8, 8), tpl, 4, 4)
     with pytest.raises(ValueError, match=r"temperature: expected positive"):
-        wt.search(stack, tpl, 4, 4, temperature=-1.0)
+        wts.search(stack, tpl, 4, 4, temperature=-1.0)
     with pytest.raises(ValueError, match=r"pairs: expected an integer tensor \[n x 2\]"):
-        wt.scores_at(stack, tpl, torch.zeros(3, 2))
+        wts.scores_at(stack, tpl, torch.zeros(3, 2))
     with pytest.raises(ValueError, match=r"grid: expected a float tensor \[B x n_alpha x n_psi\]"):
         wts.soft_argmin_pose(torch.zeros(4, 4), 1.0)
     with pytest.raises(ValueError, match="distance: unknown"):
@@ -337,7 +337,7 @@ def test_nan_input_propagates_without_crash():
     s[0, 0, 1, 2] = float("nan")
     stack = wt.scale_plane_stack(s, torch.rand(1, 1, 4, 8), tab)
     assert torch.isnan(stack).any()
-    wt.search(stack, tpl, 4, 4)  # defined (NaN scores), no exception
+    wts.search(stack, tpl, 4, 4)  # defined (NaN scores), no exception
 
 
 # ---------------------------------------------------------------------------------------- CUDA
@@ -350,9 +350,9 @@ def test_cuda_matches_cpu():
     tab, tpl = _tables(6), build_template(w, minwarping_scales())
     s, c = _t(_images(rng, 3, 6, w, 1)), _t(_images(rng, 3, 6, w, 1))
     for temp in (None, 0.05):
-        cpu = wt.search(wt.scale_plane_stack(s, c, tab), tpl, 12, 12, temperature=temp)
+        cpu = wts.search(wt.scale_plane_stack(s, c, tab), tpl, 12, 12, temperature=temp)
         sg, cg = s.cuda().requires_grad_(True), c.cuda().requires_grad_(True)
-        gpu = wt.search(wt.scale_plane_stack(sg, cg, tab), tpl, 12, 12, temperature=temp)
+        gpu = wts.search(wt.scale_plane_stack(sg, cg, tab), tpl, 12, 12, temperature=temp)
         for x, y in zip(cpu, gpu, strict=True):
             torch.testing.assert_close(x, y.cpu(), atol=1e-4, rtol=0)
         gpu[2].sum().backward()
@@ -361,8 +361,8 @@ def test_cuda_matches_cpu():
     assert psi.device.type == "cuda" and d.device.type == "cuda"
     pairs = torch.tensor([[1, 2], [5, -3]])
     torch.testing.assert_close(
-        wt.scores_at(wt.scale_plane_stack(s, c, tab), tpl, pairs),
-        wt.scores_at(wt.scale_plane_stack(s.cuda(), c.cuda(), tab), tpl, pairs.cuda()).cpu(),
+        wts.scores_at(wt.scale_plane_stack(s, c, tab), tpl, pairs),
+        wts.scores_at(wt.scale_plane_stack(s.cuda(), c.cuda(), tab), tpl, pairs.cuda()).cpu(),
         atol=1e-4,
         rtol=0,
     )
