@@ -15,7 +15,7 @@ methods:
   - name: minwarping-compass
     method: minwarping
     description: "MinWarping with compass acceleration 0.3 (paper 001 Table B.19)"
-    params: {preset: fleer}
+    params: {compass_fraction: 0.3}  # NSAD; the `fleer` preset (Table B.19 as published) also averages NSADA
   - name: compass
     method: compass
     description: "Visual Compass, 7 scale planes, edge filter (orientation only)"

@@ -196,18 +196,6 @@ public:
         return out;
     }
 
-    nb::tuple estimate() const {
-        const Geometry& g = cfg_->g;
-        std::vector<uint32_t> csum(g.w, 0);
-        {
-            nb::gil_scoped_release rel;
-            cfg_->ops->compass(g, s_->P(), csum.data());
-        }
-        const auto it = std::min_element(csum.begin(), csum.end());
-        const int psi = static_cast<int>(it - csum.begin());
-        return nb::make_tuple(psi, static_cast<float>(*it) / g.qscale / static_cast<float>(g.w));
-    }
-
     nb::tuple search(int keep_psi, bool return_grid) const {
         require_search();
         const Config& cf = *cfg_;
@@ -461,7 +449,6 @@ NB_MODULE(_kernels, m) {
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
         .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
-        .def("estimate", &Stack::estimate, "(psi_col, d_min) of the compass sums.")
         .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
              "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")
         .def("scores", &Stack::scores, "pairs"_a.noconvert(),

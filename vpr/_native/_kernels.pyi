@@ -1,0 +1,89 @@
+"""
+panonav private native kernels (Visual Compass / MinWarping), runtime ISA dispatch
+"""
+
+from typing import Annotated
+
+import numpy
+from numpy.typing import NDArray
+
+
+def cpu_features() -> str:
+    """Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar')."""
+
+def set_isa(name: str) -> None:
+    """Default ISA for kernels built afterwards ('' = best available)."""
+
+def get_isa() -> str: ...
+
+class Stack:
+    """Immutable scale-plane stack of one pair (made by a kernel's stack())."""
+
+    def planes(self) -> NDArray[numpy.float32]:
+        """float32 [K, w, w] dequantised D_k(i, j) (channel sums)."""
+
+    def compass_sums(self) -> NDArray[numpy.float32]:
+        """float32 [w] compass sums (channel sums)."""
+
+    def search(self, keep_psi: int = 0, return_grid: bool = False) -> tuple:
+        """
+        (alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).
+        """
+
+    def scores(self, pairs: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> NDArray[numpy.float32]:
+        """
+        float32 [n] scores of int32 [n, 2] (alpha_col, psi_col) pairs (WarpKernel stacks).
+        """
+
+class WarpKernel:
+    """MinWarping kernel: tables, template, search steps."""
+
+    def __init__(self, h: int, w: int, c: int, side: Annotated[NDArray[numpy.int8], dict(shape=(None,), order='C', device='cpu', writable=False)], row0: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)], frac: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], tmpl_offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], tmpl_shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], tmpl_plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], n_alpha: int, n_psi: int, distance: int, isa: str = '') -> None: ...
+
+    def search_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, keep_psi: int = 0, threads: int = 0) -> tuple:
+        """
+        int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.
+        """
+
+    def stack(self, snapshot: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], current: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)]) -> Stack:
+        """
+        A new, independent scale-plane stack of one pair (float32 [h, w, c] each).
+        """
+
+    def compass_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, threads: int = 0) -> tuple:
+        """
+        int32 [N] psi columns and float32 [N] d_min of one query against N maps.
+        """
+
+    @property
+    def isa(self) -> str: ...
+
+    @property
+    def qscale(self) -> float: ...
+
+    @property
+    def qmax(self) -> int: ...
+
+class CompassKernel:
+    """Visual Compass kernel: tables only."""
+
+    def __init__(self, h: int, w: int, c: int, side: Annotated[NDArray[numpy.int8], dict(shape=(None,), order='C', device='cpu', writable=False)], row0: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)], frac: Annotated[NDArray[numpy.float32], dict(shape=(None, None), order='C', device='cpu', writable=False)], distance: int, isa: str = '') -> None: ...
+
+    def stack(self, snapshot: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], current: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)]) -> Stack:
+        """
+        A new, independent scale-plane stack of one pair (float32 [h, w, c] each).
+        """
+
+    def compass_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, threads: int = 0) -> tuple:
+        """
+        int32 [N] psi columns and float32 [N] d_min of one query against N maps.
+        """
+
+    @property
+    def isa(self) -> str: ...
+
+    @property
+    def qscale(self) -> float: ...
+
+    @property
+    def qmax(self) -> int: ...
