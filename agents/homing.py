@@ -129,6 +129,11 @@ class MinWarpingHomingParams:
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
+        from vpr.holistic.minwarping import MinWarpingParams
+
+        if not isinstance(self.minwarping, MinWarpingParams):
+            raise TypeError(f"MinWarpingHomingParams.minwarping: expected MinWarpingParams, "
+                            f"got {type(self.minwarping).__name__}")
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "minwarping":

@@ -9,6 +9,7 @@ import pytest
 
 from agents.homing import MinWarpingHomingAgent, MinWarpingHomingParams, RandomAgent, make_agent, steer
 from agents.homing_run import EpisodeRecord, run_homing, summarize
+from vpr.holistic.minwarping import MinWarpingParams
 
 
 def test_steer_turns_first_then_drives():
@@ -28,6 +29,11 @@ def test_agent_parameters_are_checked():
         MinWarpingHomingParams(min_speed=0.0)
     with pytest.raises(ValueError, match="unknown agent 'greedy'"):
         make_agent("greedy")
+    with pytest.raises(TypeError, match="minwarping: expected MinWarpingParams"):
+        MinWarpingHomingParams(minwarping=(("symmetric", True),))
+    agent = MinWarpingHomingAgent(minwarping=MinWarpingParams(compass_fraction=0.3))
+    assert agent.minwarping.keep_psi == 29 and not agent.minwarping.params.symmetric
+    assert MinWarpingHomingAgent().minwarping.params.symmetric  # the default
 
 
 def test_random_agent_is_seeded():

@@ -25,12 +25,12 @@ import numpy as np
 from vpr.checks import check_choice
 from vpr.data.angles import column_angle
 from vpr.data.formats import PanoramaFormat
-from vpr.holistic.backends import backend_names, make_backend
+from vpr.holistic.backends import make_backend
 from vpr.holistic.backends.base import BackendSetup
 from vpr.holistic.geometry import QUERY_ROLES, MethodGeometry, RuntimeOptions
 from vpr.holistic.scale_planes import compass_scales
 
-__all__ = ["CompassParams", "CompassResult", "VisualCompass", "backend_names"]
+__all__ = ["CompassParams", "CompassResult", "VisualCompass"]
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,10 @@ options (``backend``, ``device``, ``threads``). Named configurations (:data:`PRE
   factor 2.0 / threshold 2.5, rho 0 - 100 (off), no fine search.
 - ``offermann``: paper 000 / the reference implementation: Offermann's fine search and the
   symmetric search on top of the defaults (slowest, most accurate).
-- ``fast``: the speed-oriented choice: NSAD (one value set) with compass acceleration 0.3, so only
-  29 of 96 psi steps are searched (about 2x faster per pair than ``default``, with heavier error
-  tails; see ``panonav bench minwarping``).
+- ``fast``: the speed-oriented choice: NSAD (one value set, where ``fleer``'s mean distance builds
+  two) with compass acceleration 0.3, so only 29 of 96 psi steps are searched; the native stack +
+  search is about 1.5x faster than ``default`` (``native_compass_total_ms`` against
+  ``native_total_ms`` of ``panonav bench minwarping``), with heavier error tails.
 
 Backends (one protocol, :mod:`vpr.holistic.backends.base`, tested against each other): ``"native"``
 (C++ SIMD, 8/16-bit, :mod:`vpr.holistic.backends.native`), ``"torch"`` (float32,
