@@ -106,8 +106,12 @@ def test_compass_acceleration_and_batches(prob, keep):
     k = NativeWarp(_elev(h), w, c, n_alpha=n, n_psi=n, distance=distance)
     st = k.stack(s, cur)
     r = st.search(keep, True)
-    ra, rp, rscore, rgrid = ref.search(st.planes().astype(np.float64), k.template, n, n, keep)
-    np.testing.assert_allclose(r.grid, rgrid, rtol=1e-5, atol=1e-4)
+    # the reference runs on the kernel's integer plane values, so compass-sum ties (which decide the
+    # psi steps kept) are exact ties there too, as in the kernel's integer sums
+    unit = c * k.qscale
+    q = np.rint(st.planes().astype(np.float64) * unit)
+    ra, rp, rscore, rgrid = ref.search(q, k.template, n, n, keep)
+    np.testing.assert_allclose(r.grid, rgrid / unit, rtol=1e-5, atol=1e-4)
     assert np.isfinite(r.grid).sum(axis=1).max() == keep
     maps = np.stack([cur, s, cur])
     b = k.search_batch(s, maps, True, keep, threads=2)
