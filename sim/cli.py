@@ -199,5 +199,7 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     add_bench_render_parser(bench)
 
     from sim.capture.cli import register_dataset_commands
+    from sim.hil.cli import register as register_hil_commands
 
     register_dataset_commands(commands)
+    register_hil_commands(commands)

@@ -287,6 +287,23 @@ class PanTilt:
             raise ValueError(f"PTU {self.device}: {info.name} {deg:g} deg is beyond the unit's "
                              f"limits [{lo:.4f}, {hi:.4f}] deg; not sent")
 
+    def check_target(self, pan_deg: float | None = None, tilt_deg: float | None = None) -> dict[str, int]:
+        """Positions ``{"P": n, "T": n}`` of a target in degrees (``None`` = axis not moved).
+
+        Raises:
+            TypeError: a non-number. ValueError: a target beyond the unit's reported limits.
+        """
+        ax = self._axes()
+        moves = {}
+        for a, v in (("P", pan_deg), ("T", tilt_deg)):
+            if v is None:
+                continue
+            if not isinstance(v, int | float) or isinstance(v, bool) or v != v:
+                raise TypeError(f"{ax[a].name} angle must be a number of degrees, got {v!r}")
+            moves[a] = ax[a].to_pos(v)
+            self._check(a, moves[a], float(v))
+        return moves
+
     def move_to(self, pan_deg: float | None = None, tilt_deg: float | None = None,
                 wait: bool = True) -> None:
         """Absolute move (``PP``/``TP``) in degrees; ``wait`` then awaits the end (``A``).
@@ -295,16 +312,7 @@ class PanTilt:
             ValueError: a target beyond the limits the unit reported (nothing is sent).
             PTUError: the unit refused, or a limit was hit during the move.
         """
-        ax = self._axes()
-        moves = {}
-        for a, v in (("P", pan_deg), ("T", tilt_deg)):
-            if v is None:
-                continue
-            if not isinstance(v, int | float) or v != v:
-                raise TypeError(f"{ax[a].name} angle must be a number of degrees, got {v!r}")
-            moves[a] = ax[a].to_pos(v)
-            self._check(a, moves[a], float(v))
-        self._go(moves, wait)
+        self._go(self.check_target(pan_deg, tilt_deg), wait)
 
     def move_by(self, pan_deg: float = 0.0, tilt_deg: float = 0.0, wait: bool = True) -> None:
         """Relative move in degrees from the current position, checked against the limits.
