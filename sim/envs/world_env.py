@@ -21,6 +21,9 @@ class WorldEnv(gym.Env):
     """Builds ``self.config`` (a ``config_class`` from ``config`` plus keyword overrides) and
     ``self.world`` (:class:`RobotWorld`), and frees the world if ``_setup`` fails.
 
+    ``hardware`` (a :class:`sim.hil.env_backend.HardwareBackend`) replaces the simulated robot
+    world with a camera / PTU world of the same interface (see :mod:`sim.hil.env_backend`).
+
     Raises:
         ValueError: ``config`` of the wrong type, an invalid config field, or a ``render_mode``
             other than None / ``"rgb_array"``.
@@ -30,7 +33,8 @@ class WorldEnv(gym.Env):
     config_class: type
     reference_variant_field: str
 
-    def __init__(self, config: Any = None, render_mode: str | None = None, **overrides: Any) -> None:
+    def __init__(self, config: Any = None, render_mode: str | None = None, hardware: Any = None,
+                 **overrides: Any) -> None:
         cls = self.config_class
         if config is not None and not isinstance(config, cls):
             raise ValueError(f"config must be a {cls.__name__}, got {type(config).__name__}")
@@ -43,14 +47,21 @@ class WorldEnv(gym.Env):
         self.config, self.render_mode = cfg, render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / cfg.control_period)))}
         self._view = None
-        self.world = RobotWorld(
-            cfg.scene,
-            cfg.scene_seed,
-            cfg.current_variant,
-            getattr(cfg, self.reference_variant_field),
-            cfg.format,
-            cfg.face_size,
-        )
+        if hardware is not None:
+            from sim.hil.env_backend import HardwareBackend
+
+            if not isinstance(hardware, HardwareBackend):
+                raise TypeError(f"hardware must be a HardwareBackend, got {type(hardware).__name__}")
+            self.world = hardware.build_world(cfg.format, getattr(cfg, self.reference_variant_field))
+        else:
+            self.world = RobotWorld(
+                cfg.scene,
+                cfg.scene_seed,
+                cfg.current_variant,
+                getattr(cfg, self.reference_variant_field),
+                cfg.format,
+                cfg.face_size,
+            )
         try:
             self._setup()
         except BaseException:

@@ -12,7 +12,8 @@ frames are repeated to three channels) and, where it can, exposure series for HD
 - :class:`IDSPeakCamera`: IDS industrial cameras through the IDS peak SDK (optional extra
   ``pip install 'panonav[ids]'``; the IDS peak drivers must be installed on the machine).
 
-Specs for :func:`open_camera`: ``folder:PATH``, ``opencv:INDEX`` / ``opencv:/dev/videoN`` /
+Specs for :func:`open_camera`: ``folder:PATH`` (``folder-loop:PATH`` starts again after the
+last frame), ``opencv:INDEX`` / ``opencv:/dev/videoN`` /
 ``opencv:FILE``, ``ids:INDEX``. HDR series go through the simulator's fusion and tone mapping
 (:func:`sim.hil.unfold.observe` -> :func:`sim.render.hdr.hdr_image`).
 """
@@ -274,20 +275,21 @@ class IDSPeakCamera:
 
 
 def open_camera(spec: str) -> CameraSource:
-    """Open the camera named by ``spec`` (``folder:PATH``, ``opencv:DEV``, ``ids:INDEX``).
+    """Open the camera named by ``spec`` (``folder:PATH``, ``folder-loop:PATH``, ``opencv:DEV``,
+    ``ids:INDEX``).
 
     Raises:
         ValueError: a malformed spec or a camera that cannot be opened. ImportError: ``ids:``
             without the optional extra (with the install command).
     """
     kind, _, rest = str(spec).partition(":")
-    if kind == "folder" and rest:
-        return FolderCamera(rest)
+    if kind in ("folder", "folder-loop") and rest:
+        return FolderCamera(rest, loop=kind == "folder-loop")
     if kind == "opencv" and rest:
         return OpenCVCamera(rest)
     if kind == "ids":
         if rest and not rest.isdigit():
             raise ValueError(f"camera spec {spec!r}: expected ids:INDEX (an integer)")
         return IDSPeakCamera(int(rest or 0))
-    raise ValueError(f"camera spec {spec!r}: expected folder:PATH, opencv:INDEX|/dev/videoN|FILE "
-                     "or ids:INDEX")
+    raise ValueError(f"camera spec {spec!r}: expected folder:PATH, folder-loop:PATH, "
+                     "opencv:INDEX|/dev/videoN|FILE or ids:INDEX")

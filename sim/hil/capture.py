@@ -176,9 +176,14 @@ def capture(camera, ptu, poses: PoseFile, out: str | Path, *, tilts_deg: Sequenc
         for h in spec.headings_deg:  # every target checked before anything moves
             for t in tilt_of.values():
                 ptu.check_target(pan_for_heading(h), t)
+    nodes = NodePositions(poses, out, ask)
+    missing = [n for n in poses.planned() if nodes.known(n) is None]
+    if ask is None and missing:
+        raise ValueError(f"{poses.source}: no position for nodes {missing[:4]}"
+                         f"{' ...' if len(missing) > 4 else ''} and no operator to ask (list them "
+                         "under 'positions' or allow prompts)")
     _prepare(spec, out, poses.origin)
     unfolder = FisheyeUnfolder(load_camera(cam_entry), spec.formats)
-    nodes = NodePositions(poses, out, ask)
     jobs = plan_jobs(spec)
     by_node: dict[tuple[int, int], list[CaptureJob]] = {}
     for j in jobs:

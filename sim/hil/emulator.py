@@ -133,7 +133,7 @@ class PTUEmulator:
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._closers: list = []
-        self.commands_this_link = 0
+        self._unit = threading.Lock()  # one unit: links take turns
 
     # ------------------------------------------------------------------ faults
     def inject(self, kind: str, count: int = 1) -> None:
@@ -234,10 +234,11 @@ class PTUEmulator:
         data = line.encode("ascii") + b"\r\n"
         return (b"\n" + data) if self.config.ethernet_framing else data
 
-    def respond(self, token: str) -> tuple[bytes, float, bool]:
-        """Reply bytes for ``token`` with faults applied: ``(bytes, delay_s, disconnect)``."""
-        lines = self.handle(token)
-        self.commands_this_link += 1
+    def respond(self, token: str, link_commands: int = 0) -> tuple[bytes, float, bool]:
+        """Reply bytes for ``token`` with faults applied: ``(bytes, delay_s, disconnect)``;
+        ``link_commands`` counts the commands of this link so far (for ``disconnect_after``)."""
+        with self._unit:
+            lines = self.handle(token)
         faults = self._faults_now()
         out = (token.encode("ascii") + b" ") if self.echo else b""
         if "stale" in faults:
@@ -254,7 +255,7 @@ class PTUEmulator:
         if "silence" in faults:
             body = b""
         n = self.config.faults.disconnect_after
-        disconnect = "disconnect" in faults or (n is not None and self.commands_this_link >= n)
+        disconnect = "disconnect" in faults or (n is not None and link_commands + 1 >= n)
         return out + body, self.config.faults.delay_s if "delay" in faults else 0.0, disconnect
 
     # ------------------------------------------------------------------ serving
@@ -262,7 +263,7 @@ class PTUEmulator:
         """Serve one link until it closes or a disconnect fault: read tokens, write replies.
         ``readable(t)`` waits up to t s for input. Returns True on a fault disconnect."""
         buf = b""
-        self.commands_this_link = 0
+        count = 0
         if self.config.faults.banner:
             write(BANNER)
         while not self._stop.is_set():
@@ -279,7 +280,8 @@ class PTUEmulator:
                 token, buf = buf[:m.start()].decode("ascii", "replace"), buf[m.end():]
                 if not token:
                     continue
-                reply, delay, disconnect = self.respond(token)
+                reply, delay, disconnect = self.respond(token, count)
+                count += 1
                 if delay:
                     self._stop.wait(delay)
                 write(reply)
@@ -288,7 +290,8 @@ class PTUEmulator:
         return False
 
     def serve_tcp(self, port: int = 0) -> int:
-        """Listen on 127.0.0.1:``port`` (0 = any free port) in a thread; returns the port."""
+        """Listen on 127.0.0.1:``port`` (0 = any free port) in a thread; returns the port. Each
+        link is served in its own thread; they share the one emulated unit."""
         srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         srv.bind(("127.0.0.1", int(port)))
@@ -302,7 +305,7 @@ class PTUEmulator:
                     conn, _ = srv.accept()
                 except (TimeoutError, OSError):
                     continue
-                self._serve_conn(conn)
+                self._start(lambda c=conn: self._serve_conn(c), "ptu-emulator-link")
 
         self._start(loop, "ptu-emulator-tcp")
         return int(srv.getsockname()[1])
