@@ -9,6 +9,7 @@ import numpy as np
 
 GRID = {"layout": "square", "spacing": 0.3, "nx": 3, "ny": 2}
 ORIGIN = (2.5, 2.5)
+TILTS = (0.0, 5.0)  # the PTU tilts of the shared frames (capture order: node, then tilt)
 OCAM = Path(__file__).resolve().parents[2] / "configs" / "cameras" / "ocam_example_calib_results.txt"
 
 

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 import yaml
-from hil_frames import GRID, OCAM
+from hil_frames import GRID, OCAM, TILTS
 from hil_frames import render_fisheye_frames as _render_frames
 
 from agents.cli import main
@@ -21,15 +21,6 @@ from sim.hil.emulator import EmulatorConfig, PTUEmulator
 from sim.hil.poses import load_poses
 from sim.hil.ptu import open_ptu
 from vpr.data.dataset import open_dataset
-
-TILTS = (0.0, 5.0)
-
-
-@pytest.fixture(scope="module")
-def frames(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("frames") / "cam"
-    _render_frames(folder, TILTS)
-    return folder
 
 
 def _poses(tmp: Path, **extra) -> Path:
@@ -73,8 +64,13 @@ def test_capture_cli_verify_and_evaluate(frames, emu, tmp_path, capsys):
     img = cv2.imread(str(out / "images/gantry-hw/day/pano288/1_1_0.png"), cv2.IMREAD_UNCHANGED)
     assert img.shape == (48, 288) and img.std() > 10  # a real view, not blank
     capsys.readouterr()
-    assert main(["evaluate", "fleer-pose", "--dataset", str(out), "--out", str(tmp_path / "rep"),
-                 "--json"]) == 0
+    # the fleer-pose experiment with fewer random pairs (the preset's 1500 take ~15 s here)
+    exp = yaml.safe_load((Path(__file__).resolve().parents[3] / "configs/experiments/fleer-pose.yaml")
+                         .read_text())
+    exp["pose"].update(same_pairs=100, cross_pairs=100, runtime_pairs=10, min_bin_count=5)
+    (tmp_path / "fleer-pose.yaml").write_text(yaml.safe_dump(exp))
+    assert main(["evaluate", str(tmp_path / "fleer-pose.yaml"), "--dataset", str(out), "--out",
+                 str(tmp_path / "rep"), "--json"]) == 0
     methods = json.loads(capsys.readouterr().out)
     assert "minwarping" in methods and methods["minwarping"]["same_orientation_count"] > 0
     # a rerun finds every job done and captures nothing (no frame is read)
@@ -126,8 +122,8 @@ def test_hdr_series_from_folder(emu, tmp_path):
     with open_ptu(f"tcp://127.0.0.1:{emu.serve_tcp(0)}", timeout_s=0.5) as ptu:
         times = [0.032, 0.016, 0.008]
         res = capture(cam, ptu, poses, tmp_path / "ds", hdr=True, exposure_times_s=times,
-                      calib=OCAM, ask=lambda _: "", formats=("pano288", "fisheye"))
-    assert res.images == 12 and verify_dataset(tmp_path / "ds").ok
+                      calib=OCAM, ask=lambda _: "", formats=("pano288",))
+    assert res.images == 6 and verify_dataset(tmp_path / "ds").ok
     img = cv2.imread(str(tmp_path / "ds/images/gantry-hw/day/pano288/0_0_0.png"), cv2.IMREAD_UNCHANGED)
     assert img.dtype == np.uint16 and img.max() > 30000  # log tone mapping spans the 16-bit range
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 from gymnasium.utils.env_checker import check_env
-from hil_frames import GRID, OCAM, ORIGIN, render_fisheye_frames
+from hil_frames import GRID, OCAM, ORIGIN
 
 import sim  # noqa: F401  (registers the environments)
 from agents.localization import LocalizationAgent
@@ -26,10 +26,12 @@ NODE = 4  # frame of node (1, 1) in capture order (row-major, one tilt)
 
 
 @pytest.fixture(scope="module")
-def rig(tmp_path_factory):
+def rig(tmp_path_factory, frames):
     """A captured map dataset, the frame seen at node (1, 1), an emulator PTU."""
     base = tmp_path_factory.mktemp("hwenv")
-    render_fisheye_frames(base / "frames", (0.0,))
+    (base / "frames").mkdir()
+    for k, f in enumerate(sorted(frames.iterdir())[::2]):  # the untilted frame of each node
+        shutil.copy(f, base / "frames" / f"{k:04d}.png")
     (base / "poses.yaml").write_text(yaml.safe_dump(
         {"setting": "gantry-hw", "variant": "day", "grid": GRID, "origin": list(ORIGIN)}))
     emu = PTUEmulator(EmulatorConfig(time_scale=0.0))
