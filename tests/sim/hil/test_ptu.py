@@ -253,3 +253,28 @@ def test_bad_specs():
             open_transport(spec)
     with pytest.raises(PTUError, match="connect"):
         open_ptu("/dev/does-not-exist-ptu", timeout_s=0.2)
+
+
+@pytest.mark.timeout(30)
+def test_emulator_command_line():
+    """``panonav hil ptu-emulator`` as a process: the driver connects over TCP and the pty."""
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "agents.cli", "hil", "ptu-emulator", "--port", "0",
+                             "--pty", "--time-scale", "0", "--banner", "--json", "--duration", "20"],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        info = json.loads(proc.stdout.readline())
+        assert info["tcp"].startswith("tcp://127.0.0.1:")
+        for spec in (info["tcp"], info["serial"]):
+            with open_ptu(spec, timeout_s=1.0) as ptu:
+                ptu.move_to(15.0, -5.0)
+                assert ptu.position() == pytest.approx((round(15 / RES) * RES, round(-5 / RES) * RES))
+        proc.terminate()
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
