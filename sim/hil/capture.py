@@ -35,7 +35,8 @@ from sim.capture.spec import MAX_TILT_DEG, DatasetSpec, validate_spec
 from sim.hil.poses import NodePositions, PoseFile
 from sim.hil.unfold import FisheyeUnfolder, observe
 
-__all__ = ["CaptureResult", "capture", "capture_spec", "resolve_calibration", "pan_for_heading"]
+__all__ = ["CaptureResult", "capture", "capture_spec", "resolve_calibration", "write_calibration",
+           "pan_for_heading"]
 
 HARDWARE_SCENE = "hardware"
 
@@ -55,9 +56,9 @@ class CaptureResult:
 
 
 def resolve_calibration(calib: str | Path | None, out: Path) -> str:
-    """The dataset's ``camera`` entry: a ``configs/cameras`` name or YAML path as given, or, for an
-    OCamCalib ``calib_results.txt``, ``out/camera.yaml`` (written, with the calibration copied
-    next to it). Raises ``ValueError`` for an unreadable calibration."""
+    """The dataset's ``camera`` entry, validated, nothing written: a ``configs/cameras`` name or
+    YAML path as given, or, for an OCamCalib ``calib_results.txt``, ``out/camera.yaml`` (written
+    by :func:`write_calibration`). Raises ``ValueError`` for an unreadable calibration."""
     from sim.camera.config import DEFAULT_CAMERA, load_camera
     from sim.camera.ocam import load_ocam_calib
 
@@ -67,15 +68,21 @@ def resolve_calibration(calib: str | Path | None, out: Path) -> str:
     if p.suffix in (".yaml", ".yml") or not p.suffix:
         load_camera(calib)  # validates (a name or a YAML path)
         return str(p.resolve()) if p.suffix else str(calib)
-    load_ocam_calib(p)  # validates the file before anything is written
-    out.mkdir(parents=True, exist_ok=True)
+    load_ocam_calib(p)
+    return str((out / "camera.yaml").resolve())
+
+
+def write_calibration(calib: str | Path | None, out: Path) -> None:
+    """Copy an OCamCalib ``calib_results.txt`` into ``out`` with a ``camera.yaml`` naming it (no-op
+    for camera names and YAML files)."""
+    if calib is None or Path(calib).suffix in (".yaml", ".yml", ""):
+        return
+    data = Path(calib).read_bytes()
     target = out / "calib_results.txt"
-    if not target.exists() or target.read_bytes() != p.read_bytes():
-        writer.atomic_write_bytes(target, p.read_bytes())
-    yaml_path = out / "camera.yaml"
-    writer.atomic_write_bytes(yaml_path, b"# OCamCalib calibration this dataset was unfolded with\n"
-                                         b"model: ocam\ncalib: calib_results.txt\n")
-    return str(yaml_path.resolve())
+    if not target.exists() or target.read_bytes() != data:
+        writer.atomic_write_bytes(target, data)
+    writer.atomic_write_bytes(out / "camera.yaml", b"# OCamCalib calibration this dataset was unfolded "
+                              b"with\nmodel: ocam\ncalib: calib_results.txt\n")
 
 
 def _tilt_variant(base: str, axis: str, tilt: float) -> dict:
@@ -116,18 +123,18 @@ def pan_for_heading(heading_deg: float) -> float:
     return (float(heading_deg) + 180.0) % 360.0 - 180.0
 
 
-def _prepare(spec: DatasetSpec, out: Path, origin: tuple[float, float]) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    writer.remove_stale_temp(out)
-    meta = writer.read_metadata(out)
+def _check_out(spec: DatasetSpec, out: Path) -> bool:
+    """Whether ``out`` already holds this capture (``True``) or nothing (``False``); raises
+    ``ValueError`` for another dataset or orphaned files (before anything is written)."""
+    meta = writer.read_metadata(out) if out.is_dir() else None
     if meta is not None:
         if meta.get("spec") != json.loads(json.dumps(spec.to_dict())):
             raise ValueError(f"{out}: holds a dataset of another capture ({meta.get('name')!r}); "
                              "choose an empty --out folder or the same options")
-        return
+        return True
     if (out / "images").exists() or (out / "records").exists():
         raise ValueError(f"{out}: holds dataset files but no metadata.json; choose an empty --out folder")
-    writer.write_metadata(out, build_metadata(spec, {spec.settings[0].name: origin}))
+    return False
 
 
 def capture(camera, ptu, poses: PoseFile, out: str | Path, *, tilts_deg: Sequence[float] = (0.0,),
@@ -182,7 +189,12 @@ def capture(camera, ptu, poses: PoseFile, out: str | Path, *, tilts_deg: Sequenc
         raise ValueError(f"{poses.source}: no position for nodes {missing[:4]}"
                          f"{' ...' if len(missing) > 4 else ''} and no operator to ask (list them "
                          "under 'positions' or allow prompts)")
-    _prepare(spec, out, poses.origin)
+    resumed = _check_out(spec, out)
+    out.mkdir(parents=True, exist_ok=True)
+    writer.remove_stale_temp(out)
+    write_calibration(calib, out)
+    if not resumed:
+        writer.write_metadata(out, build_metadata(spec, {setting.name: poses.origin}))
     unfolder = FisheyeUnfolder(load_camera(cam_entry), spec.formats)
     jobs = plan_jobs(spec)
     by_node: dict[tuple[int, int], list[CaptureJob]] = {}

@@ -11,7 +11,8 @@ world for a :class:`HardwareWorld` with the same interface (what the environment
   that is ``None``, the dataset's first variant;
 - ``step(v, omega, dt)``: with a robot driver, the drive command goes to it; without one, the
   camera sits on the PTU at a fixed ``position`` and ``omega`` turns the PTU's pan axis (the
-  heading), clipped to the unit's pan limits; ``v`` then has no effect;
+  heading), clipped to the unit's pan limits; ``v`` then has no effect (nor ``omega`` without a
+  PTU: a fixed camera keeps heading 0);
 - ``reset(x, y, yaw)``: the PTU pans to ``yaw`` (a rig cannot jump to ``(x, y)``; the pose
   reports where the camera really is);
 - ``pose()``: ``(x, y)`` from the robot driver or the fixed position, yaw = the PTU pan
@@ -190,13 +191,13 @@ class HardwareWorld:
 
     # ------------------------------------------------------------------ state
     def _turn_to(self, yaw: float) -> None:
+        if self.ptu is None:
+            return  # a fixed camera cannot turn: the pose keeps its heading
         yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
-        if self.ptu is not None:
-            lo, hi = self.ptu.pan.limits_deg
-            pan = float(np.clip(self.backend.pan_sign * math.degrees(yaw), lo, hi))
-            self.ptu.move_to(pan, None)
-            yaw = math.radians(pan) * self.backend.pan_sign
-        self._pan = yaw
+        lo, hi = self.ptu.pan.limits_deg
+        pan = float(np.clip(self.backend.pan_sign * math.degrees(yaw), lo, hi))
+        self.ptu.move_to(pan, None)
+        self._pan = math.radians(pan) * self.backend.pan_sign
 
     def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2) -> None:
         self._v = 0.0

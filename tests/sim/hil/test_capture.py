@@ -169,3 +169,17 @@ def test_poses_file_errors(tmp_path):
         bad.write_text(yaml.safe_dump(doc))
         with pytest.raises(ValueError, match=match):
             load_poses(bad)
+
+
+def test_foreign_folder_left_untouched(frames, tmp_path):
+    out = tmp_path / "ds"
+    out.mkdir()
+    (out / "metadata.json").write_text(json.dumps({"format": "panonav-grid-dataset", "name": "other",
+                                                   "spec": {"name": "other"}}))
+    (out / "calib_results.txt").write_text("keep")
+    poses = load_poses(_poses(tmp_path))
+    with pytest.raises(ValueError, match="another capture"):
+        capture(FolderCamera(frames), None, poses, out, calib=OCAM, ask=lambda _: "")
+    assert (out / "calib_results.txt").read_text() == "keep" and not (out / "camera.yaml").exists()
+    with pytest.raises(ValueError, match="without a PTU"):
+        capture(FolderCamera(frames), None, poses, tmp_path / "new", tilts_deg=(0, 5), ask=None)
