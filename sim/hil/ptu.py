@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import re
 import time
+from collections import deque
 from dataclasses import dataclass
 
 from sim.hil.transport import Transport, open_transport
@@ -44,10 +45,6 @@ class PTUError(RuntimeError):
     def __init__(self, device: str, command: str, reason: str) -> None:
         self.device, self.command, self.reason = device, command, reason
         super().__init__(f"PTU {device}: {command}: {reason}")
-
-
-class _Retry(Exception):
-    """An exchange failed in a way a retry may fix (timeout, garbled reply, lost link)."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +94,7 @@ class PanTilt:
         self.timeout_s, self.retries, self.quiet_s = float(timeout_s), retries, float(quiet_s)
         self.banner_wait_s, self.reset_timeout_s = float(banner_wait_s), float(reset_timeout_s)
         self.limit_hits: list[str] = []  # "P" / "T", every unsolicited limit message seen
-        self.noise: list[str] = []  # lines that were neither reply nor limit message (banner, ...)
+        self.noise: deque[str] = deque(maxlen=200)  # latest lines that were no reply (banner, ...)
         self._buf = b""
         self._terse = False
         self.pan: AxisInfo | None = None
@@ -169,21 +166,16 @@ class PanTilt:
         last = ""
         for attempt in range(self.retries + 1):
             try:
-                try:
-                    if attempt:
-                        self._settle()
-                    self._flush()
-                    self.transport.write((cmd + " ").encode("ascii"))
-                    return self._reply(cmd, query, time.monotonic() + (timeout_s or self.timeout_s))
-                except TimeoutError:
-                    last = f"no reply within {timeout_s or self.timeout_s:g} s"
-                    raise _Retry from None
-                except ConnectionError as err:
-                    last = str(err)
-                    self._reopen()
-                    raise _Retry from None
-            except _Retry:
-                continue
+                if attempt:
+                    self._settle()
+                self._flush()
+                self.transport.write((cmd + " ").encode("ascii"))
+                return self._reply(cmd, query, time.monotonic() + (timeout_s or self.timeout_s))
+            except TimeoutError:
+                last = f"no reply within {timeout_s or self.timeout_s:g} s"
+            except ConnectionError as err:
+                last = str(err)
+                self._reopen()
         raise PTUError(self.device, cmd, f"{last} (after {self.retries + 1} attempts)")
 
     def _reopen(self) -> None:
