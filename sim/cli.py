@@ -154,6 +154,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``scenes``, ``render`` and (:mod:`sim.capture.cli`) ``dataset`` to the top-level
     ``subparsers``."""
     from sim.capture import cli as capture_cli
+    from sim.hil import cli as hil_cli
 
     sc = subparsers.add_parser(
         "scenes",
@@ -198,6 +199,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rd.add_argument("--json", action="store_true", help="print pose, camera model and image shape as JSON")
     rd.set_defaults(func=_cmd_render)
     capture_cli.register(subparsers)
+    hil_cli.register(subparsers)
 
 
 def register_bench(subparsers: argparse._SubParsersAction) -> None:
