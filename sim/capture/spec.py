@@ -42,30 +42,24 @@ variant, illumination and arrangement, camera tilted about the world x or y axis
 
 from __future__ import annotations
 
-import re
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar, Literal
 
-import yaml
+import configs
+from vpr.data.config import KEBAB, KEBAB_DOC, ConfigError, from_dict, load_yaml, param
 
-__all__ = ["DatasetSpec", "GridSpec", "SettingSpec", "VariantSpec", "PRESET_DIR", "preset_names",
+__all__ = ["DatasetSpec", "GridSpec", "SettingSpec", "VariantSpec", "preset_names",
            "load_spec", "validate_spec", "spec_from_dict"]
 
-PRESET_DIR = Path(__file__).resolve().parents[2] / "configs" / "datasets"
 FORMATS = ("pano288", "pano384", "pano384full", "fisheye")
 SPLITS = ("training", "validation", "test")
 LAYOUTS = ("square", "triangle")
 MAX_TILT_DEG = 15.0
-_NAME = re.compile(r"[a-z0-9]+([.+-][a-z0-9]+)*")
 
-_TOP = ("name", "description", "seed", "scene_seed", "camera", "face_size", "formats", "hdr",
-        "hdr_exposures", "prefilter", "random_shift", "headings_deg", "clearance", "grids", "settings")
-_GRID = ("layout", "spacing", "nx", "ny", "origin")
-_SETTING = ("name", "scene", "split", "grid", "variants", "tilt", "description")
-_VARIANT = ("name", "scene_variant", "illumination", "arrangement", "tilt_x_deg", "tilt_y_deg",
-            "description")
-_TILT = ("of", "axes", "angles_deg")
+
+def _name(**kw: Any) -> Any:
+    return param(pattern=KEBAB, pattern_doc=KEBAB_DOC, **kw)
 
 
 @dataclass(frozen=True)
@@ -75,11 +69,11 @@ class GridSpec:
     ``origin``: world (x, y) of node (0, 0) in metres, or ``"center"`` (grid centred on the
     scene's capture area)."""
 
-    layout: str
-    spacing: float
-    nx: int
-    ny: int
-    origin: str | tuple[float, float] = "center"
+    layout: Literal[LAYOUTS]
+    spacing: float = param(ge=0.005, le=5.0)
+    nx: int = param(ge=1, le=10000)
+    ny: int = param(ge=1, le=10000)
+    origin: Literal["center"] | tuple[float, float] = "center"
 
 
 @dataclass(frozen=True)
@@ -101,7 +95,7 @@ class SettingSpec:
 
     name: str
     scene: str
-    split: str
+    split: Literal[SPLITS]
     grid: GridSpec
     variants: tuple[VariantSpec, ...]
     description: str = ""
@@ -125,7 +119,7 @@ class DatasetSpec:
     scene_seed: int | None = None
     clearance: float = 0.05
     description: str = ""
-    source: str = "<spec>"
+    source: str = param("<spec>", internal=True)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data (the fully expanded spec, as stored in ``metadata.json``)."""
@@ -142,103 +136,86 @@ class DatasetSpec:
                          f"valid: {', '.join(s.name for s in self.settings)}")
 
 
-class _Ctx:
-    """Error context: the file name, so every message starts with it."""
-
-    def __init__(self, file: str) -> None:
-        self.file = file
-
-    def fail(self, path: str, msg: str) -> ValueError:
-        return ValueError(f"{self.file}: {path or '<top>'}: {msg}")
-
-    def mapping(self, value: Any, keys: tuple[str, ...], path: str,
-                required: tuple[str, ...] = ()) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            raise self.fail(path, f"expected a mapping, got {value!r}")
-        for key in value:
-            if key not in keys:
-                where = f"{path}.{key}" if path else str(key)
-                raise self.fail(where, f"unknown key; valid keys: {', '.join(keys)}")
-        for key in required:
-            if value.get(key) is None:
-                raise self.fail(f"{path}.{key}" if path else key, "missing required key")
-        return value
-
-    def number(self, value: Any, path: str, lo: float | None = None, hi: float | None = None,
-               integer: bool = False) -> Any:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if not ok or (integer and not isinstance(value, int)):
-            raise self.fail(path, f"expected {'an integer' if integer else 'a number'}, got {value!r}")
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise self.fail(path, f"expected a value in [{lo}, {hi}], got {value!r}")
-        return int(value) if integer else float(value)
-
-    def name(self, value: Any, path: str) -> str:
-        if not isinstance(value, str) or not _NAME.fullmatch(value):
-            raise self.fail(path, f"expected a lower-case name of [a-z0-9] parts joined by '-', "
-                                  f"'+' or '.', got {value!r}")
-        return value
-
-    def string(self, value: Any, path: str) -> str:
-        if not isinstance(value, str):
-            raise self.fail(path, f"expected a string, got {value!r}")
-        return value
-
-    def boolean(self, value: Any, path: str) -> bool:
-        if not isinstance(value, bool):
-            raise self.fail(path, f"expected true or false, got {value!r}")
-        return value
-
-    def seq(self, value: Any, path: str, nonempty: bool = True) -> list[Any]:
-        if not isinstance(value, list) or (nonempty and not value):
-            raise self.fail(path, f"expected a {'non-empty ' if nonempty else ''}list, got {value!r}")
-        return value
+# ------------------------------------------------------------------ the file schema (before expansion)
+def _whole_distinct(headings: tuple[float, ...]) -> None:
+    if any(h != round(h) for h in headings) or len(set(headings)) != len(headings):
+        raise ValueError(f"expected distinct whole degrees, got {list(headings)}")
 
 
-def _grid(raw: Any, path: str, c: _Ctx) -> GridSpec:
-    g = c.mapping(raw, _GRID, path, required=("layout", "spacing", "nx", "ny"))
-    if g["layout"] not in LAYOUTS:
-        raise c.fail(f"{path}.layout", f"expected one of {', '.join(LAYOUTS)}, got {g['layout']!r}")
-    origin: Any = g.get("origin", "center")
-    if origin != "center":
-        if not (isinstance(origin, list) and len(origin) == 2):
-            raise c.fail(f"{path}.origin", f"expected 'center' or [x, y] in metres, got {origin!r}")
-        origin = tuple(c.number(v, f"{path}.origin[{i}]") for i, v in enumerate(origin))
-    return GridSpec(g["layout"], c.number(g["spacing"], f"{path}.spacing", 0.005, 5.0),
-                    c.number(g["nx"], f"{path}.nx", 1, 10000, integer=True),
-                    c.number(g["ny"], f"{path}.ny", 1, 10000, integer=True), origin)
+def _nonzero(angles: tuple[float, ...]) -> None:
+    if 0.0 in angles:
+        raise ValueError(f"expected non-zero tilt angles, got {list(angles)}")
 
 
-def _variant(raw: Any, path: str, c: _Ctx) -> VariantSpec:
-    if isinstance(raw, str):
-        raw = {"name": raw}
-    v = c.mapping(raw, _VARIANT, path, required=("name",))
-    name = c.name(v["name"], f"{path}.name")
-    scene_variant = c.string(v.get("scene_variant", name), f"{path}.scene_variant")
-    tilt = [c.number(v.get(k, 0.0), f"{path}.{k}", -MAX_TILT_DEG, MAX_TILT_DEG)
-            for k in ("tilt_x_deg", "tilt_y_deg")]
-    return VariantSpec(name, scene_variant,
-                       c.name(v.get("illumination", scene_variant), f"{path}.illumination"),
-                       c.name(v.get("arrangement", "default"), f"{path}.arrangement"),
-                       tilt[0], tilt[1], c.string(v.get("description", ""), f"{path}.description"))
+@dataclass(frozen=True, kw_only=True)
+class _VariantEntry:
+    """A variant as written: a scene variant name, or a mapping (defaults resolved on expansion)."""
+
+    config_shorthand: ClassVar[str] = "name"
+    name: str = _name()
+    scene_variant: str | None = None
+    illumination: str | None = _name(default=None)
+    arrangement: str = _name(default="default")
+    tilt_x_deg: float = param(0.0, ge=-MAX_TILT_DEG, le=MAX_TILT_DEG)
+    tilt_y_deg: float = param(0.0, ge=-MAX_TILT_DEG, le=MAX_TILT_DEG)
+    description: str = ""
 
 
-def _tilted(raw: Any, base: dict[str, VariantSpec], path: str, c: _Ctx) -> list[VariantSpec]:
-    t = c.mapping(raw, _TILT, path, required=("of", "angles_deg"))
+@dataclass(frozen=True, kw_only=True)
+class _TiltEntry:
+    of: tuple[str, ...] = param(nonempty=True)
+    axes: tuple[Literal["x", "y"], ...] = param(("x", "y"), nonempty=True)
+    angles_deg: tuple[float, ...] = param(nonempty=True, ge=-MAX_TILT_DEG, le=MAX_TILT_DEG, check=_nonzero)
+
+
+@dataclass(frozen=True, kw_only=True)
+class _SettingEntry:
+    name: str = _name()
+    scene: str | None = None
+    split: Literal[SPLITS] = "test"
+    grid: str | GridSpec
+    variants: tuple[_VariantEntry, ...] = param(nonempty=True)
+    tilt: _TiltEntry | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class _DatasetFile:
+    name: str = _name()
+    description: str = ""
+    seed: int = param(0, ge=0, le=2**63 - 1)
+    scene_seed: int | None = param(None, ge=0, le=2**31 - 1)
+    camera: str = "equidistant185"
+    face_size: int = param(128, ge=16, le=1024)
+    formats: tuple[Literal[FORMATS], ...] = param(("pano288",), nonempty=True, unique=True)
+    hdr: bool = False
+    hdr_exposures: int = param(5, ge=2, le=12)
+    prefilter: bool = False
+    random_shift: bool = False
+    headings_deg: tuple[float, ...] = param((0.0,), nonempty=True, ge=0.0, le=359.999,
+                                           check=_whole_distinct)
+    clearance: float = param(0.05, ge=0.0, le=1.0)
+    grids: dict[str, GridSpec] = param(default_factory=dict)
+    settings: tuple[_SettingEntry, ...] = param(nonempty=True)
+
+
+def _variant(v: _VariantEntry) -> VariantSpec:
+    scene_variant = v.scene_variant if v.scene_variant is not None else v.name
+    illumination = v.illumination if v.illumination is not None else scene_variant
+    return VariantSpec(v.name, scene_variant, illumination, v.arrangement, v.tilt_x_deg, v.tilt_y_deg,
+                       v.description)
+
+
+def _tilted(t: _TiltEntry, base: dict[str, VariantSpec], path: str, file: str) -> list[VariantSpec]:
     out = []
-    for i, name in enumerate(c.seq(t["of"], f"{path}.of")):
+    for i, name in enumerate(t.of):
         if name not in base:
-            raise c.fail(f"{path}.of[{i}]", f"unknown variant {name!r}; valid: {', '.join(base)}")
+            raise ConfigError(file, f"{path}.of[{i}]", f"unknown variant {name!r}; valid: {', '.join(base)}")
         b = base[name]
         if b.tilt_x_deg or b.tilt_y_deg:
-            raise c.fail(f"{path}.of[{i}]", f"variant {name!r} is already tilted")
-        for j, axis in enumerate(c.seq(t.get("axes", ["x", "y"]), f"{path}.axes")):
-            if axis not in ("x", "y"):
-                raise c.fail(f"{path}.axes[{j}]", f"expected 'x' or 'y', got {axis!r}")
-            for k, a in enumerate(c.seq(t["angles_deg"], f"{path}.angles_deg")):
-                a = c.number(a, f"{path}.angles_deg[{k}]", -MAX_TILT_DEG, MAX_TILT_DEG)
-                if a == 0:
-                    raise c.fail(f"{path}.angles_deg[{k}]", "expected a non-zero tilt angle")
+            raise ConfigError(file, f"{path}.of[{i}]", f"variant {name!r} is already tilted")
+        for axis in t.axes:
+            for a in t.angles_deg:
                 tag = f"{'p' if a > 0 else 'm'}{abs(a):g}"
                 out.append(VariantSpec(f"{name}-tilt{axis}-{tag}", b.scene_variant, b.illumination,
                                        b.arrangement, a if axis == "x" else 0.0,
@@ -247,33 +224,27 @@ def _tilted(raw: Any, base: dict[str, VariantSpec], path: str, c: _Ctx) -> list[
     return out
 
 
-def _setting(raw: Any, grids: dict[str, GridSpec], path: str, c: _Ctx) -> SettingSpec:
-    s = c.mapping(raw, _SETTING, path, required=("name", "grid", "variants"))
-    name = c.name(s["name"], f"{path}.name")
-    split = s.get("split", "test")
-    if split not in SPLITS:
-        raise c.fail(f"{path}.split", f"expected one of {', '.join(SPLITS)}, got {split!r}")
-    g = s["grid"]
-    if isinstance(g, str):
-        if g not in grids:
-            raise c.fail(f"{path}.grid", f"unknown grid {g!r}; valid: {', '.join(grids) or '(none)'}")
-        grid = grids[g]
+def _setting(s: _SettingEntry, grids: dict[str, GridSpec], path: str, file: str) -> SettingSpec:
+    if isinstance(s.grid, str):
+        if s.grid not in grids:
+            valid = ", ".join(grids) or "(none)"
+            raise ConfigError(file, f"{path}.grid", f"unknown grid {s.grid!r}; valid: {valid}")
+        grid = grids[s.grid]
     else:
-        grid = _grid(g, f"{path}.grid", c)
+        grid = s.grid
     variants: dict[str, VariantSpec] = {}
-    for i, item in enumerate(c.seq(s["variants"], f"{path}.variants")):
-        v = _variant(item, f"{path}.variants[{i}]", c)
+    for i, item in enumerate(s.variants):
+        v = _variant(item)
         if v.name in variants:
-            raise c.fail(f"{path}.variants[{i}].name", f"duplicate variant {v.name!r}")
+            raise ConfigError(file, f"{path}.variants[{i}].name", f"duplicate variant {v.name!r}")
         variants[v.name] = v
-    if s.get("tilt") is not None:
-        for v in _tilted(s["tilt"], dict(variants), f"{path}.tilt", c):
+    if s.tilt is not None:
+        for v in _tilted(s.tilt, dict(variants), f"{path}.tilt", file):
             if v.name in variants:
-                raise c.fail(f"{path}.tilt", f"tilted variant {v.name!r} already exists")
+                raise ConfigError(file, f"{path}.tilt", f"tilted variant {v.name!r} already exists")
             variants[v.name] = v
-    return SettingSpec(name, c.string(s.get("scene", name), f"{path}.scene"), split, grid,
-                       tuple(variants.values()), c.string(s.get("description", ""),
-                                                          f"{path}.description"))
+    return SettingSpec(s.name, s.scene if s.scene is not None else s.name, s.split, grid,
+                       tuple(variants.values()), s.description)
 
 
 def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
@@ -282,51 +253,23 @@ def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
     Raises:
         ValueError: ``"<file>: <key path>: <what was expected>, got <value>"``.
     """
-    c = _Ctx(file)
-    d = c.mapping(raw, _TOP, "", required=("name", "settings"))
-    grids = {}
-    if d.get("grids") is not None:
-        if not isinstance(d["grids"], dict):
-            raise c.fail("grids", f"expected a mapping of grid names, got {d['grids']!r}")
-        grids = {str(k): _grid(v, f"grids.{k}", c) for k, v in d["grids"].items()}
-    settings = [_setting(s, grids, f"settings[{i}]", c)
-                for i, s in enumerate(c.seq(d["settings"], "settings"))]
+    d = from_dict(_DatasetFile, raw, source=file)
+    settings = [_setting(s, d.grids, f"settings[{i}]", file) for i, s in enumerate(d.settings)]
     seen = set()
     for i, s in enumerate(settings):
         if s.name in seen:
-            raise c.fail(f"settings[{i}].name", f"duplicate setting {s.name!r}")
+            raise ConfigError(file, f"settings[{i}].name", f"duplicate setting {s.name!r}")
         seen.add(s.name)
-    formats = c.seq(d.get("formats", ["pano288"]), "formats")
-    for i, f in enumerate(formats):
-        if f not in FORMATS:
-            raise c.fail(f"formats[{i}]", f"expected one of {', '.join(FORMATS)}, got {f!r}")
-    if len(set(formats)) != len(formats):
-        raise c.fail("formats", f"duplicate format in {formats}")
-    headings = [c.number(h, f"headings_deg[{i}]", 0.0, 359.999)
-                for i, h in enumerate(c.seq(d.get("headings_deg", [0]), "headings_deg"))]
-    if any(h != round(h) for h in headings) or len(set(headings)) != len(headings):
-        raise c.fail("headings_deg", f"expected distinct whole degrees, got {headings}")
-    scene_seed = d.get("scene_seed")
     return DatasetSpec(
-        name=c.name(d["name"], "name"),
-        seed=c.number(d.get("seed", 0), "seed", 0, 2**63 - 1, integer=True),
-        settings=tuple(settings), formats=tuple(formats),
-        headings_deg=tuple(float(h) for h in headings),
-        random_shift=c.boolean(d.get("random_shift", False), "random_shift"),
-        hdr=c.boolean(d.get("hdr", False), "hdr"),
-        hdr_exposures=c.number(d.get("hdr_exposures", 5), "hdr_exposures", 2, 12, integer=True),
-        prefilter=c.boolean(d.get("prefilter", False), "prefilter"),
-        camera=c.string(d.get("camera", "equidistant185"), "camera"),
-        face_size=c.number(d.get("face_size", 128), "face_size", 16, 1024, integer=True),
-        scene_seed=None if scene_seed is None else c.number(scene_seed, "scene_seed", 0,
-                                                            2**31 - 1, integer=True),
-        clearance=c.number(d.get("clearance", 0.05), "clearance", 0.0, 1.0),
-        description=c.string(d.get("description", ""), "description"), source=file)
+        name=d.name, seed=d.seed, settings=tuple(settings), formats=tuple(d.formats),
+        headings_deg=d.headings_deg, random_shift=d.random_shift, hdr=d.hdr,
+        hdr_exposures=d.hdr_exposures, prefilter=d.prefilter, camera=d.camera, face_size=d.face_size,
+        scene_seed=d.scene_seed, clearance=d.clearance, description=d.description, source=file)
 
 
 def preset_names() -> list[str]:
     """Names of the built-in presets (``configs/datasets/*.yaml``)."""
-    return sorted(p.stem for p in PRESET_DIR.glob("*.yaml"))
+    return configs.preset_names("datasets")
 
 
 def load_spec(spec_or_preset: str | Path) -> DatasetSpec:
@@ -341,29 +284,10 @@ def load_spec(spec_or_preset: str | Path) -> DatasetSpec:
         if str(spec_or_preset) not in preset_names():
             raise ValueError(f"unknown dataset preset {str(spec_or_preset)!r}; expected a YAML "
                              f"path or one of {', '.join(preset_names())}")
-        p = PRESET_DIR / f"{spec_or_preset}.yaml"
-    try:
-        raw = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise ValueError(f"{p}: cannot read dataset spec: {err.strerror or err}") from None
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        line = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ValueError(f"{p}: malformed YAML{line}: {getattr(err, 'problem', err)}") from None
-    return validate_spec(raw, str(p))
+        p = configs.preset_path("datasets", str(spec_or_preset))
+    return validate_spec(load_yaml(p), str(p))
 
 
 def spec_from_dict(data: dict[str, Any], source: str = "metadata.json") -> DatasetSpec:
     """Rebuild a :class:`DatasetSpec` from :meth:`DatasetSpec.to_dict` output (metadata.json)."""
-    settings = []
-    for s in data["settings"]:
-        g = dict(s["grid"])
-        if isinstance(g["origin"], list):
-            g["origin"] = tuple(g["origin"])
-        settings.append(SettingSpec(s["name"], s["scene"], s["split"], GridSpec(**g),
-                                    tuple(VariantSpec(**v) for v in s["variants"]),
-                                    s.get("description", "")))
-    rest = {k: v for k, v in data.items() if k != "settings"}
-    rest["formats"] = tuple(rest["formats"])
-    rest["headings_deg"] = tuple(rest["headings_deg"])
-    return DatasetSpec(settings=tuple(settings), source=source, **rest)
+    return replace(from_dict(DatasetSpec, data, source=source), source=source)
