@@ -47,8 +47,9 @@ class HomingEnv(WorldEnv):
     Args:
         config: the parameters (default :class:`HomingConfig`).
         render_mode: ``None`` or ``"rgb_array"``.
-        **overrides: :class:`HomingConfig` fields replacing those of ``config``
-            (``gym.make("panonav/Homing-v0", scene="office", current_variant="night")``).
+        scene ... collision_penalty: :class:`HomingConfig` fields replacing those of ``config``
+            (``gym.make("panonav/Homing-v0", scene="office", current_variant="night")``); None
+            keeps the value of ``config`` (or the default).
 
     Raises:
         ValueError: an unknown scene, variant or parameter; a home pose inside furniture; a
@@ -57,6 +58,41 @@ class HomingEnv(WorldEnv):
 
     config_class = HomingConfig
     reference_variant_field = "snapshot_variant"
+
+    def __init__(
+        self,
+        config: HomingConfig | None = None,
+        render_mode: str | None = None,
+        *,
+        scene: str | None = None,
+        scene_seed: int | None = None,
+        format: str | None = None,  # noqa: A002  (the config field's name)
+        face_size: int | None = None,
+        control_period: float | None = None,
+        max_steps: int | None = None,
+        snapshot_variant: str | None = None,
+        current_variant: str | None = None,
+        home_pose: tuple[float, float, float] | None = None,
+        start_radius: tuple[float, float] | None = None,
+        start_clearance: float | None = None,
+        line_of_sight: bool | None = None,
+        success_radius: float | None = None,
+        stop_action: float | None = None,
+        stop_speed: float | None = None,
+        terminate_on_stop: bool | None = None,
+        progress_weight: float | None = None,
+        time_penalty: float | None = None,
+        success_bonus: float | None = None,
+        collision_penalty: float | None = None,
+    ) -> None:
+        super().__init__(config, render_mode, dict(
+            scene=scene, scene_seed=scene_seed, format=format, face_size=face_size,
+            control_period=control_period, max_steps=max_steps, snapshot_variant=snapshot_variant,
+            current_variant=current_variant, home_pose=home_pose, start_radius=start_radius,
+            start_clearance=start_clearance, line_of_sight=line_of_sight, success_radius=success_radius,
+            stop_action=stop_action, stop_speed=stop_speed, terminate_on_stop=terminate_on_stop,
+            progress_weight=progress_weight, time_penalty=time_penalty, success_bonus=success_bonus,
+            collision_penalty=collision_penalty))
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world

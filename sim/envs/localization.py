@@ -53,7 +53,8 @@ class LocalizationEnv(WorldEnv):
     Args:
         config: the parameters (default :class:`LocalizationConfig`).
         render_mode: ``None`` or ``"rgb_array"``.
-        **overrides: :class:`LocalizationConfig` fields replacing those of ``config``.
+        scene ... reward_abstain: :class:`LocalizationConfig` fields replacing those of ``config``;
+            None keeps the value of ``config`` (or the default).
 
     Raises:
         ValueError: an unknown scene, variant or parameter, or a map area without free nodes.
@@ -61,6 +62,37 @@ class LocalizationEnv(WorldEnv):
 
     config_class = LocalizationConfig
     reference_variant_field = "map_variant"
+
+    def __init__(
+        self,
+        config: LocalizationConfig | None = None,
+        render_mode: str | None = None,
+        *,
+        scene: str | None = None,
+        scene_seed: int | None = None,
+        format: str | None = None,  # noqa: A002  (the config field's name)
+        face_size: int | None = None,
+        control_period: float | None = None,
+        max_steps: int | None = None,
+        map_variant: str | None = None,
+        current_variant: str | None = None,
+        map_area: tuple[float, float, float, float] | None = None,
+        map_spacing: float | None = None,
+        map_yaw_deg: float | None = None,
+        positive_radius: float | None = None,
+        drive_speed: float | None = None,
+        roam_margin: float | None = None,
+        reward_correct: float | None = None,
+        reward_wrong: float | None = None,
+        reward_abstain: float | None = None,
+    ) -> None:
+        super().__init__(config, render_mode, dict(
+            scene=scene, scene_seed=scene_seed, format=format, face_size=face_size,
+            control_period=control_period, max_steps=max_steps, map_variant=map_variant,
+            current_variant=current_variant, map_area=map_area, map_spacing=map_spacing,
+            map_yaw_deg=map_yaw_deg, positive_radius=positive_radius, drive_speed=drive_speed,
+            roam_margin=roam_margin, reward_correct=reward_correct, reward_wrong=reward_wrong,
+            reward_abstain=reward_abstain))
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world

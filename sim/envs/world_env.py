@@ -2,7 +2,8 @@
 
 Each environment names its config dataclass (``config_class``) and the config field holding the
 variant of its reference images (``reference_variant_field``: the homing snapshot, the
-localization map) and implements ``_setup`` (called once the robot world exists).
+localization map), implements ``_setup`` (called once the robot world exists) and spells out its
+config fields as keyword arguments of its constructor (``None``: the value of ``config``).
 """
 
 from __future__ import annotations
@@ -11,15 +12,14 @@ from typing import Any
 
 import gymnasium as gym
 
-from sim.envs.config import make_config
 from sim.envs.robot_world import RobotWorld
 
 __all__ = ["WorldEnv"]
 
 
 class WorldEnv(gym.Env):
-    """Builds ``self.config`` (a ``config_class`` from ``config`` plus keyword overrides) and
-    ``self.world`` (:class:`RobotWorld`), and frees the world if ``_setup`` fails.
+    """Builds ``self.config`` (a ``config_class``: ``config`` with the non-None ``overrides``
+    applied) and ``self.world`` (:class:`RobotWorld`), and frees the world if ``_setup`` fails.
 
     Raises:
         ValueError: ``config`` of the wrong type, an invalid config field, or a ``render_mode``
@@ -30,12 +30,11 @@ class WorldEnv(gym.Env):
     config_class: type
     reference_variant_field: str
 
-    def __init__(self, config: Any = None, render_mode: str | None = None, **overrides: Any) -> None:
+    def __init__(self, config: Any, render_mode: str | None, overrides: dict[str, Any]) -> None:
         cls = self.config_class
         if config is not None and not isinstance(config, cls):
             raise ValueError(f"config must be a {cls.__name__}, got {type(config).__name__}")
-        base = {} if config is None else {f: getattr(config, f) for f in config.__dataclass_fields__}
-        cfg = make_config(cls, {**base, **overrides})
+        cfg = (config or cls()).replace(**{k: v for k, v in overrides.items() if v is not None})
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"

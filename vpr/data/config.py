@@ -151,7 +151,14 @@ def convert(value: Any, tp: Any, path: str = "", source: str | None = None,
     """``value`` checked against type ``tp`` (and the :func:`param` checks in ``meta``), converted
     (lists -> tuples, ints -> floats, mappings -> dataclasses). Raises :class:`ConfigError`."""
     meta = meta or _NO_META
-    out = _convert(value, tp, path, source)
+    try:
+        out = _convert(value, tp, path, source)
+    except ConfigError as err:  # a bounded number: say the bounds, not only the type
+        scalar = [a for a in typing.get_args(tp) if a is not type(None)] or [tp]
+        if err.path == path and len(scalar) == 1 and scalar[0] in (int, float) and any(
+                meta[k] is not None for k in ("ge", "gt", "le", "lt")):
+            raise _fail(source, path, _bound_text(meta, scalar[0] is int), value) from None
+        raise
     _check_meta(out, meta, path, source)
     return out
 

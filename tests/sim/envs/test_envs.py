@@ -142,8 +142,10 @@ def test_unknown_scene_is_a_clear_error():
 def test_unknown_variant_and_parameter():
     with pytest.raises(ValueError, match="unknown variant 'dusk'"):
         gym.make(HOMING_ID, current_variant="dusk")
-    with pytest.raises(ValueError, match="unknown HomingConfig parameter.*'radius'"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'radius'"):
         gym.make(HOMING_ID, radius=1.0)
+    with pytest.raises(ValueError, match=r"homing-default\.yaml: radius: unknown key; valid keys: scene, "):
+        load_config("homing-default", radius=1.0)
 
 
 @pytest.mark.parametrize(
@@ -182,7 +184,7 @@ def test_localization_env_and_bad_action():
 def test_config_validation_and_presets():
     with pytest.raises(ValueError, match="success_radius"):
         HomingConfig(success_radius=0.0)
-    with pytest.raises(ValueError, match="format must be one of"):
+    with pytest.raises(ValueError, match="format: expected one of pano288"):
         HomingConfig(format="pano999")
     with pytest.raises(ValueError, match="map_area"):
         LocalizationConfig(map_area=(1.0, 0.0, 0.0, 1.0))
@@ -207,3 +209,22 @@ def test_home_inside_furniture_and_preset_config():
         assert truncated and info["step"] == 3
     finally:
         env.close()
+
+
+@pytest.mark.parametrize(
+    ("env_cls", "config_cls"), [("HomingEnv", HomingConfig), ("LocalizationEnv", LocalizationConfig)]
+)
+def test_env_signature_spells_out_every_config_field(env_cls, config_cls):
+    """No **kwargs: the constructor names config, render_mode and exactly the config's fields."""
+    import inspect
+
+    from sim.envs.homing import HomingEnv
+    from sim.envs.localization import LocalizationEnv
+    from vpr.data.config import config_keys
+
+    env = {"HomingEnv": HomingEnv, "LocalizationEnv": LocalizationEnv}[env_cls]
+    params = inspect.signature(env.__init__).parameters
+    assert all(p.kind is not inspect.Parameter.VAR_KEYWORD for p in params.values())
+    keyword = [n for n, p in params.items() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    assert keyword == config_keys(config_cls)
+    assert list(params)[:3] == ["self", "config", "render_mode"]
