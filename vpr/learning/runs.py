@@ -19,6 +19,7 @@ defaults and unknown keys are rejected with the valid ones.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 from collections.abc import Mapping, Sequence
@@ -27,9 +28,10 @@ from typing import Any
 
 import numpy as np
 import torch
-import yaml
 
+import configs
 from vpr.data.atomic import atomic_write_bytes
+from vpr.data.config import as_plain, from_dict, load_yaml
 
 __all__ = [
     "start_run",
@@ -49,36 +51,35 @@ __all__ = [
     "check_device",
 ]
 
-TRAINING_DIR = Path(__file__).resolve().parents[2] / "configs" / "training"
+TRAINING_DIR = configs.kind_dir("training")
 
 
 def preset_names(kind: str | None = None) -> list[str]:
     """Training presets (file stems of ``configs/training``), optionally only those of ``kind``."""
-    names = []
-    for p in sorted(TRAINING_DIR.glob("*.yaml")):
-        if kind is None or (yaml.safe_load(p.read_text(encoding="utf-8")) or {}).get("kind") == kind:
-            names.append(p.stem)
-    return names
+    names = configs.preset_names("training")
+    if kind is None:
+        return names
+    return [n for n in names if (load_yaml(configs.preset_path("training", n)) or {}).get("kind") == kind]
 
 
 def load_config(name_or_path: str | Path, kind: str) -> dict[str, Any]:
     """Read a training config (a YAML path or a preset name) and check its ``kind``.
 
     Raises:
-        ValueError: unknown preset (the message lists the presets of ``kind``), not a mapping, or a
-            config of another kind.
+        ValueError: unknown preset (the message lists the presets of ``kind``), malformed YAML or
+            duplicate keys, not a mapping, or a config of another kind.
     """
     p = Path(name_or_path)
     if not (p.suffix in (".yaml", ".yml") or p.is_file()):
-        p = TRAINING_DIR / f"{name_or_path}.yaml"
-        if not p.is_file():
+        if str(name_or_path) not in preset_names():
             raise ValueError(
                 f"unknown {kind} training preset {str(name_or_path)!r}; presets: "
                 f"{', '.join(preset_names(kind))} (or a path to a YAML file)"
             )
+        p = configs.preset_path("training", str(name_or_path))
     if not p.is_file():
         raise ValueError(f"no such training config file: {str(p)!r}")
-    data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+    data = load_yaml(p) or {}
     if not isinstance(data, dict):
         raise ValueError(f"{p}: expected a mapping at the top level, got {type(data).__name__}")
     got = data.get("kind", kind)
@@ -88,29 +89,33 @@ def load_config(name_or_path: str | Path, kind: str) -> dict[str, Any]:
     return data
 
 
-def merge_config(data: Mapping[str, Any], defaults: Mapping[str, Any], where: str = "") -> dict[str, Any]:
-    """``defaults`` overridden by ``data`` recursively; unknown keys raise ``ValueError``.
+def _section_class(defaults: Mapping[str, Any], name: str) -> type:
+    """A frozen dataclass whose fields are ``defaults`` (types from the default values): a
+    non-empty dict default is a nested section, an empty dict any mapping, None anything."""
+    specs = []
+    for key, dflt in defaults.items():
+        if isinstance(dflt, dict) and dflt:
+            sub = _section_class(dflt, f"{name}.{key}")
+            specs.append((key, sub, dataclasses.field(default_factory=sub)))
+        elif isinstance(dflt, dict):
+            specs.append((key, dict[str, Any], dataclasses.field(default_factory=dict)))
+        else:
+            tp = next((t for t in (bool, int, float, str) if type(dflt) is t), Any)
+            specs.append((key, tp, dataclasses.field(default=dflt)))
+    return dataclasses.make_dataclass(name.replace(".", "_") or "training", specs, frozen=True)
+
+
+def merge_config(data: Mapping[str, Any], defaults: Mapping[str, Any], where: str = "",
+                 source: str = "training config") -> dict[str, Any]:
+    """``defaults`` overridden by ``data`` recursively, through :mod:`vpr.data.config`: unknown keys
+    (the valid ones listed) and values of another type than the default raise ``ValueError``
+    ``"<source>: <where><key path>: ..."``.
 
     A default that is a non-empty dict is a section (merged key by key); an empty dict default
-    accepts any mapping (free-form overrides checked by their owner).
+    accepts any mapping (free-form overrides checked by their owner); a None default any value.
     """
-    unknown = sorted(set(data) - set(defaults))
-    if unknown:
-        raise ValueError(
-            f"unknown training config key(s) {[f'{where}{k}' for k in unknown]}; "
-            f"valid keys{' of ' + where.rstrip('.') if where else ''}: {sorted(defaults)}"
-        )
-    out: dict[str, Any] = {}
-    for key, dflt in defaults.items():
-        if key not in data:
-            out[key] = dict(dflt) if isinstance(dflt, dict) else dflt
-        elif isinstance(dflt, dict) and dflt:
-            if not isinstance(data[key], Mapping):
-                raise ValueError(f"training config {where}{key}: expected a mapping, got {data[key]!r}")
-            out[key] = merge_config(data[key], dflt, f"{where}{key}.")
-        else:
-            out[key] = data[key]
-    return out
+    cls = _section_class(defaults, "training")
+    return as_plain(from_dict(cls, data, source=source, path=where.rstrip(".")))
 
 
 def atomic_save(obj: Any, path: Path) -> None:

@@ -198,8 +198,10 @@ def test_unknown_preset_and_keys():
         load_config("nope", "hybrid")
     with pytest.raises(ValueError, match="a 'retrieval' training config, expected kind 'hybrid'"):
         load_config("retrieval-small", "hybrid")
-    with pytest.raises(ValueError, match="unknown training config key.*'training.epoch'"):
+    with pytest.raises(ValueError, match=r"config: training\.epoch: unknown key; valid keys: epochs"):
         resolve_config({"training": {"epoch": 3}})
+    with pytest.raises(ValueError, match=r"training config: training\.lr: expected a number, got 'fast'"):
+        resolve_config({"training": {"lr": "fast"}})
     assert {"hybrid-vc", "hybrid-mw", "hybrid-mw-rpe", "hybrid-vc-small", "hybrid-mw-small"} <= set(
         preset_names("hybrid")
     )

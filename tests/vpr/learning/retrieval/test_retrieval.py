@@ -162,5 +162,5 @@ def test_training_resume_and_best_epoch(tmp_path):
         train_retrieval(
             {**cfg2, "model": {"backbone": "resnet50"}}, root, tmp_path / "run", resume=True, progress=False
         )
-    with pytest.raises(ValueError, match="unknown training config key"):
+    with pytest.raises(ValueError, match=r"training\.batchsize: unknown key; valid keys: epochs"):
         resolve_config({"training": {"batchsize": 3}})
