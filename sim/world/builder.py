@@ -22,7 +22,7 @@ from sim.world.props import build_prop
 from sim.world.props_lab import clutter_item
 from sim.world.room import build_room
 from sim.world.shapes import Palette, PropInfo, axis_quat
-from sim.world.spec import GROUND_FEATURE, SceneSpec, check, ground_feature_args, load_spec, shared_variants
+from sim.world.spec import SceneSpec, check_ground_feature, ground_feature_args, load_spec, shared_variants
 from sim.world.variants import SceneIndex, needs_rebuild
 
 RIG_BODY = "rig"
@@ -257,7 +257,7 @@ _GROUND_MATERIAL = {"ramp": ("metal", 1), "threshold": ("wood", 0), "carpet": ("
 
 def _add_ground(spec: mujoco.MjSpec, g: dict, path: str, file: str, pal: Palette, name: str,
                 pose: tuple[float, float, float]) -> list[str]:
-    """Build ground feature ``g`` (a checked :data:`~sim.world.spec.GROUND_FEATURE` mapping) with
+    """Build ground feature ``g`` (a checked :class:`~sim.world.spec.GroundFeature` mapping) with
     :func:`sim.world.ground.add_ground_feature` as geoms ``ground/{name}/...`` of the world body, in a
     palette material; ``relative`` positions are offsets (m) from ``pose``. Returns the geom names."""
     kind, kw = ground_feature_args(g, path, file)
@@ -342,7 +342,7 @@ def build_scene(
         *((g, f"ground[{i}]", sspec.path) for i, g in enumerate(data["ground"])),
         *((g, f"variants.{vname}.ground[{i}]", sspec.path) for i, g in enumerate(v["ground"])),
         *(
-            (check(g, GROUND_FEATURE, f"ground[{i}]", "build_scene(ground=...)"), f"ground[{i}]",
+            (check_ground_feature(g, f"ground[{i}]", "build_scene(ground=...)"), f"ground[{i}]",
              "build_scene(ground=...)")
             for i, g in enumerate(ground or [])
         ),

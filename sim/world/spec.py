@@ -3,74 +3,192 @@
 A scene spec is plain data (see ``scenes/*.yaml``): the room (size, height, surfaces), doors,
 windows, lights, a furniture list, procedural clutter and the variants. Lengths are metres,
 angles degrees, colours RGB in [0, 1]. Every problem raises ``ValueError`` naming the file, the
-key path (``furniture[3].pose``) and what was expected; unknown keys list the valid choices.
+key path (``furniture[3].pose``) and what was expected; unknown keys list the valid choices. The
+schema is the dataclasses below (:class:`SceneFile` and its parts), read by :mod:`vpr.data.config`;
+the checked spec is kept as plain data (:attr:`SceneSpec.data`, lists and dicts) for the builder.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import mujoco
-import yaml
 
 from sim.world.ground import add_ground_feature
 from sim.world.props import PROP_PARAMS
+from vpr.data.config import as_plain, convert, from_dict, load_yaml
 
-REQUIRED = object()
 WALLS = ("south", "north", "west", "east")
 TEXTURES = ("flat", "checker", "gradient", "noise")
 DAYLIGHT = ("none", "sunny", "cloudy", "rainy", "morning")
 CEILING = ("all", "none", "near", "far")
 GROUND = ("ramp", "threshold", "carpet", "bump")
 CLUTTER = ("box", "plant", "bin", "bag", "ball", "bottle", "crate")
+PROP_TYPES = tuple(sorted(PROP_PARAMS))
 MAX_CEILING_LIGHTS = 4
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+Vec4 = tuple[float, float, float, float]
 
 
-@dataclass(frozen=True)
-class F:
-    """One schema field: ``kind`` is number/int/bool/str/vec/enum/list/dict/any/strlist."""
+# ------------------------------------------------------------------ the file schema (vpr.data.config)
+@dataclass(frozen=True, kw_only=True)
+class Surface:
+    """A wall, floor or ceiling surface: RGB in [0, 1], texture repeats per metre."""
 
-    kind: str
-    default: Any = REQUIRED
-    n: int = 0
-    choices: tuple[str, ...] = ()
-    fields: dict[str, F] | None = None
-    item: F | None = None
-
-
-def _surface(color: tuple[float, float, float], texture: str = "flat") -> F:
-    return F(
-        "dict",
-        {},
-        fields={
-            "color": F("vec", list(color), n=3),
-            "color2": F("vec", None, n=3),
-            "texture": F("enum", texture, choices=TEXTURES),
-            "repeat": F("vec", [1.0, 1.0], n=2),
-            "reflectance": F("number", 0.0),
-        },
-    )
+    color: Vec3 = (0.85, 0.84, 0.8)
+    color2: Vec3 | None = None
+    texture: Literal[TEXTURES] = "flat"
+    repeat: Vec2 = (1.0, 1.0)
+    reflectance: float = 0.0
 
 
-GROUND_FEATURE = F(
-    "dict",
-    fields={
-        "type": F("enum", choices=GROUND),
-        "pos": F("vec", n=2),  # centre of the footprint, m
-        "yaw_deg": F("number", 0.0),  # direction of travel (size[0]) from world +x, deg
-        "size": F("vec", None, n=2),  # [along travel, across] footprint, m (default per type)
-        "height": F("number", None),  # rise / bar height / thickness, m (default per type)
-        "angle_deg": F("number", None),  # ramps only: slope angle (default: run = 0.35 size[0])
-        "bevel": F("number", None),  # thresholds and carpets only: run of each bevelled edge, m
-        "allow_steep": F("bool", False),  # lift the robot-crossable limits (MAX_CROSSABLE_*)
-        "relative": F("bool", False),  # pos is an offset from the scene's default pose
-    },
-)
+@dataclass(frozen=True, kw_only=True)
+class FloorSurface(Surface):
+    color: Vec3 = (0.55, 0.5, 0.45)
+    texture: Literal[TEXTURES] = "checker"
+
+
+@dataclass(frozen=True, kw_only=True)
+class CeilingSurface(Surface):
+    color: Vec3 = (0.92, 0.92, 0.9)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Room:
+    size: Vec2
+    height: float = 2.7
+    wall: Surface = field(default_factory=Surface)
+    floor: FloorSurface = field(default_factory=FloorSurface)
+    ceiling: CeilingSurface = field(default_factory=CeilingSurface)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Door:
+    wall: Literal[WALLS]
+    offset: float
+    width: float = 0.9
+    height: float = 2.05
+    color: Vec3 = (0.6, 0.45, 0.3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Window:
+    wall: Literal[WALLS]
+    offset: float
+    width: float = 1.4
+    height: float = 1.3
+    sill: float = 0.9
+    curtain_color: Vec3 | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Projector:
+    pos: Vec3
+    target: Vec3
+
+
+@dataclass(frozen=True, kw_only=True)
+class Lights:
+    ceiling: tuple[Vec2, ...] = ()
+    panel: Vec2 = (1.2, 0.3)
+    intensity: float = 0.45
+    lamps: tuple[Vec3, ...] = ()
+    projector: Projector | None = None
+    night: Vec3 | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Repeat:
+    count: int = 1
+    step: Vec2
+
+
+@dataclass(frozen=True, kw_only=True)
+class Furniture:
+    type: Literal[PROP_TYPES]
+    pose: Vec3
+    name: str | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+    repeat: Repeat | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Clutter:
+    count: int = 0
+    extra: int = 0
+    seed: int = 0
+    types: tuple[Literal[CLUTTER], ...] = ("box", "bin", "plant")
+    region: Vec4 | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class GroundFeature:
+    """A ground feature (see :func:`ground_feature_args`); lengths m, angles deg."""
+
+    type: Literal[GROUND]
+    pos: Vec2  # centre of the footprint, m
+    yaw_deg: float = 0.0  # direction of travel (size[0]) from world +x, deg
+    size: Vec2 | None = None  # [along travel, across] footprint, m (default per type)
+    height: float | None = None  # rise / bar height / thickness, m (default per type)
+    angle_deg: float | None = None  # ramps only: slope angle (default: run = 0.35 size[0])
+    bevel: float | None = None  # thresholds and carpets only: run of each bevelled edge, m
+    allow_steep: bool = False  # lift the robot-crossable limits (MAX_CROSSABLE_*)
+    relative: bool = False  # pos is an offset from the scene's default pose
+
+
+@dataclass(frozen=True, kw_only=True)
+class Chairs:
+    count: int = 0
+    offset: Vec2 = (0.3, 0.2)
+    yaw_deg: float = 25.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Variant:
+    """One appearance / arrangement variant of a scene (``scenes/variants.yaml`` has the shared ones)."""
+
+    name: str
+    base: str | None = None
+    description: str = ""
+    ceiling: Literal[CEILING] = "all"
+    daylight: Literal[DAYLIGHT] = "cloudy"
+    shutters: bool = False
+    curtains: bool = False
+    projector: bool = False
+    lamps: bool = False
+    night: bool = False
+    brightness: float = 1.0
+    chairs: Chairs | None = None
+    cabinets_open_deg: float = 0.0
+    clutter: bool = False
+    ground: tuple[GroundFeature, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneFile:
+    """A scene spec file as written (``variants`` are resolved against the shared ones after)."""
+
+    name: str
+    title: str
+    description: str = ""
+    seed: int = 0
+    room: Room
+    capture_area: Vec4 | None = None
+    default_pose: Vec3 | None = None
+    doors: tuple[Door, ...] = ()
+    windows: tuple[Window, ...] = ()
+    lights: Lights = field(default_factory=Lights)
+    furniture: tuple[Furniture, ...] = ()
+    clutter: Clutter = field(default_factory=Clutter)
+    variants: Any = ()
+    ground: tuple[GroundFeature, ...] = ()
+
 
 # Ground features: defaults per type (size [along, across] m, height m, bevel m), and the limits
 # within which the robot of sim.robot.cleaning_robot drives across (measured driving straight at 0.25 m/s: it
@@ -93,119 +211,6 @@ MAX_CROSSABLE_HEIGHT = {"threshold": 0.018, "carpet": 0.015, "bump": 0.02}  # m
 MAX_CROSSABLE_EDGE_DEG = 40.0  # threshold and carpet bevels: atan(height / bevel)
 MIN_CROSSABLE_BUMP_CHORD = 4.0  # bump chord (size[0]) in heights
 
-VARIANT_FIELDS: dict[str, F] = {
-    "name": F("str"),
-    "base": F("str", None),
-    "description": F("str", ""),
-    "ceiling": F("enum", "all", choices=CEILING),
-    "daylight": F("enum", "cloudy", choices=DAYLIGHT),
-    "shutters": F("bool", False),
-    "curtains": F("bool", False),
-    "projector": F("bool", False),
-    "lamps": F("bool", False),
-    "night": F("bool", False),
-    "brightness": F("number", 1.0),
-    "chairs": F(
-        "dict",
-        None,
-        fields={"count": F("int", 0), "offset": F("vec", [0.3, 0.2], n=2), "yaw_deg": F("number", 25.0)},
-    ),
-    "cabinets_open_deg": F("number", 0.0),
-    "clutter": F("bool", False),
-    "ground": F("list", [], item=GROUND_FEATURE),
-}
-
-SCHEMA = F(
-    "dict",
-    fields={
-        "name": F("str"),
-        "title": F("str"),
-        "description": F("str", ""),
-        "seed": F("int", 0),
-        "room": F(
-            "dict",
-            fields={
-                "size": F("vec", n=2),
-                "height": F("number", 2.7),
-                "wall": _surface((0.85, 0.84, 0.8)),
-                "floor": _surface((0.55, 0.5, 0.45), "checker"),
-                "ceiling": _surface((0.92, 0.92, 0.9)),
-            },
-        ),
-        "capture_area": F("vec", None, n=4),
-        "default_pose": F("vec", None, n=3),
-        "doors": F(
-            "list",
-            [],
-            item=F(
-                "dict",
-                fields={
-                    "wall": F("enum", choices=WALLS),
-                    "offset": F("number"),
-                    "width": F("number", 0.9),
-                    "height": F("number", 2.05),
-                    "color": F("vec", [0.6, 0.45, 0.3], n=3),
-                },
-            ),
-        ),
-        "windows": F(
-            "list",
-            [],
-            item=F(
-                "dict",
-                fields={
-                    "wall": F("enum", choices=WALLS),
-                    "offset": F("number"),
-                    "width": F("number", 1.4),
-                    "height": F("number", 1.3),
-                    "sill": F("number", 0.9),
-                    "curtain_color": F("vec", None, n=3),
-                },
-            ),
-        ),
-        "lights": F(
-            "dict",
-            {},
-            fields={
-                "ceiling": F("list", [], item=F("vec", n=2)),
-                "panel": F("vec", [1.2, 0.3], n=2),
-                "intensity": F("number", 0.45),
-                "lamps": F("list", [], item=F("vec", n=3)),
-                "projector": F("dict", None, fields={"pos": F("vec", n=3), "target": F("vec", n=3)}),
-                "night": F("vec", None, n=3),
-            },
-        ),
-        "furniture": F(
-            "list",
-            [],
-            item=F(
-                "dict",
-                fields={
-                    "type": F("enum", choices=tuple(sorted(PROP_PARAMS))),
-                    "pose": F("vec", n=3),
-                    "name": F("str", None),
-                    "params": F("any", {}),
-                    "repeat": F("dict", None, fields={"count": F("int", 1), "step": F("vec", n=2)}),
-                },
-            ),
-        ),
-        "clutter": F(
-            "dict",
-            {},
-            fields={
-                "count": F("int", 0),
-                "extra": F("int", 0),
-                "seed": F("int", 0),
-                "types": F("list", ["box", "bin", "plant"], item=F("enum", choices=CLUTTER)),
-                "region": F("vec", None, n=4),
-            },
-        ),
-        "variants": F("any", []),
-        "ground": F("list", [], item=GROUND_FEATURE),
-    },
-)
-
-
 @dataclass(frozen=True)
 class SceneSpec:
     """A validated scene spec: ``data`` holds every key with defaults filled in."""
@@ -223,100 +228,29 @@ def _fail(file: str, path: str, msg: str) -> ValueError:
     return ValueError(f"{file}: {path or '<top>'}: {msg}")
 
 
-def check(value: Any, f: F, path: str, file: str) -> Any:
-    """Return ``value`` checked against field ``f`` (defaults filled); raise ValueError otherwise."""
-    got = f"got {value!r}"
-    if f.kind == "any":
-        return value
-    if f.kind in ("number", "int"):
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if not ok or (f.kind == "int" and not isinstance(value, int)):
-            raise _fail(file, path, f"expected {'an integer' if f.kind == 'int' else 'a number'}, {got}")
-        return value if f.kind == "int" else float(value)
-    if f.kind == "bool":
-        if not isinstance(value, bool):
-            raise _fail(file, path, f"expected true or false, {got}")
-        return value
-    if f.kind == "str":
-        if not isinstance(value, str):
-            raise _fail(file, path, f"expected a string, {got}")
-        return value
-    if f.kind == "enum":
-        if value not in f.choices:
-            raise _fail(file, path, f"expected one of {', '.join(f.choices)}, {got}")
-        return value
-    if f.kind == "vec":
-        if (
-            not isinstance(value, list | tuple)
-            or len(value) != f.n
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        ):
-            raise _fail(file, path, f"expected a list of {f.n} numbers, {got}")
-        return [float(v) for v in value]
-    if f.kind == "list":
-        if not isinstance(value, list):
-            raise _fail(file, path, f"expected a list, {got}")
-        return [check(v, f.item, f"{path}[{i}]", file) for i, v in enumerate(value)]
-    if f.kind == "dict":
-        return check_dict(value, f.fields or {}, path, file)
-    raise AssertionError(f.kind)  # pragma: no cover
+def check_ground_feature(raw: Any, path: str, file: str) -> dict[str, Any]:
+    """A ground-feature mapping checked against :class:`GroundFeature`, as plain data."""
+    return as_plain(from_dict(GroundFeature, raw, source=file, path=path))
 
 
-def check_dict(value: Any, fields: dict[str, F], path: str, file: str) -> dict[str, Any]:
-    """Check a mapping against ``fields``: unknown keys rejected, required keys present."""
-    if not isinstance(value, dict):
-        raise _fail(file, path, f"expected a mapping, got {value!r}")
-    unknown = sorted(set(value) - set(fields))
-    if unknown:
-        raise _fail(file, f"{path}.{unknown[0]}".lstrip("."), f"unknown key; valid keys: {', '.join(fields)}")
-    out: dict[str, Any] = {}
-    for key, sub in fields.items():
-        sub_path = f"{path}.{key}".lstrip(".")
-        if key in value and value[key] is not None:
-            out[key] = check(value[key], sub, sub_path, file)
-        elif sub.default is REQUIRED:
-            raise _fail(file, sub_path, f"missing required key ({sub.kind})")
-        elif sub.kind == "dict" and isinstance(sub.default, dict) and sub.fields is not None:
-            out[key] = check_dict(dict(sub.default), sub.fields, sub_path, file)
-        else:
-            out[key] = _copy(sub.default)
-    return out
-
-
-def _copy(v: Any) -> Any:
-    if isinstance(v, list):
-        return [_copy(x) for x in v]
-    if isinstance(v, dict):
-        return {k: _copy(x) for k, x in v.items()}
-    return v
+def _param_type(default: Any) -> Any:
+    """The config type of a prop parameter, from its default value."""
+    if isinstance(default, list):
+        return tuple[(float,) * len(default)]
+    return next(t for t in (bool, int, float, str) if isinstance(default, t))
 
 
 def _check_params(item: dict[str, Any], path: str, file: str) -> dict[str, Any]:
     defaults = PROP_PARAMS[item["type"]]
-    params = item["params"]
-    if not isinstance(params, dict):
-        raise _fail(file, f"{path}.params", f"expected a mapping, got {params!r}")
-    out = _copy(defaults)
-    for key, value in params.items():
+    out = as_plain(defaults)
+    for key, value in item["params"].items():
         if key not in defaults:
             raise _fail(
                 file,
                 f"{path}.params.{key}",
                 f"unknown parameter of {item['type']}; valid: {', '.join(defaults)}",
             )
-        d = defaults[key]
-        kind = (
-            "bool"
-            if isinstance(d, bool)
-            else "int"
-            if isinstance(d, int)
-            else "number"
-            if isinstance(d, float)
-            else "vec"
-            if isinstance(d, list)
-            else "str"
-        )
-        out[key] = check(value, F(kind, n=len(d) if isinstance(d, list) else 0), f"{path}.params.{key}", file)
+        out[key] = as_plain(convert(value, _param_type(defaults[key]), f"{path}.params.{key}", file))
     return out
 
 
@@ -327,7 +261,7 @@ _GROUND_KEY = {"angle": "height", "rise": "height", "thickness": "height", "heig
 
 
 def ground_feature_args(g: dict[str, Any], path: str, file: str) -> tuple[str, dict[str, Any]]:
-    """Map a checked ground-feature mapping ``g`` (:data:`GROUND_FEATURE`) onto
+    """Map a checked ground-feature mapping ``g`` (:class:`GroundFeature`) onto
     :func:`sim.world.ground.add_ground_feature`: return ``(kind, kwargs)``.
 
     Every feature is centred on ``g["pos"]`` (m; still an offset if ``g["relative"]``), its
@@ -433,8 +367,8 @@ def ground_feature_args(g: dict[str, Any], path: str, file: str) -> tuple[str, d
 
 def shared_variants() -> dict[str, Any]:
     """The shared variant defaults and daylight presets of ``scenes/variants.yaml``."""
-    text = resources.files("scenes").joinpath("variants.yaml").read_text()
-    return yaml.safe_load(text)
+    path = resources.files("scenes").joinpath("variants.yaml")
+    return load_yaml(str(path), path.read_text(encoding="utf-8"))
 
 
 def _resolve_variants(raw: Any, file: str) -> dict[str, dict[str, Any]]:
@@ -458,7 +392,7 @@ def _resolve_variants(raw: Any, file: str) -> dict[str, dict[str, Any]]:
             parent = out.get(base) or {"name": base, **shared[base]}
             merged = {**{k: v for k, v in parent.items() if k != "name"}, **item}
             merged["base"] = None
-        v = out[merged.get("name", f"#{i}")] = check_dict(merged, VARIANT_FIELDS, path, file)
+        v = out[merged.get("name", f"#{i}")] = as_plain(from_dict(Variant, merged, source=file, path=path))
         for k, g in enumerate(v["ground"]):
             ground_feature_args(g, f"{path}.ground[{k}]", file)
     return out
@@ -474,18 +408,12 @@ def load_spec(name_or_path: str | Path) -> SceneSpec:
     file = str(p)
     if not p.is_file():
         raise ValueError(f"{file}: scene spec file not found")
-    try:
-        raw = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        where = getattr(exc, "problem_mark", None)
-        line = f" (line {where.line + 1})" if where is not None else ""
-        raise ValueError(f"{file}: malformed YAML{line}: {getattr(exc, 'problem', exc)}") from None
-    return validate(raw, file)
+    return validate(load_yaml(p), file)
 
 
 def validate(raw: Any, file: str = "<spec>") -> SceneSpec:
     """Validate raw spec data (parsed YAML) and return the :class:`SceneSpec`."""
-    data = check(raw, SCHEMA, "", file)
+    data = as_plain(from_dict(SceneFile, raw, source=file))
     if not re.fullmatch(r"[a-z0-9]+(-[a-z0-9]+)*", data["name"]):
         raise _fail(file, "name", f"expected a kebab-case name, got {data['name']!r}")
     lx, ly = data["room"]["size"]
