@@ -12,57 +12,68 @@ Unknown keys are rejected with the list of valid ones.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-import yaml
-
+import configs
 from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.camera.ocam import load_ocam_calib
+from vpr.data.config import ConfigError, from_dict, load_yaml, param
 
 __all__ = ["CAMERA_DIR", "DEFAULT_CAMERA", "camera_names", "load_camera", "camera_from_dict"]
 
-CAMERA_DIR = Path(__file__).resolve().parents[2] / "configs" / "cameras"
+CAMERA_DIR = configs.kind_dir("cameras")
 DEFAULT_CAMERA = "equidistant185"
 
-_KEYS = {
-    "equidistant": {"model", "size", "fov_deg", "cx", "cy", "f", "description"},
-    "ocam": {"model", "calib", "fov_deg", "description"},
-}
+
+@dataclass(frozen=True, kw_only=True)
+class EquidistantFile:
+    """An equidistant fisheye (pixels; ``cx``, ``cy``, ``f`` default to the image centre / the fov)."""
+
+    model: Literal["equidistant"]
+    size: tuple[int, int] = param((480, 480), ge=1)
+    fov_deg: float = 185.0
+    cx: float | None = None
+    cy: float | None = None
+    f: float | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class OcamFile:
+    """An OCamCalib model: ``calib`` is a calib_results.txt path (relative to the YAML file)."""
+
+    model: Literal["ocam"]
+    calib: str
+    fov_deg: float | None = None
+    description: str = ""
+
+
+_MODELS = {"equidistant": EquidistantFile, "ocam": OcamFile}
 
 
 def camera_names() -> list[str]:
     """Names of the camera files under ``configs/cameras/`` (file stem)."""
-    return sorted(p.stem for p in CAMERA_DIR.glob("*.yaml"))
+    return configs.preset_names("cameras")
 
 
 def camera_from_dict(conf: dict[str, Any], source: str = "<dict>",
                      base_dir: Path | None = None) -> CameraModel:
     """Build a camera model from a parsed camera file; ``source`` names it in error messages."""
     if not isinstance(conf, dict):
-        raise ValueError(f"{source}: expected a mapping with key 'model', got {type(conf).__name__}")
+        raise ConfigError(source, "", f"expected a mapping with key 'model', got {conf!r}")
     kind = conf.get("model")
-    if kind not in _KEYS:
-        raise ValueError(f"{source}: key 'model' must be one of {sorted(_KEYS)}, got {kind!r}")
-    unknown = set(conf) - _KEYS[kind]
-    if unknown:
-        raise ValueError(f"{source}: unknown keys {sorted(unknown)} for model {kind!r}; "
-                         f"valid keys: {sorted(_KEYS[kind])}")
+    if kind not in _MODELS:
+        raise ConfigError(source, "model", f"expected one of {', '.join(_MODELS)}, got {kind!r}")
+    c = from_dict(_MODELS[kind], conf, source=source)
     try:
-        if kind == "equidistant":
-            size = conf.get("size", [480, 480])
-            if not (isinstance(size, list | tuple) and len(size) == 2):
-                raise ValueError(f"key 'size' must be [width, height], got {size!r}")
-            return EquidistantFisheye(size=(int(size[0]), int(size[1])),
-                                      fov_deg=float(conf.get("fov_deg", 185.0)),
-                                      cx=conf.get("cx"), cy=conf.get("cy"), f=conf.get("f"))
-        if "calib" not in conf:
-            raise ValueError("key 'calib' (path of an OCamCalib calib_results.txt) is required")
-        calib = Path(str(conf["calib"]))
+        if isinstance(c, EquidistantFile):
+            return EquidistantFisheye(size=c.size, fov_deg=c.fov_deg, cx=c.cx, cy=c.cy, f=c.f)
+        calib = Path(c.calib)
         if not calib.is_absolute():
             calib = (base_dir or Path.cwd()) / calib
-        fov = conf.get("fov_deg")
-        return load_ocam_calib(calib, fov_deg=None if fov is None else float(fov))
+        return load_ocam_calib(calib, fov_deg=c.fov_deg)
     except (TypeError, ValueError) as err:
         raise ValueError(f"{source}: {err}") from None
 
@@ -78,9 +89,5 @@ def load_camera(path_or_name: str | Path = DEFAULT_CAMERA) -> CameraModel:
         if str(path_or_name) not in camera_names():
             raise ValueError(f"unknown camera {str(path_or_name)!r}; expected a YAML path or one of "
                              f"{camera_names()}")
-        p = CAMERA_DIR / f"{path_or_name}.yaml"
-    try:
-        conf = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise ValueError(f"{p}: cannot read camera file: {err}") from None
-    return camera_from_dict(conf, source=str(p), base_dir=p.parent)
+        p = configs.preset_path("cameras", str(path_or_name))
+    return camera_from_dict(load_yaml(p), source=str(p), base_dir=p.parent)

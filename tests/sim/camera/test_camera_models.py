@@ -134,13 +134,13 @@ def test_load_camera_errors(tmp_path):
         load_camera("fisheye9")
     bad = tmp_path / "bad.yaml"
     bad.write_text("model: equidistant\nfov: 185\n")
-    with pytest.raises(ValueError, match=r"bad.yaml: unknown keys \['fov'\]"):
+    with pytest.raises(ValueError, match=r"bad.yaml: fov: unknown key; valid keys: model, size, fov_deg"):
         load_camera(bad)
     bad.write_text("model: pinhole\n")
-    with pytest.raises(ValueError, match="bad.yaml: key 'model' must be one of"):
+    with pytest.raises(ValueError, match="bad.yaml: model: expected one of equidistant, ocam, got 'pinhole'"):
         load_camera(bad)
     bad.write_text("model: equidistant\nsize: 480\n")
-    with pytest.raises(ValueError, match="bad.yaml: key 'size'"):
+    with pytest.raises(ValueError, match=r"bad.yaml: size: expected a list of 2 items, got 480"):
         load_camera(bad)
     bad.write_text("model: ocam\ncalib: missing.txt\n")
     with pytest.raises(ValueError, match="missing.txt"):
