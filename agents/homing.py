@@ -24,10 +24,13 @@ Units: radians, metres, seconds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from vpr.data.config import ConfigError, check_fields, from_dict, param
 
 __all__ = [
     "steer",
@@ -102,55 +105,44 @@ class MinWarpingHomingParams:
         minwarping: :class:`vpr.holistic.minwarping.MinWarping` parameter overrides (as a tuple of pairs).
     """
 
-    d_stop: float = 0.0
-    d_slow: float = 0.35
-    min_speed: float = 0.3
-    rise: float = 0.04
-    patience: int = 3
-    window: int = 8
-    behind: float = math.radians(150.0)
-    near_steps: int = 80
-    creep: float = 0.5
-    min_travel_m: float = 0.15
-    turn_gain: float = 1.2
-    turn_in_place: float = math.radians(60.0)
-    v_max: float = 0.3
-    control_period: float = 0.1
+    d_stop: float = param(0.0, ge=0)
+    d_slow: float = param(0.35, ge=0)
+    min_speed: float = param(0.3, gt=0, le=1)
+    rise: float = param(0.04, ge=0)
+    patience: int = param(3, ge=1)
+    window: int = param(8, ge=0)
+    behind: float = param(math.radians(150.0), ge=0)
+    near_steps: int = param(80, ge=0)
+    creep: float = param(0.5, ge=0)
+    min_travel_m: float = param(0.15, ge=0)
+    turn_gain: float = param(1.2, ge=0)
+    turn_in_place: float = param(math.radians(60.0), ge=0)
+    v_max: float = param(0.3, ge=0)
+    control_period: float = param(0.1, ge=0)
     minwarping: tuple[tuple[str, Any], ...] = (("symmetric", True),)
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.name == "minwarping":
-                continue
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"MinWarpingHomingParams.{f.name} must be a finite number >= 0, got {v!r}")
-        if not 0 < self.min_speed <= 1:
-            raise ValueError(f"min_speed must lie in (0, 1], got {self.min_speed!r}")
+        check_fields(self)
         if self.window < self.patience + 1:
-            raise ValueError(f"window must exceed patience, got {self.window!r} <= {self.patience!r}")
-        if self.patience < 1:
-            raise ValueError(f"patience must be >= 1, got {self.patience!r}")
+            msg = f"expected more than patience = {self.patience}, got {self.window}"
+            raise ConfigError(None, "window", msg)
 
 
 class MinWarpingHomingAgent(HomingAgent):
     """Visual homing with MinWarping; see the module docstring.
 
     Args:
-        params: controller parameters (default :class:`MinWarpingHomingParams`).
-        **overrides: fields of :class:`MinWarpingHomingParams` replacing those of ``params``.
+        params: controller parameters (default :class:`MinWarpingHomingParams`; from a mapping:
+            ``vpr.data.config.from_dict(MinWarpingHomingParams, {...})`` or :func:`make_agent`).
     """
 
     name = "minwarping"
 
-    def __init__(self, params: MinWarpingHomingParams | None = None, **overrides: Any) -> None:
+    def __init__(self, params: MinWarpingHomingParams | None = None) -> None:
         super().__init__()
-        base = params or MinWarpingHomingParams()
-        valid = [f.name for f in fields(MinWarpingHomingParams)]
-        bad = sorted(set(overrides) - set(valid))
-        if bad:
-            raise ValueError(f"unknown MinWarpingHomingAgent parameter(s) {bad}; valid: {', '.join(valid)}")
-        self.params = MinWarpingHomingParams(**{**{f: getattr(base, f) for f in valid}, **overrides})
+        if params is not None and not isinstance(params, MinWarpingHomingParams):
+            raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
+        self.params = params or MinWarpingHomingParams()
         from vpr.holistic.minwarping import MinWarping
 
         self.minwarping = MinWarping(**dict(self.params.minwarping))
@@ -252,12 +244,19 @@ class RandomAgent(HomingAgent):
         return self.rng.uniform(-1.0, 1.0, 2).astype(np.float32)
 
 
-def make_agent(name: str, seed: int | None = None, control_period: float = 0.1, **params: Any) -> HomingAgent:
-    """Agent by name (``minwarping``, ``oracle``, ``random``); ``params`` go to its constructor."""
+def make_agent(name: str, seed: int | None = None, control_period: float = 0.1,
+               params: Mapping[str, Any] | None = None) -> HomingAgent:
+    """Agent by name (``minwarping``, ``oracle``, ``random``); ``params`` (a mapping) are its
+    parameters: :class:`MinWarpingHomingParams` fields (checked by :mod:`vpr.data.config`), the
+    keyword arguments of :class:`OracleHomingAgent`; the random agent takes none."""
+    params = dict(params or {})
     if name == "minwarping":
-        return MinWarpingHomingAgent(control_period=control_period, **params)
+        values = {"control_period": control_period, **params}
+        return MinWarpingHomingAgent(from_dict(MinWarpingHomingParams, values, source="agent params"))
     if name == "oracle":
         return OracleHomingAgent(**params)
     if name == "random":
-        return RandomAgent(seed=seed, **params)
+        if params:
+            raise ValueError(f"agent params: the random agent takes none, got {sorted(params)}")
+        return RandomAgent(seed=seed)
     raise ValueError(f"unknown agent {name!r}; valid: {', '.join(AGENTS)}")

@@ -167,7 +167,7 @@ def run_homing(
         **(env_params or {}),
     )
     try:
-        ag = make_agent(agent, seed=seed, control_period=env.config.control_period, **(agent_params or {}))
+        ag = make_agent(agent, seed=seed, control_period=env.config.control_period, params=agent_params)
         records: list[EpisodeRecord] = []
         wall = 0.0
         for i in range(episodes):

@@ -10,6 +10,7 @@ usual VPR figures (accuracy, recall of the best match, mean reported-node distan
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -25,11 +26,12 @@ class LocalizationAgent:
     Args:
         method: ``"compass"`` (fast) or ``"minwarping"``.
         threshold: largest accepted ``d_min`` (None = always report the best node).
-        **params: parameters of :class:`vpr.holistic.compass.VisualCompass` /
-            :class:`vpr.holistic.minwarping.MinWarping`.
+        params: parameters of :class:`vpr.holistic.compass.VisualCompass` /
+            :class:`vpr.holistic.minwarping.MinWarping` (a mapping; None = their defaults).
     """
 
-    def __init__(self, method: str = "compass", threshold: float | None = None, **params: Any) -> None:
+    def __init__(self, method: str = "compass", threshold: float | None = None,
+                 params: Mapping[str, Any] | None = None) -> None:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
         if threshold is not None and not (isinstance(threshold, int | float) and 0 <= threshold <= 1):
@@ -38,11 +40,11 @@ class LocalizationAgent:
         if method == "compass":
             from vpr.holistic.compass import VisualCompass
 
-            self._matcher = VisualCompass(**params)
+            self._matcher = VisualCompass(**dict(params or {}))
         else:
             from vpr.holistic.minwarping import MinWarping
 
-            self._matcher = MinWarping(**params)
+            self._matcher = MinWarping(**dict(params or {}))
         self.diagnostics: dict[str, float] = {}
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:

@@ -22,10 +22,15 @@ def test_steer_turns_first_then_drives():
 
 
 def test_agent_parameters_are_checked():
-    with pytest.raises(ValueError, match="unknown MinWarpingHomingAgent parameter"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'speed'"):
         MinWarpingHomingAgent(speed=1.0)
-    with pytest.raises(ValueError, match="min_speed"):
+    with pytest.raises(ValueError, match=r"agent params: speed: unknown key; valid keys: d_stop, d_slow"):
+        make_agent("minwarping", params={"speed": 1.0})
+    with pytest.raises(ValueError, match=r"min_speed: expected a number > 0 and <= 1, got 0\.0"):
         MinWarpingHomingParams(min_speed=0.0)
+    with pytest.raises(ValueError, match=r"agent params: window: expected more than patience = 3, got 2"):
+        make_agent("minwarping", params={"window": 2})
+    assert make_agent("minwarping", params={"d_stop": 0.1}, control_period=0.2).params.control_period == 0.2
     with pytest.raises(ValueError, match="unknown agent 'greedy'"):
         make_agent("greedy")
 
