@@ -33,7 +33,7 @@ from gymnasium import spaces
 
 from sim.envs.config import HomingConfig
 from sim.envs.robot_world import wrap
-from sim.envs.world_env import WorldEnv
+from sim.envs.world_env import WorldEnv, overrides
 
 __all__ = ["HomingEnv"]
 
@@ -85,14 +85,7 @@ class HomingEnv(WorldEnv):
         success_bonus: float | None = None,
         collision_penalty: float | None = None,
     ) -> None:
-        super().__init__(config, render_mode, dict(
-            scene=scene, scene_seed=scene_seed, format=format, face_size=face_size,
-            control_period=control_period, max_steps=max_steps, snapshot_variant=snapshot_variant,
-            current_variant=current_variant, home_pose=home_pose, start_radius=start_radius,
-            start_clearance=start_clearance, line_of_sight=line_of_sight, success_radius=success_radius,
-            stop_action=stop_action, stop_speed=stop_speed, terminate_on_stop=terminate_on_stop,
-            progress_weight=progress_weight, time_penalty=time_penalty, success_bonus=success_bonus,
-            collision_penalty=collision_penalty))
+        super().__init__(config, render_mode, overrides(locals()))
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world

@@ -31,7 +31,7 @@ from gymnasium import spaces
 
 from sim.envs.config import LocalizationConfig
 from sim.envs.robot_world import wrap
-from sim.envs.world_env import WorldEnv
+from sim.envs.world_env import WorldEnv, overrides
 
 __all__ = ["LocalizationEnv", "grid_nodes"]
 
@@ -86,13 +86,7 @@ class LocalizationEnv(WorldEnv):
         reward_wrong: float | None = None,
         reward_abstain: float | None = None,
     ) -> None:
-        super().__init__(config, render_mode, dict(
-            scene=scene, scene_seed=scene_seed, format=format, face_size=face_size,
-            control_period=control_period, max_steps=max_steps, map_variant=map_variant,
-            current_variant=current_variant, map_area=map_area, map_spacing=map_spacing,
-            map_yaw_deg=map_yaw_deg, positive_radius=positive_radius, drive_speed=drive_speed,
-            roam_margin=roam_margin, reward_correct=reward_correct, reward_wrong=reward_wrong,
-            reward_abstain=reward_abstain))
+        super().__init__(config, render_mode, overrides(locals()))
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world

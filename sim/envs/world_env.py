@@ -14,7 +14,12 @@ import gymnasium as gym
 
 from sim.envs.robot_world import RobotWorld
 
-__all__ = ["WorldEnv"]
+__all__ = ["WorldEnv", "overrides"]
+
+
+def overrides(arguments: dict[str, Any]) -> dict[str, Any]:
+    """The config-field arguments of an environment constructor (its ``locals()``)."""
+    return {k: v for k, v in arguments.items() if k not in ("self", "config", "render_mode", "__class__")}
 
 
 class WorldEnv(gym.Env):

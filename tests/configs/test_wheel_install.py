@@ -1,5 +1,7 @@
 """A non-editable wheel, installed into a fresh venv and run outside the source tree, finds every
-preset and scene (package data read with importlib.resources) and runs the issue-10 commands."""
+preset and scene (package data read with importlib.resources) and runs the issue-10 commands:
+``panonav dataset generate fleer-small`` and ``panonav evaluate`` of the ``fleer-pose`` experiment
+(its methods and protocol, with sample sizes cut so the test stays short)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,9 @@ from pathlib import Path
 
 import numpy
 import pytest
+import yaml
+
+import configs
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -75,5 +80,8 @@ def test_wheel_install_outside_the_source_tree(tmp_path: Path) -> None:
     panonav = str(prefix / "bin" / "panonav")
     _run([panonav, "dataset", "generate", "fleer-small", "--out", "ds", "--workers", "2"], work, env, 600)
     assert (work / "ds" / "metadata.json").is_file()
-    _run([panonav, "evaluate", "fleer-pose", "--dataset", "ds", "--out", "report"], work, env, 600)
+    experiment = yaml.safe_load(configs.preset_path("experiments", "fleer-pose").read_text())
+    experiment["pose"].update(same_pairs=40, cross_pairs=40, runtime_pairs=4, min_bin_count=2)
+    (work / "fleer-pose.yaml").write_text(yaml.safe_dump(experiment))
+    _run([panonav, "evaluate", "fleer-pose.yaml", "--dataset", "ds", "--out", "report"], work, env, 600)
     assert (work / "report" / "report.md").is_file()
