@@ -92,7 +92,8 @@ def test_presets_load_and_expand() -> None:
                     "variants": [{"name": "day", "tilt": 3}]}]},
      r"settings\[0\]\.variants\[0\]\.tilt: unknown key; valid keys: name, scene_variant"),
     ({"settings": [{"name": "lab", "grid": {"layout": "square", "spacing": 0.1, "nx": 2, "ny": 2},
-                    "variants": [{"name": "day", "tilt_x_deg": 30}]}]}, r"variants\[0\]\.tilt_x_deg: expected a number in \[-15, 15\], got 30"),
+                    "variants": [{"name": "day", "tilt_x_deg": 30}]}]},
+     r"variants\[0\]\.tilt_x_deg: expected a number in \[-15, 15\], got 30"),
 ])
 def test_spec_errors_name_file_and_key(patch: dict, match: str) -> None:
     with pytest.raises(ValueError, match=r"^my\.yaml: ") as info:
