@@ -32,7 +32,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.config import HomingConfig
-from sim.envs.world_env import WorldEnv
+from sim.envs.world_env import WorldEnv, overrides
 from vpr.data.angles import wrap_angle
 
 __all__ = ["HomingEnv"]
@@ -47,8 +47,11 @@ class HomingEnv(WorldEnv):
     Args:
         config: the parameters (default :class:`HomingConfig`).
         render_mode: ``None`` or ``"rgb_array"``.
-        **overrides: :class:`HomingConfig` fields replacing those of ``config``
-            (``gym.make("panonav/Homing-v0", scene="office", current_variant="night")``).
+        scene ... collision_penalty: :class:`HomingConfig` fields replacing those of ``config``
+            (``gym.make("panonav/Homing-v0", scene="office", current_variant="night")``); None
+            keeps the value of ``config`` (or the default).
+        hardware: a :class:`sim.hil.env_backend.HardwareBackend` (camera + PTU) instead of the
+            simulated robot world; None = simulation.
 
     Raises:
         ValueError: an unknown scene, variant or parameter; a home pose inside furniture; a
@@ -57,6 +60,35 @@ class HomingEnv(WorldEnv):
 
     config_class = HomingConfig
     reference_variant_field = "snapshot_variant"
+
+    def __init__(
+        self,
+        config: HomingConfig | None = None,
+        render_mode: str | None = None,
+        *,
+        scene: str | None = None,
+        scene_seed: int | None = None,
+        format: str | None = None,  # noqa: A002  (the config field's name)
+        face_size: int | None = None,
+        control_period: float | None = None,
+        max_steps: int | None = None,
+        snapshot_variant: str | None = None,
+        current_variant: str | None = None,
+        home_pose: tuple[float, float, float] | None = None,
+        start_radius: tuple[float, float] | None = None,
+        start_clearance: float | None = None,
+        line_of_sight: bool | None = None,
+        success_radius: float | None = None,
+        stop_action: float | None = None,
+        stop_speed: float | None = None,
+        terminate_on_stop: bool | None = None,
+        progress_weight: float | None = None,
+        time_penalty: float | None = None,
+        success_bonus: float | None = None,
+        collision_penalty: float | None = None,
+        hardware: Any = None,
+    ) -> None:
+        super().__init__(config, render_mode, overrides(locals()), hardware=hardware)
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world

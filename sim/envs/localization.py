@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sim.envs.config import LocalizationConfig
-from sim.envs.world_env import WorldEnv
+from sim.envs.world_env import WorldEnv, overrides
 from vpr.data.angles import wrap_angle
 
 __all__ = ["LocalizationEnv", "grid_nodes"]
@@ -53,7 +53,10 @@ class LocalizationEnv(WorldEnv):
     Args:
         config: the parameters (default :class:`LocalizationConfig`).
         render_mode: ``None`` or ``"rgb_array"``.
-        **overrides: :class:`LocalizationConfig` fields replacing those of ``config``.
+        scene ... reward_abstain: :class:`LocalizationConfig` fields replacing those of ``config``;
+            None keeps the value of ``config`` (or the default).
+        hardware: a :class:`sim.hil.env_backend.HardwareBackend` (camera + PTU) instead of the
+            simulated robot world; None = simulation.
 
     Raises:
         ValueError: an unknown scene, variant or parameter, or a map area without free nodes.
@@ -61,6 +64,32 @@ class LocalizationEnv(WorldEnv):
 
     config_class = LocalizationConfig
     reference_variant_field = "map_variant"
+
+    def __init__(
+        self,
+        config: LocalizationConfig | None = None,
+        render_mode: str | None = None,
+        *,
+        scene: str | None = None,
+        scene_seed: int | None = None,
+        format: str | None = None,  # noqa: A002  (the config field's name)
+        face_size: int | None = None,
+        control_period: float | None = None,
+        max_steps: int | None = None,
+        map_variant: str | None = None,
+        current_variant: str | None = None,
+        map_area: tuple[float, float, float, float] | None = None,
+        map_spacing: float | None = None,
+        map_yaw_deg: float | None = None,
+        positive_radius: float | None = None,
+        drive_speed: float | None = None,
+        roam_margin: float | None = None,
+        reward_correct: float | None = None,
+        reward_wrong: float | None = None,
+        reward_abstain: float | None = None,
+        hardware: Any = None,
+    ) -> None:
+        super().__init__(config, render_mode, overrides(locals()), hardware=hardware)
 
     def _setup(self) -> None:
         cfg, world = self.config, self.world
