@@ -1,6 +1,12 @@
 """HDR (Offermann): exposure series, Robertson fusion, saturated-pixel fix, log tone mapping.
 
-Simulated series: MuJoCo renders 8-bit images directly, so an exposure change is simulated by
+Series from linear radiance (:func:`radiance_exposure_series`, :func:`hdr_from_radiance`): real
+brackets. Each exposure is ``radiance * exposure_k`` taken through the photometric camera model
+(:mod:`sim.camera.photometric`: vignetting, noise, response, 8 bit each), with no 8-bit clipping
+before the sensor; the fusion undoes the model's response curve (:func:`fusion_response`). This is
+the path for renderers that return radiance (baked lighting) and for a real camera's series.
+
+Classic-renderer series: MuJoCo renders 8-bit images directly, so an exposure change is simulated by
 scaling all light sources -- ``light_ambient/diffuse/specular``, the headlight's three colours and
 material emission ``mat_emission`` -- by the exposure factor before rendering (the GL lighting is
 linear in them until the 8-bit clip, like a sensor's exposure). Textured skyboxes are not lit and do
@@ -20,11 +26,13 @@ import mujoco
 import numpy as np
 
 if TYPE_CHECKING:
+    from sim.camera.photometric import Exposure, PhotometricParams
     from sim.render.renderer import PanoramaRenderer
     from vpr.data.formats import PanoramaFormat
 
 __all__ = ["exposure_factors", "render_exposure_series", "linear_response", "fuse_exposures",
-           "fix_saturation", "tonemap_log", "hdr_image"]
+           "fix_saturation", "tonemap_log", "hdr_image", "radiance_exposure_series",
+           "hdr_from_radiance"]
 
 
 def exposure_factors(n: int = 5) -> np.ndarray:
@@ -163,3 +171,46 @@ def hdr_image(images: list[np.ndarray], times: np.ndarray | list[float], bits: i
               response: str | np.ndarray = "linear") -> np.ndarray:
     """Full HDR path: fuse -> saturation fix -> log tone mapping (uint8 or uint16, input shape)."""
     return tonemap_log(fuse_exposures(images, times, response), bits)
+
+
+def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
+                             rng: np.random.Generator | int | None = None, *,
+                             zenith: np.ndarray | None = None,
+                             exposure: Exposure | None = None) -> tuple[list[np.ndarray], np.ndarray]:
+    """An exposure bracket of a linear radiance image through the camera model.
+
+    The centre exposure is ``exposure`` or the model's own (fixed, or auto exposure settled on
+    this radiance); bracket ``k`` multiplies its time by :func:`exposure_factors` ``[k]`` at the
+    same gain. Every bracket is an 8-bit frame (``params.bits`` is ignored) with its own noise,
+    drawn in bracket order from ``rng`` (a Generator, a seed, or None for no noise).
+
+    Args:
+        radiance: float32 ``[h, w]`` or ``[h, w, 3]`` linear radiance (>= 0).
+        zenith: angle off the optical axis per pixel (radians), see
+            :func:`sim.camera.photometric.panorama_zenith`.
+
+    Returns:
+        (``n`` uint8 images shaped like ``radiance``, float32 ``[n]`` exposure times, relative).
+    """
+    from sim.camera.photometric import as_rng, check_radiance, expose, frame_exposure
+
+    rad = check_radiance(radiance)
+    p8 = params if params.bits == 8 else params.replace(bits=8)
+    centre = frame_exposure(rad, p8, zenith, exposure)
+    gen = as_rng(rng)
+    factors = exposure_factors(n)
+    images = [expose(rad, p8, gen, zenith=zenith, exposure=centre.scaled(float(f))) for f in factors]
+    return images, (factors * np.float32(centre.time)).astype(np.float32)
+
+
+def hdr_from_radiance(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
+                      rng: np.random.Generator | int | None = None, *,
+                      zenith: np.ndarray | None = None, exposure: Exposure | None = None,
+                      bits: int = 16) -> np.ndarray:
+    """Bracket (:func:`radiance_exposure_series`) -> Robertson fusion with the model's inverse
+    response -> saturation fix -> log tone mapping; uint8 or uint16 shaped like ``radiance``."""
+    from sim.camera.photometric import fusion_response
+
+    images, times = radiance_exposure_series(radiance, params, n, rng, zenith=zenith,
+                                             exposure=exposure)
+    return tonemap_log(fuse_exposures(images, times, fusion_response(params)), bits)

@@ -88,3 +88,32 @@ def test_bad_input():
         fuse_exposures([img, img], [1.0, 0.5], response="gamma")
     with pytest.raises(ValueError, match="bits must be 8 or 16"):
         tonemap_log(np.ones((2, 2)), 12)
+
+
+def test_hdr_from_radiance_reproduces_radiance_ratios():
+    from sim.camera.photometric import fusion_response, panorama_zenith, photometric_preset
+    from sim.render.hdr import hdr_from_radiance, radiance_exposure_series
+    from vpr.data.formats import get_format
+
+    fmt_z = panorama_zenith(get_format("pano384"))
+    levels = np.array([0.02, 0.1, 0.5, 2.0], np.float32)  # 6.6 stops
+    rad = np.repeat(np.repeat(levels, 96)[None, :], 64, axis=0)
+    rad = np.stack([rad, 0.8 * rad, 0.6 * rad], axis=-1)
+    for name in ("ideal", "fleer"):
+        p = photometric_preset(name).replace(exposure_mode="auto")
+        images, times = radiance_exposure_series(rad, p, 5, 11, zenith=fmt_z)
+        assert len(images) == 5 and all(im.dtype == np.uint8 for im in images)
+        assert np.allclose(times[:-1] / times[1:], 2.0)
+        again, _ = radiance_exposure_series(rad, p, 5, 11, zenith=fmt_z)
+        assert all(np.array_equal(a, b) for a, b in zip(images, again, strict=True))
+        fused = fuse_exposures(images, times, fusion_response(p))
+        if name == "fleer":  # undo the model's vignetting (rows differ) to compare ratios
+            from sim.camera.photometric import vignetting_factor
+
+            fused = fused / vignetting_factor(fmt_z, p)[..., None]
+        med = np.array([np.median(fused[:, 96 * k:96 * (k + 1), 1]) for k in range(4)])
+        ratios, truth = med[1:] / med[:-1], levels[1:] / levels[:-1]
+        assert np.allclose(ratios, truth, rtol=0.12), (name, ratios, truth)
+        hdr = hdr_from_radiance(rad, p, 5, 11, zenith=fmt_z)
+        assert hdr.dtype == np.uint16 and hdr.shape == rad.shape
+        assert np.all(np.diff(np.median(hdr[..., 1], axis=0)[::96].astype(int)) > 0)

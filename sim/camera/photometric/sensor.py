@@ -1,0 +1,248 @@
+"""The photometric camera: linear radiance -> vignetting -> exposure -> noise -> response -> bits.
+
+One frame (:func:`expose`), for a radiance image ``L`` (float32 ``[h, w]`` or ``[h, w, 3]``,
+arbitrary positive linear units) and the angle ``theta`` of each pixel's ray off the optical axis:
+
+1. vignetting ``V(theta)`` (``1`` on the axis, radially symmetric);
+2. exposure time ``t`` and gain ``g`` (:func:`settle_exposure` for auto exposure);
+3. electrons ``n ~ Poisson(L V t * full_well) + Normal(0, read_noise)``;
+4. sensor level ``s = clip(n g / full_well, 0, 1)`` (noise-free: ``clip(L V t g, 0, 1)``);
+5. output ``round(response(s) * (2^bits - 1))`` as uint8 or uint16.
+
+Noise is drawn from ``numpy.random.Generator(PCG64(seed))``: the same seed gives the same image
+bit for bit. Noise acts per *output* pixel (for a panorama: per unfolded pixel, so ``full_well``
+is the effective well of the sensor area that one panorama pixel averages).
+
+Panoramas: the angle off the (upward) optical axis of row ``r`` is the zenith angle
+``pi/2 - fmt.elevations[r]`` (:func:`panorama_zenith`); raw fisheye images use the camera model's
+ray of each pixel (:func:`fisheye_zenith`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.camera.models import CameraModel
+from sim.camera.photometric.params import PhotometricParams
+from sim.camera.photometric.response import apply_response, invert_response
+from vpr.data.formats import PanoramaFormat
+
+__all__ = ["Exposure", "panorama_zenith", "fisheye_zenith", "vignetting_factor", "settle_exposure",
+           "frame_exposure", "sensor_level", "expose", "as_rng", "check_radiance"]
+
+_METER_PIXELS = 2048  # auto exposure meters on at most this many (evenly strided) pixels
+_METER_STEPS = 20
+
+
+@dataclass(frozen=True)
+class Exposure:
+    """Exposure time ``time`` and analog gain ``gain`` (relative units, see ``params``)."""
+
+    time: float
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        for key in ("time", "gain"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"Exposure.{key} must be a finite number > 0, got {v!r}")
+
+    @property
+    def total(self) -> float:
+        """``time * gain``: the factor from radiance to full-scale sensor level."""
+        return self.time * self.gain
+
+    def scaled(self, factor: float) -> Exposure:
+        """The same gain with the exposure time multiplied by ``factor`` (an HDR bracket)."""
+        return Exposure(self.time * float(factor), self.gain)
+
+
+def panorama_zenith(fmt: PanoramaFormat) -> np.ndarray:
+    """float32 ``[h, 1]``: angle off the upward optical axis of each panorama row, radians."""
+    return (np.pi / 2 - fmt.elevations).astype(np.float32)[:, None]
+
+
+def fisheye_zenith(camera: CameraModel) -> np.ndarray:
+    """float32 ``[H, W]``: angle off the optical axis of each fisheye pixel's ray, radians
+    (NaN outside the field of view, where vignetting is 0)."""
+    w, h = camera.size
+    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    d = camera.unproject(np.stack([u.ravel(), v.ravel()], axis=1))
+    theta = np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
+    theta[~(camera.in_fov(d) & np.all(np.isfinite(d), axis=1))] = np.nan
+    return theta.reshape(h, w).astype(np.float32)
+
+
+def vignetting_factor(theta: np.ndarray, params: PhotometricParams) -> np.ndarray:
+    """float32 relative illumination ``V(theta)`` (same shape as ``theta``, radians): 1 on the
+    axis, 0 for NaN (outside the field of view), clipped to [0, 1]."""
+    t = np.asarray(theta, dtype=np.float32)
+    if params.vignetting == "none":
+        v = np.ones_like(t)
+    elif params.vignetting == "cos4":
+        v = np.cos(np.minimum(np.abs(t) * np.float32(params.vignetting_scale),
+                              np.float32(np.pi / 2))) ** 4
+    else:
+        t2 = t.astype(np.float64) ** 2
+        v = np.ones_like(t2)
+        for k, a in enumerate(params.vignetting_coeffs, start=1):
+            v = v + a * t2 ** k
+    return np.clip(np.nan_to_num(np.asarray(v, dtype=np.float32), nan=0.0), 0.0, 1.0)
+
+
+def check_radiance(radiance: np.ndarray) -> np.ndarray:
+    """float32 view of a radiance image; ``ValueError``/``TypeError`` unless float ``[h, w]`` or
+    ``[h, w, 3]``, finite and >= 0."""
+    r = np.asarray(radiance)
+    if r.ndim not in (2, 3) or (r.ndim == 3 and r.shape[2] != 3) or r.size == 0:
+        raise ValueError(f"radiance must be float [h, w] or [h, w, 3], got shape {r.shape}")
+    if not np.issubdtype(r.dtype, np.floating):
+        raise TypeError(f"radiance must be a float array (linear units), got {r.dtype}")
+    r = r.astype(np.float32, copy=False)
+    if not np.all(np.isfinite(r)) or np.any(r < 0):
+        raise ValueError("radiance must be finite and >= 0 everywhere")
+    return r
+
+
+def _vignette(radiance: np.ndarray, zenith: np.ndarray | None,
+              params: PhotometricParams) -> tuple[np.ndarray, np.ndarray]:
+    """(vignetted radiance, float32 [h, w] zenith or NaN-free zeros when ``zenith`` is None)."""
+    h, w = radiance.shape[:2]
+    if zenith is None:
+        if params.vignetting != "none":
+            raise ValueError("zenith (angle off the optical axis per pixel) is required with "
+                             f"vignetting {params.vignetting!r}; use panorama_zenith/fisheye_zenith")
+        return radiance, np.full((h, w), np.pi / 2, dtype=np.float32)
+    z = np.asarray(zenith, dtype=np.float32)
+    try:
+        full = np.broadcast_to(z, (h, w))
+    except ValueError:
+        raise ValueError(f"zenith of shape {z.shape} does not broadcast to the image {(h, w)}") from None
+    if params.vignetting == "none":
+        return radiance, full
+    v = vignetting_factor(z, params)  # on the un-broadcast angles (a panorama's [h, 1] rows)
+    return radiance * (v[..., None] if radiance.ndim == 3 else v), full
+
+
+def sensor_level(radiance: np.ndarray, exposure: Exposure, params: PhotometricParams,
+                 rng: np.random.Generator | None = None) -> np.ndarray:
+    """float32 sensor level in [0, 1] of (already vignetted) radiance; noise-free if ``rng`` is
+    None or the model has no noise."""
+    x = radiance * np.float32(exposure.time)
+    if rng is None or (params.full_well == 0 and params.read_noise == 0):
+        return np.clip(x * np.float32(exposure.gain), 0.0, 1.0)
+    fw = params.full_well if params.full_well > 0 else 1e4
+    electrons = x.astype(np.float64) * fw
+    if params.full_well > 0:
+        electrons = rng.poisson(np.minimum(electrons, 4.0 * fw)).astype(np.float64)
+    if params.read_noise > 0:
+        electrons = electrons + rng.normal(0.0, params.read_noise, size=electrons.shape)
+    return np.clip(electrons * (exposure.gain / fw), 0.0, 1.0).astype(np.float32)
+
+
+def settle_exposure(radiance: np.ndarray, params: PhotometricParams,
+                    zenith: np.ndarray | None = None) -> Exposure:
+    """The exposure an auto-exposure controller settles to on this (noise-free) view.
+
+    The target: mean output level (after the response) over the metered pixels (angle off the
+    axis >= ``meter_exclude_zenith_deg``; luminance for colour) equals ``target_mean``. The time
+    is raised first, up to ``exposure_max``; beyond it the gain, up to ``gain_max``; a scene too
+    dark for both stays darker than the target (a real camera's limit). A scene with no light in
+    the metered area gets the longest exposure at the largest gain.
+
+    Args:
+        radiance: float32 ``[h, w]`` or ``[h, w, 3]`` linear radiance (>= 0).
+        zenith: angle off the optical axis per pixel (radians, broadcastable to ``[h, w]``).
+    """
+    lit, z = _vignette(check_radiance(radiance), zenith, params)
+    lum = lit.mean(axis=2) if lit.ndim == 3 else lit
+    keep = ~(z < np.float32(np.deg2rad(params.meter_exclude_zenith_deg)))
+    sample = lum[keep]
+    if sample.size > _METER_PIXELS:
+        sample = sample[:: sample.size // _METER_PIXELS]
+    sample = sample.astype(np.float64)
+    mean = float(sample.mean()) if sample.size else 0.0
+    longest = Exposure(params.exposure_max, params.gain_max)
+    if mean <= 0:
+        return longest
+
+    def level(k: float) -> float:
+        return float(apply_response(np.minimum(sample * k, 1.0), params).mean())
+
+    # Bisection on log k: the mean output is non-decreasing in k; start where the mean linear
+    # level equals the inverse response of the target (exact without clipping).
+    # Clipping and a concave response only lower the mean, so k* >= k0 for those; the bracket
+    # grows until it holds the target.
+    k0 = float(invert_response(np.float32(params.target_mean), params)) / mean
+    lo, hi = math.log(k0) - 1.0, math.log(k0) + 6.0
+    while level(math.exp(lo)) > params.target_mean and lo > math.log(k0) - 40:
+        lo -= 6.0
+    while level(math.exp(hi)) < params.target_mean and hi < math.log(k0) + 40:
+        hi += 6.0
+    for _ in range(_METER_STEPS):
+        mid = 0.5 * (lo + hi)
+        if level(math.exp(mid)) < params.target_mean:
+            lo = mid
+        else:
+            hi = mid
+    k = math.exp(0.5 * (lo + hi))
+    t = min(max(k, params.exposure_min), params.exposure_max)
+    gain = min(max(k / t, 1.0), params.gain_max)
+    return Exposure(t, gain)
+
+
+def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator | None:
+    """``rng`` itself, a PCG64 generator seeded with an int, or None (no noise)."""
+    if rng is None or isinstance(rng, np.random.Generator):
+        return rng
+    if isinstance(rng, bool) or not isinstance(rng, int | np.integer) or rng < 0:
+        raise TypeError(f"rng must be a numpy Generator, a seed int >= 0 or None, got {rng!r}")
+    return np.random.Generator(np.random.PCG64(int(rng)))
+
+
+def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.ndarray | None,
+                   exposure: Exposure | None) -> Exposure:
+    """The exposure of a frame: ``exposure`` if given, else by ``params.exposure_mode``
+    (``"fixed"``: ``params.exposure`` at gain 1; ``"auto"``: :func:`settle_exposure` on this
+    radiance; ``"variant"``: ``ValueError``, the caller meters the variant once)."""
+    if exposure is not None:
+        if not isinstance(exposure, Exposure):
+            raise TypeError(f"exposure must be an Exposure or None, got {type(exposure).__name__}")
+        return exposure
+    if params.exposure_mode == "fixed":
+        return Exposure(params.exposure)
+    if params.exposure_mode == "auto":
+        return settle_exposure(radiance, params, zenith)
+    raise ValueError("exposure_mode 'variant' needs the variant's metered exposure "
+                     "(settle_exposure on its reference view) passed as exposure=")
+
+
+def expose(radiance: np.ndarray, params: PhotometricParams,
+           rng: np.random.Generator | int | None, *, zenith: np.ndarray | None = None,
+           exposure: Exposure | None = None) -> np.ndarray:
+    """One camera frame of a linear radiance image.
+
+    Args:
+        radiance: float32 ``[h, w]`` or ``[h, w, 3]`` linear radiance (>= 0, arbitrary scale).
+        params: the camera's photometric parameters.
+        rng: noise source: a Generator, a seed (same seed -> same image bit for bit) or None
+            (noise-free).
+        zenith: angle off the optical axis per pixel, radians, broadcastable to ``[h, w]``
+            (:func:`panorama_zenith`, :func:`fisheye_zenith`); required unless vignetting is
+            ``"none"``; also used to leave the image centre out of auto exposure metering.
+        exposure: the exposure to use. Default: ``params.exposure`` at gain 1 in ``"fixed"``
+            mode, :func:`settle_exposure` on this frame in ``"auto"`` mode; ``"variant"`` mode
+            needs it (metered once per lighting variant by the caller).
+
+    Returns:
+        uint8 (8 bit) or uint16 (12 bit, values <= 4095) image with the shape of ``radiance``.
+    """
+    r = check_radiance(radiance)
+    exposure = frame_exposure(r, params, zenith, exposure)
+    lit, _ = _vignette(r, zenith, params)
+    level = sensor_level(lit, exposure, params, as_rng(rng))
+    out = np.rint(apply_response(level, params) * np.float32(params.max_level))
+    return out.astype(params.dtype)
