@@ -7,6 +7,8 @@ formats: [pano288]
 hdr: false
 prefilter: true     # paper 001 Table B.19: 7x7 rectangular averaging while unfolding
 random_shift: false
+random_yaw: true    # continuous random yaw per image: orientation errors not quantised to 90 deg
+# lighting: left to the scene (the default lighting); fleer-small-classic holds the classic one
 headings_deg: [0, 90, 180, 270]
 clearance: 0.05
 grids:

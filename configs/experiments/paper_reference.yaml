@@ -21,6 +21,16 @@ fleer-pose:
                    bearing: {mean: 13.02, median: 4.02, p95: 64.85}}
       compass: {orientation: {mean: 20.45, median: 12.03, p95: 82.41}}
       compass_source: "paper 001 Table A.17, visual compass (unfiltered) row"
+  targets:
+    # Issue 11 "Must show" for the default lighting (checked per dataset by the comparison report).
+    source: "issue 11 targets from paper 001 Tables 1 and 13"
+    method: minwarping
+    checks:
+      - {figure: cross_bearing_median_deg, op: "<=", bound: 6.0, paper: 4.02}
+      - {figure: cross_bearing_mean_deg, op: ">=", bound: 2.0, relative: cross_bearing_median_deg, paper: 3.24}
+      - {figure: cross_orientation_median_deg, op: "<=", bound: 2.0, paper: 1.23}
+      - {figure: same_bearing_median_deg, op: "<=", bound: 2.5, paper: 1.73}
+      - {figure: same_bearing_p95_deg, op: "<=", bound: 15.0, paper: 8.20}
   runtime:
     source: "paper 001 Table 9 (Min-Warping, single core; desktop = Core i7-4790K, embedded = Atom N2600)"
     desktop: {preprocessing: {median: 1.1, p95: 1.2}, column distances: {median: 3.5, p95: 3.5},

@@ -80,7 +80,8 @@ def _camera_info(name: str) -> dict[str, Any]:
 def _format_info(spec: DatasetSpec, camera: dict[str, Any]) -> dict[str, Any]:
     from vpr.data.formats import get_format
 
-    bits = 16 if spec.hdr else 8
+    photo = spec.photometric_params()
+    bits = 16 if spec.hdr or (photo is not None and photo.bits == 12) else 8
     out: dict[str, Any] = {}
     for f in spec.formats:
         if f == "fisheye":

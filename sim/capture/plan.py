@@ -18,6 +18,11 @@ an integer ``k`` uniform in ``[0, n)`` with ``n`` = the greatest common divisor 
 panorama widths (288 for ``pano288`` alone, 96 for 288 and 384; 360 if only ``fisheye``), and the
 camera is rendered at ``yaw = heading + 2*pi*k/n``: every panorama format sees a whole-column
 shift, and the recorded yaw is the true one.
+
+Continuous random yaw (``random_yaw: true``): the robot is rendered at ``yaw = heading + u``
+with ``u`` uniform in ``[0, 2*pi)`` from the job's own RNG (:func:`job_uniform`), so relative
+orientations between images are not multiples of the 90 deg headings (paper 001's robot headings
+were only nominal). ``shift`` stays 0; the recorded yaw is the true one.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ import numpy as np
 from sim.capture.spec import DatasetSpec, GridSpec, SettingSpec
 
 __all__ = ["CaptureJob", "plan_jobs", "grid_positions", "grid_size", "shift_steps", "job_randint",
-           "plan_table", "FORMAT_WIDTHS"]
+           "job_uniform", "plan_table", "FORMAT_WIDTHS"]
 
 FORMAT_WIDTHS = {"pano288": 288, "pano384": 384, "pano384full": 384}
 
@@ -111,6 +116,14 @@ def job_randint(seed: int, setting: str, variant: str, ix: int, iy: int, heading
     return (h * n) >> 64
 
 
+def job_uniform(seed: int, setting: str, variant: str, ix: int, iy: int, heading: int) -> float:
+    """Uniform float in ``[0, 1)`` from the job's own counter-based RNG (53 bits of a BLAKE2b
+    digest of the job, personalised apart from :func:`job_randint`)."""
+    key = f"{seed}|{setting}|{variant}|{ix}|{iy}|{heading}".encode()
+    h = int.from_bytes(hashlib.blake2b(key, digest_size=8, person=b"panonav-yaw").digest(), "little")
+    return (h >> 11) / float(1 << 53)
+
+
 def _setting_jobs(spec: DatasetSpec, s: SettingSpec, steps: int) -> list[CaptureJob]:
     ix, iy, x, y = grid_positions(s.grid)
     jobs = []
@@ -123,6 +136,9 @@ def _setting_jobs(spec: DatasetSpec, s: SettingSpec, steps: int) -> list[Capture
                 if spec.random_shift:
                     shift = job_randint(spec.seed, s.name, v.name, int(ix[n]), int(iy[n]), heading, steps)
                 yaw = math.fmod(math.radians(heading) + 2.0 * math.pi * shift / steps, 2.0 * math.pi)
+                if spec.random_yaw:
+                    u = job_uniform(spec.seed, s.name, v.name, int(ix[n]), int(iy[n]), heading)
+                    yaw = math.fmod(math.radians(heading) + 2.0 * math.pi * u, 2.0 * math.pi)
                 jobs.append(CaptureJob(s.name, v.name, int(ix[n]), int(iy[n]), heading,
                                        round(float(x[n]), 9), round(float(y[n]), 9), yaw, shift,
                                        tx, ty, v.scene_variant))

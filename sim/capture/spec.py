@@ -19,6 +19,10 @@ Top-level keys (defaults in parentheses)::
     prefilter: false              # 7x7 box average while unfolding (paper 001 Table B.19)
     hdr_exposures: 5
     random_shift: false           # paper 000: random integer column shift (yaw) per image
+    random_yaw: false             # continuous random yaw per image (uniform in [0, 360) deg)
+    lighting: null                # classic | baked (null = the scene's default)
+    photometric: null             # camera model: a preset name or {preset: P, <field>: value}
+                                  # (sim.camera.photometric); null = none with classic lighting
     headings_deg: [0]             # nominal robot headings per node (paper 001: 0, 90, 180, 270)
     clearance: 0.05               # free radius (m) every grid node must have in its scene
     grids: {NAME: {layout: square|triangle, spacing: M, nx: N, ny: N, origin: center|[x, y]}}
@@ -60,7 +64,9 @@ MAX_TILT_DEG = 15.0
 _NAME = re.compile(r"[a-z0-9]+([.+-][a-z0-9]+)*")
 
 _TOP = ("name", "description", "seed", "scene_seed", "camera", "face_size", "formats", "hdr",
-        "hdr_exposures", "prefilter", "random_shift", "headings_deg", "clearance", "grids", "settings")
+        "hdr_exposures", "prefilter", "random_shift", "headings_deg", "clearance", "grids", "settings",
+        "random_yaw", "lighting", "photometric")
+LIGHTING = ("classic", "baked")
 _GRID = ("layout", "spacing", "nx", "ny", "origin")
 _SETTING = ("name", "scene", "split", "grid", "variants", "tilt", "description")
 _VARIANT = ("name", "scene_variant", "illumination", "arrangement", "tilt_x_deg", "tilt_y_deg",
@@ -125,6 +131,9 @@ class DatasetSpec:
     scene_seed: int | None = None
     clearance: float = 0.05
     description: str = ""
+    random_yaw: bool = False
+    lighting: str | None = None
+    photometric: dict[str, Any] | None = None
     source: str = "<spec>"
 
     def to_dict(self) -> dict[str, Any]:
@@ -132,6 +141,15 @@ class DatasetSpec:
         d = asdict(self)
         d.pop("source")
         return d
+
+    def photometric_params(self) -> Any:
+        """The :class:`~sim.camera.photometric.PhotometricParams` of the ``photometric`` section,
+        or None when the spec has none."""
+        if self.photometric is None:
+            return None
+        from sim.camera.photometric import photometric_from_dict
+
+        return photometric_from_dict(self.photometric, source=f"{self.source}: photometric")
 
     def setting(self, name: str) -> SettingSpec:
         """The setting called ``name``; ``ValueError`` lists the valid names."""
@@ -307,7 +325,8 @@ def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
     if any(h != round(h) for h in headings) or len(set(headings)) != len(headings):
         raise c.fail("headings_deg", f"expected distinct whole degrees, got {headings}")
     scene_seed = d.get("scene_seed")
-    return DatasetSpec(
+    extra = _camera_keys(d, c)
+    return DatasetSpec(**extra,
         name=c.name(d["name"], "name"),
         seed=c.number(d.get("seed", 0), "seed", 0, 2**63 - 1, integer=True),
         settings=tuple(settings), formats=tuple(formats),
@@ -322,6 +341,29 @@ def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
                                                             2**31 - 1, integer=True),
         clearance=c.number(d.get("clearance", 0.05), "clearance", 0.0, 1.0),
         description=c.string(d.get("description", ""), "description"), source=file)
+
+
+def _camera_keys(d: dict[str, Any], c: _Ctx) -> dict[str, Any]:
+    """``random_yaw``, ``lighting`` and ``photometric`` (validated; the section kept as given)."""
+    from sim.camera.photometric import photometric_from_dict
+
+    random_yaw = c.boolean(d.get("random_yaw", False), "random_yaw")
+    if random_yaw and d.get("random_shift", False):
+        raise c.fail("random_yaw", "random_yaw and random_shift exclude each other; choose one")
+    lighting = d.get("lighting")
+    if lighting is not None and lighting not in LIGHTING:
+        raise c.fail("lighting", f"expected one of {', '.join(LIGHTING)} or null, got {lighting!r}")
+    photo = d.get("photometric")
+    if photo is not None:
+        if isinstance(photo, str):
+            photo = {"preset": photo}
+        base = Path(c.file).parent if c.file not in ("<spec>", "") else None
+        photometric_from_dict(photo, source=f"{c.file}: photometric", base_dir=base)
+        photo = dict(photo)
+        crf = photo.get("crf_file")
+        if isinstance(crf, str) and not Path(crf).is_absolute():  # keep it valid in metadata.json
+            photo["crf_file"] = str((base or Path.cwd()) / crf)
+    return {"random_yaw": random_yaw, "lighting": lighting, "photometric": photo}
 
 
 def preset_names() -> list[str]:

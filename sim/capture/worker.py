@@ -9,6 +9,7 @@ pose), never in the worker's history: ``Scene.apply_variant`` starts from the ba
 
 from __future__ import annotations
 
+import hashlib
 from collections import OrderedDict
 from typing import Any
 
@@ -18,18 +19,33 @@ from sim.capture.plan import CaptureJob, grid_positions, grid_size
 from sim.capture.spec import DatasetSpec, SettingSpec
 from sim.capture.writer import encode_png
 
-__all__ = ["JobRenderer", "resolve_origin", "resolve_origins"]
+__all__ = ["JobRenderer", "resolve_origin", "resolve_origins", "job_seed", "uses_camera_model"]
 
 _CACHE = 2  # scenes kept per worker
 
 
 def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None) -> Any:
+    import inspect
+
     from sim.world.builder import build_scene
 
     kwargs: dict[str, Any] = {"face_size": spec.face_size}
     if variant is not None:
         kwargs["variant"] = variant
+    if spec.lighting is not None:
+        if "lighting" in inspect.signature(build_scene).parameters:
+            kwargs["lighting"] = spec.lighting
+        elif spec.lighting != "classic":  # a build without baked lighting renders classic only
+            raise ValueError(f"lighting {spec.lighting!r} is not available in this build "
+                             "(build_scene has no 'lighting' parameter); use lighting: classic")
     return build_scene(setting.scene, spec.scene_seed, **kwargs)
+
+
+def job_seed(spec: DatasetSpec, job: CaptureJob, fmt: str) -> int:
+    """Seed of a job's camera noise in format ``fmt`` (64-bit BLAKE2b of seed, job key, format):
+    independent of job order and worker count."""
+    key = f"{spec.seed}|{job.key}|{fmt}".encode()
+    return int.from_bytes(hashlib.blake2b(key, digest_size=8, person=b"panonav-noise").digest(), "little")
 
 
 def resolve_origin(setting: SettingSpec, scene: Any, clearance: float) -> tuple[float, float]:
@@ -85,6 +101,14 @@ def resolve_origins(spec: DatasetSpec) -> dict[str, tuple[float, float]]:
     return out
 
 
+def uses_camera_model(spec: DatasetSpec, renderer: Any) -> bool:
+    """Images go through the photometric camera model when the spec has a ``photometric``
+    section or the renderer yields linear radiance (baked lighting; then the default preset)."""
+    from sim.render.radiance import yields_radiance
+
+    return spec.photometric is not None or yields_radiance(renderer)
+
+
 class _Setting:
     """A built scene with its renderer and simulation state."""
 
@@ -96,9 +120,17 @@ class _Setting:
 
         self.scene = _build(setting, spec, rebuild_variant)
         self.data = mujoco.MjData(self.scene.model)
+        camera = load_camera(spec.camera)
         self.renderer = PanoramaRenderer(self.scene.model, list(self.scene.camera_names),
-                                         camera=load_camera(spec.camera), face_size=spec.face_size)
+                                         camera=camera, face_size=spec.face_size)
         self.variant: str | None = None
+        self.capture = None
+        if uses_camera_model(spec, self.renderer):
+            from sim.camera.photometric import photometric_preset
+            from sim.render.radiance import PhotometricCapture
+
+            params = spec.photometric_params() or photometric_preset()
+            self.capture = PhotometricCapture(params, fisheye=camera)
 
     def close(self) -> None:
         self.renderer.close()
@@ -145,6 +177,8 @@ class JobRenderer:
         if s.variant != job.scene_variant:
             s.scene.apply_variant(s.scene.model, job.scene_variant)
             s.variant = job.scene_variant
+        if s.capture is not None:
+            return self._camera_images(s, job)
         ox, oy = self.origins[job.setting]
         s.scene.set_rig_pose(s.data, ox + job.x, oy + job.y, job.yaw, job.tilt_x, job.tilt_y)
         if not self.spec.hdr:
@@ -156,6 +190,34 @@ class JobRenderer:
             images, times = s.renderer.render_exposures(s.data, fmt, self.spec.hdr_exposures,
                                                         prefilter=self.spec.prefilter)
             out[fmt] = hdr_image(images, times, bits=16)
+        return out
+
+    def _camera_images(self, s: _Setting, job: CaptureJob) -> dict[str, np.ndarray]:
+        """Radiance -> photometric camera per format (HDR: a bracket, fused). In ``"variant"``
+        exposure mode each (setting, variant, format) is metered once on its reference view:
+        the grid's centre, heading 0, untilted (the same view whatever the job order)."""
+        from sim.render.radiance import render_radiance
+
+        cap, spec = s.capture, self.spec
+        ox, oy = self.origins[job.setting]
+        for fmt in spec.formats:
+            key = (job.setting, job.variant, fmt)
+            if cap.needs_reference(key):
+                w, h = grid_size(spec.setting(job.setting).grid)
+                s.scene.set_rig_pose(s.data, ox + w / 2.0, oy + h / 2.0, 0.0, 0.0, 0.0)
+                cap.meter(key, fmt, render_radiance(s.renderer, s.data, fmt, spec.prefilter))
+        s.scene.set_rig_pose(s.data, ox + job.x, oy + job.y, job.yaw, job.tilt_x, job.tilt_y)
+        out = {}
+        for fmt in spec.formats:
+            key = (job.setting, job.variant, fmt)
+            rad = render_radiance(s.renderer, s.data, fmt, spec.prefilter)
+            seed = job_seed(spec, job, fmt)
+            if spec.hdr:
+                out[fmt] = cap.hdr(rad, fmt, seed, spec.hdr_exposures, key)
+            else:
+                img = cap.frame(rad, fmt, seed, key)
+                # 12-bit codes go into the high bits of a 16-bit PNG (the PNG sBIT convention).
+                out[fmt] = img if img.dtype == np.uint8 else (img << 4) | (img >> 8)
         return out
 
     def render_png(self, job: CaptureJob) -> dict[str, bytes]:

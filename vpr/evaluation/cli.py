@@ -1,4 +1,8 @@
-"""``panonav evaluate EXPERIMENT --dataset DIR --out REPORT_DIR [--json]`` (a thin CLI layer).
+"""``panonav evaluate EXPERIMENT --dataset DIR [--dataset DIR2 ...] --out REPORT_DIR [--json]``.
+
+A thin CLI layer. With several ``--dataset`` the experiment runs on each (``REPORT_DIR/<label>/``)
+and ``REPORT_DIR/comparison.md`` puts them side by side with the papers' numbers
+(:mod:`vpr.evaluation.compare`; labels from ``--label`` or the datasets' lighting mode).
 
 ``--json`` prints one object keyed by method name: for ``fleer-pose`` (pose protocol) each method
 has ``{same,cross}_{bearing,orientation}_{mean,median,p95}_deg`` and pair counts; for
@@ -16,11 +20,28 @@ __all__ = ["register_evaluate_command"]
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from vpr.evaluation.runner import evaluate
 
-    doc = evaluate(args.experiment, args.dataset, args.out, progress=not args.json)
+    if len(args.dataset) > 1 or args.label:
+        return _cmd_compare(args)
+    doc = evaluate(args.experiment, args.dataset[0], args.out, progress=not args.json)
     if args.json:
         print(json.dumps(doc["methods"]))
         return 0
     _print_summary(doc, args.out)
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from vpr.evaluation.compare import compare_datasets
+
+    doc = compare_datasets(args.experiment, args.dataset, args.out, labels=args.label or None,
+                           progress=not args.json)
+    if args.json:
+        print(json.dumps({label: run["methods"] for label, run in doc["runs"].items()}))
+        return 0
+    for label, run in doc["runs"].items():
+        print(f"[{label}] {doc['datasets'][label]}")
+        _print_summary(run, f"{args.out}/{label}")
+    print(f"side by side: {args.out}/comparison.md")
     return 0
 
 
@@ -80,10 +101,14 @@ def register_evaluate_command(commands: argparse._SubParsersAction) -> None:
         description="Run a paper's evaluation protocol on a grid dataset: tables, figures and a "
                     "Markdown report in REPORT_DIR. Built-in experiments: " + ", ".join(experiment_names()))
     p.add_argument("experiment", metavar="EXPERIMENT", help="built-in experiment name or YAML path")
-    p.add_argument("--dataset", required=True, metavar="DIR",
-                   help="dataset folder (from panonav dataset generate)")
+    p.add_argument("--dataset", required=True, metavar="DIR", action="append",
+                   help="dataset folder (from panonav dataset generate); repeat it to compare "
+                        "datasets (e.g. two lighting modes) side by side in REPORT_DIR/comparison.md")
+    p.add_argument("--label", action="append", metavar="NAME",
+                   help="name of each --dataset in a comparison (default: its lighting mode)")
     p.add_argument("--out", required=True, metavar="REPORT_DIR", help="report folder (created)")
     p.add_argument("--json", action="store_true",
                    help="print the headline figures as one JSON object {method name: {figure: value}} "
-                        "(no progress bars); the full results are in REPORT_DIR/results.json")
+                        "(no progress bars; with several datasets {label: {method: ...}}); the full "
+                        "results are in REPORT_DIR/results.json")
     p.set_defaults(func=_cmd_evaluate)

@@ -1,0 +1,112 @@
+"""Camera images from linear radiance: the renderer's radiance through the photometric camera.
+
+:func:`render_radiance` is the ONE place that asks a renderer for linear radiance:
+
+- a renderer with baked lighting provides ``render_radiance(data, fmt, *, prefilter=False)``
+  returning float32 linear radiance ``[h, w]`` (grey formats) or ``[h, w, 3]`` (colour formats,
+  raw fisheye images) -- that method is used as it is;
+- the classic renderer has none; its uint8 image is linearised with the inverse sRGB curve as a
+  stand-in radiance source (:data:`STAND_IN`), so the camera model can run on today's lighting.
+
+:class:`PhotometricCapture` turns such radiance into camera frames (one frame or an HDR bracket)
+per panorama format: it knows each format's per-pixel zenith angles (vignetting, metering) and,
+in ``"variant"`` exposure mode, the exposure metered once per (setting, variant, format) on a
+reference view that the caller renders.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sim.camera.models import CameraModel
+from sim.camera.photometric import (
+    Exposure,
+    PhotometricParams,
+    expose,
+    fisheye_zenith,
+    panorama_zenith,
+    settle_exposure,
+    srgb_to_linear,
+)
+from vpr.data.formats import PanoramaFormat, get_format
+
+__all__ = ["STAND_IN", "yields_radiance", "render_radiance", "PhotometricCapture"]
+
+STAND_IN = "srgb-linearised"  # name of the stand-in radiance source (classic renderer)
+
+
+def yields_radiance(renderer: Any) -> bool:
+    """True when ``renderer`` renders linear radiance itself (baked lighting)."""
+    return callable(getattr(renderer, "render_radiance", None))
+
+
+def render_radiance(renderer: Any, data: Any, fmt: str | PanoramaFormat | CameraModel,
+                    prefilter: bool = False) -> np.ndarray:
+    """float32 linear radiance ``[h, w]`` / ``[h, w, 3]`` of one view (>= 0).
+
+    With a radiance renderer (baked lighting) its own ``render_radiance``; otherwise the classic
+    renderer's uint8 image with the inverse sRGB curve (:data:`STAND_IN`, values in [0, 1]).
+    """
+    if yields_radiance(renderer):
+        rad = np.asarray(renderer.render_radiance(data, fmt, prefilter=prefilter), dtype=np.float32)
+        return np.maximum(rad, np.float32(0.0))
+    img = renderer.render(data, fmt, prefilter=prefilter)
+    return srgb_to_linear(img.astype(np.float32) * np.float32(1.0 / 255.0))
+
+
+class PhotometricCapture:
+    """Camera frames from radiance for one camera model (one per renderer / worker).
+
+    Args:
+        params: the photometric parameters.
+        fisheye: the geometric camera of ``"fisheye"`` outputs (its rays give the vignetting).
+    """
+
+    def __init__(self, params: PhotometricParams, fisheye: CameraModel | None = None) -> None:
+        self.params = params
+        self.fisheye = fisheye
+        self._zenith: dict[str, np.ndarray] = {}
+        self._exposure: dict[tuple, Exposure] = {}
+
+    def zenith(self, fmt: str | PanoramaFormat) -> np.ndarray:
+        """Angle off the optical axis per pixel of ``fmt`` (``[h, 1]`` panoramas, ``[H, W]``
+        fisheye), radians."""
+        name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)
+        if name not in self._zenith:
+            if name == "fisheye":
+                if self.fisheye is None:
+                    raise ValueError("PhotometricCapture: a 'fisheye' output needs the fisheye camera")
+                self._zenith[name] = fisheye_zenith(self.fisheye)
+            else:
+                self._zenith[name] = panorama_zenith(fmt if isinstance(fmt, PanoramaFormat)
+                                                     else get_format(name))
+        return self._zenith[name]
+
+    def needs_reference(self, key: tuple) -> bool:
+        """True in ``"variant"`` mode while ``key`` (setting, variant, format) is not metered."""
+        return self.params.exposure_mode == "variant" and key not in self._exposure
+
+    def meter(self, key: tuple, fmt: str | PanoramaFormat, radiance: np.ndarray) -> Exposure:
+        """Meter the reference view of ``key`` once (settle_exposure) and keep its exposure."""
+        if key not in self._exposure:
+            self._exposure[key] = settle_exposure(radiance, self.params, self.zenith(fmt))
+        return self._exposure[key]
+
+    def exposure(self, key: tuple) -> Exposure | None:
+        """The variant's metered exposure (``"variant"`` mode), else None (per-frame rule)."""
+        return self._exposure.get(key) if self.params.exposure_mode == "variant" else None
+
+    def frame(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int,
+              key: tuple = ()) -> np.ndarray:
+        """One camera frame (uint8, or uint16 with codes <= 4095 at 12 bit) of ``radiance``."""
+        return expose(radiance, self.params, seed, zenith=self.zenith(fmt), exposure=self.exposure(key))
+
+    def hdr(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int, n: int,
+            key: tuple = ()) -> np.ndarray:
+        """uint16 HDR image: an ``n``-exposure bracket around the frame's exposure, fused."""
+        from sim.render.hdr import hdr_from_radiance
+
+        return hdr_from_radiance(radiance, self.params, n, seed, zenith=self.zenith(fmt),
+                                 exposure=self.exposure(key), bits=16)

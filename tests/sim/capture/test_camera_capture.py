@@ -1,0 +1,134 @@
+"""Dataset capture through the photometric camera: spec keys, continuous random yaw, determinism,
+per-variant metering, 12-bit PNGs, HDR brackets from radiance, the classic stand-in radiance."""
+
+from __future__ import annotations
+
+import inspect
+import math
+
+import numpy as np
+import pytest
+
+from sim.capture.plan import plan_jobs
+from sim.capture.spec import validate_spec
+from sim.capture.worker import JobRenderer, job_seed, resolve_origins
+
+BASE = {"name": "cam", "seed": 5, "formats": ["pano288"], "headings_deg": [0, 90],
+        "settings": [{"name": "lab", "grid": {"layout": "square", "spacing": 0.15, "nx": 2, "ny": 1},
+                      "variants": ["day", "night"]}]}
+
+
+def _spec(**extra):
+    return validate_spec({**BASE, **extra}, "cam.yaml")
+
+
+def test_spec_keys_validated():
+    s = _spec(random_yaw=True, lighting="classic", photometric="fleer")
+    assert s.random_yaw and s.lighting == "classic" and s.photometric == {"preset": "fleer"}
+    assert s.photometric_params().exposure_mode == "auto"
+    assert _spec().photometric_params() is None and _spec().lighting is None
+    with pytest.raises(ValueError, match="cam.yaml: random_yaw: .*exclude each other"):
+        _spec(random_yaw=True, random_shift=True)
+    with pytest.raises(ValueError, match="cam.yaml: lighting: expected one of classic, baked"):
+        _spec(lighting="pbr")
+    with pytest.raises(ValueError, match="cam.yaml: photometric: unknown key 'gian'"):
+        _spec(photometric={"gian": 2.0})
+    with pytest.raises(ValueError, match="cam.yaml: photometric: bits must be 8 or 12"):
+        _spec(photometric={"preset": "fleer", "bits": 16})
+
+
+def test_continuous_random_yaw_plan():
+    jobs = plan_jobs(_spec(random_yaw=True))
+    again = plan_jobs(_spec(random_yaw=True))
+    assert [j.yaw for j in jobs] == [j.yaw for j in again]
+    yaws = np.array([j.yaw for j in jobs])
+    assert np.all((yaws >= 0) & (yaws < 2 * math.pi)) and all(j.shift == 0 for j in jobs)
+    steps = np.rad2deg(yaws) / 3.75  # not on MinWarping's 96-step psi grid, nor on the headings
+    assert np.all(np.abs(steps - np.rint(steps)) > 1e-6)
+    assert len(set(np.round(yaws, 9))) == len(jobs)
+    plain = plan_jobs(_spec())
+    assert [j.yaw for j in plain] == [math.radians(j.heading) for j in plain]
+
+
+@pytest.fixture(scope="module")
+def camera_spec():
+    return _spec(formats=["pano288", "pano384"], random_yaw=True,
+                 photometric={"preset": "fleer", "exposure_mode": "variant"})
+
+
+@pytest.fixture(scope="module")
+def rendered(camera_spec):
+    origins = resolve_origins(camera_spec)
+    jobs = plan_jobs(camera_spec)
+    r = JobRenderer(camera_spec, origins)
+    try:
+        forward = {j.key: r.render(j) for j in jobs}
+    finally:
+        r.close()
+    r = JobRenderer(camera_spec, origins)  # a fresh worker taking the jobs in reverse order
+    try:
+        backward = {j.key: r.render(j) for j in reversed(jobs)}
+        cap = next(iter(r._settings.values())).capture
+    finally:
+        r.close()
+    return jobs, forward, backward, cap
+
+
+def test_camera_images_deterministic_whatever_the_order(rendered):
+    jobs, forward, backward, cap = rendered
+    for j in jobs:
+        for fmt in ("pano288", "pano384"):
+            assert forward[j.key][fmt].dtype == np.uint8
+            assert np.array_equal(forward[j.key][fmt], backward[j.key][fmt]), (j.key, fmt)
+    assert job_seed(_spec(), jobs[0], "pano288") != job_seed(_spec(), jobs[1], "pano288")
+    # "variant" metering: one exposure per (setting, variant, format), night longer than day
+    exp = cap._exposure
+    assert set(exp) == {("lab", v, f) for v in ("day", "night") for f in ("pano288", "pano384")}
+    assert exp[("lab", "night", "pano288")].total != exp[("lab", "day", "pano288")].total
+
+
+def test_noise_differs_between_images_of_one_pose(camera_spec):
+    a, b = plan_jobs(camera_spec)[:2]
+    assert job_seed(camera_spec, a, "pano288") != job_seed(camera_spec, a, "pano384")
+    assert job_seed(camera_spec, a, "pano288") != job_seed(camera_spec, b, "pano288")
+
+
+def test_twelve_bit_and_hdr_outputs():
+    spec = _spec(photometric={"preset": "fleer", "bits": 12})
+    job = plan_jobs(spec)[0]
+    r = JobRenderer(spec, resolve_origins(spec))
+    try:
+        img = r.render(job)["pano288"]
+        assert img.dtype == np.uint16 and np.array_equal(img >> 12, img & 0xF)  # high 12 bits replicated
+        assert 0.3 < img.mean() / 65535 < 0.6  # auto exposure to the target mean
+        hdr_spec = _spec(photometric="fleer", hdr=True, hdr_exposures=3)
+        r2 = JobRenderer(hdr_spec, resolve_origins(hdr_spec))
+        try:
+            h = r2.render(plan_jobs(hdr_spec)[0])["pano288"]
+        finally:
+            r2.close()
+        assert h.dtype == np.uint16 and h.min() == 0 and h.max() == 65535
+    finally:
+        r.close()
+
+
+def test_classic_stand_in_radiance_and_lighting_key():
+    import mujoco
+
+    from sim.camera.photometric import srgb_to_linear
+    from sim.render.radiance import render_radiance, yields_radiance
+    from sim.render.renderer import PanoramaRenderer
+    from sim.world.builder import build_scene
+
+    scene = build_scene("lab", None, face_size=32)
+    data = mujoco.MjData(scene.model)
+    with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=32) as r:
+        scene.set_rig_pose(data, *scene.default_pose[:2], 0.0, 0.0, 0.0)
+        assert not yields_radiance(r)
+        rad = render_radiance(r, data, "pano288")
+        ref = srgb_to_linear(r.render(data, "pano288").astype(np.float32) / 255)
+        assert rad.dtype == np.float32 and np.allclose(rad, ref, rtol=1e-6, atol=1e-7)
+    if "lighting" not in inspect.signature(build_scene).parameters:
+        spec = _spec(lighting="baked")
+        with pytest.raises(ValueError, match="lighting 'baked' is not available"):
+            resolve_origins(spec)
