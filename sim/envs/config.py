@@ -52,6 +52,7 @@ class _SceneConfig:
     face_size: int = 128
     control_period: float = 0.1
     max_steps: int = 400
+    photometric: str | None = None
 
     def _check_common(self) -> None:
         if not isinstance(self.scene, str) or not self.scene:
@@ -67,6 +68,13 @@ class _SceneConfig:
         if not 0.002 <= self.control_period <= 2.0:
             raise ValueError(f"control_period must lie in [0.002, 2] s, got {self.control_period!r}")
         _int_at_least("max_steps", self.max_steps, 1)
+        if self.photometric is not None:
+            from sim.camera.photometric import photometric_preset
+
+            if not isinstance(self.photometric, str):
+                raise ValueError(f"photometric must be a photometric preset name or None, "
+                                 f"got {self.photometric!r}")
+            photometric_preset(self.photometric)  # "photometric: unknown ... preset" if bad
 
     def replace(self, **changes: Any) -> Any:
         """A copy with ``changes`` applied (validated again); unknown names raise ValueError."""
@@ -91,6 +99,9 @@ class HomingConfig(_SceneConfig):
         line_of_sight: require the straight path start -> home to be clear of furniture.
         format: panorama format of both observations (``pano288``: uint8 ``[48, 288]``).
         face_size: cube-face size of the renderer, pixels.
+        photometric: photometric camera preset of the observations (``configs/photometric/``:
+            radiance -> exposure, response, noise, vignetting; :mod:`sim.camera.photometric`);
+            None = the renderer's images as they are (the default preset when it yields radiance).
         control_period: simulated time per env step, s (physics runs at 2 ms).
         max_steps: truncation limit, env steps.
         success_radius: success when home is nearer than this and the robot is stopped, m.
@@ -173,7 +184,7 @@ class LocalizationConfig(_SceneConfig):
         roam_margin: how far beyond the map area the robot's route may go, m.
         reward_correct, reward_wrong, reward_abstain: reward for a correct answer (a correct node,
             or "none" when no node is correct), a wrong node, and "none" when a node was correct.
-        control_period, max_steps, format, face_size: as in :class:`HomingConfig` (default
+        control_period, max_steps, format, face_size, photometric: as in :class:`HomingConfig` (default
             ``max_steps`` 200).
     """
 

@@ -134,6 +134,10 @@ class RobotWorld:
         reference_variant: variant A of reference views (None = the scene's first variant).
         fmt: panorama format name of every rendered view.
         face_size: cube-face size of the renderers, pixels.
+        photometric: photometric camera preset name: views are linear radiance taken through
+            the camera model (:mod:`sim.render.radiance`; noise seeded by a per-world frame
+            counter, so the same calls give the same images); None = the renderer's images, or
+            the default preset when the renderer yields radiance (baked lighting).
 
     Raises:
         ValueError: unknown scene or variant (the message lists the valid names).
@@ -147,8 +151,13 @@ class RobotWorld:
         reference_variant: str | None,
         fmt: str = "pano288",
         face_size: int = 128,
+        *,
+        photometric: str | None = None,
     ) -> None:
         self.fmt = fmt
+        self._photometric = photometric
+        self._capture = None
+        self._frames = 0
         self._main = _Built(scene, seed, current_variant, face_size)
         sc = self._main.scene
         self.current_variant = current_variant or reference_variant or sc.built_variant
@@ -239,9 +248,28 @@ class RobotWorld:
                 return True
         return False
 
+    def _view(self, built: _Built, variant: str) -> np.ndarray:
+        """One panorama of ``built`` at its state: the renderer's image, or radiance through the
+        photometric camera (``"variant"`` exposure: metered on the variant's first view)."""
+        from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
+
+        r = built.renderer
+        if self._photometric is None and not yields_radiance(r):
+            return r.render(built.data, self.fmt)
+        if self._capture is None:
+            from sim.camera.photometric import photometric_preset
+
+            self._capture = PhotometricCapture(photometric_preset(self._photometric or "fleer"))
+        rad = render_radiance(r, built.data, self.fmt)
+        key = (variant, self.fmt)
+        if self._capture.needs_reference(key):
+            self._capture.meter(key, self.fmt, rad)
+        self._frames += 1
+        return self._capture.frame(rad, self.fmt, self._frames, key)
+
     def render(self) -> np.ndarray:
         """The current panorama under the current variant (a new array)."""
-        return self._main.renderer.render(self.data, self.fmt)
+        return self._view(self._main, self.current_variant)
 
     def render_at(self, poses: Sequence[tuple[float, float, float]], settle_s: float = 0.2) -> np.ndarray:
         """Panoramas under the reference variant with the robot at rest at each pose.
@@ -259,7 +287,7 @@ class RobotWorld:
             for x, y, yaw in poses:
                 mujoco.mj_resetData(ref.model, ref.data)
                 _place(ref, float(x), float(y), float(yaw), settle_s)
-                out.append(ref.renderer.render(ref.data, self.fmt))
+                out.append(self._view(ref, self.reference_variant))
         finally:
             if ref is self._main:
                 self.scene.apply_variant(self.model, self.current_variant)

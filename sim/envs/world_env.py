@@ -50,6 +50,7 @@ class WorldEnv(gym.Env):
             getattr(cfg, self.reference_variant_field),
             cfg.format,
             cfg.face_size,
+            photometric=cfg.photometric,
         )
         try:
             self._setup()

@@ -226,4 +226,4 @@ def photometric_from_dict(data: dict[str, Any] | str | None, source: str = "phot
 
 def photometric_preset(name: str = DEFAULT_PRESET) -> PhotometricParams:
     """The preset ``name`` (``ValueError`` lists the valid ones)."""
-    return photometric_from_dict({"preset": name}, source=f"photometric preset {name!r}")
+    return photometric_from_dict({"preset": name}, source="photometric")

@@ -207,3 +207,23 @@ def test_home_inside_furniture_and_preset_config():
         assert truncated and info["step"] == 3
     finally:
         env.close()
+
+
+def test_photometric_camera_observations():
+    runs = []
+    for photometric in ("fleer", "fleer", None):
+        env = gym.make(HOMING_ID, photometric=photometric, **HOMING_KW)
+        try:
+            obs, _ = env.reset(seed=5)
+            assert env.observation_space.contains(obs)
+            obs2, *_ = env.step(np.array([0.5, 0.0], np.float32))
+            runs.append((obs["snapshot"], obs["current"], obs2["current"]))
+        finally:
+            env.close()
+    (a, b, plain) = runs
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))  # same calls, same noise
+    assert not np.array_equal(a[0], plain[0])  # the camera model changed the image
+    # auto exposure: the mean grey level sits at the preset's target (0.45 of full scale)
+    assert abs(a[1].mean() / 255 - 0.45) < 0.05
+    with pytest.raises(ValueError, match="photometric: unknown photometric preset 'dusk'"):
+        HomingConfig(photometric="dusk")
