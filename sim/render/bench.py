@@ -86,7 +86,8 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     Returns a dict with ``pano288_per_s``, ``pano384_per_s`` (384x64 crop of the 384x99 format),
     ``pano384full_per_s``, ``pano384_shadows_per_s``, ``fisheye_per_s`` and per-stage
     milliseconds ``cube_ms``, ``read_ms``, ``remap_pano288_ms``, ``remap_pano384_ms``,
-    ``remap_fisheye_ms`` (+ ``backend``, ``face_size``, ``scene``, ``batch_static``), and
+    ``remap_fisheye_ms`` (+ ``backend``, ``face_size``, ``scene``, ``batch_static``),
+    ``pano288_camera_per_s`` (pano288 through the photometric camera model, preset ``fleer``), and
     ``test_room_pano384full_per_s``: :func:`build_test_room` measured in the same process, a
     reference for comparing runs on a busy machine, and ``pano384full_cpu_per_s``: panoramas per
     CPU second of the process (less disturbed by other load than the wall-clock rates).
@@ -146,6 +147,7 @@ def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_s
             cube.append(r.timings["cube_ms"])
             read.append(r.timings["read_ms"])
         out["pano384full_cpu_per_s"] = cpu["per_s"]
+        out["pano288_camera_per_s"] = _camera_rate(r, data, seconds_per_case)
         out["cube_ms"] = float(np.median(cube))
         out["read_ms"] = float(np.median(read))
     with PanoramaRenderer(model, names, face_size=face_size, shadows=True) as r:
@@ -153,6 +155,19 @@ def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_s
         r.render_cube(data)
         out["cube_shadows_ms"] = r.timings["cube_ms"] + r.timings["read_ms"]
     return out
+
+
+def _camera_rate(r, data: mujoco.MjData, seconds: float) -> float:
+    """pano288 panoramas per second through the photometric camera (preset ``fleer``: per-frame
+    auto exposure, noise, vignetting) on the renderer's radiance (classic: linearised stand-in)."""
+    from sim.camera.photometric import photometric_preset
+    from sim.render.radiance import PhotometricCapture, render_radiance
+
+    cap = PhotometricCapture(photometric_preset("fleer"))
+    seeds = iter(range(1 << 30))
+    rate, _ = _rate(lambda: cap.frame(render_radiance(r, data, "pano288"), "pano288", next(seeds)),
+                    seconds)
+    return rate
 
 
 def _print_table(res: dict) -> None:
@@ -164,7 +179,9 @@ def _print_table(res: dict) -> None:
     table.add_column("case")
     table.add_column("panoramas/s", justify="right")
     table.add_column("ms each", justify="right")
-    for key, label in [("pano288", "pano288 288x48 grey"), ("pano384", "pano384 384x64 colour"),
+    for key, label in [("pano288", "pano288 288x48 grey"),
+                       ("pano288_camera", "pano288 + camera model (fleer)"),
+                       ("pano384", "pano384 384x64 colour"),
                        ("pano384full", "pano384full 384x99"), ("pano384_shadows", "pano384 + shadows"),
                        ("fisheye", "fisheye 480x480")]:
         rate = res[f"{key}_per_s"]

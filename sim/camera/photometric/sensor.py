@@ -5,7 +5,8 @@ arbitrary positive linear units) and the angle ``theta`` of each pixel's ray off
 
 1. vignetting ``V(theta)`` (``1`` on the axis, radially symmetric);
 2. exposure time ``t`` and gain ``g`` (:func:`settle_exposure` for auto exposure);
-3. electrons ``n ~ Poisson(L V t * full_well) + Normal(0, read_noise)``;
+3. electrons ``n ~ Poisson(L V t * full_well) + Normal(0, read_noise)`` (Poisson drawn exactly
+   below 64 electrons, as its normal approximation with the same mean and variance above);
 4. sensor level ``s = clip(n g / full_well, 0, 1)`` (noise-free: ``clip(L V t g, 0, 1)``);
 5. output ``round(response(s) * (2^bits - 1))`` as uint8 or uint16.
 
@@ -33,8 +34,9 @@ from vpr.data.formats import PanoramaFormat
 __all__ = ["Exposure", "panorama_zenith", "fisheye_zenith", "vignetting_factor", "settle_exposure",
            "frame_exposure", "sensor_level", "expose", "as_rng", "check_radiance"]
 
-_METER_PIXELS = 2048  # auto exposure meters on at most this many (evenly strided) pixels
-_METER_STEPS = 20
+_METER_PIXELS = 1024  # auto exposure meters on at most this many (evenly strided) pixels
+_METER_STEPS = 16
+_POISSON_MAX = 64.0  # electrons: exact Poisson shot noise below, its normal approximation above
 
 
 @dataclass(frozen=True)
@@ -135,11 +137,17 @@ def sensor_level(radiance: np.ndarray, exposure: Exposure, params: PhotometricPa
     if rng is None or (params.full_well == 0 and params.read_noise == 0):
         return np.clip(x * np.float32(exposure.gain), 0.0, 1.0)
     fw = params.full_well if params.full_well > 0 else 1e4
-    electrons = x.astype(np.float64) * fw
-    if params.full_well > 0:
-        electrons = rng.poisson(np.minimum(electrons, 4.0 * fw)).astype(np.float64)
-    if params.read_noise > 0:
-        electrons = electrons + rng.normal(0.0, params.read_noise, size=electrons.shape)
+    lam = np.minimum(x.astype(np.float64) * fw, 4.0 * fw)
+    read = float(params.read_noise)
+    if params.full_well == 0:
+        electrons = lam + rng.normal(0.0, read, size=lam.shape)
+    else:
+        # Shot noise: Poisson below _POISSON_MAX electrons, above it its normal approximation
+        # (same mean and variance), drawn together with the read noise.
+        electrons = lam + np.sqrt(lam + read * read) * rng.standard_normal(lam.shape)
+        small = lam < _POISSON_MAX
+        if small.any():
+            electrons[small] = rng.poisson(lam[small]) + read * rng.standard_normal(int(small.sum()))
     return np.clip(electrons * (exposure.gain / fw), 0.0, 1.0).astype(np.float32)
 
 

@@ -122,6 +122,24 @@ def test_noise_is_deterministic_and_matches_the_model():
         full_well=0.0, read_noise=0.0), 7, exposure=e))  # rng None = noise-free
 
 
+def test_dark_pixels_have_poisson_shot_noise():
+    p = PhotometricParams(exposure_mode="fixed", response="linear", vignetting="none", bits=12,
+                          full_well=2000.0, read_noise=0.0)
+    rad = np.full((300, 300), 0.01, np.float32)  # 20 electrons: the exact Poisson branch
+    level = expose(rad, p, 3, exposure=Exposure(1.0)).astype(np.float64) / 4095.0
+    electrons = np.rint(level * 2000.0)
+    assert electrons.mean() == pytest.approx(20.0, abs=0.1)
+    assert electrons.var() == pytest.approx(20.0, rel=0.05)
+    skew = ((electrons - 20.0) ** 3).mean() / 20.0**1.5
+    assert skew == pytest.approx(1 / np.sqrt(20.0), abs=0.04)  # Poisson's skew (a Gaussian has 0)
+    counts = np.bincount(electrons.astype(int).ravel(), minlength=40)[:40] / electrons.size
+    k = np.arange(40)
+    from math import lgamma
+
+    pmf = np.exp(k * np.log(20.0) - 20.0 - np.array([lgamma(i + 1) for i in k]))
+    assert np.abs(counts - pmf).max() < 0.01
+
+
 def test_vignetting_one_on_axis_symmetric_and_falling():
     for p in (photometric_preset("fleer"), PhotometricParams(vignetting="cos4")):
         theta = np.linspace(0, np.pi / 2, 50)

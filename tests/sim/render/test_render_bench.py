@@ -10,7 +10,7 @@ import pytest
 from sim.render.bench import _print_table, add_bench_render_parser, run_render_benchmark
 
 KEYS = {"pano288_per_s", "pano384_per_s", "pano384_shadows_per_s", "fisheye_per_s", "cube_ms",
-        "read_ms", "remap_pano288_ms", "remap_pano384_ms", "remap_fisheye_ms"}
+        "read_ms", "remap_pano288_ms", "remap_pano384_ms", "remap_fisheye_ms", "pano288_camera_per_s"}
 
 
 @pytest.mark.slow
