@@ -67,6 +67,7 @@ _TOP = ("name", "description", "seed", "scene_seed", "camera", "face_size", "for
         "hdr_exposures", "prefilter", "random_shift", "headings_deg", "clearance", "grids", "settings",
         "random_yaw", "lighting", "photometric")
 LIGHTING = ("classic", "baked")
+_OPTIONAL_DEFAULTS = {"random_yaw": False, "lighting": None, "photometric": None}
 _GRID = ("layout", "spacing", "nx", "ny", "origin")
 _SETTING = ("name", "scene", "split", "grid", "variants", "tilt", "description")
 _VARIANT = ("name", "scene_variant", "illumination", "arrangement", "tilt_x_deg", "tilt_y_deg",
@@ -140,6 +141,9 @@ class DatasetSpec:
         """Plain JSON-able data (the fully expanded spec, as stored in ``metadata.json``)."""
         d = asdict(self)
         d.pop("source")
+        for key, default in _OPTIONAL_DEFAULTS.items():  # left out at their defaults, so the
+            if d[key] == default:                          # metadata of older specs is unchanged
+                d.pop(key)
         return d
 
     def photometric_params(self) -> Any:
