@@ -130,7 +130,7 @@ class _Setting:
             from sim.render.radiance import PhotometricCapture
 
             params = spec.photometric_params() or photometric_preset()
-            self.capture = PhotometricCapture(params, fisheye=camera)
+            self.capture = PhotometricCapture(params, fisheye=camera, prefilter=spec.prefilter)
 
     def close(self) -> None:
         self.renderer.close()

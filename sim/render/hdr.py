@@ -175,8 +175,8 @@ def hdr_image(images: list[np.ndarray], times: np.ndarray | list[float], bits: i
 
 def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
                              rng: np.random.Generator | int | None = None, *,
-                             zenith: np.ndarray | None = None,
-                             exposure: Exposure | None = None) -> tuple[list[np.ndarray], np.ndarray]:
+                             zenith: np.ndarray | None = None, exposure: Exposure | None = None,
+                             pixel_area: np.ndarray | float = 1.0) -> tuple[list[np.ndarray], np.ndarray]:
     """An exposure bracket of a linear radiance image through the camera model.
 
     The centre exposure is ``exposure`` or the model's own (fixed, or auto exposure settled on
@@ -188,6 +188,8 @@ def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n:
         radiance: float32 ``[h, w]`` or ``[h, w, 3]`` linear radiance (>= 0).
         zenith: angle off the optical axis per pixel (radians), see
             :func:`sim.camera.photometric.panorama_zenith`.
+        pixel_area: sensor pixels averaged per output pixel (noise), see
+            :func:`sim.camera.photometric.panorama_pixel_area`.
 
     Returns:
         (``n`` uint8 images shaped like ``radiance``, float32 ``[n]`` exposure times, relative).
@@ -199,18 +201,19 @@ def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n:
     centre = frame_exposure(rad, p8, zenith, exposure)
     gen = as_rng(rng)
     factors = exposure_factors(n)
-    images = [expose(rad, p8, gen, zenith=zenith, exposure=centre.scaled(float(f))) for f in factors]
+    images = [expose(rad, p8, gen, zenith=zenith, exposure=centre.scaled(float(f)), pixel_area=pixel_area)
+              for f in factors]
     return images, (factors * np.float32(centre.time)).astype(np.float32)
 
 
 def hdr_from_radiance(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
                       rng: np.random.Generator | int | None = None, *,
                       zenith: np.ndarray | None = None, exposure: Exposure | None = None,
-                      bits: int = 16) -> np.ndarray:
+                      bits: int = 16, pixel_area: np.ndarray | float = 1.0) -> np.ndarray:
     """Bracket (:func:`radiance_exposure_series`) -> Robertson fusion with the model's inverse
     response -> saturation fix -> log tone mapping; uint8 or uint16 shaped like ``radiance``."""
     from sim.camera.photometric import fusion_response
 
     images, times = radiance_exposure_series(radiance, params, n, rng, zenith=zenith,
-                                             exposure=exposure)
+                                             exposure=exposure, pixel_area=pixel_area)
     return tonemap_log(fuse_exposures(images, times, fusion_response(params)), bits)

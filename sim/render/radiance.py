@@ -20,12 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from sim.camera.models import CameraModel
+from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.camera.photometric import (
     Exposure,
     PhotometricParams,
     expose,
     fisheye_zenith,
+    panorama_pixel_area,
     panorama_zenith,
     settle_exposure,
     srgb_to_linear,
@@ -61,13 +62,19 @@ class PhotometricCapture:
 
     Args:
         params: the photometric parameters.
-        fisheye: the geometric camera of ``"fisheye"`` outputs (its rays give the vignetting).
+        fisheye: the geometric camera (``None``: the 185 deg equidistant default): its rays give
+            the vignetting of ``"fisheye"`` outputs, its pixel density the sensor pixels that one
+            panorama pixel averages (the noise of an unfolded real image).
+        prefilter: the panoramas are 7x7-prefiltered (49 times the averaged sensor pixels).
     """
 
-    def __init__(self, params: PhotometricParams, fisheye: CameraModel | None = None) -> None:
+    def __init__(self, params: PhotometricParams, fisheye: CameraModel | None = None,
+                 prefilter: bool = False) -> None:
         self.params = params
-        self.fisheye = fisheye
+        self.fisheye = fisheye if fisheye is not None else EquidistantFisheye()
+        self.prefilter = bool(prefilter)
         self._zenith: dict[str, np.ndarray] = {}
+        self._area: dict[str, np.ndarray | float] = {}
         self._exposure: dict[tuple, Exposure] = {}
 
     def zenith(self, fmt: str | PanoramaFormat) -> np.ndarray:
@@ -76,13 +83,23 @@ class PhotometricCapture:
         name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)
         if name not in self._zenith:
             if name == "fisheye":
-                if self.fisheye is None:
-                    raise ValueError("PhotometricCapture: a 'fisheye' output needs the fisheye camera")
                 self._zenith[name] = fisheye_zenith(self.fisheye)
             else:
                 self._zenith[name] = panorama_zenith(fmt if isinstance(fmt, PanoramaFormat)
                                                      else get_format(name))
         return self._zenith[name]
+
+    def pixel_area(self, fmt: str | PanoramaFormat) -> np.ndarray | float:
+        """Sensor pixels averaged per output pixel: ``[h, 1]`` for panoramas
+        (:func:`~sim.camera.photometric.panorama_pixel_area`), 1 (x 49 prefiltered) for fisheye."""
+        name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)
+        if name not in self._area:
+            if name == "fisheye":
+                self._area[name] = 49.0 if self.prefilter else 1.0
+            else:
+                f = fmt if isinstance(fmt, PanoramaFormat) else get_format(name)
+                self._area[name] = panorama_pixel_area(f, self.fisheye, self.prefilter)
+        return self._area[name]
 
     def needs_reference(self, key: tuple) -> bool:
         """True in ``"variant"`` mode while ``key`` (setting, variant, format) is not metered."""
@@ -101,7 +118,8 @@ class PhotometricCapture:
     def frame(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int,
               key: tuple = ()) -> np.ndarray:
         """One camera frame (uint8, or uint16 with codes <= 4095 at 12 bit) of ``radiance``."""
-        return expose(radiance, self.params, seed, zenith=self.zenith(fmt), exposure=self.exposure(key))
+        return expose(radiance, self.params, seed, zenith=self.zenith(fmt), exposure=self.exposure(key),
+                      pixel_area=self.pixel_area(fmt))
 
     def hdr(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int, n: int,
             key: tuple = ()) -> np.ndarray:
@@ -109,4 +127,5 @@ class PhotometricCapture:
         from sim.render.hdr import hdr_from_radiance
 
         return hdr_from_radiance(radiance, self.params, n, seed, zenith=self.zenith(fmt),
-                                 exposure=self.exposure(key), bits=16)
+                                 exposure=self.exposure(key), bits=16,
+                                 pixel_area=self.pixel_area(fmt))

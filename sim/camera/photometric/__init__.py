@@ -25,7 +25,8 @@ from sim.camera.photometric.sensor import (
                                            expose,
                                            fisheye_zenith,
                                            frame_exposure,
-                                           panorama_zenith,
+                                           panorama_pixel_area,
+    panorama_zenith,
                                            sensor_level,
                                            settle_exposure,
                                            vignetting_factor,
@@ -34,6 +35,6 @@ from sim.camera.photometric.sensor import (
 __all__ = ["DEFAULT_PRESET", "Exposure", "PhotometricParams", "apply_response", "as_rng",
            "check_radiance", "expose", "frame_exposure",
            "fisheye_zenith", "fusion_response", "invert_response", "linear_to_srgb", "load_crf",
-           "panorama_zenith", "photometric_from_dict", "photometric_preset",
+           "panorama_pixel_area", "panorama_zenith", "photometric_from_dict", "photometric_preset",
            "photometric_preset_names", "sensor_level", "settle_exposure", "srgb_to_linear",
            "vignetting_factor"]

@@ -56,9 +56,10 @@ class PhotometricParams:
         crf_file: path of a 256-entry inverse response (``.npy`` or text, ``[256]``,
             ``[256, 3]`` or OpenCV's ``[256, 1, 3]``, as ``cv2.createCalibrateDebevec/Robertson``
             return it); relative paths are resolved by the caller's ``base_dir``.
-        full_well: electrons at full scale and gain 1 per output pixel (shot noise: Poisson in
+        full_well: electrons at full scale and gain 1 per sensor pixel (shot noise: Poisson in
             electrons); 0 = no shot noise.
-        read_noise: read noise in electrons rms (Gaussian, before the gain); 0 = none.
+        read_noise: read noise per sensor pixel in electrons rms (Gaussian, before the gain);
+            0 = none. (An output pixel averaging several sensor pixels: ``sensor.expose``.)
         vignetting: ``"none"``, ``"cos4"`` (``cos(vignetting_scale * theta) ** 4``) or
             ``"poly"`` (``1 + a1 theta^2 + a2 theta^4 + ...`` with ``vignetting_coeffs``), theta =
             the ray's angle off the optical axis in radians.

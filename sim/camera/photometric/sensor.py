@@ -11,8 +11,10 @@ arbitrary positive linear units) and the angle ``theta`` of each pixel's ray off
 5. output ``round(response(s) * (2^bits - 1))`` as uint8 or uint16.
 
 Noise is drawn from ``numpy.random.Generator(PCG64(seed))``: the same seed gives the same image
-bit for bit. Noise acts per *output* pixel (for a panorama: per unfolded pixel, so ``full_well``
-is the effective well of the sensor area that one panorama pixel averages).
+bit for bit. ``full_well`` and ``read_noise`` are per *sensor* pixel; an output pixel that averages
+``A`` sensor pixels (``pixel_area``: a panorama pixel unfolded from a fisheye image, more with the
+7x7 prefilter; :func:`panorama_pixel_area`) has an ``A`` times larger well and ``A`` times the
+read-noise variance, so its relative noise falls like ``1 / sqrt(A)``.
 
 Panoramas: the angle off the (upward) optical axis of row ``r`` is the zenith angle
 ``pi/2 - fmt.elevations[r]`` (:func:`panorama_zenith`); raw fisheye images use the camera model's
@@ -31,8 +33,8 @@ from sim.camera.photometric.params import PhotometricParams
 from sim.camera.photometric.response import apply_response, invert_response
 from vpr.data.formats import PanoramaFormat
 
-__all__ = ["Exposure", "panorama_zenith", "fisheye_zenith", "vignetting_factor", "settle_exposure",
-           "frame_exposure", "sensor_level", "expose", "as_rng", "check_radiance"]
+__all__ = ["Exposure", "panorama_zenith", "panorama_pixel_area", "fisheye_zenith", "vignetting_factor",
+           "settle_exposure", "frame_exposure", "sensor_level", "expose", "as_rng", "check_radiance"]
 
 _METER_PIXELS = 1024  # auto exposure meters on at most this many (evenly strided) pixels
 _METER_STEPS = 16
@@ -65,6 +67,28 @@ class Exposure:
 def panorama_zenith(fmt: PanoramaFormat) -> np.ndarray:
     """float32 ``[h, 1]``: angle off the upward optical axis of each panorama row, radians."""
     return (np.pi / 2 - fmt.elevations).astype(np.float32)[:, None]
+
+
+def panorama_pixel_area(fmt: PanoramaFormat, camera: CameraModel, prefilter: bool = False) -> np.ndarray:
+    """float32 ``[h, 1]``: sensor pixels of ``camera`` that one pixel of row ``r`` of ``fmt``
+    averages when a real fisheye image is unfolded (the row's mean area of its pixel footprint
+    on the sensor), times 49 with the 7x7 ``prefilter``. Noise applied to a panorama with this
+    area is that of the sensor noise after unfolding (and filtering)."""
+    el, az = fmt.elevations, fmt.azimuths
+    d_el = np.abs(np.gradient(el)) if el.size > 1 else np.array([0.01])
+    d_az = 2 * np.pi / fmt.width
+
+    def pix(e: np.ndarray, a: np.ndarray) -> np.ndarray:
+        e, a = np.broadcast_arrays(e, a)
+        d = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
+        return camera.project(d.reshape(-1, 3)).reshape(*e.shape, 2)
+
+    e, a = el[:, None], az[None, :]
+    du = pix(e, a + d_az / 2) - pix(e, a - d_az / 2)
+    dv = pix(e + d_el[:, None] / 2, a) - pix(e - d_el[:, None] / 2, a)
+    area = np.abs(du[..., 0] * dv[..., 1] - du[..., 1] * dv[..., 0])
+    area = np.nan_to_num(area.mean(axis=1), nan=1.0) * (49.0 if prefilter else 1.0)
+    return area.astype(np.float32)[:, None]
 
 
 def fisheye_zenith(camera: CameraModel) -> np.ndarray:
@@ -130,15 +154,23 @@ def _vignette(radiance: np.ndarray, zenith: np.ndarray | None,
 
 
 def sensor_level(radiance: np.ndarray, exposure: Exposure, params: PhotometricParams,
-                 rng: np.random.Generator | None = None) -> np.ndarray:
+                 rng: np.random.Generator | None = None,
+                 pixel_area: np.ndarray | float = 1.0) -> np.ndarray:
     """float32 sensor level in [0, 1] of (already vignetted) radiance; noise-free if ``rng`` is
-    None or the model has no noise."""
+    None or the model has no noise. ``pixel_area``: sensor pixels averaged into each output
+    pixel (broadcastable to the image; values below 1 count as 1): the well and the read noise
+    variance add up over them."""
     x = radiance * np.float32(exposure.time)
     if rng is None or (params.full_well == 0 and params.read_noise == 0):
         return np.clip(x * np.float32(exposure.gain), 0.0, 1.0)
-    fw = params.full_well if params.full_well > 0 else 1e4
+    area = np.maximum(np.asarray(pixel_area, dtype=np.float64), 1.0)
+    if area.ndim > 2:
+        raise ValueError(f"pixel_area must broadcast to [h, w], got shape {area.shape}")
+    if x.ndim == 3 and area.ndim == 2:
+        area = area[..., None]
+    fw = (params.full_well if params.full_well > 0 else 1e4) * area
     lam = np.minimum(x.astype(np.float64) * fw, 4.0 * fw)
-    read = float(params.read_noise)
+    read = float(params.read_noise) * np.sqrt(area)
     if params.full_well == 0:
         electrons = lam + rng.normal(0.0, read, size=lam.shape)
     else:
@@ -147,7 +179,8 @@ def sensor_level(radiance: np.ndarray, exposure: Exposure, params: PhotometricPa
         electrons = lam + np.sqrt(lam + read * read) * rng.standard_normal(lam.shape)
         small = lam < _POISSON_MAX
         if small.any():
-            electrons[small] = rng.poisson(lam[small]) + read * rng.standard_normal(int(small.sum()))
+            r_small = np.broadcast_to(read, lam.shape)[small]
+            electrons[small] = rng.poisson(lam[small]) + r_small * rng.standard_normal(int(small.sum()))
     return np.clip(electrons * (exposure.gain / fw), 0.0, 1.0).astype(np.float32)
 
 
@@ -230,7 +263,7 @@ def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.n
 
 def expose(radiance: np.ndarray, params: PhotometricParams,
            rng: np.random.Generator | int | None, *, zenith: np.ndarray | None = None,
-           exposure: Exposure | None = None) -> np.ndarray:
+           exposure: Exposure | None = None, pixel_area: np.ndarray | float = 1.0) -> np.ndarray:
     """One camera frame of a linear radiance image.
 
     Args:
@@ -244,6 +277,8 @@ def expose(radiance: np.ndarray, params: PhotometricParams,
         exposure: the exposure to use. Default: ``params.exposure`` at gain 1 in ``"fixed"``
             mode, :func:`settle_exposure` on this frame in ``"auto"`` mode; ``"variant"`` mode
             needs it (metered once per lighting variant by the caller).
+        pixel_area: sensor pixels averaged into each output pixel (float or an array
+            broadcastable to ``[h, w]``, e.g. :func:`panorama_pixel_area`): noise falls with it.
 
     Returns:
         uint8 (8 bit) or uint16 (12 bit, values <= 4095) image with the shape of ``radiance``.
@@ -251,6 +286,6 @@ def expose(radiance: np.ndarray, params: PhotometricParams,
     r = check_radiance(radiance)
     exposure = frame_exposure(r, params, zenith, exposure)
     lit, _ = _vignette(r, zenith, params)
-    level = sensor_level(lit, exposure, params, as_rng(rng))
+    level = sensor_level(lit, exposure, params, as_rng(rng), pixel_area)
     out = np.rint(apply_response(level, params) * np.float32(params.max_level))
     return out.astype(params.dtype)

@@ -14,6 +14,7 @@ from sim.camera.photometric import (
     fisheye_zenith,
     invert_response,
     load_crf,
+    panorama_pixel_area,
     panorama_zenith,
     photometric_from_dict,
     photometric_preset,
@@ -138,6 +139,24 @@ def test_dark_pixels_have_poisson_shot_noise():
 
     pmf = np.exp(k * np.log(20.0) - 20.0 - np.array([lgamma(i + 1) for i in k]))
     assert np.abs(counts - pmf).max() < 0.01
+
+
+def test_pixel_area_matches_the_fisheye_and_divides_the_noise():
+    cam = EquidistantFisheye(size=(480, 480), fov_deg=185.0)
+    fmt = get_format("pano288")
+    area = panorama_pixel_area(fmt, cam)[:, 0]
+    f = 240.0 / np.deg2rad(92.5)  # equidistant: r = f theta, footprint f^2 theta dtheta dphi
+    theta = np.pi / 2 - fmt.elevations
+    expected = f**2 * theta * np.deg2rad(75.0 / 47) * (2 * np.pi / 288)
+    assert np.allclose(area, expected, rtol=0.01)
+    assert np.allclose(panorama_pixel_area(fmt, cam, prefilter=True)[:, 0], 49 * area, rtol=1e-6)
+    p = PhotometricParams(exposure_mode="fixed", response="linear", vignetting="none", bits=12,
+                          full_well=1000.0, read_noise=5.0)
+    rad = np.full((100, 100), 0.5, np.float32)
+    one = expose(rad, p, 1, exposure=Exposure(1.0)).astype(np.float64) / 4095
+    many = expose(rad, p, 1, exposure=Exposure(1.0), pixel_area=25.0).astype(np.float64) / 4095
+    assert many.mean() == pytest.approx(one.mean(), abs=2e-3)
+    assert many.var() == pytest.approx(one.var() / 25, rel=0.15)
 
 
 def test_vignetting_one_on_axis_symmetric_and_falling():
