@@ -2,9 +2,9 @@
 # "A controller adjusted the camera exposure time with the goal of maintaining a constant average
 # image brightness"; the topmost 15 deg were left out of the average (footnote 3). Modelled as
 # per-frame auto exposure (the controller's settled state) with a gain limit. The response curve,
-# noise and vignetting figures are not in the paper: sRGB, a small-pixel CMOS well/read noise (per
-# sensor pixel; a panorama pixel averages many of them) and a
-# mild fisheye falloff (70 % relative illumination at 90 deg) are assumptions.
+# noise and vignetting figures are not in the paper: sRGB, a small-pixel CMOS well and read noise
+# (per sensor pixel; a panorama pixel averages many of them) and a mild fisheye falloff (70 %
+# relative illumination at 90 deg) are assumptions.
 description: "paper 001 robot camera: per-frame auto exposure (top 15 deg unmetered), 8 bit"
 exposure_mode: auto
 target_mean: 0.45

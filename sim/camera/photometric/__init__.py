@@ -4,37 +4,36 @@ and read noise, fisheye vignetting). See :mod:`.sensor` for the image formation 
 :mod:`.params` for the parameters and presets (``configs/photometric/``)."""
 
 from sim.camera.photometric.params import (
-                                           DEFAULT_PRESET,
-                                           PhotometricParams,
-                                           photometric_from_dict,
-                                           photometric_preset,
-                                           photometric_preset_names,
+    DEFAULT_PRESET,
+    PhotometricParams,
+    photometric_from_dict,
+    photometric_preset,
+    photometric_preset_names,
 )
 from sim.camera.photometric.response import (
-                                           apply_response,
-                                           fusion_response,
-                                           invert_response,
-                                           linear_to_srgb,
-                                           load_crf,
-                                           srgb_to_linear,
+    apply_response,
+    fusion_response,
+    invert_response,
+    linear_to_srgb,
+    load_crf,
+    srgb_to_linear,
 )
 from sim.camera.photometric.sensor import (
-                                           Exposure,
-                                           as_rng,
-                                           check_radiance,
-                                           expose,
-                                           fisheye_zenith,
-                                           frame_exposure,
-                                           panorama_pixel_area,
+    Exposure,
+    as_rng,
+    check_radiance,
+    expose,
+    fisheye_zenith,
+    frame_exposure,
+    panorama_pixel_area,
     panorama_zenith,
-                                           sensor_level,
-                                           settle_exposure,
-                                           vignetting_factor,
+    sensor_level,
+    settle_exposure,
+    vignetting_factor,
 )
 
 __all__ = ["DEFAULT_PRESET", "Exposure", "PhotometricParams", "apply_response", "as_rng",
-           "check_radiance", "expose", "frame_exposure",
-           "fisheye_zenith", "fusion_response", "invert_response", "linear_to_srgb", "load_crf",
-           "panorama_pixel_area", "panorama_zenith", "photometric_from_dict", "photometric_preset",
-           "photometric_preset_names", "sensor_level", "settle_exposure", "srgb_to_linear",
-           "vignetting_factor"]
+           "check_radiance", "expose", "fisheye_zenith", "frame_exposure", "fusion_response",
+           "invert_response", "linear_to_srgb", "load_crf", "panorama_pixel_area", "panorama_zenith",
+           "photometric_from_dict", "photometric_preset", "photometric_preset_names", "sensor_level",
+           "settle_exposure", "srgb_to_linear", "vignetting_factor"]
