@@ -19,6 +19,10 @@ Top-level keys (defaults in parentheses)::
     prefilter: false              # 7x7 box average while unfolding (paper 001 Table B.19)
     hdr_exposures: 5
     random_shift: false           # paper 000: random integer column shift (yaw) per image
+    random_yaw: false             # continuous random yaw per image (uniform in [0, 360) deg)
+    lighting: null                # classic | baked (null = the scene's default)
+    photometric: null             # camera model: a preset name or {preset: P, <field>: value}
+                                  # (sim.camera.photometric); null = none with classic lighting
     headings_deg: [0]             # nominal robot headings per node (paper 001: 0, 90, 180, 270)
     clearance: 0.05               # free radius (m) every grid node must have in its scene
     grids: {NAME: {layout: square|triangle, spacing: M, nx: N, ny: N, origin: center|[x, y]}}
@@ -60,6 +64,11 @@ MAX_TILT_DEG = 15.0
 
 def _name(**kw: Any) -> Any:
     return param(pattern=KEBAB, pattern_doc=KEBAB_DOC, **kw)
+
+
+LIGHTING = ("classic", "baked")
+#: keys left out of :meth:`DatasetSpec.to_dict` at these defaults (older specs' metadata unchanged)
+_OPTIONAL_DEFAULTS = {"random_yaw": False, "lighting": None, "photometric": None}
 
 
 @dataclass(frozen=True)
@@ -119,13 +128,28 @@ class DatasetSpec:
     scene_seed: int | None = None
     clearance: float = 0.05
     description: str = ""
+    random_yaw: bool = False
+    lighting: str | None = None
+    photometric: dict[str, Any] | None = None
     source: str = param("<spec>", internal=True)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data (the fully expanded spec, as stored in ``metadata.json``)."""
         d = asdict(self)
         d.pop("source")
+        for key, default in _OPTIONAL_DEFAULTS.items():  # left out at their defaults, so the
+            if d[key] == default:                          # metadata of older specs is unchanged
+                d.pop(key)
         return d
+
+    def photometric_params(self) -> Any:
+        """The :class:`~sim.camera.photometric.PhotometricParams` of the ``photometric`` section,
+        or None when the spec has none."""
+        if self.photometric is None:
+            return None
+        from sim.camera.photometric import photometric_from_dict
+
+        return photometric_from_dict(self.photometric, source=f"{self.source}: photometric")
 
     def setting(self, name: str) -> SettingSpec:
         """The setting called ``name``; ``ValueError`` lists the valid names."""
@@ -192,6 +216,9 @@ class _DatasetFile:
     hdr_exposures: int = param(5, ge=2, le=12)
     prefilter: bool = False
     random_shift: bool = False
+    random_yaw: bool = False
+    lighting: Literal[LIGHTING] | None = None
+    photometric: str | dict[str, Any] | None = None
     headings_deg: tuple[float, ...] = param((0.0,), nonempty=True, ge=0.0, le=359.999,
                                            check=_whole_distinct)
     clearance: float = param(0.05, ge=0.0, le=1.0)
@@ -264,7 +291,28 @@ def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
         name=d.name, seed=d.seed, settings=tuple(settings), formats=tuple(d.formats),
         headings_deg=d.headings_deg, random_shift=d.random_shift, hdr=d.hdr,
         hdr_exposures=d.hdr_exposures, prefilter=d.prefilter, camera=d.camera, face_size=d.face_size,
-        scene_seed=d.scene_seed, clearance=d.clearance, description=d.description, source=file)
+        scene_seed=d.scene_seed, clearance=d.clearance, description=d.description, source=file,
+        **_camera_keys(d, file))
+
+
+def _camera_keys(d: _DatasetFile, file: str) -> dict[str, Any]:
+    """``random_yaw``, ``lighting`` and ``photometric`` of the parsed file (the photometric section
+    validated and kept as given, a relative ``crf_file`` made absolute)."""
+    from sim.camera.photometric import photometric_from_dict
+
+    if d.random_yaw and d.random_shift:
+        raise ConfigError(file, "random_yaw", "random_yaw and random_shift exclude each other; choose one")
+    photo = d.photometric
+    if photo is not None:
+        if isinstance(photo, str):
+            photo = {"preset": photo}
+        base = Path(file).parent if file not in ("<spec>", "") else None
+        photometric_from_dict(photo, source=f"{file}: photometric", base_dir=base)
+        photo = dict(photo)
+        crf = photo.get("crf_file")
+        if isinstance(crf, str) and not Path(crf).is_absolute():  # keep it valid in metadata.json
+            photo["crf_file"] = str((base or Path.cwd()) / crf)
+    return {"random_yaw": d.random_yaw, "lighting": d.lighting, "photometric": photo}
 
 
 def preset_names() -> list[str]:

@@ -31,6 +31,12 @@ def _check_format(name: str) -> None:
         raise ValueError(f"expected one of {', '.join(format_names())}, got {name!r}")
 
 
+def _check_photometric(name: str) -> None:
+    from sim.camera.photometric import photometric_preset
+
+    photometric_preset(name)  # "unknown photometric preset ..." with the valid names
+
+
 def _variant(default: None = None) -> Any:
     return param(default, pattern=r".+", pattern_doc="a variant name")
 
@@ -45,6 +51,7 @@ class _SceneConfig:
     face_size: int = param(128, ge=16)
     control_period: float = param(0.1, ge=0.002, le=2.0)
     max_steps: int = param(400, ge=1)
+    photometric: str | None = param(None, check=_check_photometric)
 
     def replace(self, **changes: Any) -> Any:
         """A copy with ``changes`` applied (validated again); unknown names raise ValueError."""
@@ -69,6 +76,9 @@ class HomingConfig(_SceneConfig):
         line_of_sight: require the straight path start -> home to be clear of furniture.
         format: panorama format of both observations (``pano288``: uint8 ``[48, 288]``).
         face_size: cube-face size of the renderer, pixels.
+        photometric: photometric camera preset of the observations (``configs/photometric/``:
+            radiance -> exposure, response, noise, vignetting; :mod:`sim.camera.photometric`);
+            None = the renderer's images as they are (the default preset when it yields radiance).
         control_period: simulated time per env step, s (physics runs at 2 ms).
         max_steps: truncation limit, env steps.
         success_radius: success when home is nearer than this and the robot is stopped, m.
@@ -122,7 +132,7 @@ class LocalizationConfig(_SceneConfig):
         roam_margin: how far beyond the map area the robot's route may go, m.
         reward_correct, reward_wrong, reward_abstain: reward for a correct answer (a correct node,
             or "none" when no node is correct), a wrong node, and "none" when a node was correct.
-        control_period, max_steps, format, face_size: as in :class:`HomingConfig` (default
+        control_period, max_steps, format, face_size, photometric: as in :class:`HomingConfig` (default
             ``max_steps`` 200).
     """
 

@@ -72,6 +72,7 @@ class HomingEnv(WorldEnv):
         face_size: int | None = None,
         control_period: float | None = None,
         max_steps: int | None = None,
+        photometric: str | None = None,
         snapshot_variant: str | None = None,
         current_variant: str | None = None,
         home_pose: tuple[float, float, float] | None = None,

@@ -76,6 +76,7 @@ class LocalizationEnv(WorldEnv):
         face_size: int | None = None,
         control_period: float | None = None,
         max_steps: int | None = None,
+        photometric: str | None = None,
         map_variant: str | None = None,
         current_variant: str | None = None,
         map_area: tuple[float, float, float, float] | None = None,
