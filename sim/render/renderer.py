@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from sim.camera.models import CameraModel, EquidistantFisheye
+from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
 from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap
@@ -134,6 +135,12 @@ class PanoramaRenderer:
         a = ((np.arange(s) + 0.5) / s * 2.0 - 1.0) * t
         self._ray_factor = np.tile(np.sqrt(1.0 + a[None, :] ** 2 + a[:, None] ** 2), (1, 5))
         self.timings = {"cube_ms": 0.0, "read_ms": 0.0, "remap_ms": 0.0}
+        # Baked lighting (sim.light): the atlas texture is re-uploaded when a variant switch
+        # rewrote it; colour renders then hold log-encoded radiance (render_linear decodes it).
+        self.baked = is_baked(model)
+        self._atlas_gen = -1
+        self._lin = np.zeros((h, w, 3), dtype=np.float32)
+        self._lin_grey = np.zeros((h, w), dtype=np.float32)
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -163,6 +170,8 @@ class PanoramaRenderer:
     # ------------------------------------------------------------------ cube buffer
     def _draw_faces(self, data: mujoco.MjData) -> None:
         m, scn, cam = self.model, self._scn, self._cam
+        if self.baked:
+            self._atlas_gen = upload_if_changed(m, self._con, self._atlas_gen)
         cast = None
         if self.shadows and m.nlight:
             cast = m.light_castshadow.copy()
@@ -258,13 +267,57 @@ class PanoramaRenderer:
             forward, azimuth counter-clockwise), or the ``[H, W, 3]`` fisheye image (black
             outside the field of view).
         """
+        if self.baked:
+            return quick_look(self.render_linear(data, fmt, prefilter=prefilter), equalize, dtype)
         self.render_cube(data)
         return self._remap(fmt, prefilter, equalize, dtype)
+
+    def render_linear(self, data: mujoco.MjData, fmt: str | PanoramaFormat | CameraModel = "pano288", *,
+                      prefilter: bool = False) -> np.ndarray:
+        """Linear radiance image of a baked model (``lighting="baked"``): float32, the units of
+        :mod:`sim.light.emitters` (a white wall in a lit room ~0.1-1), no clipping up to
+        :data:`sim.light.display.L_MAX`. Grey formats are Rec. 709 luminance. Shapes, orientation
+        and ``prefilter`` as :meth:`render`."""
+        if not self.baked:
+            raise ValueError("render_linear needs a model built with lighting='baked'")
+        self.render_cube(data)
+        return self._remap_linear(fmt, prefilter)
+
+    def render_many_linear(self, data: mujoco.MjData, formats: list, *,
+                           prefilter: bool = False) -> dict[str, np.ndarray]:
+        """One cube render, several linear-radiance outputs (see :meth:`render_linear`)."""
+        if not self.baked:
+            raise ValueError("render_many_linear needs a model built with lighting='baked'")
+        self.render_cube(data)
+        out = {}
+        for fmt in formats:
+            key = fmt.name if isinstance(fmt, PanoramaFormat | CameraModel) else str(fmt)
+            out[key] = self._remap_linear(fmt, prefilter)
+        return out
+
+    def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
+        t0 = cv2.getTickCount()
+        rmap, pano, channels = self._target(fmt, _PAD if prefilter else 0)
+        np.take(DECODE, self._rgb, out=self._lin)
+        src = self._lin
+        if channels == 1:
+            cv2.cvtColor(self._lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey)
+            src = self._lin_grey
+        img = rmap.remap(src)
+        if prefilter:
+            img = _wrap_blur(img, wrap=pano)
+            if pano:
+                img = img[_PAD:-_PAD]
+        self.timings["remap_ms"] = (cv2.getTickCount() - t0) * 1e3 / cv2.getTickFrequency()
+        return np.ascontiguousarray(img, dtype=np.float32)
 
     def render_many(self, data: mujoco.MjData, formats: list, *, prefilter: bool = False,
                     equalize: bool = False, dtype: str = "uint8") -> dict[str, np.ndarray]:
         """One cube render, several outputs: ``{name: image}`` keyed by format name (a camera
         model's key is its ``name``, e.g. ``"ocam"``)."""
+        if self.baked:
+            lin = self.render_many_linear(data, formats, prefilter=prefilter)
+            return {k: quick_look(v, equalize, dtype) for k, v in lin.items()}
         self.render_cube(data)
         out = {}
         for fmt in formats:

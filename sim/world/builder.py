@@ -14,6 +14,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from sim.light.atlas import layout_atlas, use_atlas_material
+from sim.light.bake import DEFAULT_TEXEL, BakedLighting
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from sim.world.batching import batch_visuals
 from sim.world.ground import add_ground_feature
@@ -58,7 +60,8 @@ class Scene:
     free pose. ``camera_names``: the rig's five cube cameras (up, front, left, back, right).
     ``variants``: variant names in spec order; ``variant``: the one the model is set to.
     ``batched``: names of the merged visual mesh geoms (:mod:`sim.world.batching`; empty when
-    built with ``batch_static=False``).
+    built with ``batch_static=False``). ``bake``: the baked lighting (:mod:`sim.light`) when
+    built with ``lighting="baked"``, else None.
     """
 
     name: str
@@ -76,6 +79,7 @@ class Scene:
     built_variant: str = ""
     rebuild_variants: tuple[str, ...] = field(default=())
     batched: tuple[str, ...] = field(default=())
+    bake: BakedLighting | None = None
 
     def variant_spec(self, name: str) -> dict:
         """The validated variant mapping ``name``; ValueError listing the valid names otherwise."""
@@ -93,6 +97,8 @@ class Scene:
             v = {**v, "ground": []}
         self.index.apply(self.model, v)
         self.variant = name
+        if self.bake is not None:
+            self.bake.show(self, name)
         if isinstance(data_or_model, mujoco.MjData):
             mujoco.mj_forward(self.model, data_or_model)
 
@@ -295,6 +301,7 @@ def build_scene(
     robot: RobotHook | None = None,
     face_size: int = 256,
     batch_static: bool = True,
+    lighting: str | None = None,
 ) -> Scene:
     """Build scene ``name_or_path`` (shipped name like ``"computer-lab"`` or a YAML path).
 
@@ -307,6 +314,9 @@ def build_scene(
         batch_static: merge the visual geometry of static bodies (and of each rigid body variants
             move) into a few mesh geoms, group 2, for fast rendering; the original primitives stay
             (collisions, ray casts, segmentation) in group 3. See :mod:`sim.world.batching`.
+        lighting: ``"classic"`` (MuJoCo's lights) or ``"baked"`` (global illumination baked into a
+            light-map atlas per variant, shown emission-only: :mod:`sim.light`; needs
+            ``batch_static``); None = the spec's ``lighting`` key (default classic).
     """
     sspec = load_spec(name_or_path)
     data = sspec.data
@@ -318,6 +328,11 @@ def build_scene(
             f"unknown variant {vname!r} of scene {sspec.name!r}; valid: {', '.join(sspec.variants)}"
         )
     v = sspec.variants[vname]
+    lighting = data["lighting"] if lighting is None else lighting
+    if lighting not in ("classic", "baked"):
+        raise ValueError(f"lighting must be 'classic' or 'baked', got {lighting!r}")
+    if lighting == "baked" and not batch_static:
+        raise ValueError("lighting='baked' needs batch_static=True (the atlas lives on the merged meshes)")
     spec = mujoco.MjSpec()
     spec.modelname = sspec.name
     spec.compiler.degree = False
@@ -364,6 +379,10 @@ def build_scene(
     if batch_static:
         movable = {*index.chairs, *(d for d, _ in index.doors), *index.toggles, *clutter}
         batched = batch_visuals(spec, eligible, movable).meshes
+    layout = None
+    if lighting == "baked":
+        layout = layout_atlas(spec, batched, DEFAULT_TEXEL)
+        use_atlas_material(spec, layout)
     model = spec.compile()
     index.record(model)
     scene = Scene(
@@ -380,6 +399,7 @@ def build_scene(
         seed=seed,
         rebuild_variants=tuple(k for k, x in sspec.variants.items() if needs_rebuild(x)),
         batched=tuple(batched),
+        bake=BakedLighting(layout) if layout is not None else None,
     )
     index.apply(model, {**v, "ground": []})
     scene.variant = scene.built_variant = vname
@@ -388,5 +408,9 @@ def build_scene(
             if vv[key] and not have:
                 raise ValueError(f"{sspec.path}: variants.{name}.{key}: the scene has no lights.{key}")
         index.apply(model, {**vv, "ground": []})
+        if scene.bake is not None:
+            scene.bake.emitters(scene, name)  # raises for a variant without any light source
     index.apply(model, {**v, "ground": []})
+    if scene.bake is not None:
+        scene.bake.show(scene, vname)
     return scene

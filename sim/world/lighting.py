@@ -40,6 +40,16 @@ class LightRig:
     screen_mats: list[str] = field(default_factory=list)
     sky_mats: list[str] = field(default_factory=list)
     sun_axis: tuple[float, float] = (1.0, 0.0)
+    # Emitter geometry for the baked lighting (sim.light.emitters): window openings (centre on the
+    # inner wall face, inward normal, (width, height)), lamp and night source positions, the
+    # projector's position and unit direction, the ceiling height and the panel size (m).
+    openings: list[tuple[tuple[float, float, float], tuple[float, float], tuple[float, float]]] = field(
+        default_factory=list)
+    lamp_pos: list[tuple[float, float, float]] = field(default_factory=list)
+    night_pos: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    projector_pose: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    height: float = 2.5
+    panel: tuple[float, float] = (1.2, 0.3)
 
 
 def _light(
@@ -90,7 +100,11 @@ def build_lights(spec: mujoco.MjSpec, data: dict, room: RoomInfo, pal: Palette) 
         )
         rig.windows.append(f"win{i}")
     rig.sky_mats = [w.sky for w in room.windows]
+    rig.openings = [(tuple(map(float, w.centre)), tuple(map(float, w.normal)), tuple(map(float, w.size)))
+                    for w in room.windows]
+    rig.height = float(h)
     pw, pd = lights["panel"]
+    rig.panel = (float(pw), float(pd))
     for i, (x, y) in enumerate(lights["ceiling"]):
         _light(
             world,
@@ -127,6 +141,7 @@ def build_lights(spec: mujoco.MjSpec, data: dict, room: RoomInfo, pal: Palette) 
         box(body, (0, 0, 0), (0.3, 0.25, 0.1), pal.mat("white"))
         box(body, (0, 0, 0.15), (0.04, 0.04, 0.2), pal.mat("metal"))
         rig.projector = "projector"
+        rig.projector_pose = (tuple(map(float, p)), tuple(map(float, d / np.linalg.norm(d))))
     for i, lp in enumerate(lights["lamps"][:2]):
         _light(
             world,
@@ -139,7 +154,9 @@ def build_lights(spec: mujoco.MjSpec, data: dict, room: RoomInfo, pal: Palette) 
             attenuation=(0.6, 0.4, 0.3),
         )
         rig.lamps.append(f"lamp_pt{i}")
+        rig.lamp_pos.append(tuple(map(float, lp)))
     night = lights["night"] or (lights["lamps"][0] if lights["lamps"] else [lx * 0.25, ly * 0.25, 1.0])
+    rig.night_pos = tuple(map(float, night))
     _light(
         world,
         "night",

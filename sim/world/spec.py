@@ -122,6 +122,7 @@ SCHEMA = F(
         "title": F("str"),
         "description": F("str", ""),
         "seed": F("int", 0),
+        "lighting": F("enum", "classic", choices=("classic", "baked")),
         "room": F(
             "dict",
             fields={

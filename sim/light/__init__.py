@@ -1,0 +1,1 @@
+"""Baked global illumination: emitters, light-map atlas, ray-cast transport, cache and display."""

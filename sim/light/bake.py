@@ -1,0 +1,113 @@
+"""Baking a scene's variants and switching between their atlases.
+
+:class:`BakedLighting` lives on a scene built with ``lighting="baked"`` (``scene.bake``): it holds
+the atlas layout, bakes a variant on demand (or loads it from :mod:`sim.light.cache`), keeps the
+atlases in memory and shows one through :func:`sim.light.display.show_atlas`.
+
+A bake of variant V sets the model's bodies to V (moved chairs, open cabinets, clutter, shutters,
+curtains), ray-casts the static geometry in that state and restores the scene's current variant.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from sim.light import cache
+from sim.light.atlas import Layout
+from sim.light.display import show_atlas
+from sim.light.emitters import Emitters, variant_emitters
+from sim.light.geometry import extract_surfaces
+from sim.light.transport import BakeParams, bake_radiance
+
+BAKE_VERSION = 1  # bump when the transport's results change
+DEFAULT_TEXEL = 0.05  # m
+
+
+@dataclass
+class BakeResult:
+    """One baked variant: float16 linear radiance ``atlas`` [H, W, 3], the seconds it took
+    (0 when loaded from the cache), ray count, texel count and whether it came from the cache."""
+
+    atlas: np.ndarray
+    seconds: float
+    rays: int
+    texels: int
+    cached: bool
+
+
+@dataclass
+class BakedLighting:
+    """Baked lighting of one built scene (see the module doc)."""
+
+    layout: Layout
+    params: BakeParams = field(default_factory=BakeParams)
+    use_cache: bool = True
+    atlases: dict[str, BakeResult] = field(default_factory=dict)
+
+    def emitters(self, scene, name: str) -> Emitters:
+        """The sources of variant ``name`` of ``scene``."""
+        v = scene.variant_spec(name)
+        idx = scene.index
+        return variant_emitters(idx.lights, {**v, "name": name}, idx.presets, idx.intensity, idx.centre)
+
+    def key(self, scene, name: str) -> str:
+        """Cache key: the expanded spec, the variant, the presets, seed, layout and bake settings."""
+        lay = self.layout
+        return cache.bake_key({
+            "version": BAKE_VERSION, "spec": scene.spec.data, "variant": scene.variant_spec(name),
+            "built_variant": scene.built_variant, "presets": scene.index.presets, "seed": scene.seed,
+            "params": asdict(self.params), "layout": [lay.width, lay.height, lay.ntexel, lay.texel],
+            "emitters": repr(self.emitters(scene, name)),
+        })
+
+    def bake(self, scene, name: str) -> BakeResult:
+        """Atlas of variant ``name``: from memory, the disk cache, or a fresh bake (then cached)."""
+        if name in self.atlases:
+            return self.atlases[name]
+        key = self.key(scene, name)
+        path = cache.cache_path(scene.name, name, key)
+        shape = (self.layout.height, self.layout.width)
+        if self.use_cache:
+            atlas = cache.load(path, shape)
+            if atlas is not None:
+                res = BakeResult(atlas, 0.0, 0, self.layout.ntexel, True)
+                self.atlases[name] = res
+                return res
+        res = self._fresh(scene, name)
+        if self.use_cache:
+            cache.save(path, res.atlas)
+        self.atlases[name] = res
+        return res
+
+    def _fresh(self, scene, name: str) -> BakeResult:
+        t0 = time.perf_counter()
+        em = self.emitters(scene, name)
+        model = scene.model
+        current = scene.variant
+        data = mujoco.MjData(model)
+        try:
+            v = scene.variant_spec(name)
+            scene.index.apply(model, {**v, "ground": []})
+            mujoco.mj_kinematics(model, data)
+            surf = extract_surfaces(model, data, self.layout)
+        finally:
+            if current:
+                v = scene.variant_spec(current)
+                scene.index.apply(model, {**v, "ground": []})
+        radiance, stats = bake_radiance(self.layout, surf, em, self.params)
+        lay = self.layout
+        atlas = np.zeros((lay.height, lay.width, 3), dtype=np.float16)
+        atlas[lay.texel_xy[:, 1], lay.texel_xy[:, 0]] = radiance.astype(np.float16)
+        if not np.isfinite(atlas).all():
+            raise ValueError(f"bake of variant {name!r} produced non-finite radiance")
+        return BakeResult(atlas, time.perf_counter() - t0, stats["rays"], stats["texels"], False)
+
+    def show(self, scene, name: str) -> BakeResult:
+        """Bake (or fetch) variant ``name`` and write its atlas into ``scene.model``."""
+        res = self.bake(scene, name)
+        show_atlas(scene.model, res.atlas)
+        return res
