@@ -115,15 +115,15 @@ def variant_emitters(rig: LightRig, v: dict, presets: dict, intensity: float,
     down = (0.0, 0.0, -1.0)
     if rig.projector is not None and rig.projector in state and rig.projector_pose is not None:
         pos, axis = rig.projector_pose
-        out.points.append(PointLight("projector", pos, _t(np.asarray(src["projector"]) * PROJECTOR_INTENSITY * b),
-                                     axis, PROJECTOR_CONE_DEG))
+        power = _t(np.asarray(src["projector"]) * PROJECTOR_INTENSITY * b)
+        out.points.append(PointLight("projector", pos, power, axis, PROJECTOR_CONE_DEG))
     for name, pos in zip(rig.lamps, rig.lamp_pos, strict=True):
         if name in state:
             out.points.append(PointLight(name, pos, _t(np.asarray(src["lamp"]) * LAMP_INTENSITY * b), down,
                                          LAMP_CONE_DEG))
     if "night" in state:
-        out.points.append(PointLight("night", rig.night_pos, _t(np.asarray(src["night"]) * NIGHT_INTENSITY * b),
-                                     down, 90.0))
+        power = _t(np.asarray(src["night"]) * NIGHT_INTENSITY * b)
+        out.points.append(PointLight("night", rig.night_pos, power, down, 90.0))
     if out.empty():
         raise ValueError(
             f"variant {v.get('name', '?')!r} has no light source (ceiling lights, daylight, lamps, projector "

@@ -2,10 +2,11 @@
 
 Per texel of the atlas: irradiance from every area light (stratified samples over its rectangle),
 point/spot source and the sun, each tested for visibility with Embree (``embreex``); then
-``bounces`` diffuse bounces by gathering: ``rays`` cosine-distributed rays per texel find the texel
-they hit once, and each bounce is a gather over those fixed hits, ``E_k+1 = pi * mean(L_k[hit])``
-(emitters and escaping rays contribute nothing there: emission is in the direct term). The
-indirect irradiance is smoothed by a 3x3 box inside each chart. Radiance leaving a texel:
+``bounces`` diffuse bounces by gathering: every ``step``-th texel (columns and rows of its chart) casts
+``rays`` cosine-distributed rays once and finds the texels they hit; each bounce is a gather over
+those fixed hits, ``E_k+1 = pi * mean(L_k[hit])`` (emitters and escaping rays contribute nothing
+there: emission is in the direct term). Each block of texels takes its gathering texel's
+indirect irradiance, smoothed by ``smooth`` passes of a 3x3 box inside each chart. Radiance leaving a texel:
 ``albedo / pi * (E_direct + E_indirect)``, or the emitted radiance on emissive materials.
 
 Random numbers come from one ``numpy`` generator seeded by ``seed``, drawn in a fixed order, and
@@ -30,11 +31,15 @@ EPS = 1e-3  # m: ray origin offset along the normal
 @dataclass(frozen=True)
 class BakeParams:
     """Sampling of a bake: ``area_samples`` per area light and texel (a square number),
-    ``rays`` gather rays per texel, ``bounces`` diffuse bounces, ``seed``."""
+    ``rays`` gather rays per gathering texel (every ``step``-th column and row of a chart),
+    ``bounces`` diffuse bounces, ``smooth`` passes of the 3x3 in-chart box over the indirect
+    irradiance, ``seed``."""
 
     area_samples: int = 4
-    rays: int = 32
+    rays: int = 128
     bounces: int = 3
+    step: int = 3
+    smooth: int = 2
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -43,6 +48,8 @@ class BakeParams:
             raise ValueError(f"area_samples must be a square number >= 1, got {self.area_samples}")
         if self.rays < 1:
             raise ValueError(f"rays must be >= 1, got {self.rays}")
+        if self.step < 1 or self.smooth < 0:
+            raise ValueError(f"step must be >= 1 and smooth >= 0, got {self.step}, {self.smooth}")
         if not 0 <= self.bounces <= 8:
             raise ValueError(f"bounces must lie in [0, 8], got {self.bounces}")
 
@@ -87,24 +94,26 @@ def _area(tr: Tracer, p: np.ndarray, n: np.ndarray, light: AreaLight, samples: i
     if not len(idx):
         return out
     r = int(round(np.sqrt(samples)))
-    jit = rng.random((samples, len(idx), 2))
+    jit = rng.random((samples, len(idx), 2), dtype=np.float32)
+    p32, n32 = p[idx].astype(np.float32), n[idx].astype(np.float32)
+    c32, e1f, e2f, lnf = (x.astype(np.float32) for x in (c, e1, e2, ln))
+    acc = np.zeros(len(idx), dtype=np.float32)
     for k in range(samples):
-        a = (k % r + jit[k, :, 0]) / r
-        b = (k // r + jit[k, :, 1]) / r
-        q = c + a[:, None] * e1 + b[:, None] * e2
-        w = q - p[idx]
-        d2 = np.maximum((w * w).sum(1), 1e-4)
+        a = (k % r + jit[k, :, 0]) / np.float32(r)
+        b = (k // r + jit[k, :, 1]) / np.float32(r)
+        w = c32 + a[:, None] * e1f + b[:, None] * e2f - p32
+        d2 = np.maximum(np.einsum("ij,ij->i", w, w), np.float32(1e-4))
         d = np.sqrt(d2)
-        u = w / d[:, None]
-        g = np.clip((u * n[idx]).sum(1), 0, None) * np.clip(-(u @ ln), 0, None) / d2
-        ok = g > 0
-        if not ok.any():
+        cos_r = np.einsum("ij,ij->i", w, n32) / d
+        cos_l = -(w @ lnf) / d
+        g = np.where((cos_r > 0) & (cos_l > 0), cos_r * cos_l / d2, np.float32(0.0))
+        ok = np.flatnonzero(g > 0)
+        if not len(ok):
             continue
-        o = p[idx[ok]] + n[idx[ok]] * EPS
-        vis = tr.visible(o, u[ok], np.maximum(d[ok] - 2 * EPS, 0.0))
-        contrib = np.zeros(len(idx))
-        contrib[np.flatnonzero(ok)[vis]] = g[ok][vis]
-        out[idx] += contrib * area / samples
+        vis = tr.visible(p32[ok] + n32[ok] * np.float32(EPS), w[ok] / d[ok, None],
+                         np.maximum(d[ok] - np.float32(2 * EPS), np.float32(0.0)))
+        acc[ok[vis]] += g[ok[vis]]
+    out[idx] = acc.astype(np.float64) * area / samples
     return out
 
 
@@ -146,64 +155,86 @@ def direct_irradiance(tr: Tracer, surf: Surfaces, em: Emitters, params: BakePara
 
 
 def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    a = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    a = np.where(np.abs(n[:, :1]) < 0.9, np.eye(3, dtype=n.dtype)[:1], np.eye(3, dtype=n.dtype)[1:2])
     t = np.cross(n, a)
     t /= np.linalg.norm(t, axis=1, keepdims=True)
     return t, np.cross(n, t)
 
 
-def gather_hits(tr: Tracer, lay: Layout, surf: Surfaces, rays: int, rng: np.random.Generator,
-                chunk: int = 1 << 18) -> np.ndarray:
-    """int32 [N, rays] texel hit by each gather ray (-1: escaped, back face or emitter)."""
-    n_tex = len(surf.pos)
-    flat_to_texel = np.full(lay.width * lay.height, -1, dtype=np.int64)
-    flat_to_texel[lay.texel_xy[:, 1].astype(np.int64) * lay.width + lay.texel_xy[:, 0]] = np.arange(n_tex)
-    hits = np.full((n_tex, rays), -1, dtype=np.int32)
-    t1, t2 = _tangents(surf.normal)
+def _flat_to_texel(lay: Layout) -> np.ndarray:
+    out = np.full(lay.width * lay.height, -1, dtype=np.int64)
+    out[lay.texel_xy[:, 1].astype(np.int64) * lay.width + lay.texel_xy[:, 0]] = np.arange(lay.ntexel)
+    return out
+
+
+def gather_set(lay: Layout, step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Texels that gather (every ``step``-th column and row inside their chart, from the block
+    centres) and, per texel, the position in that set of the gathering texel of its block."""
+    loc = lay.texel_xy - lay.origin[lay.texel_chart]
+    size = lay.size[lay.texel_chart]
+    centre = np.minimum(loc - loc % step + step // 2, size - 1)
+    rep_xy = lay.origin[lay.texel_chart] + centre
+    flat = _flat_to_texel(lay)
+    rep = flat[rep_xy[:, 1].astype(np.int64) * lay.width + rep_xy[:, 0]]
+    which = np.flatnonzero((loc == centre).all(axis=1))
+    slot = np.full(lay.ntexel, -1, dtype=np.int64)
+    slot[which] = np.arange(len(which))
+    return which, slot[rep]
+
+
+def gather_hits(tr: Tracer, lay: Layout, surf: Surfaces, which: np.ndarray, rays: int,
+                rng: np.random.Generator, chunk: int = 1 << 16) -> np.ndarray:
+    """int32 [len(which), rays]: texel hit by each gather ray of texels ``which`` (-1: escaped or
+    a back face); a stratified cosine-distributed pattern, spun about the normal per texel."""
+    flat_to_texel = _flat_to_texel(lay)
+    hits = np.full((len(which), rays), -1, dtype=np.int32)
     r = int(np.ceil(np.sqrt(rays)))
     k = np.arange(rays)
-    base = np.stack([(k % r + 0.5) / r, (k // r + 0.5) / r], -1)  # stratified pattern
-    for a in range(0, n_tex, chunk):
-        b = min(a + chunk, n_tex)
-        m = b - a
-        shift = rng.random((m, 1, 2))
-        uv = (base[None] + shift) % 1.0  # Cranley-Patterson rotation per texel
-        rad = np.sqrt(uv[..., 0])
-        phi = 2 * np.pi * uv[..., 1]
-        x, y = rad * np.cos(phi), rad * np.sin(phi)
-        z = np.sqrt(np.clip(1 - uv[..., 0], 0, None))
-        d = (x[..., None] * t1[a:b, None] + y[..., None] * t2[a:b, None] + z[..., None] * surf.normal[a:b, None])
-        o = np.repeat(surf.pos[a:b] + surf.normal[a:b] * EPS, rays, axis=0)
-        d = d.reshape(-1, 3)
+    u1, u2 = (k % r + 0.5) / r, ((k // r + 0.5) / r + 0.5 * (k % 2) / r) % 1.0  # stratified
+    rad, phi = np.sqrt(u1), 2 * np.pi * u2
+    pattern = np.stack([rad * np.cos(phi), rad * np.sin(phi), np.sqrt(1 - u1)], -1).astype(np.float32)
+    spin = rng.random(len(which)) * 2 * np.pi  # random rotation about the normal per texel
+    for a in range(0, len(which), chunk):
+        sel = which[a: a + chunk]
+        m = len(sel)
+        n = surf.normal[sel]
+        t1, t2 = _tangents(n)
+        c, s_ = np.cos(spin[a: a + m])[:, None], np.sin(spin[a: a + m])[:, None]
+        frame = np.stack([c * t1 + s_ * t2, c * t2 - s_ * t1, n], 1).astype(np.float32)  # [m, 3, 3]
+        d = np.matmul(pattern[None], frame).reshape(-1, 3)
+        o = np.repeat((surf.pos[sel] + surf.normal[sel] * EPS).astype(np.float32), rays, axis=0)
         tri, bu, bv = tr.intersect(o, d)
-        ok = tri >= 0
+        ok = np.flatnonzero(tri >= 0)
         tex = np.full(len(tri), -1, dtype=np.int64)
         tex[ok] = flat_to_texel[lay.texel_of(tri[ok], bu[ok], bv[ok])]
-        good = tex >= 0
-        back = np.zeros(len(tri), dtype=bool)
-        back[good] = (surf.normal[tex[good]] * d[good]).sum(1) > 0
-        tex[back] = -1
-        hits[a:b] = tex.reshape(m, rays)
+        good = np.flatnonzero(tex >= 0)
+        back = (surf.normal[tex[good]].astype(np.float32) * d[good]).sum(1) > 0
+        tex[good[back]] = -1
+        hits[a: a + m] = tex.reshape(m, rays)
     return hits
 
 
-def _chart_smooth(lay: Layout, values: np.ndarray) -> np.ndarray:
-    """3x3 box average of per-texel ``values`` [N, 3] over neighbours of the same chart."""
-    w, h = lay.width, lay.height
-    img = np.zeros((h, w, 3))
-    cid = np.full((h, w), -1, dtype=np.int64)
-    x, y = lay.texel_xy[:, 0], lay.texel_xy[:, 1]
-    img[y, x] = values
-    cid[y, x] = lay.texel_chart
-    acc = np.zeros_like(values)
-    cnt = np.zeros(len(values))
+def chart_neighbours(lay: Layout) -> np.ndarray:
+    """int64 [N, 9]: the texel itself and its 8 atlas neighbours of the same chart (else itself)."""
+    flat = _flat_to_texel(lay)
+    x, y = lay.texel_xy[:, 0].astype(np.int64), lay.texel_xy[:, 1].astype(np.int64)
+    me = np.arange(lay.ntexel)
+    out = np.empty((lay.ntexel, 9), dtype=np.int64)
+    k = 0
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
-            yy, xx = np.clip(y + dy, 0, h - 1), np.clip(x + dx, 0, w - 1)
-            same = cid[yy, xx] == lay.texel_chart
-            acc += np.where(same[:, None], img[yy, xx], 0.0)
-            cnt += same
-    return acc / cnt[:, None]
+            xx, yy = np.clip(x + dx, 0, lay.width - 1), np.clip(y + dy, 0, lay.height - 1)
+            nb = flat[yy * lay.width + xx]
+            same = (nb >= 0) & (lay.texel_chart[np.maximum(nb, 0)] == lay.texel_chart)
+            out[:, k] = np.where(same, nb, -1)
+            k += 1
+    return np.where(out >= 0, out, me[:, None])
+
+
+def _chart_smooth(nb: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """3x3 box average of per-texel ``values`` [N, 3] over same-chart neighbours ``nb``
+    (missing neighbours count as the texel itself)."""
+    return values[nb].mean(axis=1)
 
 
 def bake_radiance(lay: Layout, surf: Surfaces, em: Emitters, params: BakeParams) -> tuple[np.ndarray, dict]:
@@ -223,15 +254,19 @@ def bake_radiance(lay: Layout, surf: Surfaces, em: Emitters, params: BakeParams)
     rho = surf.albedo / np.pi
     radiance = rho * e_dir
     if params.bounces:
-        hits = gather_hits(tr, lay, surf, params.rays, rng)
+        which, slot = gather_set(lay, params.step)
+        hits = gather_hits(tr, lay, surf, which, params.rays, rng)
         valid = hits >= 0
         idx = np.where(valid, hits, 0)
-        hit_emissive = emissive[idx] & valid
-        valid &= ~hit_emissive
+        valid &= ~emissive[idx]
+        weight = valid.astype(np.float32) / np.float32(params.rays)
+        nb = chart_neighbours(lay)
         for _ in range(params.bounces):
-            gathered = np.stack([np.where(valid, radiance[:, c].astype(np.float32)[idx], 0.0).mean(axis=1)
-                                 for c in range(3)], -1)
-            e_ind = _chart_smooth(lay, np.pi * gathered.astype(np.float64))
+            lin = radiance.astype(np.float32)
+            gathered = np.stack([(lin[:, c][idx] * weight).sum(axis=1) for c in range(3)], -1)
+            e_ind = np.pi * gathered.astype(np.float64)[slot]
+            for _ in range(params.smooth):
+                e_ind = _chart_smooth(nb, e_ind)
             radiance = rho * (e_dir + e_ind)
     radiance[emissive] = emitted[emissive]
     return radiance, {"rays": tr.rays, "texels": len(surf.pos)}

@@ -10,12 +10,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from sim.light.atlas import layout_atlas, use_atlas_material
-from sim.light.bake import DEFAULT_TEXEL, BakedLighting
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from sim.world.batching import batch_visuals
 from sim.world.ground import add_ground_feature
@@ -79,7 +78,7 @@ class Scene:
     built_variant: str = ""
     rebuild_variants: tuple[str, ...] = field(default=())
     batched: tuple[str, ...] = field(default=())
-    bake: BakedLighting | None = None
+    bake: Any = None  # sim.light.bake.BakedLighting (imported lazily: sim.light uses sim.world)
 
     def variant_spec(self, name: str) -> dict:
         """The validated variant mapping ``name``; ValueError listing the valid names otherwise."""
@@ -381,6 +380,9 @@ def build_scene(
         batched = batch_visuals(spec, eligible, movable).meshes
     layout = None
     if lighting == "baked":
+        from sim.light.atlas import layout_atlas, use_atlas_material
+        from sim.light.bake import DEFAULT_TEXEL, BakedLighting
+
         layout = layout_atlas(spec, batched, DEFAULT_TEXEL)
         use_atlas_material(spec, layout)
     model = spec.compile()
@@ -399,7 +401,7 @@ def build_scene(
         seed=seed,
         rebuild_variants=tuple(k for k, x in sspec.variants.items() if needs_rebuild(x)),
         batched=tuple(batched),
-        bake=BakedLighting(layout) if layout is not None else None,
+        bake=None if layout is None else BakedLighting(layout),
     )
     index.apply(model, {**v, "ground": []})
     scene.variant = scene.built_variant = vname
