@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -150,6 +151,32 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bake(args: argparse.Namespace) -> int:
+    import scenes
+    from sim.light.cache import cache_dir
+    from sim.light.prebake import jobs_for, prebake
+
+    names = args.scenes or scenes.scene_names()
+    jobs = jobs_for(names, args.variant)
+    if args.no_cache:
+        os.environ["PANONAV_BAKE_NO_CACHE"] = "1"
+    rows = prebake(jobs, workers=args.workers, use_cache=not args.no_cache)
+    print(f"{'setting':<20} {'variant':<16} {'wall s':>7} {'cpu s':>7} {'texels':>8} {'Mrays':>6} cache")
+    for r in rows:
+        print(f"{r.scene:<20} {r.variant:<16} {r.seconds:7.1f} {r.cpu_seconds:7.1f} {r.texels:8d} "
+              f"{r.rays / 1e6:6.1f} {'hit' if r.cached else 'baked'}")
+    fresh = [r for r in rows if not r.cached]
+    if fresh:
+        worst = max(fresh, key=lambda r: r.cpu_seconds)
+        print(f"{len(fresh)} baked, {len(rows) - len(fresh)} from the cache; CPU s per variant: mean "
+              f"{sum(r.cpu_seconds for r in fresh) / len(fresh):.1f}, max {worst.cpu_seconds:.1f} "
+              f"({worst.scene}/{worst.variant})")
+    else:
+        print(f"all {len(rows)} from the cache")
+    print(f"cache: {'off' if args.no_cache else cache_dir()}")
+    return 0
+
+
 def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAction) -> None:
     """Add this package's commands to ``commands`` and its benchmarks to ``bench``."""
     from sim.render.bench import add_bench_render_parser
@@ -175,6 +202,13 @@ def register(commands: argparse._SubParsersAction, bench: argparse._SubParsersAc
     ga.add_argument("--variants", type=int, default=4, help="variants per setting (default 4)")
     ga.add_argument("--scenes", nargs="*", default=None, help="settings to include (default: all)")
     ga.set_defaults(func=_cmd_gallery)
+    bk = sub.add_parser("bake", help="pre-bake the baked-lighting atlases into the cache")
+    bk.add_argument("scenes", nargs="*", help="settings (default: all)")
+    bk.add_argument("--variant", action="append", default=None, help="variant (repeatable; default: all)")
+    bk.add_argument("--workers", type=int, default=1, help="parallel bake processes (default 1)")
+    bk.add_argument("--no-cache", action="store_true",
+                    help="bake fresh and do not touch the cache (for timing)")
+    bk.set_defaults(func=_cmd_bake)
 
     rd = commands.add_parser(
         "render",

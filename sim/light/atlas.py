@@ -21,6 +21,7 @@ import numpy as np
 
 ATLAS_TEXTURE = "bake_atlas"
 ATLAS_MATERIAL = "bake_atlas"
+DYNAMIC_MATERIAL = "bake_dynamic"  # emission-only, untextured: dynamic geoms show their geom rgba
 MAX_CHART = 256  # texels along one chart edge
 KIND_QUAD, KIND_TRI, KIND_POINT = 0, 1, 2
 
@@ -242,6 +243,8 @@ def use_atlas_material(spec: mujoco.MjSpec, lay: Layout) -> None:
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = ATLAS_TEXTURE
     mat.texuniform = False
     mat.texrepeat = [1.0, 1.0]
+    spec.add_material(name=DYNAMIC_MATERIAL, rgba=[1.0, 1.0, 1.0, 1.0], emission=1.0, specular=0.0,
+                      shininess=0.0, reflectance=0.0)
     names = set(lay.mesh_names)
     for g in spec.geoms:
         if g.meshname in names:

@@ -10,6 +10,7 @@ curtains), ray-casts the static geometry in that state and restores the scene's 
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import asdict, dataclass, field
 
@@ -18,7 +19,8 @@ import numpy as np
 
 from sim.light import cache
 from sim.light.atlas import Layout
-from sim.light.display import show_atlas
+from sim.light.display import lights_off, show_atlas
+from sim.light.dynamic import DynamicShading
 from sim.light.emitters import Emitters, variant_emitters
 from sim.light.geometry import extract_surfaces
 from sim.light.transport import BakeParams, bake_radiance
@@ -29,24 +31,29 @@ DEFAULT_TEXEL = 0.05  # m
 
 @dataclass
 class BakeResult:
-    """One baked variant: float16 linear radiance ``atlas`` [H, W, 3], the seconds it took
-    (0 when loaded from the cache), ray count, texel count and whether it came from the cache."""
+    """One baked variant: float16 linear radiance ``atlas`` [H, W, 3], the wall and CPU seconds
+    it took (0 when loaded from the cache), ray count, texel count and whether it came from the
+    cache."""
 
     atlas: np.ndarray
     seconds: float
     rays: int
     texels: int
     cached: bool
+    cpu_seconds: float = 0.0
 
 
 @dataclass
 class BakedLighting:
-    """Baked lighting of one built scene (see the module doc)."""
+    """Baked lighting of one built scene (see the module doc). ``use_cache``: read and write the
+    disk cache (default: unless the environment sets ``PANONAV_BAKE_NO_CACHE=1``)."""
 
     layout: Layout
     params: BakeParams = field(default_factory=BakeParams)
-    use_cache: bool = True
+    use_cache: bool = field(default_factory=lambda: os.environ.get("PANONAV_BAKE_NO_CACHE") != "1")
     atlases: dict[str, BakeResult] = field(default_factory=dict)
+    dynamic: DynamicShading | None = None
+    _texel_pos: np.ndarray | None = None
 
     def emitters(self, scene, name: str) -> Emitters:
         """The sources of variant ``name`` of ``scene``."""
@@ -59,7 +66,7 @@ class BakedLighting:
         lay = self.layout
         return cache.bake_key({
             "version": BAKE_VERSION, "spec": scene.spec.data, "variant": scene.variant_spec(name),
-            "built_variant": scene.built_variant, "presets": scene.index.presets, "seed": scene.seed,
+            "presets": scene.index.presets, "seed": scene.seed,
             "params": asdict(self.params), "layout": [lay.width, lay.height, lay.ntexel, lay.texel],
             "emitters": repr(self.emitters(scene, name)),
         })
@@ -84,7 +91,7 @@ class BakedLighting:
         return res
 
     def _fresh(self, scene, name: str) -> BakeResult:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         em = self.emitters(scene, name)
         model = scene.model
         current = scene.variant
@@ -98,16 +105,38 @@ class BakedLighting:
             if current:
                 v = scene.variant_spec(current)
                 scene.index.apply(model, {**v, "ground": []})
+            lights_off(model)
         radiance, stats = bake_radiance(self.layout, surf, em, self.params)
         lay = self.layout
         atlas = np.zeros((lay.height, lay.width, 3), dtype=np.float16)
         atlas[lay.texel_xy[:, 1], lay.texel_xy[:, 0]] = radiance.astype(np.float16)
         if not np.isfinite(atlas).all():
             raise ValueError(f"bake of variant {name!r} produced non-finite radiance")
-        return BakeResult(atlas, time.perf_counter() - t0, stats["rays"], stats["texels"], False)
+        return BakeResult(atlas, time.perf_counter() - t0, stats["rays"], stats["texels"], False,
+                          time.process_time() - c0)
 
     def show(self, scene, name: str) -> BakeResult:
-        """Bake (or fetch) variant ``name`` and write its atlas into ``scene.model``."""
+        """Bake (or fetch) variant ``name``, write its atlas into ``scene.model`` and shade the
+        geoms outside the atlas at the model's default state."""
         res = self.bake(scene, name)
         show_atlas(scene.model, res.atlas)
+        if self.dynamic is not None and len(self.dynamic.geoms):
+            data = mujoco.MjData(scene.model)
+            mujoco.mj_kinematics(scene.model, data)
+            self.shade_dynamic(scene, data)
         return res
+
+    def shade_dynamic(self, scene, data: mujoco.MjData) -> None:
+        """Re-shade the geoms outside the atlas (robot, ground features) at their poses in
+        ``data`` from the shown variant's atlas (see :mod:`sim.light.dynamic`)."""
+        if self.dynamic is None or not len(self.dynamic.geoms) or scene.variant not in self.atlases:
+            return
+        lay = self.layout
+        if self._texel_pos is None:
+            self._texel_pos = extract_surfaces(scene.model, data, lay).pos
+        atlas = self.atlases[scene.variant].atlas
+        rad = atlas[lay.texel_xy[:, 1], lay.texel_xy[:, 0]].astype(np.float64)
+        surfaces = self.emitters(scene, scene.variant).surfaces
+        mats = np.array([m in surfaces for m in lay.mesh_material])
+        keep = ~mats[lay.mesh[lay.texel_chart]]
+        self.dynamic.shade(scene.model, data, self._texel_pos[keep], rad[keep])

@@ -63,9 +63,11 @@ def generation(model: mujoco.MjModel) -> int:
 
 
 def lights_off(model: mujoco.MjModel) -> None:
-    """Switch every MuJoCo light and the headlight off (baked geometry is emission-only)."""
+    """Switch every MuJoCo light off and zero the headlight's colours (baked geometry is
+    emission-only). The headlight stays active: without it OpenGL's default global ambient of 0.2
+    would add ~29 % of each colour, and the shown codes would not be the atlas's."""
     model.light_active[:] = 0
-    model.vis.headlight.active = 0
+    model.vis.headlight.active = 1
     model.vis.headlight.ambient[:] = 0.0
     model.vis.headlight.diffuse[:] = 0.0
     model.vis.headlight.specular[:] = 0.0

@@ -382,6 +382,7 @@ def build_scene(
     if lighting == "baked":
         from sim.light.atlas import layout_atlas, use_atlas_material
         from sim.light.bake import DEFAULT_TEXEL, BakedLighting
+        from sim.light.dynamic import DynamicShading
 
         layout = layout_atlas(spec, batched, DEFAULT_TEXEL)
         use_atlas_material(spec, layout)
@@ -401,7 +402,7 @@ def build_scene(
         seed=seed,
         rebuild_variants=tuple(k for k, x in sspec.variants.items() if needs_rebuild(x)),
         batched=tuple(batched),
-        bake=None if layout is None else BakedLighting(layout),
+        bake=None if layout is None else BakedLighting(layout, dynamic=DynamicShading.of(model, layout)),
     )
     index.apply(model, {**v, "ground": []})
     scene.variant = scene.built_variant = vname
