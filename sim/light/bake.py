@@ -10,9 +10,12 @@ curtains), ray-casts the static geometry in that state and restores the scene's 
 
 from __future__ import annotations
 
+import hashlib
 import os
 import time
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -25,7 +28,15 @@ from sim.light.emitters import Emitters, variant_emitters
 from sim.light.geometry import extract_surfaces
 from sim.light.transport import BakeParams, bake_radiance
 
-BAKE_VERSION = 1  # bump when the transport's results change
+BAKE_VERSION = 2  # bump when the transport's results change (the key also hashes the sources)
+_SOURCES = ("atlas.py", "emitters.py", "geometry.py", "transport.py")
+
+
+@lru_cache(maxsize=1)
+def _source_digest() -> str:
+    """SHA-256 of the modules whose code decides a bake's result (stale caches never match)."""
+    here = Path(__file__).parent
+    return hashlib.sha256(b"".join((here / n).read_bytes() for n in _SOURCES)).hexdigest()
 DEFAULT_TEXEL = 0.05  # m
 
 
@@ -65,7 +76,7 @@ class BakedLighting:
         """Cache key: the expanded spec, the variant, the presets, seed, layout and bake settings."""
         lay = self.layout
         return cache.bake_key({
-            "version": BAKE_VERSION, "spec": scene.spec.data, "variant": scene.variant_spec(name),
+            "version": BAKE_VERSION, "code": _source_digest(), "spec": scene.spec.data, "variant": scene.variant_spec(name),
             "presets": scene.index.presets, "seed": scene.seed,
             "params": asdict(self.params), "layout": [lay.width, lay.height, lay.ntexel, lay.texel],
             "emitters": repr(self.emitters(scene, name)),

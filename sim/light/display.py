@@ -96,7 +96,19 @@ def upload_if_changed(model: mujoco.MjModel, con: mujoco.MjrContext, seen: int) 
         tex = atlas_texture(model)
         if tex >= 0:
             mujoco.mjr_uploadTexture(model, con, tex)
+            _no_mipmaps(int(con.texture[tex]))
     return g
+
+
+def _no_mipmaps(gl_name: int) -> None:
+    """Sample the atlas texture without mipmaps: a mipmap level averages neighbouring charts of
+    the atlas (unrelated surfaces: a sunlit roof next to a wall), which shows as bright specks."""
+    from OpenGL import GL  # bound to the renderer's platform by sim.render.gl_context
+
+    GL.glBindTexture(GL.GL_TEXTURE_2D, gl_name)
+    GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR)
+    GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR)
+    GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
 
 
 QUICK_EXPOSURE = 2.0  # quick-look gain: linear radiance 0.5 maps to full scale before the curve

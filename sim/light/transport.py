@@ -113,7 +113,9 @@ def _area(tr: Tracer, p: np.ndarray, n: np.ndarray, light: AreaLight, samples: i
         vis = tr.visible(p32[ok] + n32[ok] * np.float32(EPS), w[ok] / d[ok, None],
                          np.maximum(d[ok] - np.float32(2 * EPS), np.float32(0.0)))
         acc[ok[vis]] += g[ok[vis]]
-    out[idx] = acc.astype(np.float64) * area / samples
+    # A Lambertian source of radiance L gives at most pi L (it would fill the hemisphere): the
+    # bound removes the 1/d^2 spikes of texels touching the light's rectangle (window sills).
+    out[idx] = np.minimum(acc.astype(np.float64) * area / samples, np.pi)
     return out
 
 
