@@ -37,7 +37,6 @@ def _source_digest() -> str:
     """SHA-256 of the modules whose code decides a bake's result (stale caches never match)."""
     here = Path(__file__).parent
     return hashlib.sha256(b"".join((here / n).read_bytes() for n in _SOURCES)).hexdigest()
-DEFAULT_TEXEL = 0.05  # m
 
 
 @dataclass
@@ -76,8 +75,8 @@ class BakedLighting:
         """Cache key: the expanded spec, the variant, the presets, seed, layout and bake settings."""
         lay = self.layout
         return cache.bake_key({
-            "version": BAKE_VERSION, "code": _source_digest(), "spec": scene.spec.data, "variant": scene.variant_spec(name),
-            "presets": scene.index.presets, "seed": scene.seed,
+            "version": BAKE_VERSION, "code": _source_digest(), "spec": scene.spec.data,
+            "variant": scene.variant_spec(name), "presets": scene.index.presets, "seed": scene.seed,
             "params": asdict(self.params), "layout": [lay.width, lay.height, lay.ntexel, lay.texel],
             "emitters": repr(self.emitters(scene, name)),
         })

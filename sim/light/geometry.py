@@ -59,6 +59,11 @@ def _albedo(model: mujoco.MjModel, lay: Layout, texel_mesh: np.ndarray, uv: np.n
             continue
         mat = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, name) if name else -1
         rgba = model.mat_rgba[mat] if mat >= 0 else lay.mesh_rgba[k]
+        if not ((rgba[:3] >= 0) & (rgba[:3] <= 1)).all():
+            raise ValueError(
+                f"albedo of mesh {lay.mesh_names[k]!r} (material {name!r}) is outside [0, 1]: rgba "
+                f"{np.round(rgba, 4).tolist()}; material and geom colours must lie in [0, 1]"
+            )
         colour = np.broadcast_to(np.asarray(rgba[:3], dtype=np.float64), (int(sel.sum()), 3)).copy()
         tex = int(model.mat_texid[mat, mujoco.mjtTextureRole.mjTEXROLE_RGB]) if mat >= 0 else -1
         if tex >= 0 and model.tex_type[tex] == mujoco.mjtTexture.mjTEXTURE_2D:

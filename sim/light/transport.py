@@ -30,11 +30,12 @@ EPS = 1e-3  # m: ray origin offset along the normal
 
 @dataclass(frozen=True)
 class BakeParams:
-    """Sampling of a bake: ``area_samples`` per area light and texel (a square number),
-    ``rays`` gather rays per gathering texel (every ``step``-th column and row of a chart),
+    """Sampling of a bake: atlas ``texel`` edge (m), ``area_samples`` per area light and texel (a
+    square number), ``rays`` gather rays per gathering texel (every ``step``-th column and row of a chart),
     ``bounces`` diffuse bounces, ``smooth`` passes of the 3x3 in-chart box over the indirect
     irradiance, ``seed``."""
 
+    texel: float = 0.05
     area_samples: int = 4
     rays: int = 128
     bounces: int = 3
@@ -43,6 +44,8 @@ class BakeParams:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        if not 0.005 <= self.texel <= 1.0:
+            raise ValueError(f"texel must lie in [0.005, 1] m, got {self.texel}")
         r = int(round(np.sqrt(self.area_samples)))
         if r < 1 or r * r != self.area_samples:
             raise ValueError(f"area_samples must be a square number >= 1, got {self.area_samples}")

@@ -301,6 +301,7 @@ def build_scene(
     face_size: int = 256,
     batch_static: bool = True,
     lighting: str | None = None,
+    bake_params: Any = None,
 ) -> Scene:
     """Build scene ``name_or_path`` (shipped name like ``"computer-lab"`` or a YAML path).
 
@@ -316,6 +317,8 @@ def build_scene(
         lighting: ``"classic"`` (MuJoCo's lights) or ``"baked"`` (global illumination baked into a
             light-map atlas per variant, shown emission-only: :mod:`sim.light`; needs
             ``batch_static``); None = the spec's ``lighting`` key (default classic).
+        bake_params: :class:`sim.light.transport.BakeParams` of the bake (texel size, samples);
+            None = the defaults.
     """
     sspec = load_spec(name_or_path)
     data = sspec.data
@@ -381,10 +384,12 @@ def build_scene(
     layout = None
     if lighting == "baked":
         from sim.light.atlas import layout_atlas, use_atlas_material
-        from sim.light.bake import DEFAULT_TEXEL, BakedLighting
+        from sim.light.bake import BakedLighting
         from sim.light.dynamic import DynamicShading
+        from sim.light.transport import BakeParams
 
-        layout = layout_atlas(spec, batched, DEFAULT_TEXEL)
+        bake_params = BakeParams() if bake_params is None else bake_params
+        layout = layout_atlas(spec, batched, bake_params.texel)
         use_atlas_material(spec, layout)
     model = spec.compile()
     index.record(model)
@@ -402,7 +407,8 @@ def build_scene(
         seed=seed,
         rebuild_variants=tuple(k for k, x in sspec.variants.items() if needs_rebuild(x)),
         batched=tuple(batched),
-        bake=None if layout is None else BakedLighting(layout, dynamic=DynamicShading.of(model, layout)),
+        bake=None if layout is None else BakedLighting(layout, bake_params,
+                                                        dynamic=DynamicShading.of(model, layout)),
     )
     index.apply(model, {**v, "ground": []})
     scene.variant = scene.built_variant = vname

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import asdict
 
 import mujoco
 import numpy as np
@@ -15,6 +16,7 @@ from sim.light import cache
 from sim.light.display import DECODE, L_MAX, L_MIN, decode, encode, show_atlas
 from sim.light.emitters import variant_emitters
 from sim.light.geometry import extract_surfaces
+from sim.light.transport import BakeParams
 from sim.render.renderer import PanoramaRenderer
 from sim.world.builder import RIG_HEIGHT, build_scene
 from vpr.data.formats import get_format
@@ -36,6 +38,7 @@ ROOM = {
     ],
 }
 FMT = "pano384full"
+PARAMS = BakeParams(texel=0.08, rays=48, area_samples=4)  # coarser than the default: fast
 
 
 def _write(tmp, data: dict) -> str:
@@ -50,7 +53,7 @@ def room(tmp_path_factory):
     mp = pytest.MonkeyPatch()
     mp.setenv("PANONAV_CACHE", str(tmp / "cache"))
     path = _write(tmp, ROOM)
-    scene = build_scene(path, lighting="baked", variant="cloudy")
+    scene = build_scene(path, lighting="baked", bake_params=PARAMS, variant="cloudy")
     data = mujoco.MjData(scene.model)
     renderer = PanoramaRenderer(scene.model, list(scene.camera_names), face_size=96)
     yield scene, data, renderer, path, tmp
@@ -158,7 +161,7 @@ def test_encoding_round_trip():
 def test_cache_hit_renders_identical_and_corruption_rebakes(room):
     scene, data, renderer, path, tmp = room
     fresh = _render(room, "sunny")
-    again = build_scene(path, lighting="baked", variant="sunny")
+    again = build_scene(path, lighting="baked", bake_params=PARAMS, variant="sunny")
     res = again.bake.atlases["sunny"]
     assert res.cached
     np.testing.assert_array_equal(res.atlas, scene.bake.atlases["sunny"].atlas)
@@ -172,7 +175,7 @@ def test_cache_hit_renders_identical_and_corruption_rebakes(room):
     raw = bytearray(files[0].read_bytes())
     raw[-100] ^= 0xFF
     files[0].write_bytes(bytes(raw))
-    rebaked = build_scene(path, lighting="baked", variant="sunny")
+    rebaked = build_scene(path, lighting="baked", bake_params=PARAMS, variant="sunny")
     assert not rebaked.bake.atlases["sunny"].cached
     np.testing.assert_array_equal(rebaked.bake.atlases["sunny"].atlas, scene.bake.atlases["sunny"].atlas)
 
@@ -181,20 +184,24 @@ def test_bake_identical_across_processes(room, tmp_path):
     scene, _, _, path, _ = room
     out = tmp_path / "atlas.npy"
     code = (
-        "import sys, numpy as np; from sim.world.builder import build_scene; "
-        f"s = build_scene({path!r}, lighting='baked', variant='point-lights'); "
+        "import numpy as np; from sim.world.builder import build_scene; "
+        "from sim.light.transport import BakeParams; "
+        f"s = build_scene({path!r}, lighting='baked', bake_params=BakeParams(**{asdict(PARAMS)!r}), "
+        "variant='point-lights'); "
         f"np.save({str(out)!r}, s.bake.atlases['point-lights'].atlas)"
     )
-    env = {"PANONAV_BAKE_NO_CACHE": "1", "OMP_NUM_THREADS": "2", "LP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"}
+    env = {"PANONAV_BAKE_NO_CACHE": "1", "OMP_NUM_THREADS": "2", "LP_NUM_THREADS": "1",
+           "PATH": "/usr/bin:/bin"}
     subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=300)
     here = scene.bake.bake(scene, "point-lights").atlas
     np.testing.assert_array_equal(np.load(out), here)
 
 
 def test_variant_without_emitter_is_an_error(tmp_path):
-    dark = {**ROOM, "name": "tiny-dark-room", "variants": [{"name": "dark", "ceiling": "none", "daylight": "none"}]}
+    dark = {**ROOM, "name": "tiny-dark-room",
+            "variants": [{"name": "dark", "ceiling": "none", "daylight": "none"}]}
     with pytest.raises(ValueError, match="no light source"):
-        build_scene(_write(tmp_path, dark), lighting="baked")
+        build_scene(_write(tmp_path, dark), lighting="baked", bake_params=PARAMS)
 
 
 def test_albedo_out_of_range_is_an_error(room):
