@@ -80,7 +80,8 @@ def _rate(fn, seconds: float, cpu: dict | None = None) -> tuple[float, int]:
 
 
 def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
-                         scene: str | None = None, batch_static: bool = True) -> dict:
+                         scene: str | None = None, batch_static: bool = True,
+                         lighting: str = "classic") -> dict:
     """Measure panoramas per second on one core.
 
     Returns a dict with ``pano288_per_s``, ``pano384_per_s`` (384x64 crop of the 384x99 format),
@@ -91,7 +92,12 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     reference for comparing runs on a busy machine, and ``pano384full_cpu_per_s``: panoramas per
     CPU second of the process (less disturbed by other load than the wall-clock rates).
     ``batch_static`` is passed to :func:`~sim.world.builder.build_scene` (False: the scene's
-    primitives unmerged). GL is asynchronous:
+    primitives unmerged). ``lighting="baked"`` builds the scene with baked lighting
+    (:mod:`sim.light`; the bake comes from the cache or is made first: ``bake_s``/``bake_cpu_s``,
+    0 on a cache hit): the format rates then include decoding to linear radiance and the quick-look
+    tone map, ``linear_pano288_per_s`` is :meth:`render_linear` alone, ``classic_pano288_per_s``
+    the same scene with classic lighting measured in the same run, and no shadow case is run (baked
+    lighting has its shadows in the atlas). GL is asynchronous:
     ``cube_ms`` is the time to submit the five faces, ``read_ms`` includes waiting for the
     rasteriser, so their sum is the cube map's cost.
     """
@@ -105,7 +111,7 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
     try:
-        out = _measure(seconds_per_case, face_size, scene, batch_static)
+        out = _measure(seconds_per_case, face_size, scene, batch_static, lighting)
     finally:
         if saved[0] is None:
             os.environ.pop("LP_NUM_THREADS", None)
@@ -116,17 +122,30 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
 
 
-def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_static: bool) -> dict:
+def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_static: bool,
+             lighting: str = "classic") -> dict:
     from scenes import DEFAULT_SCENE
     from sim.render.renderer import PanoramaRenderer
     from sim.world.builder import build_scene
 
-    built = build_scene(scene or DEFAULT_SCENE, face_size=face_size, batch_static=batch_static)
+    built = build_scene(scene or DEFAULT_SCENE, face_size=face_size, batch_static=batch_static,
+                        lighting=lighting)
     model, names = built.model, list(built.camera_names)
     data = mujoco.MjData(model)
     x, y, yaw_deg = built.default_pose
     built.set_rig_pose(data, x, y, np.deg2rad(yaw_deg))
-    out: dict = {"scene": built.name, "face_size": face_size, "batch_static": batch_static}
+    out: dict = {"scene": built.name, "face_size": face_size, "batch_static": batch_static,
+                 "lighting": lighting}
+    if built.bake is not None:
+        res = built.bake.atlases[built.variant]
+        out.update(bake_s=res.seconds, bake_cpu_s=res.cpu_seconds, bake_cached=res.cached,
+                   bake_texels=res.texels)
+        classic = build_scene(scene or DEFAULT_SCENE, face_size=face_size, batch_static=batch_static,
+                              lighting="classic")
+        cdata = mujoco.MjData(classic.model)
+        classic.set_rig_pose(cdata, x, y, np.deg2rad(yaw_deg))
+        with PanoramaRenderer(classic.model, names, face_size=face_size) as r:
+            out["classic_pano288_per_s"], _ = _rate(lambda: r.render(cdata, "pano288"), seconds_per_case)
     room, room_names = build_test_room(face_size)
     room_data = mujoco.MjData(room)
     mujoco.mj_forward(room, room_data)
@@ -148,6 +167,10 @@ def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_s
         out["pano384full_cpu_per_s"] = cpu["per_s"]
         out["cube_ms"] = float(np.median(cube))
         out["read_ms"] = float(np.median(read))
+        if built.bake is not None:
+            out["linear_pano288_per_s"], _ = _rate(lambda: r.render_linear(data, "pano288"),
+                                                   seconds_per_case)
+            return out
     with PanoramaRenderer(model, names, face_size=face_size, shadows=True) as r:
         out["pano384_shadows_per_s"], _ = _rate(lambda: r.render(data, "pano384"), seconds_per_case)
         r.render_cube(data)
@@ -166,7 +189,10 @@ def _print_table(res: dict) -> None:
     table.add_column("ms each", justify="right")
     for key, label in [("pano288", "pano288 288x48 grey"), ("pano384", "pano384 384x64 colour"),
                        ("pano384full", "pano384full 384x99"), ("pano384_shadows", "pano384 + shadows"),
-                       ("fisheye", "fisheye 480x480")]:
+                       ("fisheye", "fisheye 480x480"), ("linear_pano288", "pano288 linear radiance"),
+                       ("classic_pano288", "pano288, classic lighting")]:
+        if f"{key}_per_s" not in res:
+            continue
         rate = res[f"{key}_per_s"]
         table.add_row(label, f"{rate:.1f}", f"{1e3 / rate:.2f}")
     Console().print(table)
@@ -174,6 +200,11 @@ def _print_table(res: dict) -> None:
     Console().print(f"pano384full per CPU second {res['pano384full_cpu_per_s']:.1f}; test room "
                     f"pano384full {ref:.1f}/s (scene / test room = {res['pano384full_per_s'] / ref:.3f}); "
                     f"static geometry batched: {res['batch_static']}")
+    if "bake_s" in res:
+        ratio = res["pano288_per_s"] / res["classic_pano288_per_s"]
+        Console().print(f"lighting baked: bake {res['bake_s']:.1f} s wall, {res['bake_cpu_s']:.1f} s CPU "
+                        f"({'cache hit' if res['bake_cached'] else 'fresh'}, {res['bake_texels']} texels); "
+                        f"pano288 baked / classic = {ratio:.3f}")
     Console().print(f"stages: cube render {res['cube_ms']:.2f} ms, readPixels {res['read_ms']:.2f} ms, "
                     f"remap pano288 {res['remap_pano288_ms']:.3f} / pano384 "
                     f"{res['remap_pano384_ms']:.3f} / fisheye {res['remap_fisheye_ms']:.3f} ms")
@@ -181,7 +212,7 @@ def _print_table(res: dict) -> None:
 
 def _main(args: argparse.Namespace) -> int:
     res = run_render_benchmark(args.seconds, face_size=args.face_size, scene=args.scene,
-                               batch_static=not args.no_batch)
+                               batch_static=not args.no_batch, lighting=args.lighting)
     if args.json:
         print(json.dumps(res))
     else:
@@ -201,4 +232,6 @@ def add_bench_render_parser(bench: argparse._SubParsersAction) -> None:
     p.add_argument("--face-size", type=int, default=128, help="cube face edge in pixels")
     p.add_argument("--no-batch", action="store_true", help="build the scene without merging its "
                    "static geometry into meshes (build_scene(batch_static=False)), for comparison")
+    p.add_argument("--lighting", default="classic", choices=("classic", "baked"),
+                   help="scene lighting (baked: bakes first unless cached; also measures classic)")
     p.set_defaults(func=_main)
