@@ -197,6 +197,19 @@ def _run_local(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, flo
             bar.update(n)
 
 
+def _prebake(spec: DatasetSpec, jobs: list, workers: int, progress: bool) -> None:
+    """Bake once, in parallel, the (scene, variant) atlases the pending ``jobs`` of settings with
+    baked lighting (scene spec ``lighting: baked``) need, so render workers find them cached."""
+    from sim.light.prebake import prebake
+    from sim.world.spec import load_spec
+
+    by_name = {s.name: s for s in spec.settings}
+    baked = {n for n, s in by_name.items() if load_spec(s.scene).data["lighting"] == "baked"}
+    pairs = sorted({(by_name[j.setting].scene, j.scene_variant) for j in jobs if j.setting in baked})
+    if pairs:
+        prebake(pairs, workers=min(workers, len(pairs)), progress=progress, seed=spec.scene_seed)
+
+
 def generate(spec: DatasetSpec, out: str | Path, workers: int = 1, ray_address: str | None = None,
              progress: bool = True, chunk_size: int | None = None) -> GenerateResult:
     """Generate (or finish) the dataset of ``spec`` in folder ``out``.
@@ -227,6 +240,7 @@ def generate(spec: DatasetSpec, out: str | Path, workers: int = 1, ray_address: 
     size = chunk_size or max(4, min(64, math.ceil(len(pending) / (8 * workers)) or 1))
     chunks = chunk_jobs(pending, size)
     engine = "in-process" if workers == 1 else "process pool"
+    _prebake(spec, pending, workers, progress)
     t1, c1 = time.perf_counter(), _cpu_seconds()
     with tqdm(total=len(pending) * nf, unit="img", desc=f"dataset {spec.name}", disable=not progress,
               dynamic_ncols=True) as bar:

@@ -26,13 +26,13 @@ class BakeRow:
     cached: bool
 
 
-def bake_job(scene: str, variant: str, use_cache: bool = True) -> BakeRow:
-    """Bake one variant of one setting (in this process); see the module doc."""
+def bake_job(scene: str, variant: str, use_cache: bool = True, seed: int | None = None) -> BakeRow:
+    """Bake one variant of one setting (in this process; ``seed`` as for ``build_scene``)."""
     from sim.world.builder import build_scene
 
     if not use_cache:
         os.environ["PANONAV_BAKE_NO_CACHE"] = "1"
-    s = build_scene(scene, lighting="baked", variant=variant)
+    s = build_scene(scene, seed, lighting="baked", variant=variant)
     r = s.bake.atlases[variant]
     return BakeRow(s.name, variant, r.seconds, r.cpu_seconds, r.texels, r.rays, r.cached)
 
@@ -60,9 +60,10 @@ def jobs_for(scenes: list[str], variants: list[str] | None) -> list[tuple[str, s
 
 
 def prebake(jobs: list[tuple[str, str]], workers: int = 1, use_cache: bool = True,
-            progress: bool = True) -> list[BakeRow]:
+            progress: bool = True, seed: int | None = None) -> list[BakeRow]:
     """Run ``jobs`` ((setting, variant) pairs) on ``workers`` processes (1 = in this process);
-    rows in job order. A progress bar goes to stderr when ``progress``."""
+    rows in job order. A progress bar goes to stderr when ``progress``; ``seed`` overrides the
+    scenes' seeds as in ``build_scene``."""
     from tqdm import tqdm
 
     if workers < 1:
@@ -71,13 +72,13 @@ def prebake(jobs: list[tuple[str, str]], workers: int = 1, use_cache: bool = Tru
     bar = tqdm(total=len(jobs), desc="bake", unit="variant", disable=not progress)
     if workers == 1:
         for i, (s, v) in enumerate(jobs):
-            rows[i] = bake_job(s, v, use_cache)
+            rows[i] = bake_job(s, v, use_cache, seed)
             bar.set_postfix_str(f"{s}/{v}")
             bar.update()
     else:
         ctx = get_context("spawn")
         with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker) as pool:
-            futs = {pool.submit(bake_job, s, v, use_cache): i for i, (s, v) in enumerate(jobs)}
+            futs = {pool.submit(bake_job, s, v, use_cache, seed): i for i, (s, v) in enumerate(jobs)}
             for f in as_completed(futs):
                 i = futs[f]
                 rows[i] = f.result()
