@@ -25,7 +25,6 @@ _CACHE = 2  # scenes kept per worker
 
 
 def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None) -> Any:
-    import inspect
 
     from sim.world.builder import build_scene
 
@@ -33,11 +32,7 @@ def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None) 
     if variant is not None:
         kwargs["variant"] = variant
     if spec.lighting is not None:
-        if "lighting" in inspect.signature(build_scene).parameters:
-            kwargs["lighting"] = spec.lighting
-        elif spec.lighting != "classic":  # a build without baked lighting renders classic only
-            raise ValueError(f"lighting {spec.lighting!r} is not available in this build "
-                             "(build_scene has no 'lighting' parameter); use lighting: classic")
+        kwargs["lighting"] = spec.lighting
     return build_scene(setting.scene, spec.scene_seed, **kwargs)
 
 

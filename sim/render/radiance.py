@@ -2,9 +2,9 @@
 
 :func:`render_radiance` is the ONE place that asks a renderer for linear radiance:
 
-- a renderer with baked lighting provides ``render_radiance(data, fmt, *, prefilter=False)``
-  returning float32 linear radiance ``[h, w]`` (grey formats) or ``[h, w, 3]`` (colour formats,
-  raw fisheye images) -- that method is used as it is;
+- a renderer of a baked model (``renderer.baked``: :mod:`sim.light`) renders linear radiance
+  itself with ``render_linear(data, fmt, *, prefilter=False)``: float32 ``[h, w]`` (grey formats,
+  Rec.709 luminance) or ``[h, w, 3]`` (colour formats, raw fisheye images), used as it is;
 - the classic renderer has none; its uint8 image is linearised with the inverse sRGB curve as a
   stand-in radiance source (:data:`STAND_IN`), so the camera model can run on today's lighting.
 
@@ -39,19 +39,19 @@ STAND_IN = "srgb-linearised"  # name of the stand-in radiance source (classic re
 
 
 def yields_radiance(renderer: Any) -> bool:
-    """True when ``renderer`` renders linear radiance itself (baked lighting)."""
-    return callable(getattr(renderer, "render_radiance", None))
+    """True when ``renderer`` renders linear radiance itself (a model with baked lighting)."""
+    return bool(getattr(renderer, "baked", False))
 
 
 def render_radiance(renderer: Any, data: Any, fmt: str | PanoramaFormat | CameraModel,
                     prefilter: bool = False) -> np.ndarray:
     """float32 linear radiance ``[h, w]`` / ``[h, w, 3]`` of one view (>= 0).
 
-    With a radiance renderer (baked lighting) its own ``render_radiance``; otherwise the classic
+    With a radiance renderer (baked lighting) its own ``render_linear``; otherwise the classic
     renderer's uint8 image with the inverse sRGB curve (:data:`STAND_IN`, values in [0, 1]).
     """
     if yields_radiance(renderer):
-        rad = np.asarray(renderer.render_radiance(data, fmt, prefilter=prefilter), dtype=np.float32)
+        rad = np.asarray(renderer.render_linear(data, fmt, prefilter=prefilter), dtype=np.float32)
         return np.maximum(rad, np.float32(0.0))
     img = renderer.render(data, fmt, prefilter=prefilter)
     return srgb_to_linear(img.astype(np.float32) * np.float32(1.0 / 255.0))
