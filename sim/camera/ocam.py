@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.camera.models import OCamModel
+from vpr.data.camera_models import OCamModel
 
 __all__ = ["load_ocam_calib", "write_ocam_calib", "fit_invpol"]
 
