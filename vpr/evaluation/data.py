@@ -38,6 +38,10 @@ class ImageTable:
     rows: np.ndarray
     columns: dict[str, np.ndarray]
     _cache: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
+    #: set on a table from :meth:`aligned`: the raw format it loads and that format's ``(h, w)``
+    input_format: str | None = None
+    input_hw: tuple[int, int] | None = None
+    _aligned: dict[str, ImageTable] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return int(self.rows.size)
@@ -82,11 +86,45 @@ class ImageTable:
         if img is None:
             raw = self.dataset.image(int(self.rows[i]))
             img = raw.astype(np.float32) / np.float32(65535.0) if raw.dtype == np.uint16 else raw
-            if img.shape[:2] != (self.fmt.height, self.fmt.width):
+            hw = self.input_hw or (self.fmt.height, self.fmt.width)
+            if img.shape[:2] != hw:
                 raise ValueError(f"{self.dataset.path(int(self.rows[i]))}: image shape {img.shape} does "
-                                 f"not match format {self.fmt.name} {self.fmt.shape}")
+                                 f"not match format {self.input_format or self.fmt.name} {hw}")
             self._cache[i] = img
         return img
+
+    def aligned(self, fmt: str | None) -> ImageTable:
+        """The same views (same image numbers and columns) in another stored format, e.g. ``fisheye``.
+
+        ``None`` or this table's own format returns ``self``. A method whose
+        :attr:`~vpr.evaluation.methods.EvalMethod.input_format` is set sees its images through it.
+
+        Raises:
+            ValueError: the dataset lacks ``fmt``, or some view of this table has no image in it.
+        """
+        if fmt is None or fmt == (self.input_format or self.fmt.name):
+            return self
+        if fmt in self._aligned:
+            return self._aligned[fmt]
+        ds = self.dataset
+        info = ds.metadata.get("formats", {}).get(fmt)
+        if fmt not in ds.formats or not isinstance(info, dict):
+            raise ValueError(f"{self.root}: format {fmt!r} is not in the dataset (formats: "
+                             f"{', '.join(ds.formats)}); add it to the dataset spec's 'formats'")
+        key_cols = ("setting", "variant", "ix", "iy", "heading")
+        rows = np.flatnonzero(ds.index["format"] == fmt)
+        keys = list(zip(*(ds.index[c][rows].tolist() for c in key_cols), strict=True))
+        lookup = dict(zip(keys, rows.tolist(), strict=True))
+        try:
+            mapped = np.array([lookup[k] for k in zip(*(self.columns[c].tolist() for c in key_cols),
+                                                      strict=True)],
+                              dtype=np.int64)
+        except KeyError as err:
+            raise ValueError(f"{self.root}: view {err.args[0]} has no {fmt!r} image") from None
+        table = ImageTable(ds, self.fmt, mapped, self.columns, input_format=fmt,
+                           input_hw=(int(info["height"]), int(info["width"])))
+        self._aligned[fmt] = table
+        return table
 
     def stack(self, idx: np.ndarray) -> np.ndarray:
         """Images ``idx`` stacked: ``[m, h, w(, c)]``."""

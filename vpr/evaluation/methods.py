@@ -10,7 +10,8 @@ features, learned retrieval) join an experiment through its YAML without touchin
   :class:`Retrieval` scores every (query, map) pair so the runner keeps the top K. ``exhaustive``
   keeps every map image (no retrieval); a learned retriever returns descriptor similarities.
 
-Modules in :data:`PLUGIN_MODULES` (``vpr.learning.hybrid.evaluation``: hybrid models, CosPlace) register
+Modules in :data:`PLUGIN_MODULES` (``vpr.learning.hybrid.evaluation``: hybrid models, CosPlace;
+``vpr.features.evaluation``: the sparse-feature baselines) register
 their kinds when imported; they are imported the first time a config names a kind not yet known. A
 config may also name a factory directly as ``method: "package.module:factory"`` (imported when the
 experiment runs), so a new method needs no change here at all.
@@ -46,12 +47,15 @@ class PoseEstimate:
         psi: relative orientation ``yaw_C - yaw_S``, radians.
         distance: the method's image distance in [0, 1].
         stage_ms: wall-clock milliseconds per stage (empty unless timed).
+        failed: the method gave no estimate (e.g. too few feature matches); the metrics count the
+            pair as a failure with the largest error (pi) instead of leaving it out.
     """
 
     alpha: float
     psi: float
     distance: float
     stage_ms: dict[str, float] = field(default_factory=dict)
+    failed: bool = False
 
 
 class EvalMethod:
@@ -63,15 +67,21 @@ class EvalMethod:
         gives_pose: ``estimate`` is implemented.
         gives_distances: ``distances`` is implemented.
         stages: names of the stages ``estimate(..., timed=True)`` reports, in table order.
+        input_format: the stored image format the method reads (e.g. ``"fisheye"``) when it is not
+            the experiment's panorama format; the runners pass that format's image of each view.
     """
 
     gives_bearing = False
     gives_pose = False
     gives_distances = False
     stages: tuple[str, ...] = ()
+    input_format: str | None = None
 
     def __init__(self, name: str) -> None:
         self.name = name
+
+    def prepare(self, metadata: dict[str, Any]) -> None:
+        """Called once with the dataset's ``metadata.json`` before any image (e.g. its camera)."""
 
     def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
         """Relative pose of ``current`` w.r.t. ``snapshot`` (raw panoramas of the dataset format)."""
@@ -114,7 +124,7 @@ class Retrieval:
 MethodFactory = Callable[[str, dict[str, Any], PanoramaFormat], EvalMethod]
 RetrievalFactory = Callable[[dict[str, Any], PanoramaFormat], Retrieval]
 #: modules that register further kinds when imported (loaded on the first unknown kind)
-PLUGIN_MODULES: tuple[str, ...] = ("vpr.learning.hybrid.evaluation",)
+PLUGIN_MODULES: tuple[str, ...] = ("vpr.learning.hybrid.evaluation", "vpr.features.evaluation")
 _METHODS: dict[str, MethodFactory] = {}
 _RETRIEVALS: dict[str, RetrievalFactory] = {}
 

@@ -112,7 +112,8 @@ def ground_truth(images: ImageTable, snapshot: np.ndarray, current: np.ndarray
 class PoseRun:
     """Estimates and errors of one method on one kind of pairs (all databases pooled).
 
-    Arrays are float64 ``[n]`` (radians / metres) except ``database`` (str ``[n]``);
+    Arrays are float64 ``[n]`` (radians / metres) except ``database`` (str ``[n]``) and ``failed``
+    (bool ``[n]``: the method gave no estimate; such pairs get the largest error, pi);
     ``bearing_error`` is NaN below the protocol's minimum distance and for methods without bearing.
     """
 
@@ -130,11 +131,18 @@ class PoseRun:
     orientation_error: np.ndarray = field(init=False)
     bearing_error: np.ndarray = field(init=False)
     min_bearing_distance: float = 0.05
+    failed: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.orientation_error = angular_error(self.psi, self.psi_true)
         self.bearing_error = bearing_errors(self.alpha, self.alpha_true, self.distance,
                                             self.min_bearing_distance)
+        if self.failed is None:
+            self.failed = np.zeros(self.psi.shape, dtype=bool)
+        self.orientation_error[self.failed] = np.pi
+        counted = self.failed & np.isfinite(bearing_errors(np.zeros_like(self.alpha), self.alpha_true,
+                                                           self.distance, self.min_bearing_distance))
+        self.bearing_error[counted] = np.pi
 
     def summary_deg(self) -> dict[str, dict[str, float | int]]:
         """``{"orientation": {...}, "bearing": {...}}`` mean/median/p95/count in degrees."""
@@ -153,13 +161,16 @@ def run_pairs(images: ImageTable, method: EvalMethod, pairsets: Sequence[PairSet
     cur = np.concatenate([p.current for p in sets])
     db = np.concatenate([np.full(p.snapshot.size, p.database, dtype=object) for p in sets])
     est = np.empty((snap.size, 3))
+    failed = np.zeros(snap.size, dtype=bool)
+    source = images.aligned(method.input_format)
     for n in tqdm(range(snap.size), desc=f"{method.name} {kind}", unit="pair", disable=not progress,
                   leave=False, mininterval=1.0):
-        r = method.estimate(images.load(snap[n]), images.load(cur[n]))
+        r = method.estimate(source.load(snap[n]), source.load(cur[n]))
         est[n] = (r.alpha, r.psi, r.distance)
+        failed[n] = r.failed
     alpha_t, psi_t, dist = ground_truth(images, snap, cur)
     return PoseRun(method.name, kind, db, snap, cur, est[:, 0], est[:, 1], est[:, 2], alpha_t, psi_t,
-                   dist, min_bearing_distance=protocol.min_bearing_distance)
+                   dist, min_bearing_distance=protocol.min_bearing_distance, failed=failed)
 
 
 def time_stages(images: ImageTable, method: EvalMethod, pairset: PairSet, n_pairs: int
@@ -167,8 +178,9 @@ def time_stages(images: ImageTable, method: EvalMethod, pairset: PairSet, n_pair
     """Per-stage wall-clock milliseconds of ``method`` on the first ``n_pairs`` pairs of a set."""
     times: dict[str, list[float]] = {s: [] for s in method.stages}
     n = min(n_pairs, pairset.snapshot.size)
+    source = images.aligned(method.input_format)
     for k in range(n):
-        s, c = images.load(pairset.snapshot[k]), images.load(pairset.current[k])
+        s, c = source.load(pairset.snapshot[k]), source.load(pairset.current[k])
         r = method.estimate(s, c, timed=True)
         for stage, ms in r.stage_ms.items():
             if np.isfinite(ms):
@@ -198,7 +210,8 @@ def vector_field(images: ImageTable, method: EvalMethod, setting: str, variant: 
     others = idx[idx != ref]
     others = others[np.hypot(images["x"][others] - images["x"][ref],
                              images["y"][others] - images["y"][ref]) > 1e-9]
-    alpha = np.array([method.estimate(images.load(ref), images.load(i)).alpha for i in others])
+    source = images.aligned(method.input_format)
+    alpha = np.array([method.estimate(source.load(ref), source.load(i)).alpha for i in others])
     snap = np.full(others.size, ref)
     alpha_t, _, _ = ground_truth(images, snap, others)
     yaw_ref = images["yaw"][ref]
@@ -218,6 +231,8 @@ class PoseResults:
         fields: method name -> :func:`vector_field` output (methods with a bearing only).
         field_database: ``"setting/variant"`` of the vector fields.
         pairsets: the sampled pairs.
+        extras: the methods' report contributions (:meth:`EvalMethod.report_extras`, each with
+            ``"name"`` and ``"hook"``), collected after the runs.
     """
 
     runs: dict[str, dict[str, PoseRun]]
@@ -225,6 +240,7 @@ class PoseResults:
     fields: dict[str, dict[str, np.ndarray]]
     field_database: str
     pairsets: list[PairSet]
+    extras: list[dict] = field(default_factory=list)
 
 
 def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: PoseProtocol, seed: int,
@@ -255,4 +271,5 @@ def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: P
         vf = vector_field(images, m, field_setting, field_variant)
         if vf is not None:
             fields[m.name] = vf
-    return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets)
+    extras = [{"name": m.name, **x} for m in methods if (x := m.report_extras()) is not None]
+    return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets, extras)

@@ -169,6 +169,7 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
                                 out / f"vector_field_{method}.png")
         md += [f"## Figure 27 layout: {method}", "", f"![vector field]({png.name})", "",
                f"Paper: {ref.get('figures', {}).get('fig27', 'Figure 27')}.", ""]
+    md += _pose_plugin_sections(cfg, results, out, dataset)
     mw = next((m for m, k in kinds.items() if k == "minwarping"), None)
     cp = next((m for m, k in kinds.items() if k == "compass"), None)
     found = pose_findings(results.runs, mw, cp, ref.get("findings", []), p.bin_width, p.min_bin_count)
@@ -180,6 +181,21 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc
+
+
+def _pose_plugin_sections(cfg: ExperimentConfig, results: PoseResults, out: Path, dataset: Path
+                          ) -> list[str]:
+    """Markdown of the plug-ins' pose report hooks: ``fn(items, *, cfg, results, out, dataset)``."""
+    from vpr.evaluation.methods import import_hook
+
+    hooks: dict[str, list[dict[str, Any]]] = {}
+    for item in results.extras:
+        hooks.setdefault(str(item["hook"]), []).append(item)
+    md: list[str] = []
+    for hook, items in hooks.items():
+        fn = import_hook(hook, f"report hook of {', '.join(i['name'] for i in items)}")
+        md += list(fn(items, cfg=cfg, results=results, out=out, dataset=dataset))
+    return md
 
 
 def _runtime_section(results: PoseResults, ref: dict[str, Any], out: Path) -> list[str]:

@@ -32,6 +32,8 @@ def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out
     t0 = time.perf_counter()
     images = open_images(dataset, cfg.format)
     methods = [build_method(m, images.fmt) for m in cfg.methods]
+    for m in methods:
+        m.prepare(images.dataset.metadata)
     if cfg.protocol == "pose":
         from vpr.evaluation.pose import evaluate_pose
         from vpr.evaluation.report import write_pose_report

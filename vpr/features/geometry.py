@@ -1,0 +1,113 @@
+"""Bearing vectors and relative-pose geometry of the sparse-feature baselines.
+
+Frames (DESIGN.md conventions): the camera mount frame has x = robot forward, y = left, z = up.
+Keypoints of a raw fisheye image become unit bearing vectors through the camera model stored in
+the dataset (:mod:`vpr.data.camera_models`); keypoints of an unfolded panorama through the format's
+row elevations and column azimuths.
+
+A relative pose is ``(R, t)`` with ``x_C = R x_S + t`` for the bearings ``x_S`` of the snapshot S
+and ``x_C`` of the current view C (poselib's convention ``x2 = R x1 + t``, scale-free ``t``). Then
+C's position in S's frame is ``-R^T t`` and C's orientation in S's frame is ``R^T``: the planar
+pose of DESIGN.md is ``alpha = atan2`` of that position's (y, x), ``psi`` = the yaw of ``R^T``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vpr.data.camera_models import CameraModel
+from vpr.data.formats import PanoramaFormat
+
+__all__ = ["fisheye_mask", "fisheye_bearings", "panorama_bearings", "planar_pose", "essential",
+           "epipolar_errors", "threshold_from_opengv", "UPRIGHT"]
+
+#: maps mount-frame bearings to poselib's "upright" frame (vertical = camera y): ``b' = M b``
+UPRIGHT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+def fisheye_mask(camera: CameraModel, min_elevation_deg: float = 0.0) -> np.ndarray:
+    """uint8 ``[h, w]`` detection mask of a raw fisheye image: 255 where features may be detected.
+
+    Paper 001 Section 2.3.1: the disc of the image above the horizon; pixels that see below
+    ``min_elevation_deg`` (the floor and the robot chassis around the lens) or lie outside the
+    field of view are 0.
+    """
+    w, h = camera.size
+    v, u = np.mgrid[0:h, 0:w]
+    dirs = camera.unproject(np.stack([u.ravel(), v.ravel()], axis=1).astype(np.float64))
+    elev = np.arcsin(np.clip(dirs[:, 2], -1.0, 1.0))
+    ok = camera.in_fov(dirs) & (elev >= np.deg2rad(min_elevation_deg))
+    # unproject is the model's inverse only inside the image circle: check the round trip
+    back = camera.project(dirs)
+    ok &= np.hypot(back[:, 0] - u.ravel(), back[:, 1] - v.ravel()) < 0.5
+    return np.where(ok, 255, 0).astype(np.uint8).reshape(h, w)
+
+
+def fisheye_bearings(camera: CameraModel, keypoints: np.ndarray) -> np.ndarray:
+    """float64 ``[n, 3]`` unit bearings (mount frame) of float ``[n, 2]`` pixel keypoints ``(u, v)``."""
+    kp = np.asarray(keypoints, dtype=np.float64).reshape(-1, 2)
+    return camera.unproject(kp)
+
+
+def panorama_bearings(fmt: PanoramaFormat, keypoints: np.ndarray) -> np.ndarray:
+    """float64 ``[n, 3]`` unit bearings of ``[n, 2]`` keypoints ``(column, row)`` of a panorama.
+
+    Column ``j`` is azimuth ``2*pi*j/w``, rows interpolate the format's row elevations linearly.
+    """
+    kp = np.asarray(keypoints, dtype=np.float64).reshape(-1, 2)
+    az = 2.0 * np.pi * kp[:, 0] / fmt.width
+    rows = np.arange(fmt.height, dtype=np.float64)
+    el = np.interp(kp[:, 1], rows, fmt.elevations)
+    ce = np.cos(el)
+    return np.stack([ce * np.cos(az), ce * np.sin(az), np.sin(el)], axis=1)
+
+
+def planar_pose(R: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    """``(alpha, psi)`` radians in ``[-pi, pi)`` of a pose ``x_C = R x_S + t`` projected on the floor.
+
+    ``alpha`` is NaN when the translation has no horizontal component.
+    """
+    pos = -np.asarray(R).T @ np.asarray(t, dtype=np.float64)
+    rt = np.asarray(R).T
+    psi = float(np.arctan2(rt[1, 0], rt[0, 0]))
+    alpha = float(np.arctan2(pos[1], pos[0])) if np.hypot(pos[0], pos[1]) > 1e-12 else float("nan")
+    wrap = lambda a: float((a + np.pi) % (2 * np.pi) - np.pi)  # noqa: E731
+    return wrap(alpha), wrap(psi)
+
+
+def essential(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """float64 ``[..., 3, 3]`` essential matrices ``[t]_x R`` of ``R [..., 3, 3]``, ``t [..., 3]``."""
+    t = np.asarray(t, dtype=np.float64)
+    tx = np.zeros(t.shape[:-1] + (3, 3))
+    tx[..., 0, 1], tx[..., 0, 2] = -t[..., 2], t[..., 1]
+    tx[..., 1, 0], tx[..., 1, 2] = t[..., 2], -t[..., 0]
+    tx[..., 2, 0], tx[..., 2, 1] = -t[..., 1], t[..., 0]
+    return tx @ np.asarray(R, dtype=np.float64)
+
+
+def epipolar_errors(E: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    """Sine of the angular distance of each bearing to the other's epipolar plane, the larger of two.
+
+    Args:
+        E: float64 ``[k, 3, 3]`` essential matrices (``x2^T E x1 = 0``).
+        x1, x2: float64 ``[n, 3]`` unit bearings of the snapshot and the current view.
+
+    Returns:
+        float64 ``[k, n]``: ``|x2.E x1| / min(|E x1|, |E^T x2|)`` clipped to 1 (compare it with
+        ``sin(threshold)``; for small angles it is the angle in radians).
+    """
+    ex1 = E @ x1.T                                        # [k, 3, n]: E x1
+    etx2 = np.swapaxes(E, 1, 2) @ x2.T                    # [k, 3, n]: E^T x2
+    num = np.abs(np.einsum("kin,in->kn", ex1, x2.T, optimize=False))
+    den2 = np.minimum(np.einsum("kin,kin->kn", ex1, ex1), np.einsum("kin,kin->kn", etx2, etx2))
+    return np.minimum(num / np.sqrt(np.maximum(den2, 1e-30)), 1.0)
+
+
+def threshold_from_opengv(epsilon: float = 3e-5) -> float:
+    """Angular inlier threshold (radians) equivalent to OpenGV's ``1 - cos(angle) <= epsilon``.
+
+    Paper 001 Section 2.3.2 uses ``epsilon = 3e-5`` (about 0.44 degrees).
+    """
+    if not 0.0 < epsilon < 1.0:
+        raise ValueError(f"epsilon must lie in (0, 1), got {epsilon}")
+    return float(np.arccos(1.0 - epsilon))
