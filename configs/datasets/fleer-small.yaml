@@ -1,9 +1,10 @@
 # fleer, reduced so it generates in about a minute on 2 cores: an 8 x 6 grid at the paper's 15 cm
-# spacing (centred in the capture area), 4 headings, day and night: 192 images per database.
+# spacing (centred in the capture area), 4 headings, day and night: 192 views per database, each
+# as pano288 and as the raw 480 x 480 fisheye image (the sparse-feature baselines read it).
 name: fleer-small
 description: "fleer reduced: 8x6 grid at 15 cm, 4 headings, day and night"
 seed: 2017
-formats: [pano288]
+formats: [pano288, fisheye]   # fisheye: the raw image of the sparse-feature baselines
 hdr: false
 prefilter: true     # paper 001 Table B.19: 7x7 rectangular averaging while unfolding
 random_shift: false

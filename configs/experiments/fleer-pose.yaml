@@ -1,5 +1,7 @@
 # Relative pose, paper 001 protocol (Fleer & Moeller): random image pairs within each database
-# (setting x variant) and across day/night; Tables 1/13, Figures 8/20/27, Table 9.
+# (setting x variant) and across day/night; Tables 1/13, Figures 8/20/27, Table 9. The feature
+# method needs the dataset's fisheye images (skipped with a warning without them); the full
+# feature comparison is the pose-features experiment.
 # Sample sizes are reduced from the paper's 10000 so that fleer-small runs in a few minutes on 2
 # cores; raise same_pairs / cross_pairs for the full protocol.
 name: fleer-pose
@@ -19,6 +21,10 @@ methods:
   - name: compass
     method: compass
     description: "Visual Compass, 7 scale planes, edge filter (orientation only)"
+    params: {}
+  - name: orb500-2pt
+    method: orb500-2pt
+    description: "ORB-500 on the raw fisheye image, brute force + mutual check, two-point RANSAC (paper 001)"
     params: {}
 pose:
   same_pairs: 1500          # per database (paper: 10000)

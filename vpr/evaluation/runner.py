@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -31,9 +32,14 @@ def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out
     dataset, out = Path(dataset), Path(out)
     t0 = time.perf_counter()
     images = open_images(dataset, cfg.format)
-    methods = [build_method(m, images.fmt) for m in cfg.methods]
-    for m in methods:
+    methods = []
+    for m in (build_method(c, images.fmt) for c in cfg.methods):
+        if m.input_format is not None and m.input_format not in images.dataset.formats:
+            print(f"panonav evaluate: method {m.name!r} skipped: {dataset} has no {m.input_format!r} "
+                  f"images (add {m.input_format!r} to the dataset spec's formats)", file=sys.stderr)
+            continue
         m.prepare(images.dataset.metadata)
+        methods.append(m)
     if cfg.protocol == "pose":
         from vpr.evaluation.pose import evaluate_pose
         from vpr.evaluation.report import write_pose_report

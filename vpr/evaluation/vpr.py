@@ -181,9 +181,14 @@ def _evaluate_pair(images: ImageTable, pair: VariantPair, methods: Sequence[Eval
            & (images["iy"][q_idx][:, None] == images["iy"][m_idx][None, :]))
     dist_phys = np.linalg.norm(_positions(images, q_idx)[:, None] - _positions(images, m_idx)[None], axis=2)
     sims = {}
+    stacks = {None: (maps, queries)}
     for m in methods:
+        if m.input_format not in stacks:  # e.g. the raw fisheye images of the feature methods
+            src = images.aligned(m.input_format)
+            stacks[m.input_format] = (src.stack(m_idx), src.stack(q_idx))
+        m_maps, m_queries = stacks[m.input_format]
         t0 = time.perf_counter()
-        d = np.stack([m.distances(q, maps) for q in queries])
+        d = np.stack([m.distances(q, m_maps) for q in m_queries])
         timing[m.name].append((time.perf_counter() - t0) * 1e3 / max(d.size, 1))
         sims[m.name] = -d
     r_sim = retrieval.similarity(queries, maps)

@@ -9,5 +9,5 @@ five-point RANSAC; paper 000: learned features with inlier and alignment scoring
 - :mod:`.scores`: inlier count and alignment score;
 - :mod:`.pipeline`: one configured pipeline; :mod:`.evaluation`: the ``panonav evaluate`` methods;
 - :mod:`.report`: the report sections; :mod:`.synthetic`: correspondences with a known pose;
-  :mod:`.bench`: per-stage runtimes beside MinWarping.
+  the per-stage runtimes beside MinWarping come with the pose report (Table 10 layout).
 """

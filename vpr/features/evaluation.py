@@ -18,10 +18,11 @@ Example::
       - {name: sift-2pt, method: sift-2pt}
       - {name: aliked-lg-5pt-inliers, method: aliked-lg-5pt, params: {score: inliers}}
 
-Features of each image are computed once and cached (keyed by the pixels' hash); pair results are
-cached too, so that an inlier-scored and an alignment-scored entry of the same pipeline share the
-work. Timed estimates (the runtime tables) re-extract the current image, paper 001's "homing"
-scenario: extraction of one image (the snapshot's features are stored) + matching + RANSAC.
+Features of each image are computed once and cached (keyed by the pixels' hash and the extractor
+settings, shared by the methods that use the same extractor); pair results are cached too, so that
+an inlier-scored and an alignment-scored entry of the same pipeline share the work. Timed
+estimates (the runtime tables) re-extract the current image, paper 001's "homing" scenario:
+extraction of one image (the snapshot's features are stored) + matching + RANSAC.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ STAGES = ("detection/extraction", "matching", "RANSAC")
 INPUTS = ("fisheye", "panorama")
 _PAIR_CACHE: dict[tuple, PairResult] = {}
 _PAIR_CACHE_LIMIT = 200_000
+_FEATURE_CACHE: dict[tuple, ImageFeatures] = {}   # shared by methods with the same extractor
+_FEATURE_CACHE_LIMIT = 20_000
 
 
 def _key(img: np.ndarray) -> bytes:
@@ -75,7 +78,6 @@ class FeatureEvalMethod(EvalMethod):
         self.pipeline: FeaturePipeline | None = None
         if source == "panorama":
             self.pipeline = FeaturePipeline(self.params, fmt=fmt)
-        self._features: dict[bytes, ImageFeatures] = {}
         self.n_features: dict[bytes, int] = {}
         self.pair_stats: list[tuple[int, int, bool]] = []   # (matches, inliers, ok) per estimate
         self.reasons: Counter[str] = Counter()
@@ -95,13 +97,16 @@ class FeatureEvalMethod(EvalMethod):
     def image_features(self, image: np.ndarray, fresh: bool = False) -> tuple[bytes, ImageFeatures]:
         """``(key, features)`` of one image (cached unless ``fresh``)."""
         k = _key(image)
-        f = None if fresh else self._features.get(k)
+        p = self.params
+        ck = (p.extractor, p.max_keypoints, p.min_elevation_deg, self.input_format or self.fmt.name, k)
+        f = None if fresh else _FEATURE_CACHE.get(ck)
         if f is None:
             f = self._pipe().image_features(image)
-            if len(self._features) > 20_000:
-                self._features.clear()
-            self._features[k] = f
-            self.n_features[k] = len(f.features)
+            if not fresh:
+                if len(_FEATURE_CACHE) > _FEATURE_CACHE_LIMIT:
+                    _FEATURE_CACHE.clear()
+                _FEATURE_CACHE[ck] = f
+        self.n_features[k] = len(f.features)
         return k, f
 
     def pair(self, snapshot: np.ndarray, current: np.ndarray, fresh: bool = False

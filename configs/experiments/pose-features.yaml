@@ -3,7 +3,7 @@
 # stand-in; Tables 1, 3, 10, 13 and the tilt comparison. Run it on a dataset with the fisheye
 # format (e.g. the fleer-features preset, which also has a 3 deg tilted variant). Sample sizes are
 # reduced so that it finishes in about 10 minutes on 2 cores.
-name: fleer-pose-features
+name: pose-features
 protocol: pose
 description: "Relative pose: MinWarping vs sparse-feature baselines (paper 001 Tables 1, 3, 10, 13)"
 seed: 0
