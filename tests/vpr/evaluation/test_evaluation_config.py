@@ -73,7 +73,7 @@ def test_registry_rejects_unknown_kinds_and_params():
     fmt = get_format("pano288")
     assert {"compass", "minwarping"} <= set(method_kinds())
     bad = cfg.methods[0].__class__("x", "sift-ransac", {})
-    with pytest.raises(ValueError, match="unknown method kind 'sift-ransac'; registered kinds: compass"):
+    with pytest.raises(ValueError, match="unknown method kind 'sift-ransac'; registered kinds: .*compass"):
         build_method(bad, fmt)
     bad = cfg.methods[0].__class__("x", "minwarping", {"n_alfa": 96})
     with pytest.raises(ValueError, match="valid parameters"):
