@@ -48,12 +48,13 @@ def _verdict(holds: bool | None) -> str:
     return {True: "holds", False: "does not hold", None: "not tested"}[holds]
 
 
-def _tilted(dataset: Path) -> dict[str, bool]:
-    """``"setting/variant"`` -> the variant's camera is tilted."""
+def _tilted(dataset: Path) -> dict[str, tuple[bool, str]]:
+    """``"setting/variant"`` -> (the variant's camera is tilted, its illumination label)."""
     from vpr.data.dataset import open_dataset
 
     ds = open_dataset(dataset)
-    return {f"{s}/{v.name}": bool(v.tilt_x_deg or v.tilt_y_deg) for s in ds.settings for v in ds.variants(s)}
+    return {f"{s}/{v.name}": (bool(v.tilt_x_deg or v.tilt_y_deg), v.illumination)
+            for s in ds.settings for v in ds.variants(s)}
 
 
 def _bearing_median(run, sel: np.ndarray | None = None) -> float:
@@ -101,24 +102,33 @@ def _count_section(items, ref) -> list[str]:
             f"camera; the rendered fisheye here is {items[0]['input']}).", ""]
 
 
-def _tilt_section(results, tilted: dict[str, bool]) -> tuple[list[str], dict[str, dict[str, float]]]:
+def _tilt_section(results, tilted: dict[str, tuple[bool, str]]
+                  ) -> tuple[list[str], dict[str, dict[str, float]]]:
+    """Bearing medians per method: all upright databases, the upright ones lit like the tilted ones
+    (``"upright-lit"``: the fair comparison) and the tilted ones."""
+    lit = {illum for t, illum in tilted.values() if t}
     med: dict[str, dict[str, float]] = {}
     rows = []
     for name, per in results.runs.items():
         run = per.get("same")
         if run is None:
             continue
-        t = np.array([tilted.get(str(d), False) for d in run.database])
-        med[name] = {"upright": _bearing_median(run, ~t) if (~t).any() else float("nan"),
-                     "tilted": _bearing_median(run, t) if t.any() else float("nan")}
-        rows.append([name, med[name]["upright"], med[name]["tilted"]])
-    if not any(tilted.values()):
+        info = [tilted.get(str(d), (False, "")) for d in run.database]
+        t = np.array([i[0] for i in info])
+        same_lit = np.array([(not i[0]) and i[1] in lit for i in info])
+        med[name] = {key: _bearing_median(run, sel) if sel.any() else float("nan")
+                     for key, sel in (("upright", ~t), ("upright-lit", same_lit), ("tilted", t))}
+        rows.append([name, med[name]["upright"], med[name]["upright-lit"], med[name]["tilted"]])
+    if not lit:
         return ["### Upright vs tilted databases", "", "The dataset has no tilted variant (add one, e.g. "
                 "the `fleer-features` preset).", ""], med
     md = ["### Upright vs tilted databases (paper 001 Section 2.4.3, Fig. 19)", "",
-          markdown_table(["Method", "bearing median, upright", "bearing median, tilted"], rows), "",
-          "Pairs within one database; in a tilted database both views are tilted about the world x "
-          "axis, so the floor plane is not the cameras' horizontal plane (planar motion violated).", ""]
+          markdown_table(["Method", "bearing median, all upright", f"upright, {'/'.join(sorted(lit))} only",
+                          "tilted"], rows), "",
+          "Pairs within one database. In a tilted database both views are tilted by the same angle "
+          "about the world x axis: the relative rotation stays a pure yaw and only the translation "
+          "leaves the cameras' horizontal plane (by the tilt angle), a milder violation of planar "
+          "motion than tilting one of the two views.", ""]
     return md, med
 
 
@@ -220,15 +230,22 @@ def _pose_findings(items, results, med, rt, ref) -> list[str]:
              and p2.replace("-2pt", "-5pt") in pre]
     for where, text in (("upright", "five-point is worse than two-point under planar motion (Table 1)"),
                         ("tilted", "five-point is better than two-point under tilt (Fig. 19, >= 1.5-2 deg)")):
+        base = "upright" if where == "upright" else "upright-lit"
         holds, ev = None, "needs a 2pt/5pt pair of one extractor" + (" and a tilted database"
                                                                       if where == "tilted" else "")
         vals = [(p2, med.get(pre[p2]["name"], {}).get(where), med.get(pre[p5]["name"], {}).get(where))
                 for p2, p5 in pairs]
+        if where == "tilted":  # the tilt must be what hurts the two-point method
+            vals = [(p, b2, b5) for p, b2, b5 in vals if np.isfinite(b2)]
+            ev_base = ", ".join(f"{p.replace('-2pt', '')} 2pt upright {med[pre[p]['name']][base]:.2f}"
+                                for p, _, _ in vals)
         vals = [v for v in vals if v[1] is not None and np.isfinite(v[1]) and np.isfinite(v[2])]
         if vals:
             holds = bool(all((b5 > b2) if where == "upright" else (b5 < b2) for _, b2, b5 in vals))
             ev = ", ".join(f"{p.replace('-2pt', '')}: 2pt {b2:.2f} / 5pt {b5:.2f} deg"
                            for p, b2, b5 in vals) + f" (bearing median, {where} databases)"
+            if where == "tilted":
+                ev += f"; for reference {ev_base} deg (same illumination)"
         rows.append([text[0].upper() + text[1:], _verdict(holds), ev])
     for preset, tgt in ref.get("targets", {}).items():
         it = pre.get(preset)
