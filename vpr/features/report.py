@@ -98,8 +98,8 @@ def _count_section(items, ref) -> list[str]:
               "median", "paper matches mean", "median"]
     return ["### Table 3 layout: features per image, matches per pair", "",
             markdown_table(header, rows, digits=0), "",
-            f"Paper: {ref.get('counts', {}).get('source', 'Table 3')} (880-pixel image disc of a real "
-            f"camera; the rendered fisheye here is {items[0]['input']}).", ""]
+            f"Paper: {ref.get('counts', {}).get('source', 'Table 3')}, on the 880-pixel image disc of a "
+            f"real camera; here the methods read the rendered {items[0]['input']} image.", ""]
 
 
 def _tilt_section(results, tilted: dict[str, tuple[bool, str]]
