@@ -34,9 +34,9 @@ def test_agent_parameters_are_checked():
     assert make_agent("minwarping", params={"d_stop": 0.1}, control_period=0.2).params.control_period == 0.2
     with pytest.raises(ValueError, match="unknown agent 'greedy'"):
         make_agent("greedy")
-    with pytest.raises(TypeError, match="minwarping: expected MinWarpingParams"):
+    with pytest.raises(ValueError, match=r"minwarping: expected a mapping, got \(\('symmetric', True\),\)"):
         MinWarpingHomingParams(minwarping=(("symmetric", True),))
-    agent = MinWarpingHomingAgent(minwarping=MinWarpingParams(compass_fraction=0.3))
+    agent = MinWarpingHomingAgent(MinWarpingHomingParams(minwarping=MinWarpingParams(compass_fraction=0.3)))
     assert agent.minwarping.keep_psi == 29 and not agent.minwarping.params.symmetric
     assert MinWarpingHomingAgent().minwarping.params.symmetric  # the default
 
