@@ -10,7 +10,7 @@ import pytest
 import yaml
 from evaluation_data import pose_spec, write_dataset
 
-from vpr.evaluation.cli import register_evaluate_command
+from vpr.evaluation.cli import register as register_evaluate
 from vpr.evaluation.compare import compare_datasets, dataset_label
 from vpr.evaluation.config import EXPERIMENT_DIR
 
@@ -37,7 +37,7 @@ def test_compare_two_lighting_modes_cli(two_datasets, tmp_path, capsys):
     assert (dataset_label(a), dataset_label(b)) == ("baked", "classic")
     exp, out = _experiment(tmp_path), tmp_path / "report"
     parser = argparse.ArgumentParser(prog="panonav")
-    register_evaluate_command(parser.add_subparsers(dest="command"))
+    register_evaluate(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["evaluate", str(exp), "--dataset", str(a), "--dataset", str(b),
                               "--out", str(out), "--json"])
     assert args.func(args) == 0
