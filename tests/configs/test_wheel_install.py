@@ -57,6 +57,22 @@ def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float) -> str:
     return res.stdout
 
 
+def _source_tree_counts() -> dict[str, int]:
+    """What CHECK prints, counted here from the source tree (editable install)."""
+    import scenes
+    from sim.camera.config import camera_names
+    from sim.capture.spec import preset_names as dataset_names
+    from sim.envs.config import preset_names as env_names
+    from vpr.evaluation.config import experiment_names
+    from vpr.learning.runs import preset_names as training_names
+
+    return {"scenes": len(scenes.scene_names()), "cameras": len(camera_names()),
+            "datasets": len(dataset_names()), "envs": len(env_names()),
+            "experiments": len(experiment_names()),
+            "training-hybrid": len(training_names("hybrid")),
+            "training-retrieval": len(training_names("retrieval"))}
+
+
 @pytest.mark.slow
 def test_wheel_install_outside_the_source_tree(tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
@@ -76,7 +92,7 @@ def test_wheel_install_outside_the_source_tree(tmp_path: Path) -> None:
     work = tmp_path / "elsewhere"
     work.mkdir()
     counts = _run([str(py), "-c", CHECK, str(REPO)], work, env, 300)
-    assert "'scenes': " in counts and "'datasets': 4" in counts, counts
+    assert counts.strip() == str(_source_tree_counts()), counts  # every preset the source tree has
     panonav = str(prefix / "bin" / "panonav")
     _run([panonav, "dataset", "generate", "fleer-small", "--out", "ds", "--workers", "2"], work, env, 600)
     assert (work / "ds" / "metadata.json").is_file()
