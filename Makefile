@@ -16,13 +16,15 @@ export MUJOCO_GL ?= egl
 
 .PHONY: demo test install lint bench clean
 
-# The main job on the built-in scenes: a gallery of every setting, the render and MinWarping
-# benchmarks, the fleer-small grid dataset (resumable: a rerun renders nothing), the paper 001
-# relative-pose and paper 000 VPR evaluations on it (Markdown reports with plots), and closed-loop
-# MinWarping homing in the default scene (trajectory PNGs).
+# The main job on the built-in scenes: a gallery of every setting, the render benchmark (classic and
+# baked lighting of the default scene, with the bake time; the bake is cached), the MinWarping
+# benchmark, the fleer-small grid dataset (resumable: a rerun renders nothing), the paper 001
+# relative-pose evaluation on it with MinWarping and the ORB-500 two-point baseline, the paper 000
+# VPR evaluation (Markdown reports with plots), and closed-loop MinWarping homing in the default
+# scene (trajectory PNGs).
 demo: install
 	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png
-	$(VENV)/bin/panonav bench render
+	$(VENV)/bin/panonav bench render --lighting baked
 	$(VENV)/bin/panonav bench minwarping
 	$(VENV)/bin/panonav dataset generate fleer-small --out $(DEMO_OUT)/fleer-small --workers 2
 	$(VENV)/bin/panonav evaluate fleer-pose --dataset $(DEMO_OUT)/fleer-small --out $(DEMO_OUT)/report-fleer-pose
