@@ -169,7 +169,7 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
                                 out / f"vector_field_{method}.png")
         md += [f"## Figure 27 layout: {method}", "", f"![vector field]({png.name})", "",
                f"Paper: {ref.get('figures', {}).get('fig27', 'Figure 27')}.", ""]
-    md += _pose_plugin_sections(cfg, results, out, dataset)
+    md += plugin_sections(cfg, results, out, dataset)
     mw = next((m for m, k in kinds.items() if k == "minwarping"), None)
     cp = next((m for m, k in kinds.items() if k == "compass"), None)
     found = pose_findings(results.runs, mw, cp, ref.get("findings", []), p.bin_width, p.min_bin_count)
@@ -183,9 +183,13 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     return doc
 
 
-def _pose_plugin_sections(cfg: ExperimentConfig, results: PoseResults, out: Path, dataset: Path
-                          ) -> list[str]:
-    """Markdown of the plug-ins' pose report hooks: ``fn(items, *, cfg, results, out, dataset)``."""
+def plugin_sections(cfg: ExperimentConfig, results: Any, out: Path, dataset: Path) -> list[str]:
+    """Markdown of the plug-ins' report hooks (``EvalMethod.report_extras``), one call per hook.
+
+    ``results`` is the pose or VPR results object; its ``extras`` name the hooks. A hook
+    ``fn(items, *, cfg, results, out, dataset) -> list[str]`` gets every item naming it, may write
+    figures into ``out`` and returns Markdown lines. Nothing is imported without items.
+    """
     from vpr.evaluation.methods import import_hook
 
     hooks: dict[str, list[dict[str, Any]]] = {}

@@ -15,9 +15,15 @@ import numpy as np
 
 from vpr.evaluation.config import ExperimentConfig
 from vpr.evaluation.findings import vpr_findings
-from vpr.evaluation.methods import import_hook
 from vpr.evaluation.plots import plot_auc_heatmap, plot_pr_curves, plot_similarity_vs_distance
-from vpr.evaluation.report import findings_markdown, finite_or_none, load_reference, markdown_table, write_csv
+from vpr.evaluation.report import (
+    findings_markdown,
+    finite_or_none,
+    load_reference,
+    markdown_table,
+    plugin_sections,
+    write_csv,
+)
 from vpr.evaluation.vpr import VprResults
 
 __all__ = ["vpr_headline", "write_vpr_report"]
@@ -103,7 +109,7 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
         md += [f"## Recall@{p.retrieval_k} of the retrieval stage (`{p.retrieval.method}`)", "",
                markdown_table(["Subset"] + labels, rows), "",
                "The recall of spatial verification cannot exceed these values (paper 000).", ""]
-    md += _plugin_sections(cfg, results, out, dataset)
+    md += plugin_sections(cfg, results, out, dataset)
     md += ["## PR curves", ""]
     for g, f in enumerate(factors):
         png = plot_pr_curves(results.curves.get(f, {}), f"{cfg.name}: PR curves, {labels[g]} spacing",
@@ -142,22 +148,6 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc
-
-
-def _plugin_sections(cfg: ExperimentConfig, results: VprResults, out: Path, dataset: Path) -> list[str]:
-    """Markdown of the plug-ins' report hooks (:meth:`EvalMethod.report_extras`), one call per hook.
-
-    A hook ``fn(items, *, cfg, results, out, dataset) -> list[str]`` gets every item naming it, may
-    write figures into ``out`` and returns Markdown lines. Nothing is imported without items.
-    """
-    hooks: dict[str, list[dict[str, Any]]] = {}
-    for item in results.extras:
-        hooks.setdefault(str(item["hook"]), []).append(item)
-    md: list[str] = []
-    for hook, items in hooks.items():
-        fn = import_hook(hook, f"report hook of {', '.join(i['name'] for i in items)}")
-        md += list(fn(items, cfg=cfg, results=results, out=out, dataset=dataset))
-    return md
 
 
 def _pooled_similarity(results: VprResults) -> dict[str, dict[str, np.ndarray]]:
