@@ -24,7 +24,7 @@ def _scene_list() -> list[dict]:
 
     out = []
     for name in scenes.scene_names():
-        s = build_scene(name)
+        s = build_scene(name, batch_static=False)  # geometry and variants only: no merge, no bake
         out.append(
             {
                 "name": s.name,
@@ -58,7 +58,8 @@ def _cmd_scenes(args: argparse.Namespace) -> int:
 def _cmd_export(args: argparse.Namespace) -> int:
     from sim.world.builder import build_scene
 
-    scene = build_scene(args.scene, variant=args.variant)
+    # MuJoCo's own lights: the exported MJCF is for MuJoCo users (no baked atlas in it)
+    scene = build_scene(args.scene, variant=args.variant, lighting="classic")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scene.name}{'-' + args.variant if args.variant else ''}.xml"

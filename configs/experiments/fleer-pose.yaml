@@ -12,12 +12,16 @@ format: pano288
 methods:
   - name: minwarping
     method: minwarping
-    description: "MinWarping, defaults (NSAD on edge-filtered images, full 96x96 search)"
-    params: {}
+    description: "MinWarping: NSAD on edge-filtered images saturated as Table B.19's integer pixel scale does (127 / 2310.72), full 96x96 search"
+    params: {edge_clip: 0.0549612}  # vpr.holistic.preprocessing.FLEER_EDGE_CLIP
   - name: minwarping-compass
     method: minwarping
-    description: "MinWarping with compass acceleration 0.3 (paper 001 Table B.19)"
-    params: {compass_fraction: 0.3}  # NSAD; the `fleer` preset (Table B.19 as published) also averages NSADA
+    description: "MinWarping as published in paper 001 (the `fleer` preset: also compass acceleration 0.3)"
+    params: {preset: fleer}
+  - name: minwarping-default
+    method: minwarping
+    description: "MinWarping, library defaults (NSAD on edge-filtered images, no equalisation or edge saturation)"
+    params: {}
   - name: compass
     method: compass
     description: "Visual Compass, 7 scale planes, edge filter (orientation only)"

@@ -200,12 +200,14 @@ def _run_local(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, flo
 
 def _prebake(spec: DatasetSpec, jobs: list, workers: int, progress: bool) -> None:
     """Bake once, in parallel, the (scene, variant) atlases the pending ``jobs`` of settings with
-    baked lighting (scene spec ``lighting: baked``) need, so render workers find them cached."""
+    baked lighting (the dataset spec's ``lighting``, else the scene spec's) need, so render
+    workers find them cached."""
     from sim.light.prebake import prebake
     from sim.world.spec import load_spec
 
     by_name = {s.name: s for s in spec.settings}
-    baked = {n for n, s in by_name.items() if load_spec(s.scene).data["lighting"] == "baked"}
+    baked = {n for n, s in by_name.items()
+             if (spec.lighting or load_spec(s.scene).data["lighting"]) == "baked"}
     pairs = sorted({(by_name[j.setting].scene, j.scene_variant) for j in jobs if j.setting in baked})
     if pairs:
         prebake(pairs, workers=min(workers, len(pairs)), progress=progress, seed=spec.scene_seed)

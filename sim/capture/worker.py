@@ -24,14 +24,18 @@ __all__ = ["JobRenderer", "resolve_origin", "resolve_origins", "job_seed", "uses
 _CACHE = 2  # scenes kept per worker
 
 
-def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None) -> Any:
-
+def _build(setting: SettingSpec, spec: DatasetSpec, variant: str | None = None,
+           geometry_only: bool = False) -> Any:
+    """The scene of ``setting`` as the spec renders it; ``geometry_only``: for poses and
+    variant names only (classic lighting, nothing merged or baked)."""
     from sim.world.builder import build_scene
 
     kwargs: dict[str, Any] = {"face_size": spec.face_size}
     if variant is not None:
         kwargs["variant"] = variant
-    if spec.lighting is not None:
+    if geometry_only:
+        kwargs.update(lighting="classic", batch_static=False)
+    elif spec.lighting is not None:
         kwargs["lighting"] = spec.lighting
     return build_scene(setting.scene, spec.scene_seed, **kwargs)
 
@@ -80,7 +84,7 @@ def resolve_origins(spec: DatasetSpec) -> dict[str, tuple[float, float]]:
     out = {}
     for i, s in enumerate(spec.settings):
         try:
-            scene = _build(s, spec)
+            scene = _build(s, spec, geometry_only=True)
         except ValueError as err:
             raise ValueError(f"{spec.source}: settings[{i}].scene: {err}") from None
         for v in s.variants:
@@ -125,7 +129,8 @@ class _Setting:
             from sim.render.radiance import PhotometricCapture
 
             params = spec.photometric_params() or photometric_preset()
-            self.capture = PhotometricCapture(params, fisheye=camera, prefilter=spec.prefilter)
+            self.capture = PhotometricCapture(params, fisheye=camera, prefilter=spec.prefilter,
+                                              renderer=self.renderer)
 
     def close(self) -> None:
         self.renderer.close()
@@ -200,12 +205,12 @@ class JobRenderer:
             if cap.needs_reference(key):
                 w, h = grid_size(spec.setting(job.setting).grid)
                 s.scene.set_rig_pose(s.data, ox + w / 2.0, oy + h / 2.0, 0.0, 0.0, 0.0)
-                cap.meter(key, fmt, render_radiance(s.renderer, s.data, fmt, spec.prefilter))
+                cap.meter(key, fmt, render_radiance(s.renderer, s.data, fmt))
         s.scene.set_rig_pose(s.data, ox + job.x, oy + job.y, job.yaw, job.tilt_x, job.tilt_y)
         out = {}
         for fmt in spec.formats:
             key = (job.setting, job.variant, fmt)
-            rad = render_radiance(s.renderer, s.data, fmt, spec.prefilter)
+            rad = render_radiance(s.renderer, s.data, fmt)  # unfiltered: the camera filters its frames
             seed = job_seed(spec, job, fmt)
             if spec.hdr:
                 out[fmt] = cap.hdr(rad, fmt, seed, spec.hdr_exposures, key)

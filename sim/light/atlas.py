@@ -82,51 +82,86 @@ class Layout:
         return y * self.width + x
 
 
+@dataclass
+class _Charts:
+    """Charts of one mesh (arrays over charts ``C``) and its triangles' chart and parameters."""
+
+    kind: np.ndarray     # int8 [C]
+    corner: np.ndarray   # float64 [C, 3]
+    e1: np.ndarray       # float64 [C, 3]
+    e2: np.ndarray       # float64 [C, 3]
+    normals: np.ndarray  # float64 [C, 4, 3]
+    uv: np.ndarray       # float64 [C, 4, 2]
+    size: np.ndarray     # int64 [C, 2] (nu, nv)
+    tri_chart: np.ndarray  # int64 [T]
+    tri_st: np.ndarray     # float64 [T, 3, 2]
+
+
+def _quad_pairs(vert: np.ndarray, face: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which consecutive triangles ``k, k + 1`` form a parallelogram quad, and its corners.
+
+    Returns ``ok`` bool ``[T - 1]`` and, per pair, the corner vertices ``[T - 1, 4]`` in chart
+    order (x, s1, s2, y: s1, s2 the shared edge in the first triangle's order) and the
+    roles ``[T - 1, 2, 3]`` of each triangle's vertices (0 = x, 1 = s1, 2 = s2, 3 = y)."""
+    a, b = face[:-1], face[1:]
+    eq = a[:, :, None] == b[:, None, :]                 # [K, 3 (a), 3 (b)]
+    in_b, in_a = eq.any(2), eq.any(1)
+    ok = (in_b.sum(1) == 2) & (in_a.sum(1) == 2)
+    k = np.flatnonzero(ok)
+    x = a[k][~in_b[k]]
+    y = b[k][~in_a[k]]
+    shared = a[k][in_b[k]].reshape(-1, 2)
+    s1, s2 = shared[:, 0], shared[:, 1]
+    lhs, rhs = vert[x] + vert[y], vert[s1] + vert[s2]
+    para = np.all(np.abs(lhs - rhs) <= 1e-7 + 1e-5 * np.abs(rhs), axis=1)  # np.allclose(atol=1e-7)
+    ok[k[~para]] = False
+    corners = np.zeros((len(a), 4), dtype=np.int64)
+    corners[k] = np.stack([x, s1, s2, y], 1)
+    c = corners[:, None, None, :]
+    roles = np.stack([np.argmax(a[:, :, None] == c[:, 0], axis=2),
+                      np.argmax(b[:, :, None] == c[:, 0], axis=2)], axis=1)
+    return ok, corners, roles
+
+
 def _charts_of_mesh(vert: np.ndarray, face: np.ndarray, normal: np.ndarray, uv: np.ndarray,
-                    texel: float) -> tuple[list, np.ndarray, np.ndarray]:
-    """Charts (kind, corner, e1, e2, normals[4], uv[4], nu, nv) and per-triangle (chart, st[3,2])."""
-    charts: list[tuple] = []
-    tri_chart = np.zeros(len(face), dtype=np.int64)
-    tri_st = np.zeros((len(face), 3, 2))
+                    texel: float) -> _Charts:
+    """Charts of one mesh: consecutive triangle pairs forming a parallelogram become quad charts
+    (greedily from the first triangle), the others triangle charts; charts smaller than half a
+    texel become one-texel point charts."""
+    n = len(face)
+    ok, corners, roles = _quad_pairs(vert, face) if n > 1 else (np.zeros(0, bool), None, None)
+    start = []  # (triangle index, is quad)
     k = 0
-    while k < len(face):
-        a = face[k]
-        done = False
-        if k + 1 < len(face):
-            b = face[k + 1]
-            shared = [v for v in a if v in b]
-            if len(shared) == 2:
-                x = next(v for v in a if v not in shared)
-                y = next(v for v in b if v not in shared)
-                s1, s2 = shared
-                p = vert
-                if np.allclose(p[x] + p[y], p[s1] + p[s2], atol=1e-7):
-                    idx = [x, s1, s2, y]
-                    st = {x: (0.0, 0.0), s1: (1.0, 0.0), s2: (0.0, 1.0), y: (1.0, 1.0)}
-                    charts.append((KIND_QUAD, p[x], p[s1] - p[x], p[s2] - p[x], normal[idx], uv[idx]))
-                    for kk, f in ((k, a), (k + 1, b)):
-                        tri_chart[kk] = len(charts) - 1
-                        tri_st[kk] = [st[v] for v in f]
-                    k += 2
-                    done = True
-        if not done:
-            idx = [a[0], a[1], a[2], a[2]]
-            charts.append((KIND_TRI, vert[a[0]], vert[a[1]] - vert[a[0]], vert[a[2]] - vert[a[0]],
-                           normal[idx], uv[idx]))
-            tri_chart[k] = len(charts) - 1
-            tri_st[k] = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
-            k += 1
-    out = []
-    for kind, o, e1, e2, nrm, tuv in charts:
-        l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
-        if max(l1, l2) < 0.5 * texel:
-            nu = nv = 1
-            kind = KIND_POINT
+    okl = ok.tolist()
+    while k < n:
+        if k + 1 < n and okl[k]:
+            start.append((k, True))
+            k += 2
         else:
-            nu = int(np.clip(np.ceil(l1 / texel) + 1, 2, MAX_CHART))
-            nv = int(np.clip(np.ceil(l2 / texel) + 1, 2, MAX_CHART))
-        out.append((kind, o, e1, e2, nrm, tuv, nu, nv))
-    return out, tri_chart, tri_st
+            start.append((k, False))
+            k += 1
+    first = np.array([t for t, _ in start], dtype=np.int64)
+    quad = np.array([q for _, q in start], dtype=bool)
+    idx = np.concatenate([face[first], face[first][:, 2:3]], axis=1)  # triangle charts: a0 a1 a2 a2
+    if quad.any():
+        idx[quad] = corners[first[quad]]
+    corner = vert[idx[:, 0]]
+    e1, e2 = vert[idx[:, 1]] - corner, vert[idx[:, 2]] - corner
+    chart_of = np.repeat(np.arange(len(first)), np.where(quad, 2, 1))
+    tri_st = np.zeros((n, 3, 2))
+    tri_st[:] = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+    if quad.any():
+        st_of_role = np.array([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)])
+        q = first[quad]
+        tri_st[q] = st_of_role[roles[q, 0]]
+        tri_st[q + 1] = st_of_role[roles[q, 1]]
+    l1, l2 = np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1)
+    point = np.maximum(l1, l2) < 0.5 * texel
+    nu = np.where(point, 1, np.clip(np.ceil(l1 / texel) + 1, 2, MAX_CHART)).astype(np.int64)
+    nv = np.where(point, 1, np.clip(np.ceil(l2 / texel) + 1, 2, MAX_CHART)).astype(np.int64)
+    kind = np.where(point, KIND_POINT, np.where(quad, KIND_QUAD, KIND_TRI)).astype(np.int8)
+    return _Charts(kind=kind, corner=corner, e1=e1, e2=e2, normals=normal[idx], uv=uv[idx],
+                   size=np.stack([nu, nv], 1), tri_chart=chart_of, tri_st=tri_st)
 
 
 def _pack(sizes: np.ndarray, width: int) -> tuple[np.ndarray, int]:
@@ -151,7 +186,8 @@ def layout_atlas(spec: mujoco.MjSpec, mesh_names: list[str], texel: float) -> La
     layout (``uv``) for the albedo; call :func:`use_atlas_material` to show the atlas."""
     if not texel > 0:
         raise ValueError(f"texel must be > 0 m, got {texel}")
-    all_charts: list[tuple] = []
+    all_charts: list[_Charts] = []
+    n_charts = 0
     tri_chart, tri_st, mesh_tris, chart_mesh = [], [], [], []
     materials: list[str | None] = []
     rgba: list[list[float]] = []
@@ -165,17 +201,21 @@ def layout_atlas(spec: mujoco.MjSpec, mesh_names: list[str], texel: float) -> La
             raise ValueError(f"mesh {name!r}: expected one normal per vertex")
         tc = np.asarray(mesh.usertexcoord, dtype=np.float64).reshape(-1, 2)
         uv = tc if len(tc) == len(vert) else np.zeros((len(vert), 2))
-        charts, tc_idx, st = _charts_of_mesh(vert, face, normal, uv, texel)
-        tri_chart.append(tc_idx + len(all_charts))
+        charts = _charts_of_mesh(vert, face, normal, uv, texel)
+        tri_chart.append(charts.tri_chart + n_charts)
         geom = spec.geom(name)
         materials.append(geom.material or None)
         rgba.append(list(geom.rgba))
-        tri_st.append(st)
-        all_charts.extend(charts)
-        chart_mesh.extend([m] * len(charts))
+        tri_st.append(charts.tri_st)
+        all_charts.append(charts)
+        chart_mesh.append(np.full(len(charts.kind), m, dtype=np.int32))
+        n_charts += len(charts.kind)
         mesh_tris.append((base, base + len(face)))
         base += len(face)
-    sizes = np.array([(c[6], c[7]) for c in all_charts], dtype=np.int64)
+    def cat(field: str) -> np.ndarray:
+        return np.concatenate([getattr(c, field) for c in all_charts])
+
+    sizes = cat("size")
     total = int((sizes[:, 0] * sizes[:, 1]).sum())
     width = int(min(4096, max(256, 2 ** int(np.ceil(np.log2(np.sqrt(total * 1.3)))))))
     if sizes[:, 0].max() > width:
@@ -188,10 +228,8 @@ def layout_atlas(spec: mujoco.MjSpec, mesh_names: list[str], texel: float) -> La
         tri_chart=np.concatenate(tri_chart).astype(np.int32),
         tri_st=np.concatenate(tri_st).astype(np.float32),
         origin=origin.astype(np.int32), size=sizes.astype(np.int32),
-        kind=np.array([c[0] for c in all_charts], dtype=np.int8), mesh=np.array(chart_mesh, dtype=np.int32),
-        corner=np.array([c[1] for c in all_charts]), e1=np.array([c[2] for c in all_charts]),
-        e2=np.array([c[3] for c in all_charts]), normals=np.array([c[4] for c in all_charts]),
-        uv=np.array([c[5] for c in all_charts]),
+        kind=cat("kind"), mesh=np.concatenate(chart_mesh),
+        corner=cat("corner"), e1=cat("e1"), e2=cat("e2"), normals=cat("normals"), uv=cat("uv"),
         texel_chart=np.zeros(0, np.int32), texel_st=np.zeros((0, 2)), texel_xy=np.zeros((0, 2), np.int32),
     )
     _texels(lay)

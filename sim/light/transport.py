@@ -57,6 +57,26 @@ class BakeParams:
             raise ValueError(f"bounces must lie in [0, 8], got {self.bounces}")
 
 
+#: named bake qualities: ``full`` (the defaults) and ``draft`` (2x coarser texels, a quarter of the
+#: gather rays, 2 bounces: about 10x faster, for tests and quick looks)
+BAKE_QUALITIES: dict[str, BakeParams] = {
+    "full": BakeParams(),
+    "draft": BakeParams(texel=0.1, area_samples=1, rays=32, bounces=2, step=3, smooth=2),
+}
+
+
+def bake_params(quality: str | None = None) -> BakeParams:
+    """The :data:`BAKE_QUALITIES` entry ``quality``; None = the environment's
+    ``PANONAV_BAKE_QUALITY`` (default ``"full"``). Unknown names raise ValueError."""
+    import os
+
+    name = quality if quality is not None else os.environ.get("PANONAV_BAKE_QUALITY", "full")
+    if name not in BAKE_QUALITIES:
+        src = "quality" if quality is not None else "PANONAV_BAKE_QUALITY"
+        raise ValueError(f"{src}: unknown bake quality {name!r}; valid: {sorted(BAKE_QUALITIES)}")
+    return BAKE_QUALITIES[name]
+
+
 class Tracer:
     """Embree scenes of the surfaces: all triangles (gather hits) and the occluders (all but the
     emissive sky panels, so sun rays leave through the windows)."""

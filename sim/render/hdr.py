@@ -19,6 +19,7 @@ same size) and their exposure times in seconds, e.g. from a real camera.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import cv2
@@ -209,11 +210,16 @@ def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n:
 def hdr_from_radiance(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
                       rng: np.random.Generator | int | None = None, *,
                       zenith: np.ndarray | None = None, exposure: Exposure | None = None,
-                      bits: int = 16, pixel_area: np.ndarray | float = 1.0) -> np.ndarray:
+                      bits: int = 16, pixel_area: np.ndarray | float = 1.0,
+                      frame_filter: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Bracket (:func:`radiance_exposure_series`) -> Robertson fusion with the model's inverse
-    response -> saturation fix -> log tone mapping; uint8 or uint16 shaped like ``radiance``."""
+    response -> saturation fix -> log tone mapping; uint8 or uint16 shaped like ``radiance``.
+    ``frame_filter`` (e.g. the unfolding prefilter) is applied to every 8-bit bracket frame
+    before the fusion, as to a real camera's frames."""
     from sim.camera.photometric import fusion_response
 
     images, times = radiance_exposure_series(radiance, params, n, rng, zenith=zenith,
                                              exposure=exposure, pixel_area=pixel_area)
+    if frame_filter is not None:
+        images = [frame_filter(im) for im in images]
     return tonemap_log(fuse_exposures(images, times, fusion_response(params)), bits)

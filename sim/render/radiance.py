@@ -65,14 +65,22 @@ class PhotometricCapture:
         fisheye: the geometric camera (``None``: the 185 deg equidistant default): its rays give
             the vignetting of ``"fisheye"`` outputs, its pixel density the sensor pixels that one
             panorama pixel averages (the noise of an unfolded real image).
-        prefilter: the panoramas are 7x7-prefiltered (49 times the averaged sensor pixels).
+        prefilter: paper 001's 7x7 unfolding prefilter for panorama outputs, applied to the
+            quantised frames (after exposure, response, noise and clipping, as on the real
+            camera's 8-bit image; :meth:`sim.render.renderer.PanoramaRenderer.prefilter`), with
+            ``renderer`` doing the filtering. The radiance given to :meth:`frame` / :meth:`hdr`
+            is then unfiltered. Fisheye outputs stay raw.
+        renderer: the renderer whose :meth:`prefilter` filters (required with ``prefilter``).
     """
 
     def __init__(self, params: PhotometricParams, fisheye: CameraModel | None = None,
-                 prefilter: bool = False) -> None:
+                 prefilter: bool = False, renderer: Any = None) -> None:
         self.params = params
         self.fisheye = fisheye if fisheye is not None else EquidistantFisheye()
         self.prefilter = bool(prefilter)
+        if self.prefilter and renderer is None:
+            raise ValueError("PhotometricCapture(prefilter=True) needs the renderer that filters")
+        self.renderer = renderer
         self._zenith: dict[str, np.ndarray] = {}
         self._area: dict[str, np.ndarray | float] = {}
         self._exposure: dict[tuple, Exposure] = {}
@@ -90,15 +98,16 @@ class PhotometricCapture:
         return self._zenith[name]
 
     def pixel_area(self, fmt: str | PanoramaFormat) -> np.ndarray | float:
-        """Sensor pixels averaged per output pixel: ``[h, 1]`` for panoramas
-        (:func:`~sim.camera.photometric.panorama_pixel_area`), 1 (x 49 prefiltered) for fisheye."""
+        """Sensor pixels averaged per output pixel before any prefilter: ``[h, 1]`` for
+        panoramas (:func:`~sim.camera.photometric.panorama_pixel_area`), 1 for fisheye. (The
+        prefilter then averages the noisy frame, as on the real camera.)"""
         name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)
         if name not in self._area:
             if name == "fisheye":
-                self._area[name] = 49.0 if self.prefilter else 1.0
+                self._area[name] = 1.0
             else:
                 f = fmt if isinstance(fmt, PanoramaFormat) else get_format(name)
-                self._area[name] = panorama_pixel_area(f, self.fisheye, self.prefilter)
+                self._area[name] = panorama_pixel_area(f, self.fisheye)
         return self._area[name]
 
     def needs_reference(self, key: tuple) -> bool:
@@ -115,11 +124,20 @@ class PhotometricCapture:
         """The variant's metered exposure (``"variant"`` mode), else None (per-frame rule)."""
         return self._exposure.get(key) if self.params.exposure_mode == "variant" else None
 
+    def _filter(self, fmt: str | PanoramaFormat):
+        name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)
+        if not self.prefilter or name == "fisheye":
+            return None
+        return lambda img: self.renderer.prefilter(img, fmt)
+
     def frame(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int,
               key: tuple = ()) -> np.ndarray:
-        """One camera frame (uint8, or uint16 with codes <= 4095 at 12 bit) of ``radiance``."""
-        return expose(radiance, self.params, seed, zenith=self.zenith(fmt), exposure=self.exposure(key),
-                      pixel_area=self.pixel_area(fmt))
+        """One camera frame (uint8, or uint16 with codes <= 4095 at 12 bit) of unfiltered
+        ``radiance``; prefiltered after quantisation when the capture has ``prefilter``."""
+        img = expose(radiance, self.params, seed, zenith=self.zenith(fmt), exposure=self.exposure(key),
+                     pixel_area=self.pixel_area(fmt))
+        filt = self._filter(fmt)
+        return img if filt is None else filt(img)
 
     def hdr(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int, n: int,
             key: tuple = ()) -> np.ndarray:
@@ -128,4 +146,4 @@ class PhotometricCapture:
 
         return hdr_from_radiance(radiance, self.params, n, seed, zenith=self.zenith(fmt),
                                  exposure=self.exposure(key), bits=16,
-                                 pixel_area=self.pixel_area(fmt))
+                                 pixel_area=self.pixel_area(fmt), frame_filter=self._filter(fmt))

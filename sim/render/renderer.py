@@ -36,23 +36,17 @@ import mujoco
 import numpy as np
 
 from sim.camera.models import CameraModel, EquidistantFisheye
+from sim.camera.prefilter import PREFILTER_SIZE, FootprintPrefilter
 from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
 from sim.render.gl_context import GLContext, create_context
-from sim.render.remap_maps import MapCache, RemapMap
+from sim.render.remap_maps import MapCache, RemapMap, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
 
 __all__ = ["PanoramaRenderer", "FISHEYE"]
 
 FISHEYE = "fisheye"
-_PAD = 3  # rows/columns of margin for the 7x7 prefilter
-
-
-def _wrap_blur(img: np.ndarray, wrap: bool) -> np.ndarray:
-    if not wrap:
-        return cv2.blur(img, (7, 7), borderType=cv2.BORDER_REPLICATE)
-    ext = np.concatenate([img[:, -_PAD:], img, img[:, :_PAD]], axis=1)
-    return cv2.blur(ext, (7, 7), borderType=cv2.BORDER_REPLICATE)[:, _PAD:-_PAD]
+_PAD = 3  # rows of margin rendered above and below a panorama for the prefilter
 
 
 def _equalize(img: np.ndarray) -> np.ndarray:
@@ -141,6 +135,7 @@ class PanoramaRenderer:
         self._atlas_gen = -1
         self._lin = np.zeros((h, w, 3), dtype=np.float32)
         self._lin_grey = np.zeros((h, w), dtype=np.float32)
+        self._prefilters: dict[tuple, FootprintPrefilter] = {}
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -223,12 +218,29 @@ class PanoramaRenderer:
         f = get_format(fmt)
         return self._maps.panorama(f, pad), True, f.channels
 
-    def _finish(self, img: np.ndarray, pano: bool, prefilter: bool, equalize: bool,
-                dtype: str) -> np.ndarray:
-        if prefilter:
-            img = _wrap_blur(img, wrap=pano)
-            if pano:
-                img = img[_PAD:-_PAD]
+    def prefilter(self, img: np.ndarray, fmt: str | PanoramaFormat | CameraModel, margin: int = 0
+                  ) -> np.ndarray:
+        """Paper 001's 7x7 camera-image prefilter applied to an image of ``fmt`` (any dtype).
+
+        Panoramas: the footprint of a 7x7 box of this renderer's fisheye pixels
+        (:class:`sim.camera.prefilter.FootprintPrefilter`; ``margin`` extra rows rendered above and
+        below are used, then cropped; without them the end rows repeat). Fisheye images: a 7x7
+        box (edge pixels repeated)."""
+        if fmt == FISHEYE or isinstance(fmt, CameraModel):
+            return cv2.blur(img, (PREFILTER_SIZE, PREFILTER_SIZE), borderType=cv2.BORDER_REPLICATE)
+        f = fmt if isinstance(fmt, PanoramaFormat) else get_format(fmt)
+        if margin:
+            f = padded_format(f, margin)
+        key = (f.name, f.width, f.elevations.tobytes())
+        if key not in self._prefilters:
+            self._prefilters[key] = FootprintPrefilter(f, self.camera, PREFILTER_SIZE)
+        out = self._prefilters[key](img)
+        return out[margin:-margin] if margin else out
+
+    def _finish(self, img: np.ndarray, fmt: str | PanoramaFormat | CameraModel, pano: bool,
+                prefilter: bool, equalize: bool, dtype: str) -> np.ndarray:
+        if prefilter and pano:
+            img = self.prefilter(img, fmt, _PAD)
         if equalize:
             img = _equalize(np.ascontiguousarray(img))
         if dtype == "float32":
@@ -237,15 +249,22 @@ class PanoramaRenderer:
 
     def _remap(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool, equalize: bool,
                dtype: str) -> np.ndarray:
+        """The display image of the last cube render: the classic renderer's colours, or a baked
+        model's radiance through :func:`~sim.light.display.quick_look` (uint8, then filtered as
+        a camera image is)."""
         if dtype not in ("uint8", "float32"):
             raise ValueError(f"dtype must be 'uint8' or 'float32', got {dtype!r}")
         t0 = cv2.getTickCount()
         rmap, pano, channels = self._target(fmt, _PAD if prefilter else 0)
-        src = self._rgb
-        if channels == 1:
-            cv2.cvtColor(self._rgb, cv2.COLOR_RGB2GRAY, dst=self._grey)
-            src = self._grey
-        img = self._finish(rmap.remap(src), pano, prefilter, equalize, dtype)
+        if self.baked:
+            img = quick_look(self._remap_radiance(rmap, channels))
+        else:
+            src = self._rgb
+            if channels == 1:
+                cv2.cvtColor(self._rgb, cv2.COLOR_RGB2GRAY, dst=self._grey)
+                src = self._grey
+            img = rmap.remap(src)
+        img = self._finish(img, fmt, pano, prefilter, equalize, dtype)
         self.timings["remap_ms"] = (cv2.getTickCount() - t0) * 1e3 / cv2.getTickFrequency()
         return img
 
@@ -258,7 +277,8 @@ class PanoramaRenderer:
             fmt: a format name (``"pano288"``, ``"pano384"``, ``"pano384full"``), a
                 :class:`~vpr.data.formats.PanoramaFormat`, ``"fisheye"`` (raw image of the renderer's
                 camera) or any :class:`~sim.camera.models.CameraModel` (its raw image).
-            prefilter: 7x7 box average (wrapping in azimuth for panoramas).
+            prefilter: paper 001's unfolding prefilter for panoramas (:meth:`prefilter`: the
+                footprint of a 7x7 box of camera pixels); fisheye outputs stay raw.
             equalize: histogram equalisation (luminance for colour).
             dtype: ``"uint8"`` or ``"float32"`` (in [0, 1]).
 
@@ -267,8 +287,6 @@ class PanoramaRenderer:
             forward, azimuth counter-clockwise), or the ``[H, W, 3]`` fisheye image (black
             outside the field of view).
         """
-        if self.baked:
-            return quick_look(self.render_linear(data, fmt, prefilter=prefilter), equalize, dtype)
         self.render_cube(data)
         return self._remap(fmt, prefilter, equalize, dtype)
 
@@ -277,7 +295,8 @@ class PanoramaRenderer:
         """Linear radiance image of a baked model (``lighting="baked"``): float32, the units of
         :mod:`sim.light.emitters` (a white wall in a lit room ~0.1-1), no clipping up to
         :data:`sim.light.display.L_MAX`. Grey formats are Rec. 709 luminance. Shapes, orientation
-        and ``prefilter`` as :meth:`render`."""
+        as :meth:`render`; ``prefilter`` averages the radiance itself (a camera averages its
+        quantised frame instead: :class:`~sim.render.radiance.PhotometricCapture`)."""
         if not self.baked:
             raise ValueError("render_linear needs a model built with lighting='baked'")
         self.render_cube(data)
@@ -295,19 +314,21 @@ class PanoramaRenderer:
             out[key] = self._remap_linear(fmt, prefilter)
         return out
 
-    def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
-        t0 = cv2.getTickCount()
-        rmap, pano, channels = self._target(fmt, _PAD if prefilter else 0)
+    def _remap_radiance(self, rmap: RemapMap, channels: int) -> np.ndarray:
+        """float32 linear radiance of the last (baked) cube render through ``rmap``."""
         np.take(DECODE, self._rgb, out=self._lin)
         src = self._lin
         if channels == 1:
             cv2.cvtColor(self._lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey)
             src = self._lin_grey
-        img = rmap.remap(src)
-        if prefilter:
-            img = _wrap_blur(img, wrap=pano)
-            if pano:
-                img = img[_PAD:-_PAD]
+        return rmap.remap(src)
+
+    def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
+        t0 = cv2.getTickCount()
+        rmap, pano, channels = self._target(fmt, _PAD if prefilter else 0)
+        img = self._remap_radiance(rmap, channels)
+        if prefilter and pano:
+            img = self.prefilter(img, fmt, _PAD)
         self.timings["remap_ms"] = (cv2.getTickCount() - t0) * 1e3 / cv2.getTickFrequency()
         return np.ascontiguousarray(img, dtype=np.float32)
 
@@ -315,9 +336,6 @@ class PanoramaRenderer:
                     equalize: bool = False, dtype: str = "uint8") -> dict[str, np.ndarray]:
         """One cube render, several outputs: ``{name: image}`` keyed by format name (a camera
         model's key is its ``name``, e.g. ``"ocam"``)."""
-        if self.baked:
-            lin = self.render_many_linear(data, formats, prefilter=prefilter)
-            return {k: quick_look(v, equalize, dtype) for k, v in lin.items()}
         self.render_cube(data)
         out = {}
         for fmt in formats:

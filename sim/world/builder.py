@@ -316,9 +316,11 @@ def build_scene(
             (collisions, ray casts, segmentation) in group 3. See :mod:`sim.world.batching`.
         lighting: ``"classic"`` (MuJoCo's lights) or ``"baked"`` (global illumination baked into a
             light-map atlas per variant, shown emission-only: :mod:`sim.light`; needs
-            ``batch_static``); None = the spec's ``lighting`` key (default classic).
+            ``batch_static``); None = the spec's ``lighting`` key (default baked; classic when
+            built with ``batch_static=False``, which baked lighting cannot use).
         bake_params: :class:`sim.light.transport.BakeParams` of the bake (texel size, samples);
-            None = the defaults.
+            None = the quality named by ``PANONAV_BAKE_QUALITY`` (:func:`sim.light.transport.bake_params`;
+            default ``"full"``).
     """
     sspec = load_spec(name_or_path)
     data = sspec.data
@@ -330,7 +332,8 @@ def build_scene(
             f"unknown variant {vname!r} of scene {sspec.name!r}; valid: {', '.join(sspec.variants)}"
         )
     v = sspec.variants[vname]
-    lighting = data["lighting"] if lighting is None else lighting
+    if lighting is None:
+        lighting = data["lighting"] if batch_static else "classic"
     if lighting not in ("classic", "baked"):
         raise ValueError(f"lighting must be 'classic' or 'baked', got {lighting!r}")
     if lighting == "baked" and not batch_static:
@@ -386,9 +389,9 @@ def build_scene(
         from sim.light.atlas import layout_atlas, use_atlas_material
         from sim.light.bake import BakedLighting
         from sim.light.dynamic import DynamicShading
-        from sim.light.transport import BakeParams
+        from sim.light.transport import bake_params as quality_params
 
-        bake_params = BakeParams() if bake_params is None else bake_params
+        bake_params = quality_params() if bake_params is None else bake_params
         layout = layout_atlas(spec, batched, bake_params.texel)
         use_atlas_material(spec, layout)
     model = spec.compile()

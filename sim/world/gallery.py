@@ -42,8 +42,17 @@ def render_gallery(
     fisheye: bool = True,
 ) -> np.ndarray:
     """uint8 ``[H, W, 3]`` RGB grid: one row per scene: a fisheye view of the first variant (if
-    ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled."""
+    ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled.
+    Scenes with baked lighting are shown through the default photometric camera (paper 001's:
+    auto exposure per frame), as datasets record them."""
+    from sim.camera.photometric import photometric_preset
+    from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
     from sim.render.renderer import PanoramaRenderer
+
+    def shot(r: PanoramaRenderer, data: mujoco.MjData, f: str, cap: PhotometricCapture | None) -> np.ndarray:
+        if cap is None:
+            return r.render(data, f)
+        return cap.frame(render_radiance(r, data, f), f, seed=0)
 
     rows = []
     for name in names:
@@ -54,14 +63,15 @@ def render_gallery(
         x, y, yaw = scene.default_pose
         tiles, fe = [], None
         with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=128) as r:
+            cap = PhotometricCapture(photometric_preset()) if yields_radiance(r) else None
             for k, v in enumerate(chosen):
                 scene.apply_variant(data, v)
                 scene.set_rig_pose(data, x, y, np.deg2rad(yaw))
-                img = r.render(data, fmt)
+                img = shot(r, data, fmt, cap)
                 if img.ndim == 2:
                     img = np.repeat(img[:, :, None], 3, axis=2)
                 if k == 0 and fisheye:
-                    fe = r.render(data, "fisheye")
+                    fe = shot(r, data, "fisheye", cap)
                 tile = np.zeros((img.shape[0] + LABEL_H, img.shape[1], 3), np.uint8)
                 tile[LABEL_H:] = img
                 _label(tile, v)

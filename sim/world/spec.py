@@ -178,7 +178,7 @@ class SceneFile:
     title: str
     description: str = ""
     seed: int = 0
-    lighting: Literal["classic", "baked"] = "classic"
+    lighting: Literal["classic", "baked"] = "baked"
     room: Room
     capture_area: Vec4 | None = None
     default_pose: Vec3 | None = None

@@ -55,7 +55,8 @@ class CompassParams:
     Attributes:
         n_planes, max_factor: scale planes (7 factors 0.5 .. ``max_factor``).
         distance: ``"nsad"`` (default), ``"nsada"`` or ``"mean"``.
-        edge_filter, equalize, prefilter: preprocessing (:class:`vpr.holistic.preprocessing.Preprocessing`).
+        edge_filter, equalize, prefilter, edge_clip: preprocessing
+            (:class:`vpr.holistic.preprocessing.Preprocessing`).
         format, elevations: the raw panoramas' format and optional custom row elevations (radians).
     """
 
@@ -65,6 +66,7 @@ class CompassParams:
     edge_filter: bool = True
     equalize: bool = False
     prefilter: int = 0
+    edge_clip: float | None = None
     format: str | PanoramaFormat = "pano288"
     elevations: tuple[float, ...] | None = None
 

@@ -96,9 +96,10 @@ class MethodGeometry:
     @classmethod
     def from_params(cls, p: Any) -> MethodGeometry:
         """Check a method's ``distance`` and build its geometry from ``format``, ``elevations``,
-        ``equalize``, ``prefilter`` and ``edge_filter``."""
+        ``equalize``, ``prefilter``, ``edge_filter`` and ``edge_clip``."""
         check_distance(p.distance)
-        prep = Preprocessing(equalize=p.equalize, prefilter=p.prefilter, edge_filter=p.edge_filter)
+        prep = Preprocessing(equalize=p.equalize, prefilter=p.prefilter, edge_filter=p.edge_filter,
+                             edge_clip=p.edge_clip)
         return cls.build(p.format, p.elevations, prep)
 
     @property

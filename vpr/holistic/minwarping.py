@@ -12,9 +12,12 @@ options (``backend``, ``device``, ``threads``). Named configurations (:data:`PRE
 - ``default``: paper 001 Table B.19 with the two DESIGN.md deviations: NSAD alone (the paper's text
   averages NSAD and NSADA) and the full search (no compass acceleration; it inflates the error
   tails on realistic pairs).
-- ``fleer``: paper 001 Table B.19 as published: compass acceleration 0.3 and the distance of the
-  paper's text, the mean of NSAD and NSADA (``distance="mean"``); 96 x 96 steps, 9 planes up to
-  factor 2.0 / threshold 2.5, rho 0 - 100 (off), no fine search.
+- ``fleer``: paper 001's pipeline as published: histogram equalisation of the unfolded image
+  (Sec. 2.2.1), Table B.19's edge saturation (its integer "pixel scale": ``edge_clip`` =
+  :data:`~vpr.holistic.preprocessing.FLEER_EDGE_CLIP`), compass acceleration 0.3 and the distance
+  of the paper's text, the mean of NSAD and NSADA (``distance="mean"``); 96 x 96 steps, 9 planes
+  up to factor 2.0 / threshold 2.5, rho 0 - 100 (off), no fine search. (The 7 x 7 prefilter
+  belongs to the unfolding: datasets with ``prefilter: true``.)
 - ``offermann``: paper 000 / the reference implementation: Offermann's fine search and the
   symmetric search on top of the defaults (slowest, most accurate).
 - ``fast``: the speed-oriented choice: NSAD (one value set, where ``fleer``'s mean distance builds
@@ -48,6 +51,7 @@ from vpr.data.formats import PanoramaFormat
 from vpr.holistic.backends import make_backend
 from vpr.holistic.backends.base import BackendSetup, Stack
 from vpr.holistic.geometry import QUERY_ROLES, MethodGeometry, RuntimeOptions
+from vpr.holistic.preprocessing import FLEER_EDGE_CLIP
 from vpr.holistic.scale_planes import minwarping_scales
 from vpr.holistic.template import build_template
 
@@ -63,7 +67,8 @@ class MinWarpingParams:
         n_planes, max_factor, max_threshold: scale planes (9 planes 0.5 .. 2.0, max threshold 2.5).
         rho_min, rho_max: admissible ``d/r`` range of the template (0 - 100 = off).
         distance: ``"nsad"`` (DESIGN.md; the paper's text averages: ``"mean"``), ``"nsada"``.
-        edge_filter, equalize, prefilter: preprocessing (:class:`vpr.holistic.preprocessing.Preprocessing`).
+        edge_filter, equalize, prefilter, edge_clip: preprocessing
+            (:class:`vpr.holistic.preprocessing.Preprocessing`).
         compass_fraction: compass acceleration, fraction of psi steps searched (None = full
             search, the DESIGN.md default; Table B.19: 0.3).
         fine_search, fine_samples, fine_std, seed: Offermann's fine search (1024 normal samples,
@@ -83,6 +88,7 @@ class MinWarpingParams:
     edge_filter: bool = True
     equalize: bool = False
     prefilter: int = 0
+    edge_clip: float | None = None
     compass_fraction: float | None = None
     fine_search: bool = False
     fine_samples: int = 1024
@@ -101,7 +107,8 @@ class MinWarpingParams:
 #: named configurations (see the module docstring); vary one with ``dataclasses.replace``
 PRESETS: dict[str, MinWarpingParams] = {
     "default": MinWarpingParams(),
-    "fleer": MinWarpingParams(distance="mean", compass_fraction=0.3),
+    "fleer": MinWarpingParams(distance="mean", compass_fraction=0.3, equalize=True,
+                              edge_clip=FLEER_EDGE_CLIP),
     "offermann": MinWarpingParams(fine_search=True, symmetric=True),
     "fast": MinWarpingParams(compass_fraction=0.3),
 }

@@ -27,11 +27,15 @@ __all__ = [
     "to_uint8",
     "as_hwc",
     "edge_filter",
+    "FLEER_EDGE_CLIP",
     "equalize_hist",
     "sobel",
     "box_filter",
     "Preprocessing",
 ]
+
+#: paper 001 Table B.19's edge saturation: int8 edge values at pixel scale 2310.72 (images in [0, 1])
+FLEER_EDGE_CLIP = 127.0 / 2310.72
 
 
 def to_float(image: np.ndarray) -> np.ndarray:
@@ -114,15 +118,27 @@ class Preprocessing:
         equalize: histogram equalisation of each channel.
         prefilter: side of a box averaging filter (0 = off; Table B.19 uses 7x7 while unfolding).
         edge_filter: the vertical ``[-1, +1]`` edge filter (default on: DESIGN.md).
+        edge_clip: saturate the edge-filtered values at ``+-edge_clip`` (intensity units, images
+            in [0, 1]; None = off). Paper 001's WarpingSIMD converts edge images to integers
+            with its "pixel scale" (Table B.19: 2310.72) and saturates: :data:`FLEER_EDGE_CLIP`
+            = 127 / 2310.72, about 14 grey levels. A lamp or window edge then weighs no more
+            than any other strong edge.
     """
 
     equalize: bool = False
     prefilter: int = 0
     edge_filter: bool = True
+    edge_clip: float | None = None
 
     def __post_init__(self) -> None:
         if self.prefilter < 0 or (self.prefilter and self.prefilter % 2 == 0):
             raise ValueError(f"prefilter must be 0 (off) or an odd size, got {self.prefilter}")
+        if self.edge_clip is not None:
+            if not self.edge_filter:
+                raise ValueError("edge_clip needs edge_filter=True (it saturates edge values)")
+            if not (isinstance(self.edge_clip, int | float) and np.isfinite(self.edge_clip)
+                    and 0 < self.edge_clip <= 1):
+                raise ValueError(f"edge_clip must be None or a number in (0, 1], got {self.edge_clip!r}")
 
     def output_elevations(self, elevations: np.ndarray) -> np.ndarray:
         """float64 ``[h']``: row elevations after preprocessing (midpoints if edge filtered)."""
@@ -145,6 +161,8 @@ class Preprocessing:
         if self.prefilter > 1:
             img = box_filter(img, self.prefilter)
         out = edge_filter(img) if self.edge_filter else as_hwc(to_float(img))
+        if self.edge_clip is not None:
+            out = np.clip(out, -self.edge_clip, self.edge_clip)
         return np.ascontiguousarray(out, dtype=np.float32)
 
     def batch(self, images: np.ndarray) -> np.ndarray:
@@ -153,5 +171,7 @@ class Preprocessing:
             f = to_float(images)
             f = f[..., None] if f.ndim == 3 else f
             out = f[:, 1:] - f[:, :-1] if self.edge_filter else f
+            if self.edge_clip is not None:
+                out = np.clip(out, -self.edge_clip, self.edge_clip)
             return np.ascontiguousarray(out, dtype=np.float32)
         return np.stack([self(img) for img in images])

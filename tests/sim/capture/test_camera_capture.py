@@ -120,7 +120,7 @@ def test_classic_stand_in_radiance_and_lighting_key():
     from sim.render.renderer import PanoramaRenderer
     from sim.world.builder import build_scene
 
-    scene = build_scene("lab", None, face_size=32)
+    scene = build_scene("lab", None, face_size=32, lighting="classic")
     data = mujoco.MjData(scene.model)
     with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=32) as r:
         scene.set_rig_pose(data, *scene.default_pose[:2], 0.0, 0.0, 0.0)

@@ -117,10 +117,24 @@ def test_presets_differ_and_follow_the_papers():
         96, 96, 9, 2.0, 2.5)  # fmt: skip
     assert (fleer.compass_fraction, fleer.distance, fleer.fine_search) == (0.3, "mean", False)
     assert (fleer.rho_min, fleer.rho_max) == (0.0, 100.0)
+    # Sec. 2.2.1: histogram equalisation; Table B.19: edge values saturate at the pixel scale
+    assert fleer.equalize and fleer.edge_clip == pytest.approx(127 / 2310.72)
     assert PRESETS["default"] == MinWarpingParams()
     fast = PRESETS["fast"]
     assert fast.compass_fraction == 0.3 and fast.distance == "nsad" and not fast.symmetric
     assert PRESETS["offermann"].symmetric and PRESETS["offermann"].fine_search
+
+
+def test_edge_clip_agrees_across_backends(pairs):
+    """The saturation is preprocessing: every backend searches the same clipped images."""
+    s, c, _, _ = pairs[1]
+    p = replace(PRESETS["fleer"], compass_fraction=None)
+    ref = MinWarping(p, backend="numpy").estimate(s, c)
+    nat = MinWarping(p, backend="native").estimate(s, c)
+    assert (nat.alpha, nat.psi) == pytest.approx((ref.alpha, ref.psi), abs=1e-6)
+    assert nat.distance == pytest.approx(ref.distance, rel=0.02)
+    plain = MinWarping(replace(p, edge_clip=None), backend="numpy").estimate(s, c)
+    assert plain.distance != pytest.approx(ref.distance, rel=1e-4)  # the clip reaches the search
 
 
 def test_fine_search_improves_and_is_seeded(pairs):

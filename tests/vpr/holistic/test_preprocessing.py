@@ -118,3 +118,20 @@ def test_check_panorama_type_and_sizes():
 def test_edge_filter_shapes_property(h, w, c):
     img = np.zeros((h, w, c), np.uint8)
     assert edge_filter(img).shape == (h - 1, w, c)
+
+
+def test_edge_clip_saturates_edges_and_is_validated():
+    from vpr.holistic.preprocessing import FLEER_EDGE_CLIP, Preprocessing
+
+    img = np.zeros((10, 8), np.uint8)
+    img[5:] = 200  # one strong edge (200/255) and nothing else
+    out = Preprocessing(edge_clip=FLEER_EDGE_CLIP)(img)
+    assert out.max() == pytest.approx(FLEER_EDGE_CLIP) and out.min() == 0.0
+    assert FLEER_EDGE_CLIP == pytest.approx(127 / 2310.72)
+    batch = Preprocessing(edge_clip=0.1).batch(np.stack([img, img]))
+    assert np.allclose(batch[0], Preprocessing(edge_clip=0.1)(img))
+    for bad in (0, -0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="edge_clip"):
+            Preprocessing(edge_clip=bad)
+    with pytest.raises(ValueError, match="edge_filter"):
+        Preprocessing(edge_filter=False, edge_clip=0.1)
