@@ -8,7 +8,8 @@ name: fleer-pose
 protocol: pose
 description: "Relative-pose errors of MinWarping and the Visual Compass (paper 001 protocol)"
 seed: 0
-format: pano288
+format: auto               # the dataset's first panorama format: pano288 for the fleer presets, an
+                           # imported database's own geometry otherwise
 methods:
   - name: minwarping
     method: minwarping

@@ -1,4 +1,5 @@
-"""The ``panonav dataset`` commands: ``generate``, ``info`` and ``verify`` (a thin CLI layer).
+"""The ``panonav dataset`` commands: ``generate``, ``info``, ``verify``, ``import`` and ``export``
+(a thin CLI layer; ``import`` / ``export`` call :mod:`vpr.data.importers`).
 
 ``sim/cli.py`` adds them with one call, ``register(subparsers)``; the same parser
 runs standalone as ``python -m sim.capture generate|info|verify ...``. Handlers return the exit
@@ -72,6 +73,8 @@ def _info(args: argparse.Namespace) -> int:
     print(f"dataset {info['name']} at {info['path']}: {info['images']} images, "
           f"{info['bytes'] / 1e6:.1f} MB, formats {', '.join(info['formats'])}, "
           f"headings {info['headings_deg']} deg, hdr {'on' if info['hdr'] else 'off'}, seed {info['seed']}")
+    if info.get("source"):
+        print(f"  imported from {info['source']['layout']} {info['source']['path']}")
     for name, s in info["setting_details"].items():
         g = s["grid"]
         print(f"  {name} ({s['split']}): {g['layout']} grid {g['nx']}x{g['ny']} @ {g['spacing']} m, "
@@ -79,6 +82,68 @@ def _info(args: argparse.Namespace) -> int:
         subsets = ", ".join(f"{k} {n}" for k, n in s["subsets"].items())
         print(f"    variant pairs: {subsets or 'none'}")
     return 0
+
+
+def _import(args: argparse.Namespace) -> int:
+    from vpr.data.importers import ImportOptions, import_dataset
+
+    opts = ImportOptions(spacing=args.spacing, yaw_deg=args.yaw_deg, vert_res=args.vert_res,
+                         horizon=args.horizon, setting=args.setting, split=args.split,
+                         azimuth=args.azimuth, bw=args.bw, poses=args.poses and Path(args.poses),
+                         name=args.name)
+    result = import_dataset(args.layout, Path(args.src), Path(args.out), opts)
+    print(json.dumps(result.__dict__) if args.json else result.summary())
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from vpr.data.importers import export_dataset
+
+    dbs = export_dataset(args.layout, Path(args.dir), Path(args.out), args.format, args.heading,
+                         args.suffix, args.bw)
+    print(f"exported {args.dir} as {args.layout} into {args.out}: {', '.join(p.name for p in dbs)}")
+    return 0
+
+
+def _add_import(sub: argparse._SubParsersAction) -> None:
+    from vpr.data.importers import EXPORTS, layout_names
+
+    imp = sub.add_parser("import", help="convert a published panoramic database into a dataset",
+                         description="Convert a panoramic image database in a published layout into "
+                                     "a panonav dataset (atomic: the output appears complete or not "
+                                     "at all). Row elevations: (horizon - row) * vert-res.")
+    imp.add_argument("layout", choices=layout_names(), metavar="LAYOUT",
+                     help=f"source layout: {', '.join(layout_names())}")
+    imp.add_argument("src", metavar="SRC", help="the database (a folder, or a moeller-db .db file)")
+    imp.add_argument("--out", required=True, metavar="DIR", help="new dataset folder")
+    imp.add_argument("--spacing", type=float, metavar="METRES", help="grid node spacing")
+    imp.add_argument("--yaw-deg", type=float, default=0.0, metavar="DEG",
+                     help="heading of every image (moeller-db, vardy); counter-clockwise, default 0")
+    imp.add_argument("--vert-res", type=float, metavar="RAD",
+                     help="radians per pixel row (layouts without it: vardy, bob-grid, folder)")
+    imp.add_argument("--horizon", type=float, metavar="ROW", help="row index of the horizon (0 = top)")
+    imp.add_argument("--setting", metavar="NAME", help="setting name (default: from the source)")
+    imp.add_argument("--split", default="test", choices=("training", "validation", "test"),
+                     help="the settings' split (default test)")
+    imp.add_argument("--azimuth", choices=("ccw", "cw"),
+                     help="direction the source's azimuth increases (default cw for moeller-db, "
+                          "ccw otherwise); cw images are mirrored")
+    imp.add_argument("--bw", type=int, metavar="N", help="moeller-db: take the cv_*_bw<N>.pgm images")
+    imp.add_argument("--poses", metavar="CSV", help="folder: the CSV of poses (default SRC/poses.csv)")
+    imp.add_argument("--name", metavar="NAME", help="dataset name (default: the output folder's name)")
+    imp.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    imp.set_defaults(func=_import)
+    exp = sub.add_parser("export", help="write a dataset in a published layout (moeller-db)",
+                         description="Write a panonav dataset in a published layout, so tools made "
+                                     "for it read panonav's images (atomic).")
+    exp.add_argument("layout", choices=EXPORTS, metavar="LAYOUT", help=f"one of {', '.join(EXPORTS)}")
+    exp.add_argument("dir", metavar="DIR", help="the panonav dataset")
+    exp.add_argument("--out", required=True, metavar="OUT", help="new output folder")
+    exp.add_argument("--format", metavar="FORMAT", help="panorama format (default: the only grey one)")
+    exp.add_argument("--heading", type=int, metavar="DEG", help="nominal heading (default: the only one)")
+    exp.add_argument("--suffix", default="unf", help="<suffix> of <setting>_<suffix>.db (default unf)")
+    exp.add_argument("--bw", type=int, default=0, metavar="N", help="bw<N> file name part (default 0)")
+    exp.set_defaults(func=_export)
 
 
 def _verify(args: argparse.Namespace) -> int:
@@ -95,10 +160,10 @@ def _verify(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``dataset generate|info|verify`` to the top-level sub-parser action ``subparsers``."""
+    """Add ``dataset generate|info|verify|import|export`` to the sub-parser action ``subparsers``."""
     from sim.capture.spec import preset_names
 
-    ds = subparsers.add_parser("dataset", help="generate, describe and verify grid datasets",
+    ds = subparsers.add_parser("dataset", help="generate, describe, verify, import and export grid datasets",
                              description="Grid datasets of panoramic images (papers 000 and 001).")
     sub = ds.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
     sub.required = True
@@ -123,6 +188,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                       "(exit 1 listing the problems)")
     v.add_argument("dir", metavar="DIR")
     v.set_defaults(func=_verify)
+    _add_import(sub)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -22,12 +22,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from sim.capture import writer
 from sim.capture.plan import CaptureJob, plan_jobs, shift_steps
 from sim.capture.spec import DatasetSpec
 from sim.capture.worker import JobRenderer, resolve_origins
+from vpr.data.store import panonav_version
 
 __all__ = ["GenerateResult", "generate", "build_metadata", "chunk_jobs", "panonav_version"]
 
@@ -59,16 +58,6 @@ class GenerateResult:
                 f"{self.total_seconds:.1f} s")
 
 
-def panonav_version() -> str:
-    """Installed panonav version (``"unknown"`` if not installed)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("panonav")
-    except PackageNotFoundError:
-        return "unknown"
-
-
 def _camera_info(name: str) -> dict[str, Any]:
     from sim.camera.config import load_camera
 
@@ -78,7 +67,7 @@ def _camera_info(name: str) -> dict[str, Any]:
 
 
 def _format_info(spec: DatasetSpec, camera: dict[str, Any]) -> dict[str, Any]:
-    from vpr.data.formats import get_format
+    from vpr.data.formats import format_info, get_format
 
     photo = spec.photometric_params()
     bits = 16 if spec.hdr or (photo is not None and photo.bits == 12) else 8
@@ -89,10 +78,7 @@ def _format_info(spec: DatasetSpec, camera: dict[str, Any]) -> dict[str, Any]:
             out[f] = {"width": w, "height": h, "channels": 3, "bit_depth": bits,
                       "kind": "fisheye", "camera": camera["model"]}
         else:
-            pf = get_format(f)
-            out[f] = {"width": pf.width, "height": pf.height, "channels": pf.channels,
-                      "bit_depth": bits, "kind": "panorama",
-                      "row_elevations_deg": [round(float(e), 9) for e in np.degrees(pf.elevations)]}
+            out[f] = format_info(get_format(f), bits)
     return out
 
 

@@ -7,7 +7,9 @@
 - every index row points at an existing file whose SHA-256 matches (a mismatch is reported as a
   corrupted file, with "not a readable PNG" when OpenCV cannot decode it);
 - no duplicate paths; no extra files under ``images/``; the rows are exactly those of the
-  dataset's plan (expanded from the spec stored in ``metadata.json``).
+  dataset's plan (expanded from the spec stored in ``metadata.json``), or, for a dataset imported
+  from a published database (``source`` instead of ``spec`` in ``metadata.json``), rows the
+  reader accepts: known settings, variants and formats, nodes inside their grids.
 """
 
 from __future__ import annotations
@@ -105,6 +107,30 @@ def _plan_keys(meta: dict[str, Any]) -> set[tuple[str, ...]]:
     return set(zip(t["setting"], t["variant"], t["format"], t["path"], strict=True))
 
 
+def _index_dataset(out: Path, meta: dict[str, Any], rows: list[dict[str, Any]]):
+    from vpr.data.dataset import GridDataset
+
+    return GridDataset(meta, {c: np.asarray([r[c] for r in rows], dtype=object if t == "string" else t)
+                              for c, t in writer.INDEX_COLUMNS}, out, str(out / "index"))
+
+
+def _imported_problems(out: Path, meta: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
+    """An imported dataset has no plan: its rows must satisfy the reader and lie inside the grids."""
+    try:
+        ds = _index_dataset(out, meta, rows)
+        for f in ds.formats:
+            ds.panorama_format(f)
+    except ValueError as err:
+        return [str(err)]
+    problems = []
+    for n, r in enumerate(rows):
+        g = ds.grid(r["setting"])
+        if not (r["ix"] < int(g["nx"]) and r["iy"] < int(g["ny"])):
+            problems.append(f"index row {n}: node ({r['ix']}, {r['iy']}) outside the {g['nx']} x "
+                            f"{g['ny']} grid of setting {r['setting']!r}")
+    return problems
+
+
 def verify_dataset(out: str | Path) -> VerifyReport:
     """Check the dataset in ``out``; the report lists every problem found (see module doc)."""
     out = Path(out)
@@ -143,7 +169,10 @@ def verify_dataset(out: str | Path) -> VerifyReport:
                 rel = Path(folder, name).relative_to(out).as_posix()
                 if rel not in seen:
                     rep.problems.append(f"{rel}: extra file (not in the index)")
-    if meta is not None and rows:
+    if meta is not None and rows and "spec" not in meta and isinstance(meta.get("source"), dict):
+        problems = _imported_problems(out, meta, rows)
+        rep.problems.extend(problems)
+    elif meta is not None and rows:
         try:
             plan = _plan_keys(meta)
         except (KeyError, TypeError, ValueError) as err:
@@ -176,10 +205,7 @@ def dataset_info(out: str | Path) -> dict[str, Any]:
         settings[name] = {"split": s["split"], "scene": s["scene"], "grid": s["grid"],
                           "origin": s["origin"], "variants": [v["name"] for v in s["variants"]],
                           "images": len(mine)}
-    from vpr.data.dataset import GridDataset
-
-    ds = GridDataset(meta, {c: np.asarray([r[c] for r in rows], dtype=object if t == "string" else t)
-                            for c, t in writer.INDEX_COLUMNS}, out, str(out / "index"))
+    ds = _index_dataset(out, meta, rows)
     for name in settings:
         settings[name]["subsets"] = {k: len(v) for k, v in ds.appearance_subsets(name).items()}
     variants = sorted({v for s in settings.values() for v in s["variants"]})
@@ -190,4 +216,5 @@ def dataset_info(out: str | Path) -> dict[str, Any]:
             "splits": {sp: [k for k, s in settings.items() if s["split"] == sp]
                        for sp in ("training", "validation", "test")},
             "headings_deg": meta["headings_deg"], "hdr": meta["hdr"], "seed": meta["seed"],
-            "panonav_version": meta["panonav_version"], "bytes": size, "setting_details": settings}
+            "panonav_version": meta["panonav_version"], "bytes": size, "setting_details": settings,
+            "source": meta.get("source")}

@@ -1,5 +1,9 @@
 """Atomic, resumable writing of a grid dataset; this docstring is the on-disk format.
 
+The files themselves (PNGs, checksums, index tables, metadata.json) are written by
+:mod:`vpr.data.store`, shared with the importers of published databases; this module adds the
+capture jobs' sidecar records and resuming.
+
 On-disk format (format version 1), readable without panonav::
 
     DIR/
@@ -57,59 +61,29 @@ and writes the index again.
 
 from __future__ import annotations
 
-import csv
-import hashlib
-import io
 import json
-import os
 from pathlib import Path
 from typing import Any
 
-import cv2
-import numpy as np
-
 from sim.capture.plan import CaptureJob
-from vpr.data.atomic import atomic_write_bytes, is_temporary
+from vpr.data.atomic import atomic_write_bytes
+from vpr.data.store import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    INDEX_COLUMNS,
+    PNG_PARAMS,
+    encode_png,
+    read_metadata,
+    remove_stale_temp,
+    sha256_bytes,
+    sha256_file,
+    write_index,
+    write_metadata,
+)
 
-__all__ = ["INDEX_COLUMNS", "FORMAT_NAME", "FORMAT_VERSION", "atomic_write_bytes", "encode_png",
-           "sha256_bytes", "sha256_file", "record_path", "commit_job", "job_done",
+__all__ = ["INDEX_COLUMNS", "FORMAT_NAME", "FORMAT_VERSION", "PNG_PARAMS", "atomic_write_bytes",
+           "encode_png", "sha256_bytes", "sha256_file", "record_path", "commit_job", "job_done",
            "remove_stale_temp", "read_records", "write_index", "write_metadata", "read_metadata"]
-
-FORMAT_NAME = "panonav-grid-dataset"
-FORMAT_VERSION = 1
-INDEX_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("setting", "string"), ("variant", "string"), ("ix", "int64"), ("iy", "int64"),
-    ("heading", "int64"), ("x", "float64"), ("y", "float64"), ("yaw", "float64"),
-    ("tilt_x", "float64"), ("tilt_y", "float64"), ("shift", "int64"), ("format", "string"),
-    ("path", "string"), ("sha256", "string"))
-PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 3]
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of a uint8/uint16 ``[h, w]`` grey or ``[h, w, 3]`` RGB image (deterministic)."""
-    if image.dtype not in (np.uint8, np.uint16) or image.ndim not in (2, 3) or (
-            image.ndim == 3 and image.shape[2] != 3):
-        raise ValueError(f"expected a uint8/uint16 [h, w] or [h, w, 3] image, got {image.dtype} "
-                         f"{image.shape}")
-    img = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(img), PNG_PARAMS)
-    if not ok:  # pragma: no cover - OpenCV failure
-        raise RuntimeError("PNG encoding failed")
-    return buf.tobytes()
-
-
-def sha256_bytes(data: bytes) -> str:
-    """Hex SHA-256 of ``data``."""
-    return hashlib.sha256(data).hexdigest()
-
-
-def sha256_file(path: Path) -> str:
-    """Hex SHA-256 of the file at ``path``."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def record_path(out: Path, job: CaptureJob) -> Path:
@@ -166,22 +140,6 @@ def job_done(out: Path, job: CaptureJob, formats: tuple[str, ...]) -> list[dict[
     return rows
 
 
-def remove_stale_temp(out: Path) -> int:
-    """Delete temporary files left by a killed run under ``out``; return how many."""
-    n = 0
-    for sub in ("images", "records", "."):
-        root = out / sub
-        if not root.is_dir():
-            continue
-        walker = os.walk(root) if sub != "." else [(str(root), [], os.listdir(root))]
-        for folder, _, files in walker:
-            for name in files:
-                if is_temporary(name):
-                    os.unlink(os.path.join(folder, name))
-                    n += 1
-    return n
-
-
 def read_records(out: Path, jobs: list[CaptureJob]) -> list[dict[str, Any]]:
     """Index rows of ``jobs`` (plan order) from their sidecar records; raises if one is missing."""
     rows = []
@@ -191,50 +149,3 @@ def read_records(out: Path, jobs: list[CaptureJob]) -> list[dict[str, Any]]:
             raise ValueError(f"{record_path(out, job)}: missing or corrupt sidecar record")
         rows.extend(rec)
     return rows
-
-
-def _csv_bytes(rows: list[dict[str, Any]]) -> bytes:
-    buf = io.StringIO()
-    names = [c for c, _ in INDEX_COLUMNS]
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(names)
-    for r in rows:
-        w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in names])
-    return buf.getvalue().encode("utf-8")
-
-
-def _parquet_bytes(rows: list[dict[str, Any]]) -> bytes:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    types = {"string": pa.string(), "int64": pa.int64(), "float64": pa.float64()}
-    schema = pa.schema([(c, types[t]) for c, t in INDEX_COLUMNS])
-    table = pa.table({c: [r[c] for r in rows] for c, _ in INDEX_COLUMNS}, schema=schema)
-    sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="zstd")
-    return sink.getvalue().to_pybytes()
-
-
-def write_index(out: Path, rows: list[dict[str, Any]]) -> None:
-    """Write ``index.parquet`` and ``index.csv`` atomically from ``rows`` (plan order)."""
-    atomic_write_bytes(out / "index.parquet", _parquet_bytes(rows))
-    atomic_write_bytes(out / "index.csv", _csv_bytes(rows))
-
-
-def write_metadata(out: Path, meta: dict[str, Any]) -> None:
-    """Write ``metadata.json`` atomically (keys in insertion order: settings in spec order)."""
-    atomic_write_bytes(out / "metadata.json", (json.dumps(meta, indent=2) + "\n").encode())
-
-
-def read_metadata(out: Path) -> dict[str, Any] | None:
-    """Parsed ``metadata.json`` of ``out``, ``None`` if absent; ``ValueError`` if unreadable."""
-    p = out / "metadata.json"
-    if not p.exists():
-        return None
-    try:
-        meta = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{p}: cannot read dataset metadata: {err}") from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
-        raise ValueError(f"{p}: not a panonav grid dataset (key 'format' != {FORMAT_NAME!r})")
-    return meta

@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from vpr.data.formats import PanoramaFormat, format_from_info
+
 __all__ = ["REQUIRED_COLUMNS", "VariantInfo", "VariantPair", "GridDataset", "open_dataset",
            "subsample_mask", "load_png"]
 
@@ -236,6 +238,15 @@ class GridDataset:
         """The grid of ``setting``: ``layout``, ``spacing`` (m), ``nx``, ``ny``, ``origin``."""
         self._setting(setting)
         return dict(self._grids[setting])
+
+    def panorama_format(self, name: str) -> PanoramaFormat:
+        """The panorama format ``name`` of this dataset: a built-in one, or (an imported database)
+        the geometry its ``metadata.json`` states (width, channels, ``row_elevations_deg``)."""
+        if name not in self.formats:
+            raise ValueError(f"unknown format {name!r}; valid: {', '.join(self.formats)}")
+        meta_src = str(self.root / "metadata.json") if self.root else "metadata"
+        formats = self.metadata["formats"]
+        return format_from_info(name, formats.get(name) if isinstance(formats, dict) else None, meta_src)
 
     def variants(self, setting: str) -> list[VariantInfo]:
         """Variants of ``setting`` in metadata order."""

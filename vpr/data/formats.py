@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["PanoramaFormat", "FORMATS", "get_format", "format_names"]
+__all__ = ["PanoramaFormat", "FORMATS", "get_format", "format_names", "format_info",
+           "format_from_info", "builtin_match"]
 
 
 @dataclass(frozen=True)
@@ -111,3 +112,46 @@ def get_format(name: str) -> PanoramaFormat:
         return FORMATS[name]
     except KeyError:
         raise ValueError(f"unknown panorama format {name!r}; expected one of {format_names()}") from None
+
+
+def format_info(fmt: PanoramaFormat, bit_depth: int) -> dict:
+    """The ``metadata.json`` entry of a panorama format: ``width``, ``height``, ``channels``,
+    ``bit_depth`` (8 or 16), ``kind`` (``"panorama"``) and ``row_elevations_deg`` (top row first,
+    rounded to 1e-9 degrees)."""
+    return {"width": fmt.width, "height": fmt.height, "channels": fmt.channels,
+            "bit_depth": int(bit_depth), "kind": "panorama",
+            "row_elevations_deg": [round(float(e), 9) for e in np.degrees(fmt.elevations)]}
+
+
+def builtin_match(width: int, channels: int, elevations: np.ndarray, tol: float = 1e-9) -> str | None:
+    """Name of the built-in format with this width, channels and row elevations (radians, within
+    ``tol``), or ``None``: an imported database in a built-in geometry gets the built-in name."""
+    elev = np.asarray(elevations, dtype=np.float64)
+    for f in FORMATS.values():
+        if (f.width, f.channels, f.height) == (width, channels, elev.size) and \
+                np.max(np.abs(f.elevations - elev)) <= tol:
+            return f.name
+    return None
+
+
+def format_from_info(name: str, info: object, source: str = "metadata.json") -> PanoramaFormat:
+    """The panorama format ``name`` of a dataset from its ``metadata.json`` entry ``info``.
+
+    Built-in names give the built-in format; any other name (an imported database's own geometry)
+    is built from the entry's ``width``, ``channels`` and ``row_elevations_deg``.
+
+    Raises:
+        ValueError: an unknown name whose entry lacks those keys or holds invalid values.
+    """
+    if name in FORMATS:
+        return FORMATS[name]
+    try:
+        width, channels = int(info["width"]), int(info["channels"])  # type: ignore[index]
+        elev = np.deg2rad(np.asarray(info["row_elevations_deg"], dtype=np.float64))  # type: ignore[index]
+    except (KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"{source}: formats.{name}: expected width, channels and "
+                         f"row_elevations_deg of a panorama format ({type(err).__name__}: {err})") from None
+    try:
+        return PanoramaFormat(name, width, channels, elev)
+    except ValueError as err:
+        raise ValueError(f"{source}: formats.{name}: {err}") from None

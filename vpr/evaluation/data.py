@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from vpr.data.dataset import GridDataset, VariantInfo, open_dataset
-from vpr.data.formats import PanoramaFormat, get_format
+from vpr.data.formats import PanoramaFormat
 
 __all__ = ["ImageTable", "open_images"]
 
@@ -153,4 +153,4 @@ def open_images(root: str | Path, fmt: str = "auto") -> ImageTable:
         raise ValueError(f"{root}: the index has no images of format {name!r}")
     cols = {c: ds.index[c][rows] for c in ("setting", "variant", "path", "ix", "iy", "heading", "x", "y",
                                            "yaw", "tilt_x", "tilt_y")}
-    return ImageTable(ds, get_format(name), rows, cols)
+    return ImageTable(ds, ds.panorama_format(name), rows, cols)

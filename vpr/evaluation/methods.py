@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from vpr.data.angles import column_angle
-from vpr.data.formats import PanoramaFormat
+from vpr.data.formats import FORMATS, PanoramaFormat
 from vpr.evaluation.config import MethodConfig
 
 __all__ = ["PoseEstimate", "EvalMethod", "Retrieval", "register_method", "register_retrieval",
@@ -216,9 +216,10 @@ _RUNTIME_KEYS = ("backend", "device", "threads")  # runtime options of the holis
 
 
 def _geometry_params(params: dict[str, Any], fmt: PanoramaFormat) -> dict[str, Any]:
-    """Fill in the dataset's format name unless the config sets it."""
+    """Fill in the dataset's format unless the config sets it: a built-in format by name, a
+    dataset's own geometry (an imported database) as the format itself."""
     out = dict(params)
-    out.setdefault("format", fmt.name)
+    out.setdefault("format", fmt.name if fmt.name in FORMATS else fmt)
     return out
 
 
