@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from vpr.data.importers.base import ImportOptions, SourceDatabase
+from vpr.data.importers.base import ImportOptions, SourceDatabase, check_new_output
 from vpr.data.importers.bob_grid import read_bob_grid
 from vpr.data.importers.convert import ImportResult, write_imported
 from vpr.data.importers.folder import read_folder
@@ -59,6 +59,7 @@ def import_dataset(layout: str, src: str | Path, out: str | Path,
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     opts = options or ImportOptions()
+    check_new_output(Path(out))
     db = LAYOUTS[layout](Path(src), opts)
     return write_imported(db, Path(out), opts)
 
@@ -68,4 +69,5 @@ def export_dataset(layout: str, dataset: str | Path, out: str | Path, fmt: str |
     """Export the panonav dataset ``dataset`` in ``layout`` (see :data:`EXPORTS`) into ``out``."""
     if layout not in EXPORTS:
         raise ValueError(f"unknown export layout {layout!r}; expected one of {', '.join(EXPORTS)}")
+    check_new_output(Path(out))
     return export_moeller_db(Path(dataset), Path(out), fmt, heading, suffix, bw)

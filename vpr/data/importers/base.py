@@ -29,7 +29,7 @@ from vpr.data.dataset import VariantInfo
 
 __all__ = ["ImportOptions", "SourceImage", "SourceSetting", "SourceDatabase", "row_elevations",
            "read_image", "mirror_azimuth", "read_csv_table", "require", "yaw_of", "staged_output",
-           "grid_extent", "parse_int", "parse_float"]
+           "grid_extent", "check_new_output", "parse_int", "parse_float"]
 
 AZIMUTHS = ("ccw", "cw")
 
@@ -278,6 +278,12 @@ def read_csv_table(path: Path, required: tuple[str, ...], optional: tuple[str, .
     return out
 
 
+def check_new_output(out: Path) -> None:
+    """``ValueError`` unless ``out`` is absent or an empty folder (nothing is overwritten)."""
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"{out}: exists and is not an empty folder (refusing to overwrite)")
+
+
 @contextmanager
 def staged_output(out: Path) -> Iterator[Path]:
     """Write a new folder ``out`` completely or not at all.
@@ -286,8 +292,7 @@ def staged_output(out: Path) -> Iterator[Path]:
     renamed to ``out`` in one step, on an error it is deleted. ``out`` must not exist or be empty.
     """
     out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise ValueError(f"{out}: exists and is not an empty folder (refusing to overwrite)")
+    check_new_output(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     umask = os.umask(0)
