@@ -229,7 +229,8 @@ def generate(spec: DatasetSpec, out: str | Path, workers: int = 1, ray_address: 
     size = chunk_size or max(4, min(64, math.ceil(len(pending) / (8 * workers)) or 1))
     chunks = chunk_jobs(pending, size)
     engine = "in-process" if workers == 1 else "process pool"
-    _prebake(spec, pending, workers, progress)
+    # with Ray the bakes run here, one after another (no local process pool beside Ray's workers)
+    _prebake(spec, pending, 1 if ray_address else workers, progress)
     t1, c1 = time.perf_counter(), _cpu_seconds()
     with tqdm(total=len(pending) * nf, unit="img", desc=f"dataset {spec.name}", disable=not progress,
               dynamic_ncols=True) as bar:

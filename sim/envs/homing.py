@@ -186,7 +186,7 @@ class HomingEnv(WorldEnv):
         if start is None:
             raise RuntimeError("no free start pose found; try a wider start_radius")
         _ = self.snapshot  # render it first: render_at resets the simulation state
-        self.world.reset(*start)
+        self.world.reset(*start, noise_seed=int(self.np_random.integers(2**62)))
         pose = self.world.pose()
         dist = float(math.hypot(self.home[0] - pose[0], self.home[1] - pose[1]))
         self._state = {

@@ -202,7 +202,8 @@ class LocalizationEnv(WorldEnv):
                 break
         else:  # pragma: no cover - every scene has free floor
             x, y = self.nodes[0]
-        self.world.reset(float(x), float(y), float(self.np_random.uniform(-math.pi, math.pi)))
+        self.world.reset(float(x), float(y), float(self.np_random.uniform(-math.pi, math.pi)),
+                         noise_seed=int(self.np_random.integers(2**62)))
         self._new_waypoint()
         self._step = 0
         self._reported = self.n_nodes

@@ -105,6 +105,7 @@ class RobotWorld:
         self._photometric = photometric
         self._capture = None
         self._frames = 0
+        self._noise_seed = 0
         self._main = _Built(scene, seed, current_variant, face_size)
         sc = self._main.scene
         self.current_variant = current_variant or reference_variant or sc.built_variant
@@ -156,8 +157,15 @@ class RobotWorld:
         return out
 
     # ------------------------------------------------------------------ state
-    def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2) -> None:
-        """Reset the simulation state and place the robot at ``(x, y, yaw)`` at rest."""
+    def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2,
+              noise_seed: int | None = None) -> None:
+        """Reset the simulation state and place the robot at ``(x, y, yaw)`` at rest.
+
+        ``noise_seed``: the camera noise of the frames that follow is drawn from
+        ``(noise_seed, frame number)``, frames counted from this reset (the environments pass a
+        number drawn from their ``np_random``, so a seeded reset repeats its observations)."""
+        self._frames = 0
+        self._noise_seed = 0 if noise_seed is None else int(noise_seed)
         mujoco.mj_resetData(self.model, self.data)
         _place(self._main, x, y, yaw, settle_s)
 
@@ -198,7 +206,8 @@ class RobotWorld:
         if self._capture.needs_reference(key):
             self._capture.meter(key, self.fmt, rad)
         self._frames += 1
-        return self._capture.frame(rad, self.fmt, self._frames, key)
+        rng = np.random.default_rng([self._noise_seed, self._frames])
+        return self._capture.frame(rad, self.fmt, rng, key)
 
     def render(self) -> np.ndarray:
         """The current panorama under the current variant (a new array)."""

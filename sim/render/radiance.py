@@ -130,7 +130,7 @@ class PhotometricCapture:
             return None
         return lambda img: self.renderer.prefilter(img, fmt)
 
-    def frame(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int,
+    def frame(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: np.random.Generator | int | None,
               key: tuple = ()) -> np.ndarray:
         """One camera frame (uint8, or uint16 with codes <= 4095 at 12 bit) of unfiltered
         ``radiance``; prefiltered after quantisation when the capture has ``prefilter``."""

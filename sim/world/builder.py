@@ -152,7 +152,14 @@ class Scene:
         mujoco.mj_camlight(self.model, data)
 
     def to_xml(self) -> str:
-        """Standalone MJCF of the model in its current variant (builtin textures only: no files)."""
+        """Standalone MJCF of the model in its current variant (builtin textures only: no files).
+
+        Raises ValueError for a model built with baked lighting: its atlas is a buffer texture
+        that MJCF cannot hold (build with ``lighting="classic"`` to export)."""
+        if self.bake is not None:
+            raise ValueError(f"scene {self.name!r} was built with baked lighting, which MJCF cannot "
+                             "hold (the atlas is a buffer texture); build it with lighting='classic' "
+                             "to export")
         self.mjspec.copy_back(self.model)
         for light in self.mjspec.lights:  # copy_back does not carry light_active
             i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_LIGHT, light.name)

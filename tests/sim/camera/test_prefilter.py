@@ -77,8 +77,10 @@ def test_a_saturated_lamp_does_not_bleed_when_the_camera_clips_first():
         def prefilter(self, img, fmt):
             return self.p(img)
 
-    cam_first = PhotometricCapture(params, fisheye=CAM, prefilter=True, renderer=_Filter()).frame(rad, "pano288", 0)
-    blur_first = PhotometricCapture(params, fisheye=CAM).frame(FootprintPrefilter(PANO, CAM)(rad), "pano288", 0)
+    filtering = PhotometricCapture(params, fisheye=CAM, prefilter=True, renderer=_Filter())
+    cam_first = filtering.frame(rad, "pano288", 0)
+    blurred = FootprintPrefilter(PANO, CAM)(rad)
+    blur_first = PhotometricCapture(params, fisheye=CAM).frame(blurred, "pano288", 0)
     assert (blur_first >= 254).sum() > 2 * (cam_first >= 254).sum()
     with pytest.raises(ValueError, match="needs the renderer"):
         PhotometricCapture(params, fisheye=CAM, prefilter=True)

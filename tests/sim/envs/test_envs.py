@@ -233,7 +233,7 @@ def test_env_signature_spells_out_every_config_field(env_cls, config_cls):
 
 def test_photometric_camera_observations():
     runs = []
-    for photometric in ("fleer", "fleer", None):
+    for photometric in ("fleer", "fleer", "ideal"):
         env = gym.make(HOMING_ID, photometric=photometric, **HOMING_KW)
         try:
             obs, _ = env.reset(seed=5)

@@ -221,7 +221,9 @@ def test_albedo_out_of_range_is_an_error(room):
 
 
 def test_classic_lighting_unchanged():
-    scene = build_scene("lab")
+    scene = build_scene("lab", lighting="classic")
     assert scene.bake is None and scene.model.nlight > 0
+    # baked is the default; an unmerged build (which baking cannot use) falls back to classic
+    assert build_scene("lab", batch_static=False).bake is None
     with pytest.raises(ValueError, match="lighting"):
         build_scene("lab", lighting="glow")

@@ -23,7 +23,7 @@ SCENE = "computer-lab"
 
 @pytest.fixture(scope="module")
 def scenes():
-    return {b: build_scene(SCENE, face_size=FACE, batch_static=b) for b in (True, False)}
+    return {b: build_scene(SCENE, face_size=FACE, batch_static=b, lighting="classic") for b in (True, False)}
 
 
 def _render(scene, variant: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -117,7 +117,7 @@ def test_renders_equivalent_and_segmentation_ids_unchanged(scenes, variant) -> N
 
 
 def test_seeded_determinism_xml_and_bit_identical_renders(tmp_path) -> None:
-    first, again = (build_scene(SCENE, face_size=FACE) for _ in range(2))
+    first, again = (build_scene(SCENE, face_size=FACE, lighting="classic") for _ in range(2))
     xml = again.to_xml()
     assert xml == first.to_xml()
     assert np.array_equal(_render(again)[0], _render(first)[0])

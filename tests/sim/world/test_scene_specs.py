@@ -41,7 +41,7 @@ def test_all_fifteen_settings_are_shipped() -> None:
 
 @pytest.mark.parametrize("name", scenes.scene_names())
 def test_spec_compiles_with_light_budget(name: str) -> None:
-    scene = build_scene(name)
+    scene = build_scene(name, lighting="classic")  # MuJoCo's light budget (baked uses none)
     assert isinstance(scene.model, mujoco.MjModel)
     assert len(scene.variants) >= 8
     assert len(scene.camera_names) == 5

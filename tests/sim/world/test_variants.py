@@ -19,7 +19,7 @@ def _body(scene: Scene, name: str) -> int:
 
 
 def test_illumination_variants_on_the_model() -> None:
-    scene = build_scene("computer-lab")
+    scene = build_scene("computer-lab", lighting="classic")  # MuJoCo's lights
     m = scene.model
     scene.apply_variant(m, "night")
     assert [n for n in ("sun", "win0", "ceil0", "projector", "lamp_pt0", "night") if _light(scene, n)] == [
@@ -48,7 +48,7 @@ def test_illumination_variants_on_the_model() -> None:
 
 
 def test_rearrangement_variants_on_the_model_do_not_accumulate() -> None:
-    scene = build_scene("gantry-lab")
+    scene = build_scene("gantry-lab", lighting="classic")  # MuJoCo's lights
     m = scene.model
     chair = _body(scene, scene.index.chairs[0])
     door = _body(scene, scene.index.doors[0][0])
@@ -70,7 +70,7 @@ def test_rearrangement_variants_on_the_model_do_not_accumulate() -> None:
 def office() -> tuple[Scene, mujoco.MjData, object]:
     from sim.render.renderer import PanoramaRenderer
 
-    scene = build_scene("uni-office")
+    scene = build_scene("uni-office", lighting="classic")  # MuJoCo's lights
     data = mujoco.MjData(scene.model)
     renderer = PanoramaRenderer(scene.model, list(scene.camera_names), face_size=64)
     yield scene, data, renderer

@@ -15,9 +15,9 @@ from sim.world.spec import load_spec
 
 
 def test_same_seed_same_model_other_seed_differs() -> None:
-    a = build_scene("computer-lab").to_xml()
-    b = build_scene("computer-lab").to_xml()
-    c = build_scene("computer-lab", seed=999).to_xml()
+    a = build_scene("computer-lab", lighting="classic").to_xml()
+    b = build_scene("computer-lab", lighting="classic").to_xml()
+    c = build_scene("computer-lab", seed=999, lighting="classic").to_xml()
     assert a == b
     assert a != c
 
