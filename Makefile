@@ -23,7 +23,7 @@ export MUJOCO_GL ?= egl
 # VPR evaluation (Markdown reports with plots), and closed-loop MinWarping homing in the default
 # scene (trajectory PNGs).
 demo: install
-	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png
+	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png --workers 2
 	$(VENV)/bin/panonav bench render --lighting baked
 	$(VENV)/bin/panonav bench minwarping
 	$(VENV)/bin/panonav dataset generate fleer-small --out $(DEMO_OUT)/fleer-small --workers 2

@@ -75,7 +75,9 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
     from sim.world.gallery import render_gallery
 
     names = args.scenes or scenes.scene_names()
-    img = render_gallery(names, fmt=args.format, n_variants=args.variants)
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    img = render_gallery(names, fmt=args.format, n_variants=args.variants, workers=args.workers)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), img[:, :, ::-1]):
@@ -107,7 +109,20 @@ def _cmd_render(args: argparse.Namespace) -> int:
     mujoco.mj_forward(scene.model, data)
     scene.set_rig_pose(data, x, y, np.deg2rad(yaw), np.deg2rad(args.tilt_x), np.deg2rad(args.tilt_y))
     with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=args.face_size) as r:
-        if args.hdr:
+        from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
+
+        if yields_radiance(r):  # baked lighting: through the default (paper 001) camera, seed 0
+            from sim.camera.photometric import photometric_preset
+            from sim.render.hdr import hdr_from_radiance
+
+            cap = PhotometricCapture(photometric_preset())
+            rad = render_radiance(r, data, args.format)
+            if args.hdr:  # a real 5-exposure bracket, fused and tone-mapped to 8 bit
+                img = hdr_from_radiance(rad, cap.params, 5, 0, zenith=cap.zenith(args.format), bits=8,
+                                        pixel_area=cap.pixel_area(args.format))
+            else:
+                img = cap.frame(rad, args.format, 0)
+        elif args.hdr:
             from sim.render.hdr import hdr_image
 
             images, times = r.render_exposures(data, args.format)
@@ -204,6 +219,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ga.add_argument("--format", default="pano384", choices=FORMATS[:2], help="panorama format")
     ga.add_argument("--variants", type=int, default=4, help="variants per setting (default 4)")
     ga.add_argument("--scenes", nargs="*", default=None, help="settings to include (default: all)")
+    ga.add_argument("--workers", type=int, default=1,
+                    help="processes that bake the shown variants first (baked lighting; default 1)")
     ga.set_defaults(func=_cmd_gallery)
     bk = sub.add_parser("bake", help="pre-bake the baked-lighting atlases into the cache")
     bk.add_argument("scenes", nargs="*", help="settings (default: all)")

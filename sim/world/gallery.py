@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from sim.world.builder import build_scene
+from sim.world.spec import load_spec
 
 LABEL_H = 14
 DEFAULT_VARIANTS = ("lights-on", "day", "lights-off", "sunny", "night", "chairs-moved", "cabinets-open")
@@ -40,11 +41,13 @@ def render_gallery(
     n_variants: int = 4,
     variants: Sequence[str] = DEFAULT_VARIANTS,
     fisheye: bool = True,
+    workers: int = 1,
 ) -> np.ndarray:
     """uint8 ``[H, W, 3]`` RGB grid: one row per scene: a fisheye view of the first variant (if
     ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled.
     Scenes with baked lighting are shown through the default photometric camera (paper 001's:
-    auto exposure per frame), as datasets record them."""
+    auto exposure per frame), as datasets record them; their shown variants are baked first (on
+    ``workers`` processes; cached bakes are reused)."""
     from sim.camera.photometric import photometric_preset
     from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
     from sim.render.renderer import PanoramaRenderer
@@ -54,12 +57,21 @@ def render_gallery(
             return r.render(data, f)
         return cap.frame(render_radiance(r, data, f), f, seed=0)
 
+    def shown(scene) -> list[str]:
+        usable = [v for v in scene.variants if v not in scene.rebuild_variants]
+        return pick_variants(usable, variants, n_variants)
+
+    plans = {name: shown(build_scene(name, batch_static=False)) for name in names}  # cheap: no bake
+    baked = [(n, v) for n in names if load_spec(n).data["lighting"] == "baked" for v in plans[n]]
+    if baked:
+        from sim.light.prebake import prebake
+
+        prebake(baked, workers=min(workers, len(baked)), progress=False)
     rows = []
     for name in names:
         scene = build_scene(name)
         data = mujoco.MjData(scene.model)
-        usable = [v for v in scene.variants if v not in scene.rebuild_variants]
-        chosen = pick_variants(usable, variants, n_variants)
+        chosen = plans[name]
         x, y, yaw = scene.default_pose
         tiles, fe = [], None
         with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=128) as r:
