@@ -7,8 +7,10 @@ sub-parser action of ``panonav bench``. A package's ``register`` calls those of 
 (``sim.capture.cli``, ``vpr.evaluation.cli``, ``vpr.learning.cli``). A command's handler is stored
 as ``func`` on its parser (``parser.set_defaults(func=...)``) and returns the process exit code.
 
-Errors the library raises for bad input (``ValueError``, ``FileNotFoundError``, ``KeyError``)
-become a one-line ``panonav: error: ...`` message with exit code 2, never a traceback.
+Errors go through one path, :func:`vpr.data.cli_args.run_command`: bad input (``ValueError``,
+``TypeError``, ``KeyError``, ``OSError``, ``cv2.error``) and bad arguments become a one-line
+``panonav: error: ...`` message with exit code 2, never a traceback; exit code 1 means a command
+ran and found problems (``dataset verify``); ``panonav --debug COMMAND ...`` shows tracebacks.
 
 The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [--current-variant B]
 [--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
@@ -23,16 +25,22 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
 
 from agents.homing import AGENTS
+from vpr.data.cli_args import (
+    CliParser,
+    debug_requested,
+    finite_float,
+    int_range,
+    out_dir,
+    parse_args,
+    run_command,
+)
 
 __all__ = ["build_parser", "main", "register", "register_bench"]
-
-EXIT_USAGE = 2
 
 
 def _packages() -> list[ModuleType]:
@@ -45,11 +53,13 @@ def _packages() -> list[ModuleType]:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the full ``panonav`` argument parser with every package's commands."""
-    parser = argparse.ArgumentParser(
+    parser = CliParser(
         prog="panonav",
         description="Visual place recognition and visual homing with panoramic images "
         "on simulated indoor robots.",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (also: PANONAV_DEBUG=1)")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.required = True
     bench_parser = commands.add_parser("bench", help="benchmarks that print their figures")
@@ -62,23 +72,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``panonav`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"panonav: error: {message}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("panonav: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # Output piped into a command that stopped reading (e.g. `| head`): not an error.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 0
+    """Run ``panonav`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code (also for
+    ``--help`` and argument errors, which argparse ends with ``SystemExit``)."""
+    args = parse_args(build_parser(), argv)
+    if isinstance(args, int):
+        return args
+    return run_command(args.func, args, debug=debug_requested(args.debug))
 
 
 def _finite(x: object) -> object:
@@ -193,19 +192,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--current-variant", default=None, help="variant B of the current views (default: A)")
     run.add_argument("--agent", choices=AGENTS, default="minwarping", help="agent (default minwarping)")
-    run.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
-    run.add_argument("--seed", type=int, default=0, help="episode i resets with seed + i (default 0)")
+    run.add_argument("--episodes", type=int_range(1, 100_000), default=10,
+                     help="number of episodes (default 10)")
+    run.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
+                     help="episode i resets with seed + i (default 0)")
     run.add_argument(
         "--start-radius",
-        type=float,
+        type=finite_float(0, 100),
         nargs=2,
         metavar=("MIN", "MAX"),
         default=None,
         help="start distance range from home, m (default 0.5 2.0)",
     )
-    run.add_argument("--max-steps", type=int, default=None, help="step limit per episode (default 400)")
-    run.add_argument("--control-period", type=float, default=None, help="seconds per env step (default 0.1)")
-    run.add_argument("--out", default=None, help="folder for trajectory PNGs and summary.json")
+    run.add_argument("--max-steps", type=int_range(1, 1_000_000), default=None,
+                     help="step limit per episode (default 400)")
+    run.add_argument("--control-period", type=finite_float(0.001, 10), default=None,
+                     help="seconds per env step (default 0.1)")
+    run.add_argument("--out", default=None, type=out_dir, help="folder for trajectory PNGs and summary.json")
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.set_defaults(func=_cmd_homing_run)
 
@@ -219,11 +222,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
     lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
     lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass")
-    lrun.add_argument("--threshold", type=float, default=None, help="report none above this d_min")
-    lrun.add_argument("--spacing", type=float, default=0.5, help="map grid spacing, m (default 0.5)")
-    lrun.add_argument("--episodes", type=int, default=1)
-    lrun.add_argument("--max-steps", type=int, default=100)
-    lrun.add_argument("--seed", type=int, default=0)
+    lrun.add_argument("--threshold", type=finite_float(0, 1), default=None,
+                      help="report none above this d_min")
+    lrun.add_argument("--spacing", type=finite_float(0.05, 10), default=0.5,
+                      help="map grid spacing, m (default 0.5)")
+    lrun.add_argument("--episodes", type=int_range(1, 100_000), default=1,
+                      help="number of episodes (default 1)")
+    lrun.add_argument("--max-steps", type=int_range(1, 1_000_000), default=100,
+                      help="step limit per episode (default 100)")
+    lrun.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
+                      help="episode i resets with seed + i (default 0)")
     lrun.add_argument("--json", action="store_true")
     lrun.set_defaults(func=_cmd_localization_run)
 
@@ -233,8 +241,9 @@ def register_bench(subparsers: argparse._SubParsersAction) -> None:
     """Add ``panonav bench homing`` to the ``subparsers`` of ``panonav bench``."""
     b = subparsers.add_parser("homing", help="steps/s of the homing closed loop (env + MinWarping agent)")
     b.add_argument("--scene", default="computer-lab")
-    b.add_argument("--steps", type=int, default=100)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--steps", type=int_range(1, 10_000_000), default=100,
+                   help="env steps timed (default 100)")
+    b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=_cmd_bench_homing)
 

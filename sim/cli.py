@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vpr.data.cli_args import finite_float, int_range, out_dir, out_file
+
 FORMATS = ("pano288", "pano384", "fisheye")
 
 
@@ -78,7 +80,7 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), img[:, :, ::-1]):
-        raise ValueError(f"--out: could not write image {out} (use a .png path)")
+        raise ValueError(f"--out: could not write image {out}")
     print(out)
     return 0
 
@@ -122,7 +124,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), img[:, :, ::-1] if img.ndim == 3 else img):
-        raise ValueError(f"--out: could not write image {out} (use a .png path)")
+        raise ValueError(f"--out: could not write image {out}")
     if args.json:
         print(
             json.dumps(
@@ -196,18 +198,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ex = sub.add_parser("export", help="write a scene as standalone MJCF (loads with MjModel.from_xml_path)")
     ex.add_argument("scene", help="scene name (see `panonav scenes`) or path to a scene YAML")
     ex.add_argument("--variant", default=None, help="variant to export (default: the first)")
-    ex.add_argument("--out", required=True, help="output folder")
+    ex.add_argument("--out", required=True, type=out_dir, help="output folder")
     ex.set_defaults(func=_cmd_export)
     ga = sub.add_parser("gallery", help="render a grid image of every setting with a few variants")
-    ga.add_argument("--out", required=True, help="output PNG file")
+    ga.add_argument("--out", required=True, type=out_file(), help="output PNG file")
     ga.add_argument("--format", default="pano384", choices=FORMATS[:2], help="panorama format")
-    ga.add_argument("--variants", type=int, default=4, help="variants per setting (default 4)")
+    ga.add_argument("--variants", type=int_range(1, 64), default=4, help="variants per setting (default 4)")
     ga.add_argument("--scenes", nargs="*", default=None, help="settings to include (default: all)")
     ga.set_defaults(func=_cmd_gallery)
     bk = sub.add_parser("bake", help="pre-bake the baked-lighting atlases into the cache")
     bk.add_argument("scenes", nargs="*", help="settings (default: all)")
     bk.add_argument("--variant", action="append", default=None, help="variant (repeatable; default: all)")
-    bk.add_argument("--workers", type=int, default=1, help="parallel bake processes (default 1)")
+    bk.add_argument("--workers", type=int_range(1, 256), default=1,
+                    help="parallel bake processes (default 1)")
     bk.add_argument("--no-cache", action="store_true",
                     help="bake fresh and do not touch the cache (for timing)")
     bk.set_defaults(func=_cmd_bake)
@@ -219,17 +222,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     rd.add_argument("--scene", required=True, help="scene name or path to a scene YAML")
     rd.add_argument("--variant", default=None, help="variant name (default: the scene's first)")
-    rd.add_argument("--x", type=float, default=None, help="x in metres (default: the scene's default pose)")
-    rd.add_argument("--y", type=float, default=None, help="y in metres (default: the scene's default pose)")
-    rd.add_argument("--yaw", type=float, default=None, help="heading in degrees (default: default pose)")
-    rd.add_argument("--tilt-x", type=float, default=0.0, help="tilt about world x in degrees (|.| <= 15)")
-    rd.add_argument("--tilt-y", type=float, default=0.0, help="tilt about world y in degrees (|.| <= 15)")
+    rd.add_argument("--x", type=finite_float(), default=None,
+                    help="x in metres (default: the scene's default pose)")
+    rd.add_argument("--y", type=finite_float(), default=None,
+                    help="y in metres (default: the scene's default pose)")
+    rd.add_argument("--yaw", type=finite_float(-360, 360), default=None,
+                    help="heading in degrees, in [-360, 360] (default: default pose)")
+    rd.add_argument("--tilt-x", type=finite_float(), default=0.0,
+                    help="tilt about world x in degrees (|.| <= 15)")
+    rd.add_argument("--tilt-y", type=finite_float(), default=0.0,
+                    help="tilt about world y in degrees (|.| <= 15)")
     rd.add_argument("--format", default="pano288", choices=FORMATS, help="output format (default pano288)")
     rd.add_argument(
         "--hdr", action="store_true", help="HDR: exposure series + Robertson fusion + log tone map"
     )
-    rd.add_argument("--face-size", type=int, default=128, help="cube face size in pixels (default 128)")
-    rd.add_argument("--out", required=True, help="output PNG file")
+    rd.add_argument("--face-size", type=int_range(8, 2048), default=128,
+                    help="cube face size in pixels, 8..2048 (default 128)")
+    rd.add_argument("--out", required=True, type=out_file(), help="output PNG file")
     rd.add_argument("--json", action="store_true", help="print pose, camera model and image shape as JSON")
     rd.set_defaults(func=_cmd_render)
     capture_cli.register(subparsers)

@@ -15,8 +15,9 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["register", "register_bench", "read_panorama", "home"]
+from vpr.data.cli_args import int_range
 
+__all__ = ["register", "register_bench", "read_panorama", "home"]
 
 
 def read_panorama(path: str | Path, channels: int) -> object:
@@ -117,9 +118,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def register_bench(subparsers: argparse._SubParsersAction) -> None:
     """Add ``minwarping`` to the ``subparsers`` of ``panonav bench``."""
     b = subparsers.add_parser("minwarping", help="MinWarping per-phase timings per backend")
-    b.add_argument("--pairs", type=int, default=10, help="image pairs timed per backend")
-    b.add_argument("--maps", type=int, default=1000, help="map images in the batch measurement")
-    b.add_argument("--threads", type=int, default=2, help="threads of the batch measurement")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--pairs", type=int_range(1, 100_000), default=10, help="image pairs timed per backend")
+    b.add_argument("--maps", type=int_range(1, 10_000_000), default=1000,
+                   help="map images in the batch measurement")
+    b.add_argument("--threads", type=int_range(1, 256), default=2, help="threads of the batch measurement")
+    b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_minwarping)

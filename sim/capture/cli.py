@@ -21,16 +21,6 @@ if TYPE_CHECKING:
 __all__ = ["register", "main"]
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
 def _generate(args: argparse.Namespace) -> int:
     from sim.capture.engine import generate
     from sim.capture.spec import load_spec
@@ -97,6 +87,7 @@ def _verify(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``dataset generate|info|verify`` to the top-level sub-parser action ``subparsers``."""
     from sim.capture.spec import preset_names
+    from vpr.data.cli_args import int_range, out_dir
 
     ds = subparsers.add_parser("dataset", help="generate, describe and verify grid datasets",
                              description="Grid datasets of panoramic images (papers 000 and 001).")
@@ -106,8 +97,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        description="Render the grid dataset of a spec; a rerun resumes.")
     g.add_argument("spec", metavar="SPEC_OR_PRESET",
                    help=f"dataset spec YAML or a preset: {', '.join(preset_names())}")
-    g.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    g.add_argument("--workers", type=_positive_int, default=1, metavar="N",
+    g.add_argument("--out", required=True, type=out_dir, metavar="DIR", help="output folder")
+    g.add_argument("--workers", type=int_range(1, 256), default=1, metavar="N",
                    help="worker processes (or Ray tasks in flight with --ray); default 1")
     g.add_argument("--ray", metavar="ADDRESS", default=None,
                    help="run on Ray: a cluster address, or 'local' for a loopback-only local Ray")
@@ -127,15 +118,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Standalone ``python -m sim.capture SUBCOMMAND ...`` (same errors and exit codes)."""
-    parser = argparse.ArgumentParser(prog="python -m sim.capture")
+    from vpr.data.cli_args import CliParser, debug_requested, parse_args, run_command
+
+    parser = CliParser(prog="python -m sim.capture")
     commands = parser.add_subparsers(dest="command")
     register(commands)
-    args = parser.parse_args(["dataset", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"panonav: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("panonav: interrupted", file=sys.stderr)
-        return 130
+    args = parse_args(parser, ["dataset", *(sys.argv[1:] if argv is None else argv)])
+    if isinstance(args, int):
+        return args
+    return run_command(args.func, args, debug=debug_requested())

@@ -8,18 +8,24 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import time
+
+from vpr.data.cli_args import finite_float, int_range, out_dir
 
 __all__ = ["register"]
 
 
 def _floats(text: str) -> list[float]:
     try:
-        return [float(t) for t in text.split(",") if t.strip()]
+        values = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected comma-separated finite numbers, got {text!r}")
+    return values
 
 
 def _emulator(args: argparse.Namespace) -> int:
@@ -90,19 +96,21 @@ def register(commands: argparse._SubParsersAction) -> None:
                        description="Serve the FLIR PTU ASCII protocol on 127.0.0.1:PORT so the "
                        "driver (and `panonav capture --ptu tcp://127.0.0.1:PORT`) can be tried "
                        "without the device.")
-    e.add_argument("--port", type=int, default=4000, help="TCP port on 127.0.0.1 (default 4000; 0 = free)")
+    e.add_argument("--port", type=int_range(0, 65535), default=4000,
+                   help="TCP port on 127.0.0.1 (default 4000; 0 = free)")
     e.add_argument("--pty", action="store_true", help="also serve a pseudo-terminal (serial path)")
-    e.add_argument("--time-scale", type=float, default=1.0, help="motion time factor (0 = instant)")
+    e.add_argument("--time-scale", type=finite_float(0, 1000), default=1.0,
+                   help="motion time factor (0 = instant)")
     e.add_argument("--serial-framing", action="store_true",
                    help="reply lines without the leading LF of Ethernet units")
     e.add_argument("--banner", action="store_true", help="send the power-up banner at each connect")
     for name in ("drop", "garbage", "delay", "limit"):
-        e.add_argument(f"--{name}", type=float, default=0.0, metavar="P",
+        e.add_argument(f"--{name}", type=finite_float(0, 1), default=0.0, metavar="P",
                        help=f"fault: probability of a {name} per reply")
-    e.add_argument("--disconnect-after", type=int, default=None, metavar="N",
+    e.add_argument("--disconnect-after", type=int_range(1), default=None, metavar="N",
                    help="fault: drop the TCP link after N commands")
-    e.add_argument("--seed", type=int, default=0, help="fault random seed")
-    e.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    e.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0, help="fault random seed")
+    e.add_argument("--duration", type=finite_float(0), default=None, help="stop after this many seconds")
     e.add_argument("--json", action="store_true", help="print the addresses as one JSON line")
     e.set_defaults(func=_emulator)
 
@@ -114,14 +122,16 @@ def register(commands: argparse._SubParsersAction) -> None:
     c.add_argument("--ptu", required=True, metavar="SPEC",
                    help="tcp://HOST:PORT | /dev/ttyUSB0 | serial:///dev/ttyUSB0?baud=9600 | none")
     c.add_argument("--poses", required=True, metavar="FILE", help="poses YAML (grid, positions)")
-    c.add_argument("--out", required=True, metavar="DIR", help="dataset folder (resumed if present)")
+    c.add_argument("--out", required=True, type=out_dir, metavar="DIR",
+                   help="dataset folder (resumed if present)")
     c.add_argument("--tilts", type=_floats, default=[0.0], metavar="DEG,...",
                    help="PTU tilt angles, one variant each (default 0)")
     c.add_argument("--tilt-axis", choices=("x", "y"), default="x",
                    help="world axis the PTU tilt turns the camera about (default x)")
     c.add_argument("--hdr", action="store_true", help="exposure series + Robertson fusion (16-bit)")
-    c.add_argument("--exposure-ms", type=float, default=8.0, help="middle exposure of the series (ms)")
-    c.add_argument("--exposures", type=int, default=5, help="exposures per series (default 5)")
+    c.add_argument("--exposure-ms", type=finite_float(0.001, 60000), default=8.0,
+                   help="middle exposure of the series (ms)")
+    c.add_argument("--exposures", type=int_range(1, 32), default=5, help="exposures per series (default 5)")
     c.add_argument("--calib", default=None, metavar="FILE",
                    help="OCamCalib calib_results.txt, or a camera YAML / name (default equidistant185)")
     c.add_argument("--formats", type=lambda s: [t for t in s.split(",") if t], default=["pano288"],
@@ -129,6 +139,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     c.add_argument("--name", default="hil-capture", help="dataset name (default hil-capture)")
     c.add_argument("--no-prompt", action="store_true",
                    help="never ask the operator (every position must be in the poses file)")
-    c.add_argument("--ptu-timeout", type=float, default=2.0, help="PTU reply timeout in seconds")
+    c.add_argument("--ptu-timeout", type=finite_float(0.01, 600), default=2.0,
+                   help="PTU reply timeout in seconds")
     c.add_argument("--json", action="store_true", help="print the result as one JSON object")
     c.set_defaults(func=_capture)

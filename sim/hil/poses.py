@@ -27,11 +27,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from sim.capture.plan import grid_positions
 from sim.capture.spec import GridSpec, validate_spec
 from vpr.data.atomic import atomic_write_bytes
+from vpr.data.config import load_yaml
 
 __all__ = ["PoseFile", "load_poses", "NodePositions"]
 
@@ -70,10 +69,7 @@ def load_poses(path: str | Path) -> PoseFile:
             key and what was expected), a position for a node outside the grid.
     """
     p = Path(path)
-    try:
-        raw = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise ValueError(f"{p}: cannot read poses file: {err}") from None
+    raw = load_yaml(p)
     src = str(p)
     if not isinstance(raw, dict):
         raise ValueError(f"{src}: expected a mapping with keys {', '.join(_KEYS)}")

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from sim.render.cube_rig import add_cube_cameras, configure_visual
+from vpr.data.cli_args import finite_float, int_range
 
 __all__ = ["build_test_room", "run_render_benchmark", "add_bench_render_parser"]
 
@@ -245,8 +246,10 @@ def add_bench_render_parser(bench: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--scene", default=None, help="scene name or spec path (default: the built-in "
                    "default scene)")
-    p.add_argument("--seconds", type=float, default=2.0, help="seconds per case (default 2)")
-    p.add_argument("--face-size", type=int, default=128, help="cube face edge in pixels")
+    p.add_argument("--seconds", type=finite_float(0.01, 600), default=2.0,
+                   help="seconds per case, 0.01..600 (default 2)")
+    p.add_argument("--face-size", type=int_range(8, 2048), default=128,
+                   help="cube face edge in pixels, 8..2048 (default 128)")
     p.add_argument("--no-batch", action="store_true", help="build the scene without merging its "
                    "static geometry into meshes (build_scene(batch_static=False)), for comparison")
     p.add_argument("--lighting", default="classic", choices=("classic", "baked"),

@@ -81,6 +81,4 @@ def test_home_errors_exit_2(pngs, capsys, tmp_path, extra, match):
 
 def test_home_rejects_bad_choice(pngs):
     paths, _ = pngs
-    with pytest.raises(SystemExit) as exc:
-        main(["home", paths["snapshot"], paths["current"], "--backend", "gpu"])
-    assert exc.value.code == 2
+    assert main(["home", paths["snapshot"], paths["current"], "--backend", "gpu"]) == 2

@@ -385,14 +385,22 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 def load_yaml(path: str | Path, text: str | None = None) -> Any:
     """Parse a YAML file (or ``text`` read from it) with duplicate keys rejected.
 
+    This is the one YAML loader of panonav: every YAML file (configs, specs, poses, presets) is
+    read through it.
+
     Raises:
-        ValueError: ``"<path>: cannot read ..."``, ``"<path>: malformed YAML (line N): ..."``.
+        ValueError: ``"<path>: cannot read ..."``, ``"<path>: not a YAML text file ..."`` (binary or
+            not UTF-8), ``"<path>: malformed YAML (line N): ..."`` (a duplicate key included).
     """
     if text is None:
         try:
             text = Path(path).read_text(encoding="utf-8")
         except OSError as err:
             raise ValueError(f"{path}: cannot read config file: {err.strerror or err}") from None
+        except UnicodeDecodeError as err:
+            raise ValueError(f"{path}: not a YAML text file (not UTF-8 at byte {err.start})") from None
+    if "\x00" in text:
+        raise ValueError(f"{path}: not a YAML text file (binary data)")
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506  (a SafeLoader subclass)
     except yaml.YAMLError as err:

@@ -94,6 +94,7 @@ def _print_summary(doc: dict, out: str) -> None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``evaluate`` to the top-level ``subparsers`` of ``panonav``."""
+    from vpr.data.cli_args import out_dir
     from vpr.evaluation.config import experiment_names
 
     p = subparsers.add_parser(
@@ -106,7 +107,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "datasets (e.g. two lighting modes) side by side in REPORT_DIR/comparison.md")
     p.add_argument("--label", action="append", metavar="NAME",
                    help="name of each --dataset in a comparison (default: its lighting mode)")
-    p.add_argument("--out", required=True, metavar="REPORT_DIR", help="report folder (created)")
+    p.add_argument("--out", required=True, type=out_dir, metavar="REPORT_DIR", help="report folder (created)")
     p.add_argument("--json", action="store_true",
                    help="print the headline figures as one JSON object {method name: {figure: value}} "
                         "(no progress bars; with several datasets {label: {method: ...}}); the full "

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from vpr.data.config import load_yaml
 from vpr.evaluation.config import REFERENCE_FILE, ExperimentConfig
 from vpr.evaluation.findings import Finding, pose_findings
 from vpr.evaluation.plots import plot_error_vs_distance, plot_vector_field
@@ -34,8 +34,7 @@ _KIND_TITLE = {"same": "same database (constant illumination)", "cross": "day/ni
 
 def load_reference(experiment: str) -> dict[str, Any]:
     """The papers' numbers for ``experiment`` (empty if the reference file has none)."""
-    with open(REFERENCE_FILE, encoding="utf-8") as fh:
-        return dict((yaml.safe_load(fh) or {}).get(experiment, {}))
+    return dict((load_yaml(REFERENCE_FILE) or {}).get(experiment, {}))
 
 
 def finite_or_none(x: float) -> float | None:

@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from vpr.data.config import load_yaml
 from vpr.evaluation.config import REFERENCE_FILE
 from vpr.evaluation.report import markdown_table
 from vpr.metrics.pose import summarize
@@ -32,7 +32,7 @@ _PAPER_MW_HOMING_MS = 7.8
 
 def load_feature_reference() -> dict[str, Any]:
     """The paper 001 feature numbers (``configs/experiments/reference/paper001_features.yaml``)."""
-    return yaml.safe_load(FEATURE_REFERENCE.read_text(encoding="utf-8")) or {}
+    return load_yaml(FEATURE_REFERENCE) or {}
 
 
 def report_sections(items: list[dict], *, cfg, results, out: Path, dataset: Path) -> list[str]:

@@ -85,12 +85,15 @@ def train_retrieval_command(args: argparse.Namespace) -> int:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    from vpr.data.cli_args import out_dir
+
     p.add_argument("config", metavar="CONFIG_OR_PRESET", help="a training YAML file or a preset name")
     p.add_argument(
         "--dataset", required=True, metavar="DIR", help="dataset folder (panonav dataset generate)"
     )
     p.add_argument(
-        "--out", required=True, metavar="RUN_DIR", help="run folder (checkpoints, metrics, curves)"
+        "--out", required=True, type=out_dir, metavar="RUN_DIR",
+        help="run folder (checkpoints, metrics, curves)"
     )
     p.add_argument("--device", default="cpu", help="cpu (default) or cuda[:N]")
     p.add_argument("--resume", action="store_true", help="continue the run in RUN_DIR from its last epoch")

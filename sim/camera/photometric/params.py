@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
+from vpr.data.config import load_yaml
 
 __all__ = ["PhotometricParams", "EXPOSURE_MODES", "RESPONSES", "VIGNETTING", "PRESET_DIR",
            "DEFAULT_PRESET", "photometric_preset_names", "photometric_preset",
@@ -181,10 +181,7 @@ def _read_preset(name: str) -> dict[str, Any]:
         raise ValueError(f"unknown photometric preset {name!r}; expected one of "
                          f"{', '.join(photometric_preset_names())}")
     path = PRESET_DIR / f"{name}.yaml"
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as err:
-        raise ValueError(f"{path}: cannot read photometric preset: {err}") from None
+    data = load_yaml(path)
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of photometric fields, got {data!r}")
     return data

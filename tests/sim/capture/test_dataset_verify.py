@@ -116,8 +116,8 @@ def test_info_json(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
 def test_generate_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["generate", "no-such-preset", "--out", str(tmp_path)]) == 2
     assert "unknown dataset preset 'no-such-preset'" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["generate", "fleer-small", "--out", str(tmp_path), "--workers", "0"])
+    assert main(["generate", "fleer-small", "--out", str(tmp_path), "--workers", "0"]) == 2
+    assert "argument --workers: expected an integer in [1, 256], got '0'" in capsys.readouterr().err
 
 
 def test_panonav_cli_dataset_commands(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
