@@ -14,6 +14,7 @@ Example:
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -24,9 +25,13 @@ __all__ = [
     "check_array",
     "check_panorama",
     "check_panorama_batch",
+    "check_informative",
+    "ConstantImageWarning",
     "check_same_geometry",
     "check_divisible",
     "check_choice",
+    "check_int",
+    "check_number",
 ]
 
 #: dtypes accepted for panoramas: raw 8-bit images or float32 in [0, 1] (or preprocessed, signed).
@@ -51,11 +56,31 @@ def check_array(name: str, value: object) -> np.ndarray:
     raise TypeError(f"argument {name!r}: got {type(value).__name__}; expected a numpy array")
 
 
-def _check_values(name: str, arr: np.ndarray, finite: bool) -> None:
+def _check_values(name: str, arr: np.ndarray, finite: bool, unit_range: bool = False) -> None:
     if finite and arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise ValueError(f"argument {name!r}: got {describe(arr)} with {bad} NaN/inf values; "
                          "expected finite values")
+    if unit_range and arr.dtype.kind == "f" and arr.size:
+        lo, hi = float(arr.min()), float(arr.max())
+        if lo < -1e-6 or hi > 1.0 + 1e-6:
+            raise ValueError(f"argument {name!r}: got {describe(arr)} with values in [{lo:.4g}, "
+                             f"{hi:.4g}]; expected float values in [0, 1] (or uint8)")
+
+
+class ConstantImageWarning(UserWarning):
+    """A panorama has one value everywhere: it carries no information (any estimate is arbitrary)."""
+
+
+def check_informative(name: str, arr: np.ndarray, *, strict: bool = False) -> None:
+    """Warn (:class:`ConstantImageWarning`), or with ``strict`` raise ``ValueError``, when the
+    panorama ``arr`` is constant (e.g. an all-black image)."""
+    if arr.size and float(arr.min()) == float(arr.max()):
+        msg = (f"argument {name!r}: every pixel is {arr.flat[0].item()!r} ({describe(arr)}); a constant "
+               "image carries no information, so the estimate would be arbitrary")
+        if strict:
+            raise ValueError(msg)
+        warnings.warn(msg, ConstantImageWarning, stacklevel=3)
 
 
 def check_panorama(
@@ -67,6 +92,7 @@ def check_panorama(
     width: int | None = None,
     channels: int | None = None,
     finite: bool = True,
+    unit_range: bool = False,
 ) -> np.ndarray:
     """Validate one panorama ``[h, w]`` or ``[h, w, c]`` and return it as an array.
 
@@ -76,6 +102,7 @@ def check_panorama(
         dtypes: accepted dtypes (default uint8 and float32).
         height, width, channels: required sizes (``None`` = any; grey ``[h, w]`` has 1 channel).
         finite: reject NaN / inf in float input.
+        unit_range: float input must lie in [0, 1] (raw panoramas; not edge-filtered ones).
 
     Raises:
         TypeError: ``value`` is not an array.
@@ -95,7 +122,7 @@ def check_panorama(
     if arr.dtype not in tuple(np.dtype(d) for d in dtypes):
         names = ", ".join(str(np.dtype(d)) for d in dtypes)
         raise ValueError(f"argument {name!r}: got {describe(arr)}; expected dtype {names}")
-    _check_values(name, arr, finite)
+    _check_values(name, arr, finite, unit_range)
     return arr
 
 
@@ -106,6 +133,7 @@ def check_panorama_batch(
     like: np.ndarray,
     dtypes: Sequence[np.dtype] = PANORAMA_DTYPES,
     finite: bool = True,
+    unit_range: bool = False,
 ) -> np.ndarray:
     """Validate a batch of panoramas ``[N, h, w]`` / ``[N, h, w, c]`` matching one image ``like``.
 
@@ -126,7 +154,7 @@ def check_panorama_batch(
     if arr.dtype not in tuple(np.dtype(d) for d in dtypes):
         names = ", ".join(str(np.dtype(d)) for d in dtypes)
         raise ValueError(f"argument {name!r}: got {describe(arr)}; expected dtype {names}")
-    _check_values(name, arr, finite)
+    _check_values(name, arr, finite, unit_range)
     return arr
 
 
@@ -144,6 +172,27 @@ def check_divisible(name: str, width: int, divisor_name: str, divisor: int) -> N
     if divisor < 1 or width % divisor:
         raise ValueError(f"{name} {width} is not a multiple of {divisor_name}={divisor}; "
                          f"expected {divisor_name} to divide the image width")
+
+
+def check_int(name: str, value: object, lo: int | None = None) -> int:
+    """``value`` if it is an ``int`` (not a bool) ``>= lo``; ``TypeError`` / ``ValueError`` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer, got {value!r} ({type(value).__name__})")
+    if lo is not None and value < lo:
+        raise ValueError(f"{name}: expected an integer >= {lo}, got {value!r}")
+    return int(value)
+
+
+def check_number(name: str, value: object, lo: float | None = None, hi: float | None = None) -> float:
+    """``value`` if it is a finite real number in ``[lo, hi]``; ``TypeError`` / ``ValueError``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name}: expected a number, got {value!r} ({type(value).__name__})")
+    v = float(value)
+    if not np.isfinite(v) or (lo is not None and v < lo) or (hi is not None and v > hi):
+        rng = (f" in [{lo}, {hi}]" if lo is not None and hi is not None else f" >= {lo}" if lo is not None
+               else f" <= {hi}" if hi is not None else "")
+        raise ValueError(f"{name}: expected a finite number{rng}, got {value!r}")
+    return v
 
 
 def check_choice(name: str, value: str, choices: Sequence[str]) -> str:

@@ -15,26 +15,42 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
+
+from vpr.checks import check_informative, check_panorama
 from vpr.data.cli_args import int_range
 
 __all__ = ["register", "register_bench", "read_panorama", "home"]
 
 
 def read_panorama(path: str | Path, channels: int) -> object:
-    """Read an image file with OpenCV: grey ``[h, w]`` uint8 for 1 channel, RGB ``[h, w, 3]`` for 3.
+    """Read an 8-bit image file with OpenCV: grey ``[h, w]`` uint8 for 1 channel, RGB ``[h, w, 3]``
+    for 3 (colour files are converted to grey and back as needed).
 
     Raises:
         FileNotFoundError: the file does not exist or OpenCV cannot decode it.
+        ValueError: the image is not 8-bit (e.g. a float32 TIFF) or has 2 or more than 4 channels.
     """
     import cv2
 
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no such image file: {str(p)!r}")
-    img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE if channels == 1 else cv2.IMREAD_COLOR)
-    if img is None:
-        raise FileNotFoundError(f"cannot read an image from {str(p)!r}")
-    return img if channels == 1 else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    raw = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+    if raw is None:
+        raise FileNotFoundError(f"cannot read an image from {str(p)!r} (not an image file OpenCV decodes)")
+    if raw.dtype != np.uint8:
+        raise ValueError(f"{str(p)!r}: images of dtype {raw.dtype} are not supported; expected an "
+                         "8-bit image (uint8 PNG/JPEG/TIFF)")
+    if raw.ndim == 3 and raw.shape[2] == 4:
+        raw = cv2.cvtColor(raw, cv2.COLOR_BGRA2BGR)  # alpha dropped
+    if raw.ndim == 3 and raw.shape[2] not in (1, 3):
+        raise ValueError(f"{str(p)!r}: {raw.shape[2]} channels not supported; expected grey or RGB")
+    grey = raw.ndim == 2 or raw.shape[2] == 1
+    if channels == 1:
+        return raw.reshape(raw.shape[:2]) if grey else cv2.cvtColor(raw, cv2.COLOR_BGR2GRAY)
+    return cv2.cvtColor(raw.reshape(raw.shape[:2]), cv2.COLOR_GRAY2RGB) if grey else \
+        cv2.cvtColor(raw, cv2.COLOR_BGR2RGB)
 
 
 def _deg(angle: float | None) -> float | None:
@@ -48,6 +64,9 @@ def home(args: argparse.Namespace) -> int:
     fmt = get_format(args.format)
     snapshot = read_panorama(args.snapshot, fmt.channels)
     current = read_panorama(args.current, fmt.channels)
+    for name, img in ((args.snapshot, snapshot), (args.current, current)):
+        check_panorama(name, img, height=fmt.height, width=fmt.width)
+        check_informative(name, img, strict=True)
     if args.method == "compass":
         if args.preset is not None:
             raise ValueError("--preset applies to --method minwarping only")

@@ -106,8 +106,16 @@ def _plan_keys(meta: dict[str, Any]) -> set[tuple[str, ...]]:
 
 
 def verify_dataset(out: str | Path) -> VerifyReport:
-    """Check the dataset in ``out``; the report lists every problem found (see module doc)."""
+    """Check the dataset in ``out``; the report lists every problem found (see module doc).
+
+    Raises:
+        ValueError: ``out`` is not a dataset folder at all (no folder, or none of metadata.json,
+            index.parquet, index.csv in it), as :func:`dataset_info` does.
+    """
     out = Path(out)
+    if not out.is_dir() or not any((out / n).exists() for n in ("metadata.json", "index.parquet",
+                                                                 "index.csv")):
+        raise ValueError(f"{out}: not a dataset folder (no metadata.json, index.parquet or index.csv)")
     rep = VerifyReport(str(out))
     try:
         meta = writer.read_metadata(out)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vpr.checks import check_choice
+from vpr.checks import check_choice, check_int, check_number
 from vpr.data.angles import column_angle
 from vpr.data.formats import PanoramaFormat
 from vpr.holistic.backends import make_backend
@@ -67,6 +67,11 @@ class CompassParams:
     prefilter: int = 0
     format: str | PanoramaFormat = "pano288"
     elevations: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        check_int("CompassParams.n_planes", self.n_planes, 1)
+        check_int("CompassParams.prefilter", self.prefilter, 0)
+        check_number("CompassParams.max_factor", self.max_factor, lo=1.0)
 
 
 class VisualCompass:

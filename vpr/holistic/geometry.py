@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from vpr.checks import check_panorama, check_panorama_batch, check_same_geometry
+from vpr.checks import check_informative, check_panorama, check_panorama_batch, check_same_geometry
 from vpr.data.formats import PanoramaFormat, get_format
 from vpr.holistic.backends import check_backend
 from vpr.holistic.backends.base import check_threads
@@ -48,6 +48,12 @@ class RuntimeOptions:
         check_backend(self.backend)
         if not isinstance(self.device, str) or not self.device:
             raise TypeError(f"device: expected a torch device name (str), got {self.device!r}")
+        if self.device.startswith("cuda"):
+            import torch
+
+            if not torch.cuda.is_available():
+                raise ValueError(f"device {self.device!r}: no CUDA GPU is available to torch "
+                                 f"(torch {torch.__version__}); expected device='cpu'")
         check_threads(self.threads)
 
 
@@ -108,7 +114,7 @@ class MethodGeometry:
 
     def image(self, name: str, image: object) -> np.ndarray:
         """Validate one raw panorama against the format and preprocess it -> float32 ``[h', w, c]``."""
-        arr = check_panorama(name, image, height=self.fmt.height, width=self.fmt.width)
+        arr = check_panorama(name, image, height=self.fmt.height, width=self.fmt.width, unit_range=True)
         n_ch = 1 if arr.ndim == 2 else arr.shape[2]
         if n_ch != self.fmt.channels:
             raise ValueError(f"argument {name!r}: got shape {tuple(arr.shape)}, dtype {arr.dtype}; "
@@ -119,12 +125,15 @@ class MethodGeometry:
         """Validate and preprocess a snapshot / current pair."""
         s = self.image("snapshot", snapshot)
         c = self.image("current", current)
+        check_informative("snapshot", np.asarray(snapshot))
+        check_informative("current", np.asarray(current))
         return s, c
 
     def batch(self, query: object, maps: object) -> tuple[np.ndarray, np.ndarray]:
         """Validate and preprocess a query and ``[N, h, w(, c)]`` maps (-> ``[h', w, c]``, ``[N, ...]``)."""
-        q_raw = check_panorama("query", query, height=self.fmt.height, width=self.fmt.width)
-        m_raw = check_panorama_batch("maps", maps, like=q_raw)
+        q_raw = check_panorama("query", query, height=self.fmt.height, width=self.fmt.width,
+                               unit_range=True)
+        m_raw = check_panorama_batch("maps", maps, like=q_raw, unit_range=True)
         q = self.image("query", q_raw)
         check_same_geometry("query", q_raw, "maps[0]", m_raw[0])
         return q, self.prep.batch(m_raw)

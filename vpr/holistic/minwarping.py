@@ -42,7 +42,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from vpr.checks import check_choice, check_divisible
+from vpr.checks import check_choice, check_divisible, check_int, check_number
 from vpr.data.angles import column_angle, wrap_angle
 from vpr.data.formats import PanoramaFormat
 from vpr.holistic.backends import make_backend
@@ -91,6 +91,15 @@ class MinWarpingParams:
     symmetric: bool = False
     format: str | PanoramaFormat = "pano288"
     elevations: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for key, lo in (("n_alpha", 1), ("n_psi", 1), ("n_planes", 1), ("prefilter", 0),
+                        ("fine_samples", 1), ("seed", 0)):
+            check_int(f"MinWarpingParams.{key}", getattr(self, key), lo)
+        for key in ("max_factor", "max_threshold", "rho_min", "rho_max", "fine_std"):
+            check_number(f"MinWarpingParams.{key}", getattr(self, key), lo=0.0)
+        if self.compass_fraction is not None:
+            check_number("MinWarpingParams.compass_fraction", self.compass_fraction, 0.0, 1.0)
 
     @classmethod
     def preset(cls, name: str) -> MinWarpingParams:

@@ -139,7 +139,7 @@ class Preprocessing:
         Returns:
             float32 ``[h', w, c]`` C-contiguous (``h' = h - 1`` with the edge filter).
         """
-        img = check_panorama(name, image)
+        img = check_panorama(name, image, unit_range=True)
         if self.equalize:
             img = equalize_hist(img)
         if self.prefilter > 1:

@@ -96,10 +96,17 @@ def test_extra_file_and_index_mismatch(ds: Path, capsys: pytest.CaptureFixture[s
 
 
 def test_not_a_dataset(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out = _verify(tmp_path, capsys)
-    assert code == 1 and "metadata.json: missing" in out
+    # issue 17: verify says "not a dataset folder" with exit 2, as info does
+    assert main(["verify", str(tmp_path)]) == 2
+    assert "not a dataset folder" in capsys.readouterr().err
     assert main(["info", str(tmp_path)]) == 2
     assert "not a dataset folder" in capsys.readouterr().err
+
+
+def test_dataset_without_metadata_is_a_problem_not_a_usage_error(ds: Path, capsys) -> None:
+    (ds / "metadata.json").unlink()
+    code, out = _verify(ds, capsys)
+    assert code == 1 and "metadata.json: missing" in out
 
 
 def test_info_json(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
