@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -60,6 +61,7 @@ class HomingEnv(WorldEnv):
 
     config_class = HomingConfig
     reference_variant_field = "snapshot_variant"
+    reset_options = ("start_pose",)
 
     def __init__(
         self,
@@ -118,6 +120,7 @@ class HomingEnv(WorldEnv):
                 f"{sc.extent[1] - sc.extent[0]:.1f} x {sc.extent[3] - sc.extent[2]:.1f} m)"
             )
         self._trajectory: list[tuple[float, float, float]] = []
+        self._warned_clip = False
         self._current: np.ndarray | None = None
         self._state: dict[str, Any] = {}
 
@@ -173,7 +176,7 @@ class HomingEnv(WorldEnv):
         """Start a new episode at a random start pose (``options={"start_pose": (x, y, yaw)}``
         places the robot there instead; yaw in radians)."""
         super().reset(seed=seed)
-        start = None if options is None else options.get("start_pose")
+        start = self._check_options(options).get("start_pose")
         if start is not None:
             x, y, yaw = (float(v) for v in start)
             if not self.world.is_free(x, y):
@@ -203,6 +206,10 @@ class HomingEnv(WorldEnv):
         return self._get_obs(), self._get_info()
 
     def step(self, action: Any):
+        """Drive one control period with ``action = (forward speed, turn rate)`` in ``[-1, 1]``
+        (fractions of ``v_max`` / ``omega_max``). An action outside the Box is clipped to it, with a
+        one-time gymnasium warning and ``info["action_clipped"] = True``; a wrong shape or a
+        non-finite value raises ``ValueError``."""
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(
@@ -212,6 +219,12 @@ class HomingEnv(WorldEnv):
             raise ValueError(f"action must be finite, got {action!r}")
         if not self._state:
             raise RuntimeError("call reset() before step()")
+        clipped = bool(np.any(np.abs(a) > 1.0))
+        if clipped and not self._warned_clip:
+            # the documented behaviour (gymnasium leaves it to the env): clip to the Box, say so once
+            gym.logger.warn(f"HomingEnv.step: action {a.tolist()} outside the action space [-1, 1]^2; "
+                            "clipped (info['action_clipped'] is True for such steps)")
+            self._warned_clip = True
         a = np.clip(a, -1.0, 1.0)
         cfg, world, s = self.config, self.world, self._state
         p = world.robot.params
@@ -235,7 +248,9 @@ class HomingEnv(WorldEnv):
         terminated = bool(s["success"] or s["collision"] or (cfg.terminate_on_stop and s["stopped"]))
         truncated = bool(not terminated and s["step"] >= cfg.max_steps)
         self._current = world.render()
-        return self._get_obs(), float(sum(terms.values())), terminated, truncated, self._get_info(**terms)
+        info = self._get_info(**terms)
+        info["action_clipped"] = clipped
+        return self._get_obs(), float(sum(terms.values())), terminated, truncated, info
 
     # ------------------------------------------------------------------ render / close
     def render(self) -> np.ndarray | None:

@@ -194,6 +194,7 @@ class LocalizationEnv(WorldEnv):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start at a random free pose in the room and drive from there."""
         super().reset(seed=seed)
+        self._check_options(options)
         _ = self.map_images  # render them first: render_at resets the simulation state
         x0, x1, y0, y1 = self.roam_area
         for _ in range(10 * _WAYPOINT_TRIES):

@@ -77,6 +77,22 @@ class WorldEnv(gym.Env):
     def _setup(self) -> None:
         raise NotImplementedError
 
+    #: the keys ``reset(options=...)`` understands (others raise ``ValueError``)
+    reset_options: tuple[str, ...] = ()
+
+    def _check_options(self, options: dict[str, Any] | None) -> dict[str, Any]:
+        """``options`` of ``reset`` as a dict; ``TypeError`` if not a mapping, ``ValueError`` naming
+        an unknown key and listing the valid ones (gymnasium leaves the keys to the environment)."""
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise TypeError(f"reset(options=...): expected a dict or None, got {type(options).__name__}")
+        unknown = [k for k in options if k not in self.reset_options]
+        if unknown:
+            valid = ", ".join(repr(k) for k in self.reset_options) or "none"
+            raise ValueError(f"reset(options=...): unknown key {unknown[0]!r}; valid keys: {valid}")
+        return options
+
     def _top_down_view(self) -> Any:
         """The lazily built :class:`sim.envs.topdown.TopDownView` of this scene."""
         if self._view is None:

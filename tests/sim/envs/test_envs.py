@@ -249,3 +249,42 @@ def test_photometric_camera_observations():
     assert abs(a[1].mean() / 255 - 0.45) < 0.05
     with pytest.raises(ValueError, match="photometric: unknown photometric preset 'dusk'"):
         HomingConfig(photometric="dusk")
+
+
+def test_action_outside_the_box_is_clipped_with_a_warning_and_info(homing_env):
+    """Issue 17: the documented behaviour (clip to [-1, 1]^2), said once and flagged in info."""
+    u = homing_env.unwrapped
+    u._warned_clip = False
+    homing_env.reset(seed=1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _, _, _, _, info = u.step(np.array([5.0, 5.0]))
+        _, _, _, _, info2 = u.step(np.array([5.0, 5.0]))
+    assert info["action_clipped"] and info2["action_clipped"]
+    assert sum("outside the action space" in str(w.message) for w in caught) == 1
+    _, _, _, _, info = u.step(np.array([0.5, -0.5]))
+    assert info["action_clipped"] is False
+
+
+def test_unknown_reset_options_are_an_error(homing_env):
+    with pytest.raises(ValueError, match="unknown key 'start'; valid keys: 'start_pose'"):
+        homing_env.reset(seed=0, options={"start": (1.0, 1.0, 0.0)})
+    with pytest.raises(TypeError, match="expected a dict"):
+        homing_env.reset(seed=0, options=[1, 2])
+
+
+def test_localization_reset_takes_no_options():
+    env = gym.make(LOCALIZATION_ID, **LOCAL_KW)
+    try:
+        with pytest.raises(ValueError, match="unknown key 'x'; valid keys: none"):
+            env.reset(seed=0, options={"x": 1})
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("steps", [0, -3])
+def test_max_steps_must_be_positive(steps):
+    """``max_episode_steps=-1`` is gymnasium's documented "no TimeLimit wrapper"; the env's own
+    step limit ``max_steps`` is validated."""
+    with pytest.raises(ValueError, match="max_steps: expected a positive integer"):
+        gym.make(HOMING_ID, max_steps=steps)
