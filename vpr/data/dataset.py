@@ -27,12 +27,15 @@ Paper 000's evaluation design, as implemented here:
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from vpr.data.formats import FORMATS
 
 __all__ = ["REQUIRED_COLUMNS", "VariantInfo", "VariantPair", "GridDataset", "open_dataset",
            "subsample_mask", "load_png"]
@@ -105,11 +108,27 @@ def subsample_mask(layout: str, ix: np.ndarray, iy: np.ndarray, factor: int) -> 
     return keep
 
 
-def load_png(path: str | Path) -> np.ndarray:
-    """Read a dataset PNG as stored: uint8/uint16 ``[h, w]`` grey or ``[h, w, 3]`` RGB."""
+def load_png(path: str | Path, sha256: str | None = None) -> np.ndarray:
+    """Read a dataset PNG as stored: uint8/uint16 ``[h, w]`` grey or ``[h, w, 3]`` RGB.
+
+    ``sha256`` (hex): the file's expected checksum; a mismatch raises ``ValueError``.
+
+    Raises:
+        FileNotFoundError: the file is missing.
+        ValueError: undecodable, or the checksum differs.
+    """
     import cv2
 
-    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: image file missing (run `panonav dataset verify`)") from None
+    if sha256 is not None:
+        got = hashlib.sha256(data).hexdigest()
+        if got != sha256:
+            raise ValueError(f"{path}: sha256 {got[:12]}... differs from the index ({sha256[:12]}...); "
+                             "the file was changed (run `panonav dataset verify`)")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise ValueError(f"{path}: not a readable image")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB) if img.ndim == 3 else img
@@ -178,11 +197,16 @@ class GridDataset:
         index: index columns (see :data:`REQUIRED_COLUMNS`) as arrays of equal length.
         root: the dataset folder (``None`` for an in-memory table: no images).
         source: name of the index for error messages.
+        verify: check every image read against the index's ``sha256``. Off by default: it adds
+            about a tenth to each read (a 10 kB pano288 PNG here: decode 1.6 ms, sha256 0.17 ms)
+            and training epochs read every image many times; ``panonav dataset verify`` checks a
+            whole dataset once. The shape is always checked against the row's format.
     """
 
     def __init__(self, metadata: dict[str, Any], index: dict[str, np.ndarray],
-                 root: Path | None = None, source: str = "<index>") -> None:
+                 root: Path | None = None, source: str = "<index>", verify: bool = False) -> None:
         self.root = root
+        self.verify = bool(verify)
         self.metadata = metadata
         self.index = _check_index(index, source)
         meta_src = str(root / "metadata.json") if root else "metadata"
@@ -209,8 +233,9 @@ class GridDataset:
                 raise ValueError(f"{source}: column 'variant': {bad[:5]} not variants of setting {s!r}")
 
     @classmethod
-    def open(cls, root: str | Path) -> GridDataset:
-        """Open the dataset folder ``root``; ``ValueError`` names the bad file and column."""
+    def open(cls, root: str | Path, verify: bool = False) -> GridDataset:
+        """Open the dataset folder ``root``; ``ValueError`` names the bad file and column.
+        ``verify``: check each image's sha256 when it is read (see :class:`GridDataset`)."""
         root = Path(root)
         meta_path = root / "metadata.json"
         try:
@@ -220,7 +245,7 @@ class GridDataset:
         except ValueError as err:
             raise ValueError(f"{meta_path}: malformed JSON: {err}") from None
         cols, source = _read_index(root)
-        return cls(metadata, cols, root, source)
+        return cls(metadata, cols, root, source, verify=verify)
 
     # ---------------------------------------------------------------- structure
     @property
@@ -361,13 +386,26 @@ class GridDataset:
         return self.root / str(self.index["path"][int(row)])
 
     def image(self, row: int) -> np.ndarray:
-        """The image of ``row`` as stored (uint8 or uint16, ``[h, w]`` or ``[h, w, 3]`` RGB)."""
-        return load_png(self.path(row))
+        """The image of ``row`` as stored (uint8 or uint16, ``[h, w]`` or ``[h, w, 3]`` RGB).
+
+        Raises:
+            FileNotFoundError: the file is missing.
+            ValueError: its shape is not that of the row's panorama format, or (``verify``) its
+                sha256 differs from the index.
+        """
+        row = int(row)
+        path = self.path(row)
+        img = load_png(path, str(self.index["sha256"][row]) if self.verify else None)
+        fmt = FORMATS.get(str(self.index["format"][row]))
+        if fmt is not None and img.shape != fmt.shape:
+            raise ValueError(f"{path}: image of shape {img.shape}; expected {fmt.shape} for format "
+                             f"{fmt.name!r}")
+        return img
 
     def __len__(self) -> int:
         return int(self.index["path"].shape[0])
 
 
-def open_dataset(root: str | Path) -> GridDataset:
-    """Open the dataset folder ``root`` (see :class:`GridDataset`)."""
-    return GridDataset.open(root)
+def open_dataset(root: str | Path, verify: bool = False) -> GridDataset:
+    """Open the dataset folder ``root`` (see :class:`GridDataset`; ``verify``: sha256 per read)."""
+    return GridDataset.open(root, verify=verify)

@@ -230,3 +230,28 @@ def test_to_tensor_scales() -> None:
     assert t.shape == (3, 2, 3) and float(t.max()) == 1.0
     with pytest.raises(ValueError, match="uint8 or uint16"):
         to_tensor(np.zeros((2, 2), dtype=np.float32))
+
+
+def test_reader_checks_shape_and_optionally_sha256(on_disk: GridDataset, tmp_path: Path) -> None:
+    """Issue 17: a 10x10 image in a pano288 dataset is an error; ``verify=True`` checks sha256."""
+    import shutil
+
+    root = on_disk.root
+    assert root is not None
+    copy = tmp_path / "ds"
+    shutil.copytree(root, copy)
+    ds, checked = open_dataset(copy), open_dataset(copy, verify=True)
+    row = int(ds.select("lab", "day", "pano288")[0])
+    assert checked.image(row).shape == (48, 288)  # intact: the checksum matches
+    img = ds.image(row).copy()
+    img[10, 10] ^= 1  # same shape, other bytes
+    ds.path(row).write_bytes(writer.encode_png(img))
+    assert ds.image(row)[10, 10] == img[10, 10]  # verify off: read as stored
+    with pytest.raises(ValueError, match="sha256 .* differs from the index"):
+        checked.image(row)
+    ds.path(row).write_bytes(writer.encode_png(np.zeros((10, 10), np.uint8)))
+    with pytest.raises(ValueError, match=r"shape \(10, 10\); expected \(48, 288\) for format 'pano288'"):
+        ds.image(row)
+    ds.path(row).unlink()
+    with pytest.raises(FileNotFoundError, match="image file missing"):
+        ds.image(row)
