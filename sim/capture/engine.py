@@ -16,6 +16,7 @@ import math
 import multiprocessing as mp
 import os
 import resource
+import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
@@ -166,8 +167,29 @@ def single_thread_worker(opencv: bool = True) -> None:
         cv2.setNumThreads(1)
 
 
+def die_with_parent(parent_pid: int) -> None:
+    """Make this worker process end, quietly, when its parent ``parent_pid`` dies (even by SIGKILL):
+    Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)``; elsewhere a no-op. Exits at once if the parent is
+    already gone. Atomic writes make a killed worker harmless (its temp file is removed on resume)."""
+    import ctypes
+    import signal
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - no prctl in this libc
+        return
+    if os.getppid() != parent_pid:
+        os._exit(0)
+
+
 def _init_worker(spec: DatasetSpec, origins: dict[str, tuple[float, float]], out: str,
-                 in_process: bool = False) -> None:
+                 in_process: bool = False, parent_pid: int | None = None) -> None:
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     single_thread_worker(opencv=not in_process)  # leave the caller's OpenCV settings alone
     _STATE["renderer"] = JobRenderer(spec, origins)
     _STATE["out"] = Path(out)
@@ -193,7 +215,8 @@ def _run_local(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, flo
             _STATE.pop("renderer").close()
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec, origins, str(out))) as pool:
+    with ctx.Pool(workers, initializer=_init_worker,
+                  initargs=(spec, origins, str(out), False, os.getpid())) as pool:
         for n in pool.imap_unordered(_run_chunk, chunks):
             bar.update(n)
 
@@ -228,12 +251,36 @@ def generate(spec: DatasetSpec, out: str | Path, workers: int = 1, ray_address: 
     Raises:
         ValueError: bad arguments, a grid node that is not free, ``out`` holding another spec.
     """
-    from tqdm import tqdm
 
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if ray_address is not None:
+        from sim.capture.ray_engine import check_ray_address
+
+        check_ray_address(ray_address)
     t0 = time.perf_counter()
     out = Path(out)
+    created = not out.exists()
+    try:
+        return _generate(spec, out, workers, ray_address, progress, chunk_size, t0)
+    except BaseException:
+        if created:
+            _remove_if_no_images(out)
+        raise
+
+
+def _remove_if_no_images(out: Path) -> None:
+    """Remove the folder ``out`` that a failed run created, unless it holds rendered images (kept
+    for a resume): a failed ``generate`` leaves no empty ``--out`` folder behind."""
+    if not out.is_dir() or any(p.is_file() and p.name != "metadata.json" for p in out.rglob("*")):
+        return
+    shutil.rmtree(out, ignore_errors=True)
+
+
+def _generate(spec: DatasetSpec, out: Path, workers: int, ray_address: str | None, progress: bool,
+              chunk_size: int | None, t0: float) -> GenerateResult:
+    from tqdm import tqdm
+
     origins = _prepare(spec, out)
     jobs = plan_jobs(spec)
     pending = [j for j in jobs if writer.job_done(out, j, spec.formats) is None]

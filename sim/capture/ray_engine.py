@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import socket
 import sys
 import tempfile
 from pathlib import Path
@@ -95,6 +96,37 @@ def _render_chunk(spec: DatasetSpec, origins: dict[str, tuple[float, float]],
         _RENDERERS.clear()
         r = _RENDERERS[key] = JobRenderer(spec, origins)
     return [(job, r.render_png(job)) for job in jobs]
+
+
+#: seconds to wait for a TCP connection to a Ray cluster before giving up
+CONNECT_TIMEOUT_S = 5.0
+
+
+def check_ray_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """Fail fast on a Ray address that cannot be reached (``ray.init`` itself waits for minutes).
+
+    ``"local"`` and ``"auto"`` pass; ``[ray://]HOST:PORT`` must parse and accept a TCP connection
+    within ``timeout`` seconds.
+
+    Raises:
+        ValueError: ``--ray ADDRESS``: malformed, unknown host, refused or timed out.
+    """
+    if address in ("local", "auto"):
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port_text = hostport.rpartition(":")
+    if not sep or not host or not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise ValueError(f"--ray {address!r}: expected 'local', 'auto' or [ray://]HOST:PORT "
+                         "with a port in 1..65535")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port_text)), timeout=timeout):
+            pass
+    except TimeoutError:
+        raise ValueError(f"--ray {address!r}: no answer within {timeout:g} s; expected a running "
+                         "Ray cluster there (or use --ray local)") from None
+    except OSError as err:
+        raise ValueError(f"--ray {address!r}: cannot connect ({err.strerror or err}); expected a "
+                         "running Ray cluster there (or use --ray local)") from None
 
 
 def run_ray(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, float]],

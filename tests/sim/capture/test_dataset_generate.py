@@ -239,7 +239,65 @@ def test_scene_problems_name_the_spec_key(setting: dict, match: str, tmp_path: P
     spec = validate_spec({**TINY, "settings": [setting]}, "bad.yaml")
     with pytest.raises(ValueError, match=match):
         generate(spec, tmp_path / "ds", progress=False)
-    assert not (tmp_path / "ds" / "metadata.json").exists()
+    assert not (tmp_path / "ds").exists()  # issue 17: a failed run leaves no empty --out folder
+    (tmp_path / "mine").mkdir()  # a folder the user made stays
+    with pytest.raises(ValueError, match=match):
+        generate(spec, tmp_path / "mine", progress=False)
+    assert (tmp_path / "mine").is_dir()
+
+
+@pytest.mark.parametrize(("address", "match"), [
+    ("256.1.1.1:9", "cannot connect"), ("127.0.0.1:9", "cannot connect"),
+    ("nonsense", "expected 'local', 'auto' or"), ("host:99999", "expected .* port in 1..65535"),
+])
+def test_unreachable_ray_address_fails_fast(address: str, match: str, tmp_path: Path) -> None:
+    """Issue 17: ``--ray 256.1.1.1:9`` ran past 240 s; now a TCP check with a timeout comes first."""
+    t0 = time.monotonic()
+    with pytest.raises(ValueError, match=f"--ray '{re.escape(address)}': {match}"):
+        generate(validate_spec(TINY), tmp_path / "ds", ray_address=address, progress=False)
+    assert time.monotonic() - t0 < 60  # a bound on a hang, not a speed figure
+    assert not (tmp_path / "ds").exists()
+
+
+def _session_pids(sid: int) -> list[int]:
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux only")
+def test_workers_die_quietly_with_a_killed_parent(tiny_spec: Path, tmp_path: Path) -> None:
+    """Issue 17: SIGKILL of ``dataset generate --workers 2`` left orphaned workers printing
+    BrokenPipeError tracebacks; they now end with their parent, and print nothing."""
+    out, log = tmp_path / "ds", tmp_path / "stderr.txt"
+    with open(log, "wb") as err:
+        proc = subprocess.Popen(_cli(tiny_spec, out, "--workers", "2"), start_new_session=True,
+                                stdout=subprocess.DEVNULL, stderr=err)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "records").is_dir() and any((out / "records").rglob("*.json")):
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "generation finished before it could be killed"
+    assert len(_session_pids(proc.pid)) >= 3  # the parent and its two workers
+    os.kill(proc.pid, signal.SIGKILL)  # the parent only
+    proc.wait()
+    deadline = time.monotonic() + 30
+    while _session_pids(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = _session_pids(proc.pid)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"orphaned workers {left}"
+    time.sleep(0.2)
+    assert "Traceback" not in log.read_text(errors="replace")
 
 
 def test_refuses_foreign_or_orphaned_folders(tmp_path: Path) -> None:
