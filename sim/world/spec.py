@@ -21,7 +21,7 @@ import mujoco
 
 from sim.world.ground import add_ground_feature
 from sim.world.props import PROP_PARAMS
-from vpr.data.config import as_plain, convert, from_dict, load_yaml
+from vpr.data.config import as_plain, convert, from_dict, load_yaml, param
 
 WALLS = ("south", "north", "west", "east")
 TEXTURES = ("flat", "checker", "gradient", "noise")
@@ -31,6 +31,9 @@ GROUND = ("ramp", "threshold", "carpet", "bump")
 CLUTTER = ("box", "plant", "bin", "bag", "ball", "bottle", "crate")
 PROP_TYPES = tuple(sorted(PROP_PARAMS))
 MAX_CEILING_LIGHTS = 4
+MAX_ROOM_SIZE = 50.0  # m: rooms of the papers are < 15 m; far beyond, rendering and physics degrade
+MAX_PROP_LENGTH = 20.0  # m: any length parameter of a prop
+MAX_COUNT = 200  # clutter objects, repeats, chairs, prop item counts
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
@@ -61,8 +64,8 @@ class CeilingSurface(Surface):
 
 @dataclass(frozen=True, kw_only=True)
 class Room:
-    size: Vec2
-    height: float = 2.7
+    size: Vec2 = param(ge=1.0, le=MAX_ROOM_SIZE)
+    height: float = param(2.7, ge=1.0, le=10.0)
     wall: Surface = field(default_factory=Surface)
     floor: FloorSurface = field(default_factory=FloorSurface)
     ceiling: CeilingSurface = field(default_factory=CeilingSurface)
@@ -105,7 +108,7 @@ class Lights:
 
 @dataclass(frozen=True, kw_only=True)
 class Repeat:
-    count: int = 1
+    count: int = param(1, ge=1, le=MAX_COUNT)
     step: Vec2
 
 
@@ -120,8 +123,8 @@ class Furniture:
 
 @dataclass(frozen=True, kw_only=True)
 class Clutter:
-    count: int = 0
-    extra: int = 0
+    count: int = param(0, ge=0, le=MAX_COUNT)
+    extra: int = param(0, ge=0, le=MAX_COUNT)
     seed: int = 0
     types: tuple[Literal[CLUTTER], ...] = ("box", "bin", "plant")
     region: Vec4 | None = None
@@ -144,7 +147,7 @@ class GroundFeature:
 
 @dataclass(frozen=True, kw_only=True)
 class Chairs:
-    count: int = 0
+    count: int = param(0, ge=0, le=MAX_COUNT)
     offset: Vec2 = (0.3, 0.2)
     yaw_deg: float = 25.0
 
@@ -252,7 +255,21 @@ def _check_params(item: dict[str, Any], path: str, file: str) -> dict[str, Any]:
                 f"unknown parameter of {item['type']}; valid: {', '.join(defaults)}",
             )
         out[key] = as_plain(convert(value, _param_type(defaults[key]), f"{path}.params.{key}", file))
+        _check_param_range(out[key], f"{path}.params.{key}", file)
     return out
+
+
+def _check_param_range(value: Any, path: str, file: str) -> None:
+    """Prop parameters are counts (0 .. MAX_COUNT) and lengths (> 0, <= MAX_PROP_LENGTH m)."""
+    if isinstance(value, bool) or isinstance(value, str):
+        return
+    if isinstance(value, int):
+        if not 0 <= value <= MAX_COUNT:
+            raise _fail(file, path, f"expected an integer in [0, {MAX_COUNT}], got {value}")
+        return
+    for v in value if isinstance(value, list) else [value]:
+        if not 0.0 < v <= MAX_PROP_LENGTH:
+            raise _fail(file, path, f"expected lengths in (0, {MAX_PROP_LENGTH:g}] m, got {value}")
 
 
 # sim.world.ground parameter -> the spec key it comes from (for error messages)

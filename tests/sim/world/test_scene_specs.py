@@ -137,3 +137,30 @@ def test_user_scene_without_code(tmp_path: Path) -> None:
     scene = build_scene(path)
     assert scene.name == "my-room" and scene.variants[1] == "night"
     assert scene.extent == (0.0, 4.0, 0.0, 3.0)
+
+
+@pytest.mark.parametrize(("patch", "match"), [
+    (lambda r: r["clutter"].update(count=100_000_000), r"clutter\.count: expected an integer in \[0, 200\]"),
+    (lambda r: r["room"].update(size=[100_000.0, 100_000.0]),
+     r"room\.size\[0\]: expected a number in \[1, 50\]"),
+    (lambda r: r["furniture"].append({"type": "cabinet", "pose": [1, 1, 0],
+                                      "params": {"size": [-1, 0.4, 1.9]}}),
+     r"furniture\[\d+\]\.params\.size: expected lengths in \(0, 20\] m"),
+    (lambda r: r["furniture"].append({"type": "cabinet", "pose": [1, 1, 0], "params": {"shelves": 10**9}}),
+     r"furniture\[\d+\]\.params\.shelves: expected an integer in \[0, 200\]"),
+    (lambda r: r["room"].update(height=float("nan")),
+     r"room\.height: expected a number in \[1, 10\], got nan"),
+])
+def test_out_of_range_values_name_the_key_before_mujoco(patch, match, tmp_path):
+    """Issue 17: no hang on a huge clutter count, no black 100 km room, no MuJoCo
+    ``Element name ''`` error for a negative size: the spec check names the key path."""
+    import copy
+
+    from sim.world.spec import load_spec
+
+    raw = copy.deepcopy(yaml.safe_load(scenes.spec_path("computer-lab").read_text()))
+    patch(raw)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ValueError, match=f"bad.yaml: {match}"):
+        load_spec(path)
