@@ -23,6 +23,7 @@ homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import sys
@@ -71,10 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """The parser of :func:`main`, built once per process (argparse parsers are reusable)."""
+    return build_parser()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``panonav`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code (also for
     ``--help`` and argument errors, which argparse ends with ``SystemExit``)."""
-    args = parse_args(build_parser(), argv)
+    args = parse_args(_parser(), argv)
     if isinstance(args, int):
         return args
     return run_command(args.func, args, debug=debug_requested(args.debug))

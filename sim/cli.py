@@ -222,15 +222,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     rd.add_argument("--scene", required=True, help="scene name or path to a scene YAML")
     rd.add_argument("--variant", default=None, help="variant name (default: the scene's first)")
-    rd.add_argument("--x", type=finite_float(), default=None,
+    rd.add_argument("--x", type=finite_float(-1000, 1000), default=None,
                     help="x in metres (default: the scene's default pose)")
-    rd.add_argument("--y", type=finite_float(), default=None,
+    rd.add_argument("--y", type=finite_float(-1000, 1000), default=None,
                     help="y in metres (default: the scene's default pose)")
     rd.add_argument("--yaw", type=finite_float(-360, 360), default=None,
                     help="heading in degrees, in [-360, 360] (default: default pose)")
-    rd.add_argument("--tilt-x", type=finite_float(), default=0.0,
+    rd.add_argument("--tilt-x", type=finite_float(-90, 90), default=0.0,
                     help="tilt about world x in degrees (|.| <= 15)")
-    rd.add_argument("--tilt-y", type=finite_float(), default=0.0,
+    rd.add_argument("--tilt-y", type=finite_float(-90, 90), default=0.0,
                     help="tilt about world y in degrees (|.| <= 15)")
     rd.add_argument("--format", default="pano288", choices=FORMATS, help="output format (default pano288)")
     rd.add_argument(

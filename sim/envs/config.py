@@ -174,7 +174,7 @@ def _read(path: Path) -> tuple[type[_SceneConfig], dict[str, Any]]:
         raise ConfigError(str(path), "", f"expected a mapping of parameters, got {raw!r}")
     raw = dict(raw)
     kind = raw.pop("env", "homing")
-    if kind not in _KINDS:
+    if not isinstance(kind, str) or kind not in _KINDS:
         raise ConfigError(str(path), "env", f"expected one of {', '.join(_KINDS)}, got {kind!r}")
     return _KINDS[kind], raw
 

@@ -107,10 +107,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     for name in ("drop", "garbage", "delay", "limit"):
         e.add_argument(f"--{name}", type=finite_float(0, 1), default=0.0, metavar="P",
                        help=f"fault: probability of a {name} per reply")
-    e.add_argument("--disconnect-after", type=int_range(1), default=None, metavar="N",
+    e.add_argument("--disconnect-after", type=int_range(1, 10**9), default=None, metavar="N",
                    help="fault: drop the TCP link after N commands")
     e.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0, help="fault random seed")
-    e.add_argument("--duration", type=finite_float(0), default=None, help="stop after this many seconds")
+    e.add_argument("--duration", type=finite_float(0, 10**7), default=None,
+                   help="stop after this many seconds")
     e.add_argument("--json", action="store_true", help="print the addresses as one JSON line")
     e.set_defaults(func=_emulator)
 
