@@ -53,6 +53,19 @@ def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
             if v == label or images.info(setting, v).illumination == label]
 
 
+def _check_labels(images: ImageTable, protocol: PoseProtocol) -> None:
+    """``ValueError`` when ``pose.day`` or ``pose.night`` matches no variant of any setting (the
+    day/night tables would silently be empty)."""
+    for key in ("day", "night"):
+        label = getattr(protocol, key)
+        if not any(_match_variant(images, s, label) for s in images.settings):
+            names = sorted({v for s in images.settings for v in images.variants(s)}
+                           | {images.info(s, v).illumination for s in images.settings
+                              for v in images.variants(s)})
+            raise ValueError(f"pose.{key} {label!r}: no variant of the dataset is named or lit "
+                             f"{label!r}; expected one of {', '.join(names)}")
+
+
 def _draw(rng: np.random.Generator, total: int, n: int) -> np.ndarray:
     """``min(n, total)`` distinct integers from ``[0, total)``, sorted (int64)."""
     return np.sort(rng.choice(total, size=min(n, total), replace=False)).astype(np.int64)
@@ -64,6 +77,7 @@ def sample_pairs(images: ImageTable, protocol: PoseProtocol, seed: int) -> list[
     Returns:
         One :class:`PairSet` per database (``same``) and per setting with day and night (``cross``).
     """
+    _check_labels(images, protocol)
     rng = np.random.default_rng(seed)
     out: list[PairSet] = []
     for setting in images.settings:

@@ -179,3 +179,11 @@ def test_variant_pair_selection(vpr_ds):
     assert list(kinds) == ["illumination"] and {p.setting for p in val} == {"robotics-lab"}
     idx = images.indices("gantry-lab", "lights-on")
     assert subsample_mask(images, idx, 1).all() and 0 < subsample_mask(images, idx, 2).sum() < idx.size
+
+
+@pytest.mark.parametrize("key", ["day", "night"])
+def test_day_or_night_label_matching_nothing_is_an_error(pose_ds, key):
+    """Issue 17: ``pose.day: sunday`` gave an empty Table 13 without a word."""
+    images = open_images(pose_ds)
+    with pytest.raises(ValueError, match=f"pose.{key} 'sunday': no variant of the dataset .*expected one of"):
+        sample_pairs(images, PoseProtocol(same_pairs=5, cross_pairs=5, **{key: "sunday"}), seed=0)
