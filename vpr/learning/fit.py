@@ -31,6 +31,7 @@ import numpy as np
 import torch
 import yaml
 
+from vpr.data.config import as_plain
 from vpr.learning import runs
 from vpr.learning.images import SplitImages, load_split
 
@@ -139,7 +140,12 @@ def fit(
     start, best = 1, -math.inf
     if resume and (out / "last.pt").exists():
         ckpt = runs.read_checkpoint(out, task.kind)
-        task.restore(ckpt, out)
+        task.restore(ckpt, out)  # a different model raises here
+        changed = runs.config_changes(as_plain(ckpt.get("config", {})), as_plain(dict(cfg)))
+        if changed:
+            raise ValueError(f"--resume: the config differs from that of the run in {out} at "
+                             f"{', '.join(changed)}; resume with the same config (only "
+                             "training.epochs may change) or choose another --out")
         task.optimizer.load_state_dict(ckpt["optimizer"])
         runs.set_rng_state(rng, ckpt["rng"])
         history, losses = ckpt["metrics"], ckpt["losses"]

@@ -85,6 +85,9 @@ def load_config(name_or_path: str | Path, kind: str) -> dict[str, Any]:
     got = data.get("kind", kind)
     if got != kind:
         raise ValueError(f"{p}: a {got!r} training config, expected kind {kind!r}")
+    if not isinstance(data.get("model"), dict):
+        raise ValueError(f"{p}: model: missing required section (a mapping naming the model, e.g. "
+                         f"those of the presets {', '.join(preset_names(kind))})")
     data.setdefault("name", p.stem)
     return data
 
@@ -207,9 +210,26 @@ def start_run(out: Path, resume: bool, training: Mapping[str, Any]) -> np.random
         raise ValueError(
             f"{out} already holds a training run; pass --resume to continue it or choose another --out"
         )
+    if resume and not (out / "last.pt").exists():
+        raise ValueError(f"--resume: {out} holds no training run to continue (no last.pt); drop "
+                         "--resume to start one")
     torch.set_num_threads(training["threads"])
     torch.manual_seed(training["seed"])
     return np.random.default_rng(training["seed"])
+
+
+def config_changes(old: Mapping[str, Any], new: Mapping[str, Any], where: str = "") -> list[str]:
+    """Dotted keys whose values differ between two configs (``training.epochs`` may change on a
+    resume: training longer is what a resume is for)."""
+    out = []
+    for key in sorted(set(old) | set(new), key=str):
+        path = f"{where}{key}"
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            out += config_changes(a, b, f"{path}.")
+        elif a != b and path != "training.epochs":
+            out.append(path)
+    return out
 
 
 def check_device(device: str) -> torch.device:

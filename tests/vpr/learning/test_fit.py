@@ -127,3 +127,17 @@ def test_existing_run_other_model_and_other_kind(dataset, tmp_path):
         read_checkpoint(run, "hybrid")
     with pytest.raises(ValueError, match="device"):
         fit(_Regression, _cfg(1), dataset, tmp_path / "d", device="gpu", progress=False)
+
+
+def test_resume_refuses_an_empty_folder_and_another_config(dataset, tmp_path):
+    """Issue 17: ``--resume`` into an empty folder or with a changed config no longer restarts or
+    carries on without a word."""
+    with pytest.raises(ValueError, match="--resume: .* holds no training run to continue"):
+        fit(_Regression, _cfg(1), dataset, tmp_path / "fresh", resume=True, progress=False)
+    run = tmp_path / "r"
+    fit(_Regression, _cfg(1), dataset, run, progress=False)
+    other = _cfg(2)
+    other["training"] = {**other["training"], "lr": other["training"]["lr"] * 2}
+    with pytest.raises(ValueError, match=r"--resume: the config differs .* at training\.lr"):
+        fit(_Regression, other, dataset, run, resume=True, progress=False)
+    assert fit(_Regression, _cfg(2), dataset, run, resume=True, progress=False)["epochs"] == 2

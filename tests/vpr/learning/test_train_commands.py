@@ -70,3 +70,12 @@ def test_cuda_without_gpu(tmp_path):
     )
     with pytest.raises(ValueError, match="no CUDA GPU is available to torch"):
         a.func(a)
+
+
+def test_training_yaml_without_model_is_an_error(tmp_path):
+    """Issue 17: a training YAML without ``model:`` silently used the defaults."""
+    cfg = tmp_path / "nomodel.yaml"
+    cfg.write_text("kind: hybrid\ntraining: {epochs: 1}\n")
+    a = _parse(["train", "hybrid", str(cfg), "--dataset", str(tmp_path), "--out", str(tmp_path / "r")])
+    with pytest.raises(ValueError, match="nomodel.yaml: model: missing required section"):
+        a.func(a)
