@@ -168,6 +168,8 @@ def _cmd_localization_run(args: argparse.Namespace) -> int:
     else:
         for k, v in res.items():
             print(f"  {k:<26} {v:.3f}" if isinstance(v, float) else f"  {k:<26} {v}")
+        print("  (accuracy: right answers over all steps, 'none' answers included; recall_at_1: over\n"
+              "   the steps whose view has a true map node, the fraction reported as that node)")
     return 0
 
 
@@ -225,10 +227,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     lsub = loc.add_subparsers(dest="localization_command", metavar="COMMAND")
     lsub.required = True
     lrun = lsub.add_parser("run", help="run localization episodes and print accuracy and recall")
-    lrun.add_argument("--scene", default="computer-lab")
+    lrun.add_argument("--scene", default="computer-lab",
+                      help="scene name or spec path (default computer-lab)")
     lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
     lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
-    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass")
+    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass",
+                      help="image distance of the map lookup (default compass)")
     lrun.add_argument("--threshold", type=finite_float(0, 1), default=None,
                       help="report none above this d_min")
     lrun.add_argument("--spacing", type=finite_float(0.05, 10), default=0.5,
@@ -239,7 +243,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="step limit per episode (default 100)")
     lrun.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
                       help="episode i resets with seed + i (default 0)")
-    lrun.add_argument("--json", action="store_true")
+    lrun.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     lrun.set_defaults(func=_cmd_localization_run)
 
 

@@ -77,14 +77,14 @@ class LocalizationAgent:
 
 def evaluate_localization(
     env: Any, agent: LocalizationAgent, episodes: int = 1, seed: int = 0
-) -> dict[str, float]:
+) -> dict[str, float | int]:
     """Run ``episodes`` episodes (seeds ``seed + i``) and return the figures.
 
     Returns:
         ``accuracy`` (fraction of correct answers, "none" included), ``recall_at_1`` (fraction of
         steps with a true node where the reported node is it), ``none_precision`` (fraction of
         "none" answers that were right; NaN without any), ``reported_distance_mean_m`` (over
-        reported nodes), ``steps``, ``mean_reward``.
+        reported nodes), ``steps`` (an integer count), ``mean_reward``.
     """
     n = correct = with_true = hits = nones = nones_ok = 0
     rdist: list[float] = []
@@ -115,6 +115,6 @@ def evaluate_localization(
         "recall_at_1": hits / with_true if with_true else math.nan,
         "none_precision": nones_ok / nones if nones else math.nan,
         "reported_distance_mean_m": float(np.mean(rdist)) if rdist else math.nan,
-        "steps": float(n),
+        "steps": n,
         "mean_reward": reward / max(n, 1),
     }

@@ -56,6 +56,9 @@ def _info(args: argparse.Namespace) -> int:
     from sim.capture.verify import dataset_info
 
     info = dataset_info(Path(args.dir))
+    if info["missing_images"]:
+        print(f"panonav: warning: {info['missing_images']} of the {info['images']} images in the index "
+              f"are missing from {info['path']} (`panonav dataset verify` lists them)", file=sys.stderr)
     if args.json:
         print(json.dumps(info))
         return 0

@@ -168,7 +168,8 @@ def verify_dataset(out: str | Path) -> VerifyReport:
 def dataset_info(out: str | Path) -> dict[str, Any]:
     """Summary of the dataset in ``out``: ``name``, ``images``, ``settings``, ``variants`` (all
     names), ``formats``, ``splits``, per-setting details (with the number of variant pairs of
-    each paper-000 appearance subset), ``hdr``, ``seed``, ``bytes``.
+    each paper-000 appearance subset), ``hdr``, ``seed``, ``bytes``, ``missing_images`` (index
+    rows whose file is gone; ``panonav dataset verify`` lists them).
 
     Raises:
         ValueError: not a dataset folder, unreadable index.
@@ -191,11 +192,13 @@ def dataset_info(out: str | Path) -> dict[str, Any]:
     for name in settings:
         settings[name]["subsets"] = {k: len(v) for k, v in ds.appearance_subsets(name).items()}
     variants = sorted({v for s in settings.values() for v in s["variants"]})
-    size = sum((out / r["path"]).stat().st_size for r in rows if (out / r["path"]).is_file())
+    present = [(out / r["path"]).is_file() for r in rows]
+    size = sum((out / r["path"]).stat().st_size for r, ok in zip(rows, present, strict=True) if ok)
     return {"name": meta["name"], "path": str(out), "images": len(rows),
             "settings": list(meta["settings"]), "variants": variants,
             "formats": list(meta["formats"]), "format_details": meta["formats"],
             "splits": {sp: [k for k, s in settings.items() if s["split"] == sp]
                        for sp in ("training", "validation", "test")},
             "headings_deg": meta["headings_deg"], "hdr": meta["hdr"], "seed": meta["seed"],
-            "panonav_version": meta["panonav_version"], "bytes": size, "setting_details": settings}
+            "panonav_version": meta["panonav_version"], "bytes": size,
+            "missing_images": present.count(False), "setting_details": settings}

@@ -118,6 +118,17 @@ def test_info_json(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert info["format_details"]["pano288"]["row_elevations_deg"][0] == 75.0
     assert main(["info", str(ds)]) == 0
     assert "lab (test): square grid 3x2" in capsys.readouterr().out
+    assert info["missing_images"] == 0
+
+
+def test_info_says_when_images_are_missing(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 17: ``dataset info`` on a dataset whose images were deleted said nothing."""
+    for p in list((ds / "images").rglob("*.png"))[:5]:
+        p.unlink()
+    assert main(["info", str(ds), "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["missing_images"] == 5
+    assert "warning: 5 of the 24 images in the index are missing" in cap.err
 
 
 def test_generate_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
