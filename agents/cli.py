@@ -189,6 +189,26 @@ def _cmd_bench_homing(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_soak(args: argparse.Namespace) -> int:
+    from agents.soak import run_soak
+
+    res = run_soak(scene=args.scene, steps=args.steps, every=args.every, warmup=args.warmup,
+                   seed=args.seed, progress=not args.json)
+    if args.json:
+        print(json.dumps(res.as_dict()))
+        return 0
+    print(f"soak: {res.steps} steps of Homing-v0 with the MinWarping agent in {args.scene} "
+          f"({res.episodes} episodes, {res.wall_s:.0f} s)")
+    print(f"  RSS growth     {res.rss_growth_mb:+.1f} MB after the first {res.warmup} steps "
+          f"(max {res.rss_max_mb:.1f} MB)")
+    print(f"  descriptors    {res.fd_growth:+d}")
+    print(f"  GL contexts    {res.gl_growth:+d}")
+    print(f"  {'step':>8} {'RSS MB':>8} {'fds':>5} {'GL':>3}")
+    for step, rss, fds, gl in res.samples:
+        print(f"  {step:>8} {rss:>8.1f} {fds:>5} {gl:>3}")
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``panonav homing run`` and ``panonav localization run`` to the top-level ``subparsers``."""
     homing = subparsers.add_parser("homing", help="closed-loop visual homing (panonav/Homing-v0)")
@@ -249,7 +269,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def register_bench(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``panonav bench homing`` to the ``subparsers`` of ``panonav bench``."""
+    """Add ``panonav bench homing`` and ``panonav bench soak`` to the ``subparsers`` of
+    ``panonav bench``."""
     b = subparsers.add_parser("homing", help="steps/s of the homing closed loop (env + MinWarping agent)")
     b.add_argument("--scene", default="computer-lab")
     b.add_argument("--steps", type=int_range(1, 10_000_000), default=100,
@@ -257,6 +278,18 @@ def register_bench(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=_cmd_bench_homing)
+    s = subparsers.add_parser("soak", help="leak check: RSS, descriptors and GL contexts over many "
+                              "Homing-v0 steps with the MinWarping agent")
+    s.add_argument("--scene", default="computer-lab", help="scene name or spec path (default computer-lab)")
+    s.add_argument("--steps", type=int_range(1, 10_000_000), default=100_000,
+                   help="env steps (default 100000)")
+    s.add_argument("--every", type=int_range(1, 10_000_000), default=1000,
+                   help="steps between samples (default 1000)")
+    s.add_argument("--warmup", type=int_range(0, 10_000_000), default=500,
+                   help="steps before the reference sample (default 500)")
+    s.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
+    s.add_argument("--json", action="store_true", help="print one JSON object (no progress lines)")
+    s.set_defaults(func=_cmd_bench_soak)
 
 
 if __name__ == "__main__":  # pragma: no cover
