@@ -76,7 +76,7 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
     from sim.world.gallery import render_gallery
 
     names = args.scenes or scenes.scene_names()
-    img = render_gallery(names, fmt=args.format, n_variants=args.variants)
+    img = render_gallery(names, fmt=args.format, n_variants=args.variants, progress=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(out), img[:, :, ::-1]):

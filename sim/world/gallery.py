@@ -40,13 +40,17 @@ def render_gallery(
     n_variants: int = 4,
     variants: Sequence[str] = DEFAULT_VARIANTS,
     fisheye: bool = True,
+    progress: bool = False,
 ) -> np.ndarray:
     """uint8 ``[H, W, 3]`` RGB grid: one row per scene: a fisheye view of the first variant (if
-    ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled."""
+    ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled.
+    ``progress``: a progress bar (one step per setting) on stderr."""
+    from tqdm import tqdm
+
     from sim.render.renderer import PanoramaRenderer
 
     rows = []
-    for name in names:
+    for name in tqdm(names, desc="gallery", unit="setting", disable=not progress, dynamic_ncols=True):
         scene = build_scene(name)
         data = mujoco.MjData(scene.model)
         usable = [v for v in scene.variants if v not in scene.rebuild_variants]
