@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -54,16 +55,21 @@ def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
 
 
 def _check_labels(images: ImageTable, protocol: PoseProtocol) -> None:
-    """``ValueError`` when ``pose.day`` or ``pose.night`` matches no variant of any setting (the
-    day/night tables would silently be empty)."""
+    """``pose.day`` / ``pose.night`` matching no variant of any setting: a ``ValueError`` when the
+    config set the label (a typo such as ``sunday``), a warning when it is the default (a dataset
+    without night images): the day/night tables stay empty, never silently."""
+    defaults = PoseProtocol()
     for key in ("day", "night"):
         label = getattr(protocol, key)
-        if not any(_match_variant(images, s, label) for s in images.settings):
-            names = sorted({v for s in images.settings for v in images.variants(s)}
-                           | {images.info(s, v).illumination for s in images.settings
-                              for v in images.variants(s)})
-            raise ValueError(f"pose.{key} {label!r}: no variant of the dataset is named or lit "
-                             f"{label!r}; expected one of {', '.join(names)}")
+        if any(_match_variant(images, s, label) for s in images.settings):
+            continue
+        names = sorted({v for s in images.settings for v in images.variants(s)}
+                       | {images.info(s, v).illumination for s in images.settings
+                          for v in images.variants(s)})
+        msg = f"pose.{key} {label!r}: no variant of the dataset is named or lit {label!r}"
+        if label != getattr(defaults, key):
+            raise ValueError(f"{msg}; expected one of {', '.join(names)}")
+        warnings.warn(f"{msg}: the day/night (cross) tables stay empty", UserWarning, stacklevel=3)
 
 
 def _draw(rng: np.random.Generator, total: int, n: int) -> np.ndarray:
