@@ -7,8 +7,10 @@ sub-parser action of ``panonav bench``. A package's ``register`` calls those of 
 (``sim.capture.cli``, ``vpr.evaluation.cli``, ``vpr.learning.cli``). A command's handler is stored
 as ``func`` on its parser (``parser.set_defaults(func=...)``) and returns the process exit code.
 
-Errors the library raises for bad input (``ValueError``, ``FileNotFoundError``, ``KeyError``)
-become a one-line ``panonav: error: ...`` message with exit code 2, never a traceback.
+Errors go through one path, :func:`vpr.data.cli_args.run_command`: bad input (``ValueError``,
+``TypeError``, ``KeyError``, ``OSError``, ``cv2.error``) and bad arguments become a one-line
+``panonav: error: ...`` message with exit code 2, never a traceback; exit code 1 means a command
+ran and found problems (``dataset verify``); ``panonav --debug COMMAND ...`` shows tracebacks.
 
 The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [--current-variant B]
 [--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
@@ -21,18 +23,25 @@ homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
-import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
 
 from agents.homing import AGENTS
+from vpr.data.cli_args import (
+    CliParser,
+    debug_requested,
+    finite_float,
+    int_range,
+    out_dir,
+    parse_args,
+    run_command,
+)
 
 __all__ = ["build_parser", "main", "register", "register_bench"]
-
-EXIT_USAGE = 2
 
 
 def _packages() -> list[ModuleType]:
@@ -45,11 +54,13 @@ def _packages() -> list[ModuleType]:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the full ``panonav`` argument parser with every package's commands."""
-    parser = argparse.ArgumentParser(
+    parser = CliParser(
         prog="panonav",
         description="Visual place recognition and visual homing with panoramic images "
         "on simulated indoor robots.",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (also: PANONAV_DEBUG=1)")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.required = True
     bench_parser = commands.add_parser("bench", help="benchmarks that print their figures")
@@ -61,24 +72,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """The parser of :func:`main`, built once per process (argparse parsers are reusable)."""
+    return build_parser()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``panonav`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"panonav: error: {message}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("panonav: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # Output piped into a command that stopped reading (e.g. `| head`): not an error.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 0
+    """Run ``panonav`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code (also for
+    ``--help`` and argument errors, which argparse ends with ``SystemExit``)."""
+    args = parse_args(_parser(), argv)
+    if isinstance(args, int):
+        return args
+    return run_command(args.func, args, debug=debug_requested(args.debug))
 
 
 def _finite(x: object) -> object:
@@ -162,6 +168,8 @@ def _cmd_localization_run(args: argparse.Namespace) -> int:
     else:
         for k, v in res.items():
             print(f"  {k:<26} {v:.3f}" if isinstance(v, float) else f"  {k:<26} {v}")
+        print("  (accuracy: right answers over all steps, 'none' answers included; recall_at_1: over\n"
+              "   the steps whose view has a true map node, the fraction reported as that node)")
     return 0
 
 
@@ -181,6 +189,26 @@ def _cmd_bench_homing(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_soak(args: argparse.Namespace) -> int:
+    from agents.soak import run_soak
+
+    res = run_soak(scene=args.scene, steps=args.steps, every=args.every, warmup=args.warmup,
+                   seed=args.seed, progress=not args.json)
+    if args.json:
+        print(json.dumps(res.as_dict()))
+        return 0
+    print(f"soak: {res.steps} steps of Homing-v0 with the MinWarping agent in {args.scene} "
+          f"({res.episodes} episodes, {res.wall_s:.0f} s)")
+    print(f"  RSS growth     {res.rss_growth_mb:+.1f} MB after the first {res.warmup} steps "
+          f"(max {res.rss_max_mb:.1f} MB)")
+    print(f"  descriptors    {res.fd_growth:+d}")
+    print(f"  GL contexts    {res.gl_growth:+d}")
+    print(f"  {'step':>8} {'RSS MB':>8} {'fds':>5} {'GL':>3}")
+    for step, rss, fds, gl in res.samples:
+        print(f"  {step:>8} {rss:>8.1f} {fds:>5} {gl:>3}")
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``panonav homing run`` and ``panonav localization run`` to the top-level ``subparsers``."""
     homing = subparsers.add_parser("homing", help="closed-loop visual homing (panonav/Homing-v0)")
@@ -193,19 +221,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--current-variant", default=None, help="variant B of the current views (default: A)")
     run.add_argument("--agent", choices=AGENTS, default="minwarping", help="agent (default minwarping)")
-    run.add_argument("--episodes", type=int, default=10, help="number of episodes (default 10)")
-    run.add_argument("--seed", type=int, default=0, help="episode i resets with seed + i (default 0)")
+    run.add_argument("--episodes", type=int_range(1, 100_000), default=10,
+                     help="number of episodes (default 10)")
+    run.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
+                     help="episode i resets with seed + i (default 0)")
     run.add_argument(
         "--start-radius",
-        type=float,
+        type=finite_float(0, 100),
         nargs=2,
         metavar=("MIN", "MAX"),
         default=None,
         help="start distance range from home, m (default 0.5 2.0)",
     )
-    run.add_argument("--max-steps", type=int, default=None, help="step limit per episode (default 400)")
-    run.add_argument("--control-period", type=float, default=None, help="seconds per env step (default 0.1)")
-    run.add_argument("--out", default=None, help="folder for trajectory PNGs and summary.json")
+    run.add_argument("--max-steps", type=int_range(1, 1_000_000), default=None,
+                     help="step limit per episode (default 400)")
+    run.add_argument("--control-period", type=finite_float(0.001, 10), default=None,
+                     help="seconds per env step (default 0.1)")
+    run.add_argument("--out", default=None, type=out_dir, help="folder for trajectory PNGs and summary.json")
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.set_defaults(func=_cmd_homing_run)
 
@@ -215,28 +247,49 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     lsub = loc.add_subparsers(dest="localization_command", metavar="COMMAND")
     lsub.required = True
     lrun = lsub.add_parser("run", help="run localization episodes and print accuracy and recall")
-    lrun.add_argument("--scene", default="computer-lab")
+    lrun.add_argument("--scene", default="computer-lab",
+                      help="scene name or spec path (default computer-lab)")
     lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
     lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
-    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass")
-    lrun.add_argument("--threshold", type=float, default=None, help="report none above this d_min")
-    lrun.add_argument("--spacing", type=float, default=0.5, help="map grid spacing, m (default 0.5)")
-    lrun.add_argument("--episodes", type=int, default=1)
-    lrun.add_argument("--max-steps", type=int, default=100)
-    lrun.add_argument("--seed", type=int, default=0)
-    lrun.add_argument("--json", action="store_true")
+    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass",
+                      help="image distance of the map lookup (default compass)")
+    lrun.add_argument("--threshold", type=finite_float(0, 1), default=None,
+                      help="report none above this d_min")
+    lrun.add_argument("--spacing", type=finite_float(0.05, 10), default=0.5,
+                      help="map grid spacing, m (default 0.5)")
+    lrun.add_argument("--episodes", type=int_range(1, 100_000), default=1,
+                      help="number of episodes (default 1)")
+    lrun.add_argument("--max-steps", type=int_range(1, 1_000_000), default=100,
+                      help="step limit per episode (default 100)")
+    lrun.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
+                      help="episode i resets with seed + i (default 0)")
+    lrun.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     lrun.set_defaults(func=_cmd_localization_run)
 
 
 
 def register_bench(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``panonav bench homing`` to the ``subparsers`` of ``panonav bench``."""
+    """Add ``panonav bench homing`` and ``panonav bench soak`` to the ``subparsers`` of
+    ``panonav bench``."""
     b = subparsers.add_parser("homing", help="steps/s of the homing closed loop (env + MinWarping agent)")
     b.add_argument("--scene", default="computer-lab")
-    b.add_argument("--steps", type=int, default=100)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--steps", type=int_range(1, 10_000_000), default=100,
+                   help="env steps timed (default 100)")
+    b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=_cmd_bench_homing)
+    s = subparsers.add_parser("soak", help="leak check: RSS, descriptors and GL contexts over many "
+                              "Homing-v0 steps with the MinWarping agent")
+    s.add_argument("--scene", default="computer-lab", help="scene name or spec path (default computer-lab)")
+    s.add_argument("--steps", type=int_range(1, 10_000_000), default=100_000,
+                   help="env steps (default 100000)")
+    s.add_argument("--every", type=int_range(1, 10_000_000), default=1000,
+                   help="steps between samples (default 1000)")
+    s.add_argument("--warmup", type=int_range(0, 10_000_000), default=500,
+                   help="steps before the reference sample (default 500)")
+    s.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
+    s.add_argument("--json", action="store_true", help="print one JSON object (no progress lines)")
+    s.set_defaults(func=_cmd_bench_soak)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -42,12 +42,16 @@ def render_gallery(
     variants: Sequence[str] = DEFAULT_VARIANTS,
     fisheye: bool = True,
     workers: int = 1,
+    progress: bool = False,
 ) -> np.ndarray:
     """uint8 ``[H, W, 3]`` RGB grid: one row per scene: a fisheye view of the first variant (if
     ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled.
     Scenes with baked lighting are shown through the default photometric camera (paper 001's:
     auto exposure per frame), as datasets record them; their shown variants are baked first (on
-    ``workers`` processes; cached bakes are reused)."""
+    ``workers`` processes; cached bakes are reused). ``progress``: a progress bar (one step per
+    setting) on stderr."""
+    from tqdm import tqdm
+
     from sim.camera.photometric import photometric_preset
     from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
     from sim.render.renderer import PanoramaRenderer
@@ -68,7 +72,7 @@ def render_gallery(
 
         prebake(baked, workers=min(workers, len(baked)), progress=False)
     rows = []
-    for name in names:
+    for name in tqdm(names, desc="gallery", unit="setting", disable=not progress, dynamic_ncols=True):
         scene = build_scene(name)
         data = mujoco.MjData(scene.model)
         chosen = plans[name]

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -53,6 +54,24 @@ def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
             if v == label or images.info(setting, v).illumination == label]
 
 
+def _check_labels(images: ImageTable, protocol: PoseProtocol) -> None:
+    """``pose.day`` / ``pose.night`` matching no variant of any setting: a ``ValueError`` when the
+    config set the label (a typo such as ``sunday``), a warning when it is the default (a dataset
+    without night images): the day/night tables stay empty, never silently."""
+    defaults = PoseProtocol()
+    for key in ("day", "night"):
+        label = getattr(protocol, key)
+        if any(_match_variant(images, s, label) for s in images.settings):
+            continue
+        names = sorted({v for s in images.settings for v in images.variants(s)}
+                       | {images.info(s, v).illumination for s in images.settings
+                          for v in images.variants(s)})
+        msg = f"pose.{key} {label!r}: no variant of the dataset is named or lit {label!r}"
+        if label != getattr(defaults, key):
+            raise ValueError(f"{msg}; expected one of {', '.join(names)}")
+        warnings.warn(f"{msg}: the day/night (cross) tables stay empty", UserWarning, stacklevel=3)
+
+
 def _draw(rng: np.random.Generator, total: int, n: int) -> np.ndarray:
     """``min(n, total)`` distinct integers from ``[0, total)``, sorted (int64)."""
     return np.sort(rng.choice(total, size=min(n, total), replace=False)).astype(np.int64)
@@ -64,6 +83,7 @@ def sample_pairs(images: ImageTable, protocol: PoseProtocol, seed: int) -> list[
     Returns:
         One :class:`PairSet` per database (``same``) and per setting with day and night (``cross``).
     """
+    _check_labels(images, protocol)
     rng = np.random.default_rng(seed)
     out: list[PairSet] = []
     for setting in images.settings:

@@ -96,10 +96,17 @@ def test_extra_file_and_index_mismatch(ds: Path, capsys: pytest.CaptureFixture[s
 
 
 def test_not_a_dataset(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out = _verify(tmp_path, capsys)
-    assert code == 1 and "metadata.json: missing" in out
+    # issue 17: verify says "not a dataset folder" with exit 2, as info does
+    assert main(["verify", str(tmp_path)]) == 2
+    assert "not a dataset folder" in capsys.readouterr().err
     assert main(["info", str(tmp_path)]) == 2
     assert "not a dataset folder" in capsys.readouterr().err
+
+
+def test_dataset_without_metadata_is_a_problem_not_a_usage_error(ds: Path, capsys) -> None:
+    (ds / "metadata.json").unlink()
+    code, out = _verify(ds, capsys)
+    assert code == 1 and "metadata.json: missing" in out
 
 
 def test_info_json(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -111,13 +118,24 @@ def test_info_json(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert info["format_details"]["pano288"]["row_elevations_deg"][0] == 75.0
     assert main(["info", str(ds)]) == 0
     assert "lab (test): square grid 3x2" in capsys.readouterr().out
+    assert info["missing_images"] == 0
+
+
+def test_info_says_when_images_are_missing(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 17: ``dataset info`` on a dataset whose images were deleted said nothing."""
+    for p in list((ds / "images").rglob("*.png"))[:5]:
+        p.unlink()
+    assert main(["info", str(ds), "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["missing_images"] == 5
+    assert "warning: 5 of the 24 images in the index are missing" in cap.err
 
 
 def test_generate_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["generate", "no-such-preset", "--out", str(tmp_path)]) == 2
     assert "unknown dataset preset 'no-such-preset'" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["generate", "fleer-small", "--out", str(tmp_path), "--workers", "0"])
+    assert main(["generate", "fleer-small", "--out", str(tmp_path), "--workers", "0"]) == 2
+    assert "argument --workers: expected an integer in [1, 256], got '0'" in capsys.readouterr().err
 
 
 def test_panonav_cli_dataset_commands(ds: Path, capsys: pytest.CaptureFixture[str]) -> None:
