@@ -77,8 +77,6 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
     from sim.world.gallery import render_gallery
 
     names = args.scenes or scenes.scene_names()
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     img = render_gallery(names, fmt=args.format, n_variants=args.variants, workers=args.workers,
                          progress=True)
     out = Path(args.out)
@@ -222,7 +220,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ga.add_argument("--format", default="pano384", choices=FORMATS[:2], help="panorama format")
     ga.add_argument("--variants", type=int_range(1, 64), default=4, help="variants per setting (default 4)")
     ga.add_argument("--scenes", nargs="*", default=None, help="settings to include (default: all)")
-    ga.add_argument("--workers", type=int, default=1,
+    ga.add_argument("--workers", type=int_range(1, 256), default=1,
                     help="processes that bake the shown variants first (baked lighting; default 1)")
     ga.set_defaults(func=_cmd_gallery)
     bk = sub.add_parser("bake", help="pre-bake the baked-lighting atlases into the cache")
