@@ -14,6 +14,9 @@ The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [
 [--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
 homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, final distance
 (mean, median), SPL and steps/s; ``--json`` prints the summary as one JSON object.
+``panonav homing matrix [--settings all|S,S] [--illumination same,cross] [--ground none,ramp,...]
+[--agents minwarping,...] --episodes N --out DIR [--workers K] [--ray ADDRESS|local]`` runs the
+homing matrix (:mod:`agents.homing_matrix`, resumable per cell) and prints its table.
 ``panonav localization run --scene S ...`` does the same for ``panonav/Localization-v0``;
 ``panonav bench homing`` times the homing closed loop.
 """
@@ -29,6 +32,7 @@ from collections.abc import Sequence
 from types import ModuleType
 
 from agents.homing import AGENTS
+from agents.homing_run import OUTCOMES
 
 __all__ = ["build_parser", "main", "register", "register_bench"]
 
@@ -133,6 +137,33 @@ def _cmd_homing_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _csv_list(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def _cmd_homing_matrix(args: argparse.Namespace) -> int:
+    from agents.homing_matrix import matrix_table, plan_cells, run_matrix
+
+    settings = None if args.settings == "all" else _csv_list(args.settings)
+    cells = plan_cells(settings, _csv_list(args.illumination), _csv_list(args.ground), _csv_list(args.agents))
+    results = run_matrix(args.out, cells, episodes=args.episodes, seed=args.seed,
+                         start_radius=tuple(args.start_radius) if args.start_radius else None,
+                         max_steps=args.max_steps, workers=args.workers, ray=args.ray,
+                         trajectories=args.trajectories, progress=True)
+    rows = matrix_table(results)
+    print(f"{'setting':<20} {'condition':<10} {'agent':<11} {'success':>7} {'SPL':>6} {'final m':>7} "
+          f"{'coll.':>6} {'steps/s':>7}  failures")
+    for r in rows:
+        fails = ", ".join(f"{k} {r[k]}" for k in OUTCOMES[1:] if r[k])
+        print(f"{r['setting']:<20} {r['condition']:<10} {r['agent']:<11} {r['success_rate']:7.2f} "
+              f"{r['spl']:6.2f} {r['final_distance_mean_m']:7.3f} {r['collision_rate']:6.2f} "
+              f"{r['steps_per_s']:7.1f}  {fails or '-'}")
+    totals = {k: sum(r[k] for r in rows) for k in OUTCOMES}
+    print("all cells: " + ", ".join(f"{k} {v}" for k, v in totals.items()))
+    print(f"matrix.md, matrix.csv, matrix.png and cells/ in {args.out}")
+    return 0
+
+
 def _cmd_localization_run(args: argparse.Namespace) -> int:
     from agents.localization import LocalizationAgent, evaluate_localization
     from sim.envs.localization import LocalizationEnv
@@ -208,6 +239,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--out", default=None, help="folder for trajectory PNGs and summary.json")
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.set_defaults(func=_cmd_homing_run)
+
+    mx = hsub.add_parser("matrix", help="homing over settings x illumination x ground x agents (resumable)")
+    mx.add_argument("--settings", default="all", help="'all' or comma-separated scene names (default all)")
+    mx.add_argument("--illumination", default="same", help="same and/or cross (day -> night), comma-separated")
+    mx.add_argument("--ground", default="none",
+                    help="none and/or ramp, threshold, carpet, bump (comma-separated; default none)")
+    mx.add_argument("--agents", default="minwarping", help=f"comma-separated, of {', '.join(AGENTS)}")
+    mx.add_argument("--episodes", type=int, required=True, help="episodes per cell")
+    mx.add_argument("--seed", type=int, default=0, help="episode i resets with seed + i (default 0)")
+    mx.add_argument("--start-radius", type=float, nargs=2, metavar=("MIN", "MAX"), default=None,
+                    help="start distance range from home, m (default 0.5 2.0)")
+    mx.add_argument("--max-steps", type=int, default=None, help="step limit per episode (default 400)")
+    mx.add_argument("--workers", type=int, default=1, help="cells in parallel (processes; default 1)")
+    mx.add_argument("--ray", metavar="ADDRESS", default=None,
+                    help="run the cells as Ray tasks: a cluster address, or 'local' (loopback only)")
+    mx.add_argument("--trajectories", action="store_true", help="write every episode's trajectory PNG")
+    mx.add_argument("--out", required=True, help="output folder (cells/, matrix.md, matrix.csv, matrix.png)")
+    mx.set_defaults(func=_cmd_homing_matrix)
 
     loc = subparsers.add_parser(
         "localization", help="visual localization against a map (panonav/Localization-v0)"

@@ -47,6 +47,7 @@ __all__ = [
 
 AGENTS = ("minwarping", "oracle", "random")
 STOP = np.zeros(2, dtype=np.float32)
+PHASES = ("approach", "back", "stop")
 
 
 def steer(
@@ -88,40 +89,47 @@ def _symmetric_minwarping() -> MinWarpingParams:
 
 @dataclass(frozen=True)
 class MinWarpingHomingParams:
-    """Parameters of :class:`MinWarpingHomingAgent` (image distances are ``d_min`` in [0, 1]).
+    """Parameters of :class:`MinWarpingHomingAgent` (angles in radians, distances in metres,
+    speeds as fractions of ``v_max``).
 
     Attributes:
-        d_stop: stop as soon as ``d_min < d_stop`` (0 = never: rely on the minimum detection).
-        d_slow: full speed above this distance; below it the speed falls linearly towards
-            ``min_speed`` at the running minimum of ``d_min``.
-        min_speed: slowest forward speed while homing (fraction of ``v_max``).
-        rise: relative increase of ``d_min`` over its running minimum that counts as "passed".
-        patience: consecutive rising steps before stopping.
-        window: the rise is measured against the minimum of the last ``window`` steps (so an
-            earlier, farther dip of a non-monotonic image distance does not count).
-        behind: a home vector beyond this angle (rad), once armed, means "home is behind": the
-            agent has passed home or is close to it; from then on it drives at ``min_speed``.
-        creep: fraction of ``min_speed`` it keeps driving forward while turning near home (so
-            heading-dependent home-vector errors cannot hold it turning on the spot).
-        near_steps: steps after that before it stops anyway (the image distance may be too flat
-            to show the minimum, e.g. across a day/night change).
-        min_travel_m: estimated travel (m) before the minimum detection is armed.
+        cruise: forward speed while the home-vector estimates agree (far from home).
+        approach: forward speed once they scatter (near home) and while backing up.
+        gate: an estimate of the home direction (snapshot frame) further than this from the
+            filtered one is an outlier and does not update it.
+        gain: weight of a new estimate in the filtered home direction (0-1).
+        near_scatter: the agent counts as near home once the running mean of the estimates'
+            deviation from the filtered direction exceeds this (rad).
+        scatter_gain: weight of a new deviation in that running mean (0-1).
+        smooth: number of image distances averaged (``d_min`` along the path is noisy).
+        rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
+            with ``overshoot_m`` driven past that minimum and the raw home vector pointing behind,
+            counts as "passed home".
+        overshoot_m: path driven past the minimum before "passed home" can hold.
+        behind, behind_votes, votes_of: a raw home vector beyond ``behind`` points behind;
+            ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
+        max_back_m: the longest way it backs up to the minimum.
+        give_up_steps: steps after "near" before it stops anyway.
         turn_gain, turn_in_place: steering (see :func:`steer`).
         v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search).
     """
 
-    d_stop: float = param(0.0, ge=0)
-    d_slow: float = param(0.35, ge=0)
-    min_speed: float = param(0.3, gt=0, le=1)
-    rise: float = param(0.04, ge=0)
-    patience: int = param(3, ge=1)
-    window: int = param(8, ge=0)
-    behind: float = param(math.radians(150.0), ge=0)
-    near_steps: int = param(80, ge=0)
-    creep: float = param(0.5, ge=0)
-    min_travel_m: float = param(0.15, ge=0)
+    cruise: float = param(0.8, gt=0, le=1)
+    approach: float = param(0.35, gt=0, le=1)
+    gate: float = param(math.radians(35.0), gt=0)
+    gain: float = param(0.3, gt=0, le=1)
+    near_scatter: float = param(math.radians(10.0), gt=0)
+    scatter_gain: float = param(0.3, gt=0, le=1)
+    smooth: int = param(3, ge=1)
+    rise: float = param(0.03, ge=0)
+    overshoot_m: float = param(0.04, ge=0)
+    behind: float = param(math.radians(100.0), ge=0)
+    behind_votes: int = param(3, ge=1)
+    votes_of: int = param(5, ge=1)
+    max_back_m: float = param(0.4, ge=0)
+    give_up_steps: int = param(200, ge=1)
     turn_gain: float = param(1.2, ge=0)
     turn_in_place: float = param(math.radians(60.0), ge=0)
     v_max: float = param(0.3, ge=0)
@@ -130,13 +138,14 @@ class MinWarpingHomingParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.window < self.patience + 1:
-            msg = f"expected more than patience = {self.patience}, got {self.window}"
-            raise ConfigError(None, "window", msg)
+        if self.votes_of < self.behind_votes:
+            msg = f"expected at least behind_votes = {self.behind_votes}, got {self.votes_of}"
+            raise ConfigError(None, "votes_of", msg)
 
 
 class MinWarpingHomingAgent(HomingAgent):
-    """Visual homing with MinWarping; see the module docstring.
+    """Visual homing with MinWarping: line approach, minimum search, back-up; see the module
+    docstring.
 
     Args:
         params: controller parameters (default :class:`MinWarpingHomingParams`; from a mapping:
@@ -156,61 +165,86 @@ class MinWarpingHomingAgent(HomingAgent):
         self._reset_state()
 
     def _reset_state(self) -> None:
-        self._d_best = math.inf
-        self._rising = 0
-        self._recent: list[float] = []
-        self._travel = 0.0
-        self._flipped = False
+        self._beta: float | None = None  # filtered home direction in the snapshot frame
+        self._scatter = 0.0
+        self._near = False
         self._near_steps = 0
+        self._recent: list[float] = []
+        self._votes: list[bool] = []
+        self._s = 0.0  # signed odometry along the path (m), from the commands
+        self._d_low = math.inf
+        self._s_low = 0.0
+        self._phase = "approach"
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
         self._reset_state()
+
+    def _update_direction(self, h: float, psi: float) -> float:
+        """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
+        the deviation of this estimate from it (rad)."""
+        p = self.params
+        beta = wrap_angle(h + psi)
+        if self._beta is None:
+            self._beta = beta
+            return 0.0
+        dev = wrap_angle(beta - self._beta)
+        if abs(dev) < p.gate and not self._near:
+            self._beta = wrap_angle(self._beta + p.gain * dev)
+        self._scatter += p.scatter_gain * (min(abs(dev), p.gate) - self._scatter)
+        return dev
+
+    def _passed_home(self, d_smooth: float) -> bool:
+        p = self.params
+        rising = d_smooth > self._d_low * (1.0 + p.rise) and self._s - self._s_low > p.overshoot_m
+        return rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         p = self.params
         if self.stopped:
             return STOP.copy()
         r = self.minwarping.estimate(obs["snapshot"], obs["current"])
-        d, h = float(r.distance), float(r.home_vector)
-        self._d_best = min(self._d_best, d)
-        armed = self._travel >= p.min_travel_m
-        if armed and abs(h) > p.behind:
-            self._flipped = True  # home behind after driving towards it: passed it or nearly there
-        near = self._flipped or d < p.d_slow
-        self._near_steps += int(self._flipped)
+        d, h, psi = float(r.distance), float(r.home_vector), float(r.psi)
+        dev = self._update_direction(h, psi)
+        self._near = self._near or self._scatter > p.near_scatter
+        self._near_steps += int(self._near)
         self._recent.append(d)
-        del self._recent[: -p.window]
-        self._rising = self._rising + 1 if d > min(self._recent) * (1.0 + p.rise) else 0
-        reason = 0.0
-        if p.d_stop > 0 and d < p.d_stop:
-            reason = 1.0
-        elif armed and near and self._rising >= p.patience:
-            reason = 2.0
-        elif self._near_steps > p.near_steps:
-            reason = 3.0
-        if self._flipped:
-            speed = p.min_speed
-        elif p.d_slow > self._d_best:
-            frac = (d - self._d_best) / (p.d_slow - self._d_best)
-            speed = p.min_speed + (1 - p.min_speed) * min(max(frac, 0.0), 1.0)
-        else:
-            speed = 1.0
+        del self._recent[: -p.smooth]
+        d_smooth = float(np.mean(self._recent))
+        self._votes.append(abs(h) > p.behind)
+        del self._votes[: -p.votes_of]
+        if self._phase == "approach" and d_smooth < self._d_low:
+            self._d_low, self._s_low = d_smooth, self._s
+        if self._phase == "approach" and self._passed_home(d_smooth):
+            self._phase = "back"
+            self._s_back = max(self._s_low, self._s - p.max_back_m)
+        if self._phase == "back" and self._s <= self._s_back:
+            self._phase = "stop"
+        if self._near_steps > p.give_up_steps:
+            self._phase = "stop"
+        assert self._beta is not None
+        target = wrap_angle(self._beta - psi)  # the filtered home direction in C's frame
+        speed = p.approach if self._near else p.cruise
         self.diagnostics = {
             "d_min": d,
+            "d_smooth": d_smooth,
+            "d_low": self._d_low,
             "home_vector": h,
-            "psi": float(r.psi),
-            "d_best": self._d_best,
-            "speed": speed,
-            "stop_reason": reason,
+            "target": target,
+            "deviation": dev,
+            "scatter": self._scatter,
+            "psi": psi,
+            "odometry_m": self._s,
+            "near": float(self._near),
+            "phase": float(PHASES.index(self._phase)),
         }
-        if reason:
+        if self._phase == "stop":
             self.stopped = True
             return STOP.copy()
-        action = steer(h, speed, p.turn_gain, p.turn_in_place)
-        if self._flipped:  # near home: keep creeping while turning (no turn-in-place limit cycles)
-            action[0] = max(float(action[0]), p.creep * speed)
-        self._travel += float(action[0]) * p.v_max * p.control_period
+        action = steer(target, speed, p.turn_gain, p.turn_in_place)
+        if self._phase == "back":
+            action[0] = -p.approach
+        self._s += float(action[0]) * p.v_max * p.control_period
         return action
 
 

@@ -10,7 +10,15 @@ and the summary
   straight start-home distance (the start has a clear straight path home) and ``p_i`` the path
   driven, m;
 - ``steps_per_s``: env steps per second of wall time in the loop (env step with physics and one
-  render, plus the agent), and ``agent_ms`` / ``env_ms``: median time per step of each.
+  render, plus the agent), and ``agent_ms`` / ``env_ms``: median time per step of each;
+- ``outcomes``: the number of episodes of each class of :data:`OUTCOMES` (:func:`classify`).
+
+Outcome classes, from how an episode ended (``near`` = within twice the success radius):
+``success``; ``collision`` (touched a wall or furniture: the episode ends); ``stopped_short``
+(stopped near home but outside the success radius); ``stopped_far`` (stopped early, far from
+home); ``timeout_near`` (the step limit, near home: circling about it); ``timeout_stuck`` (the
+step limit after driving less than ``STUCK_PATH_M``: stuck or turning on the spot);
+``timeout_far`` (the step limit elsewhere: lost).
 
 With ``out`` set, each episode's top-down trajectory is written to ``out/episode_XXX.png`` and
 the summary plus records to ``out/summary.json``.
@@ -28,8 +36,13 @@ from typing import Any
 import numpy as np
 
 from agents.homing import HomingAgent, make_agent
+from vpr.data.atomic import atomic_write_bytes
 
-__all__ = ["EpisodeRecord", "HomingRunResult", "run_homing", "summarize"]
+__all__ = ["EpisodeRecord", "HomingRunResult", "OUTCOMES", "classify", "run_homing", "summarize"]
+
+OUTCOMES = ("success", "collision", "stopped_short", "stopped_far", "timeout_near", "timeout_stuck",
+            "timeout_far")
+STUCK_PATH_M = 0.25
 
 
 @dataclass
@@ -60,11 +73,27 @@ class HomingRunResult:
         return {**self.summary, "episodes": [asdict(e) for e in self.episodes]}
 
 
-def summarize(records: list[EpisodeRecord], wall_s: float) -> dict[str, Any]:
-    """The summary figures of ``records`` (``wall_s``: seconds spent in the stepping loops)."""
+def classify(record: EpisodeRecord, success_radius: float) -> str:
+    """The outcome class of an episode (one of :data:`OUTCOMES`; see the module docstring)."""
+    near = record.final_distance_m < 2.0 * success_radius
+    if record.success:
+        return "success"
+    if record.collision:
+        return "collision"
+    if record.reason == "stopped":
+        return "stopped_short" if near else "stopped_far"
+    if near:
+        return "timeout_near"
+    return "timeout_stuck" if record.path_length_m < STUCK_PATH_M else "timeout_far"
+
+
+def summarize(records: list[EpisodeRecord], wall_s: float, success_radius: float = 0.15) -> dict[str, Any]:
+    """The summary figures of ``records`` (``wall_s``: seconds spent in the stepping loops;
+    ``success_radius``, m, separates the ``near`` outcome classes)."""
     n = len(records)
     if n == 0:
         raise ValueError("no episodes to summarize")
+    classes = [classify(r, success_radius) for r in records]
     final = np.array([r.final_distance_m for r in records])
     spl = [
         float(r.success) * r.start_distance_m / max(r.path_length_m, r.start_distance_m, 1e-9)
@@ -82,6 +111,7 @@ def summarize(records: list[EpisodeRecord], wall_s: float) -> dict[str, Any]:
         "steps_per_s": steps / wall_s if wall_s > 0 else math.nan,
         "agent_ms": float(np.median([r.agent_ms for r in records])),
         "env_ms": float(np.median([r.env_ms for r in records])),
+        "outcomes": {c: classes.count(c) for c in OUTCOMES if c in classes},
     }
 
 
@@ -192,13 +222,14 @@ def run_homing(
             "seed": seed,
             "start_radius_m": list(env.config.start_radius),
             "success_radius_m": env.config.success_radius,
-            **summarize(records, wall),
+            **summarize(records, wall, env.config.success_radius),
         }
     finally:
         env.close()
     result = HomingRunResult(summary=summary, episodes=records)
     if out_dir is not None:
-        (out_dir / "summary.json").write_text(json.dumps(result.to_json(), indent=2) + "\n")
+        text = json.dumps(result.to_json(), indent=2) + "\n"
+        atomic_write_bytes(out_dir / "summary.json", text.encode())
     return result
 
 
