@@ -242,7 +242,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     mx = hsub.add_parser("matrix", help="homing over settings x illumination x ground x agents (resumable)")
     mx.add_argument("--settings", default="all", help="'all' or comma-separated scene names (default all)")
-    mx.add_argument("--illumination", default="same", help="same and/or cross (day -> night), comma-separated")
+    mx.add_argument("--illumination", default="same",
+                    help="same and/or cross (day -> night), comma-separated")
     mx.add_argument("--ground", default="none",
                     help="none and/or ramp, threshold, carpet, bump (comma-separated; default none)")
     mx.add_argument("--agents", default="minwarping", help=f"comma-separated, of {', '.join(AGENTS)}")
