@@ -20,8 +20,9 @@ export MUJOCO_GL ?= egl
 # baked lighting of the default scene, with the bake time; the bake is cached), the MinWarping
 # benchmark, the fleer-small grid dataset (resumable: a rerun renders nothing), the paper 001
 # relative-pose evaluation on it with MinWarping and the ORB-500 two-point baseline, the paper 000
-# VPR evaluation (Markdown reports with plots), and closed-loop MinWarping homing in the default
-# scene (trajectory PNGs).
+# VPR evaluation (Markdown reports with plots), closed-loop MinWarping homing in the default
+# scene (trajectory PNGs), and a small slice of the homing matrix (3 settings, same light, 3
+# episodes each; resumable: a rerun plays nothing).
 demo: install
 	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png
 	$(VENV)/bin/panonav bench render --lighting baked
@@ -30,7 +31,9 @@ demo: install
 	$(VENV)/bin/panonav evaluate fleer-pose --dataset $(DEMO_OUT)/fleer-small --out $(DEMO_OUT)/report-fleer-pose
 	$(VENV)/bin/panonav evaluate offermann-vpr --dataset $(DEMO_OUT)/fleer-small --out $(DEMO_OUT)/report-vpr
 	$(VENV)/bin/panonav homing run --scene computer-lab --episodes 5 --seed 0 --out $(DEMO_OUT)/homing
-	@echo "demo outputs in $(DEMO_OUT)/: gallery.png, report-fleer-pose/report.md, report-vpr/report.md, homing/"
+	$(VENV)/bin/panonav homing matrix --settings blank-living-room,long-hallway,lab --illumination same \
+	  --episodes 3 --workers 2 --out $(DEMO_OUT)/homing-matrix
+	@echo "demo outputs in $(DEMO_OUT)/: gallery.png, report-fleer-pose/report.md, report-vpr/report.md, homing/, homing-matrix/matrix.md"
 
 test: install
 	$(VENV)/bin/python -m pytest -q

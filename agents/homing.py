@@ -8,16 +8,25 @@ Steering (:func:`steer`, shared by the visual and the oracle agent): the turn ra
 to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed is
 ``speed * cos(h)^2`` while ``|h|`` is below ``turn_in_place`` and zero otherwise (turn first).
 
-:class:`MinWarpingHomingAgent` estimates the home vector with MinWarping (snapshot vs current
-view, symmetric search) every step and steers along it. Its speed falls with the image distance
-``d_min`` below ``d_slow`` towards the lowest distance seen so far. Once it has driven
-``min_travel_m`` (estimated from its commands) a home vector pointing backwards (beyond ``behind``)
-means it has passed home or is close to it: from then on it drives at ``min_speed`` and keeps
-creeping forward while turning. It stops ("I am home", zero action) when ``d_min`` drops below
-``d_stop`` (if set); when, near home, ``d_min`` exceeds the minimum of its last ``window`` values
-by more than ``rise`` (relative) for ``patience`` consecutive steps (it has just passed the
-image-distance minimum); or ``near_steps`` steps after the home vector first pointed backwards (the
-image distance can be too flat to show its minimum, e.g. across a day/night change).
+:class:`MinWarpingHomingAgent` estimates the home vector ``h`` and the rotation ``psi`` with
+MinWarping (snapshot vs current view, symmetric search) every step. Far from home the estimates
+are accurate (a few degrees) but the image distance ``d_min`` is flat and noisy; within about 0.3 m
+it is the other way round: ``d_min`` falls steeply towards home while the home vector scatters by
+tens of degrees. So the agent
+
+1. folds every estimate into a filtered home direction in the snapshot frame, ``beta = h + psi``
+   (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` (the compass keeps the
+   line as the robot turns) at ``cruise`` speed;
+2. once the estimates scatter (running mean deviation above ``near_scatter``) it is near home: it
+   freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home;
+3. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands); when
+   ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw home
+   vector points behind (``behind_votes`` of the last ``votes_of``), it has passed home: it backs
+   up to where ``d_min`` was lowest (at most ``max_back_m``) and stops ("I am home").
+
+A stop rule on ``d_min`` alone fires on its noise far from home (low-texture rooms), and a home
+vector followed step by step near home makes the robot circle; both were the failures of the
+earlier controller. ``give_up_steps`` after "near" it stops anyway.
 Units: radians, metres, seconds.
 """
 

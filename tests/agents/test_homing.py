@@ -25,13 +25,13 @@ def test_steer_turns_first_then_drives():
 def test_agent_parameters_are_checked():
     with pytest.raises(TypeError, match="unexpected keyword argument 'speed'"):
         MinWarpingHomingAgent(speed=1.0)
-    with pytest.raises(ValueError, match=r"agent params: speed: unknown key; valid keys: d_stop, d_slow"):
+    with pytest.raises(ValueError, match=r"agent params: speed: unknown key; valid keys: cruise, approach"):
         make_agent("minwarping", params={"speed": 1.0})
-    with pytest.raises(ValueError, match=r"min_speed: expected a number > 0 and <= 1, got 0\.0"):
-        MinWarpingHomingParams(min_speed=0.0)
-    with pytest.raises(ValueError, match=r"agent params: window: expected more than patience = 3, got 2"):
-        make_agent("minwarping", params={"window": 2})
-    assert make_agent("minwarping", params={"d_stop": 0.1}, control_period=0.2).params.control_period == 0.2
+    with pytest.raises(ValueError, match=r"approach: expected a number > 0 and <= 1, got 0\.0"):
+        MinWarpingHomingParams(approach=0.0)
+    with pytest.raises(ValueError, match=r"votes_of: expected at least behind_votes = 3, got 2"):
+        make_agent("minwarping", params={"votes_of": 2})
+    assert make_agent("minwarping", params={"cruise": 0.5}, control_period=0.2).params.control_period == 0.2
     with pytest.raises(ValueError, match="unknown agent 'greedy'"):
         make_agent("greedy")
     with pytest.raises(ValueError, match=r"minwarping: expected a mapping, got \(\('symmetric', True\),\)"):
@@ -70,3 +70,11 @@ def test_minwarping_agent_reaches_home_in_default_scene():
     res = run_homing(agent="minwarping", episodes=2, seed=100, env_params={"start_radius": (0.5, 1.0)})
     assert res.summary["success_rate"] == 1.0, res.to_json()
     assert res.summary["final_distance_median_m"] < 0.15
+
+
+def test_minwarping_agent_homes_in_a_low_texture_room():
+    # blank-living-room seed 3 (0.63 m start): the image distance is flat and noisy there; the
+    # earlier controller (stop on a rise of d_min) stopped 0.35 m short.
+    res = run_homing(scene="blank-living-room", agent="minwarping", episodes=1, seed=3)
+    assert res.summary["success_rate"] == 1.0, res.to_json()
+    assert res.episodes[0].path_length_m > res.episodes[0].start_distance_m  # it went through home and back
