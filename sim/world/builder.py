@@ -166,8 +166,8 @@ def _place(
     if info.footprint is not None:
         out.append(Footprint(x, y, yaw, *info.footprint))
     c, s = np.cos(yaw), np.sin(yaw)
-    for px, py, half in info.posts:
-        out.append(Footprint(x + c * px - s * py, y + s * px + c * py, yaw, half, half))
+    for px, py, hx, hy in [(px, py, h, h) for px, py, h in info.posts] + info.bars:
+        out.append(Footprint(x + c * px - s * py, y + s * px + c * py, yaw, hx, hy))
 
 
 def _furniture(

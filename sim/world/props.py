@@ -223,10 +223,11 @@ def plant(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:
 
 
 def rug(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:
-    """Flat rug (drivable, no footprint); ``size = [w, d]``."""
+    """Flat rug (drivable, no footprint); ``size = [w, d]``. Its geoms are named ``<body>/floor*``,
+    so the robot counts them as ground (driving onto its 6 mm edge is no collision)."""
     w, d = p["size"]
-    box(b, (0, 0, 0.003), (w, d, 0.006), pal.mat("rug"))
-    box(b, (0, 0, 0.0065), (w - 0.3, d - 0.3, 0.001), pal.mat("rug", 1))
+    box(b, (0, 0, 0.003), (w, d, 0.006), pal.mat("rug"), name=f"{b.name}/floor")
+    box(b, (0, 0, 0.0065), (w - 0.3, d - 0.3, 0.001), pal.mat("rug", 1), name=f"{b.name}/floor-inner")
     return PropInfo(None)
 
 

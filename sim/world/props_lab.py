@@ -100,7 +100,9 @@ def robot_arm(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:
 def gantry(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:
     """Gantry frame of ``size`` (four aluminium posts, top beams, a moving bridge and a carriage).
 
-    The footprint covers only the posts: the inside of the frame is free (the capture area).
+    The footprint covers the posts and the two floor rails along ``d`` (12 cm wide, 8-12 cm
+    above the floor: the robot cannot pass them); the inside of the frame is free (the capture
+    area).
     """
     w, d, h = p["size"]
     alu = pal.mat("aluminium")
@@ -115,7 +117,8 @@ def gantry(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:
     for sx in (-1, 1):
         box(b, (sx * w / 2, 0, 0.1), (0.12, d, 0.04), pal.mat("accent"))
         cyl(b, (sx * w / 2, 0, h + 0.08), 0.02, d, pal.mat("black"), quat=Y_AXIS_CYL)
-    return PropInfo(None, posts=[(sx * w / 2, sy * d / 2, s) for sx in (-1, 1) for sy in (-1, 1)])
+    return PropInfo(None, posts=[(sx * w / 2, sy * d / 2, s) for sx in (-1, 1) for sy in (-1, 1)],
+                    bars=[(sx * w / 2, 0.0, 0.06, d / 2) for sx in (-1, 1)])
 
 
 def whiteboard(b: Body, p: dict, pal: Palette, rng: Rng) -> PropInfo:

@@ -64,6 +64,7 @@ class PropInfo:
     chair: bool = False
     spawn: list[tuple[str, tuple[float, float, float], dict]] = field(default_factory=list)
     posts: list[tuple[float, float, float]] = field(default_factory=list)  # (x, y, half side) obstacles
+    bars: list[tuple[float, float, float, float]] = field(default_factory=list)  # (x, y, hx, hy) obstacles
 
 
 class Palette:
