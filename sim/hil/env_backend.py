@@ -199,7 +199,9 @@ class HardwareWorld:
         self.ptu.move_to(pan, None)
         self._pan = math.radians(pan) * self.backend.pan_sign
 
-    def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2) -> None:
+    def reset(self, x: float, y: float, yaw: float, settle_s: float = 0.2,
+              noise_seed: int | None = None) -> None:
+        """Turn to ``yaw`` (``noise_seed`` is the simulator's; a real camera has its own noise)."""
         self._v = 0.0
         self._turn_to(float(yaw))
 
