@@ -80,7 +80,7 @@ def test_fleer_pose_end_to_end(pose_ds, tmp_path, capsys):
                       min_bin_count=3)
     out = tmp_path / "report"
     doc = _run_cli(["evaluate", str(exp), "--dataset", str(pose_ds), "--out", str(out), "--json"], capsys)
-    assert set(doc) == {"minwarping", "minwarping-compass", "compass"}
+    assert set(doc) == {"minwarping", "minwarping-compass", "minwarping-default", "compass"}
     for method, row in doc.items():
         for key in POSE_KEYS:
             assert key in row
