@@ -28,7 +28,6 @@ import io
 import json
 import math
 import multiprocessing as mp
-import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -213,16 +212,9 @@ def _run_ray(todo: list[MatrixCell], run: dict[str, Any], traj: Any, workers: in
              out: Path, finish: Any) -> None:
     """Cells as Ray tasks (at most ``workers`` in flight); ``local`` starts a loopback-only Ray
     (DESIGN.md "Third-party facts") with its session files in ``out/.ray``."""
-    from sim.capture.ray_engine import require_ray, start_local_ray
+    from sim.capture.ray_engine import connect_ray
 
-    started = False
-    if address == "local" and not ("ray" in sys.modules and sys.modules["ray"].is_initialized()):
-        start_local_ray(out.resolve() / ".ray", workers)
-        started = True
-    ray = require_ray()
-    if not ray.is_initialized():
-        ray.init(address=address, log_to_driver=False, configure_logging=False)
-        started = True
+    ray, started, _ = connect_ray(address, lambda: out.resolve() / ".ray", workers)
     try:
         task = ray.remote(num_cpus=1, max_retries=1)(_cell_worker)
         pending = list(reversed(todo))

@@ -19,6 +19,7 @@ import shutil
 import socket
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +71,23 @@ def start_local_ray(run_dir: Path, num_cpus: int) -> str:
                    object_store_memory=200 * 1024 * 1024, log_to_driver=False,
                    configure_logging=False)
     return str(ctx.address_info.get("gcs_address") or ctx.address_info.get("address"))
+
+
+def connect_ray(address: str, run_dir: Callable[[], Path], workers: int) -> tuple[Any, bool, Path | None]:
+    """``(ray, started, local_dir)``: Ray connected to ``address``. ``"local"`` starts a
+    loopback-only local Ray with its session files in ``run_dir()`` (:func:`start_local_ray`;
+    ``local_dir`` is that folder) unless one is running in this process. ``started``: this call
+    started or initialised Ray (shut it down afterwards)."""
+    started, local_dir = False, None
+    if address == "local" and not ("ray" in sys.modules and sys.modules["ray"].is_initialized()):
+        local_dir = run_dir()
+        start_local_ray(local_dir, workers)
+        started = True
+    ray = require_ray()
+    if not ray.is_initialized():
+        ray.init(address=address, log_to_driver=False, configure_logging=False)
+        started = True
+    return ray, started, local_dir
 
 
 def _local_run_dir(out: Path) -> Path:
@@ -138,16 +156,8 @@ def run_ray(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, float]
             Ray with ``workers`` CPUs inside ``out``). If Ray is already initialised in this
             process, that instance is used.
     """
-    started, scratch = False, None
-    if address == "local" and not ("ray" in sys.modules and sys.modules["ray"].is_initialized()):
-        run_dir = _local_run_dir(out)
-        scratch = run_dir if run_dir.parent != Path(out).resolve() else None
-        start_local_ray(run_dir, workers)
-        started = True
-    ray = require_ray()
-    if not ray.is_initialized():
-        ray.init(address=address, log_to_driver=False, configure_logging=False)
-        started = True
+    ray, started, local_dir = connect_ray(address, lambda: _local_run_dir(out), workers)
+    scratch = local_dir if local_dir is not None and local_dir.parent != Path(out).resolve() else None
     try:
         task = ray.remote(num_cpus=1, max_retries=2)(_render_chunk)
         spec_ref, origins_ref = ray.put(spec), ray.put(origins)
