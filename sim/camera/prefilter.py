@@ -26,9 +26,17 @@ from scipy import sparse
 from vpr.data.camera_models import CameraModel
 from vpr.data.formats import PanoramaFormat
 
-__all__ = ["FootprintPrefilter", "PREFILTER_SIZE", "footprint_widths"]
+__all__ = ["FootprintPrefilter", "PREFILTER_SIZE", "camera_pixels", "footprint_widths"]
 
 PREFILTER_SIZE = 7  # camera pixels per side (paper 001 Table B.19)
+
+
+def camera_pixels(camera: CameraModel, elevation: np.ndarray, azimuth: np.ndarray) -> np.ndarray:
+    """float64 ``[..., 2]``: the camera's pixel of each (elevation, azimuth) direction of the
+    mount frame (radians; the arrays broadcast)."""
+    e, a = np.broadcast_arrays(np.asarray(elevation, np.float64), np.asarray(azimuth, np.float64))
+    d = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
+    return camera.project(d.reshape(-1, 3)).reshape(*e.shape, 2)
 
 
 def footprint_widths(fmt: PanoramaFormat, camera: CameraModel, size: int = PREFILTER_SIZE
@@ -45,8 +53,7 @@ def footprint_widths(fmt: PanoramaFormat, camera: CameraModel, size: int = PREFI
     eps = 1e-4
 
     def pix(e: np.ndarray, a: float) -> np.ndarray:
-        d = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
-        return camera.project(d.reshape(-1, 3)).reshape(e.shape[0], 2)
+        return camera_pixels(camera, e, np.float64(a))
 
     # pixels per radian along azimuth and along elevation (central differences at azimuth 0)
     tang = np.linalg.norm(pix(el, eps) - pix(el, -eps), axis=1) / (2 * eps)

@@ -14,6 +14,7 @@ import numpy as np
 
 from sim.world.builder import build_scene
 from sim.world.spec import load_spec
+from sim.world.variants import needs_rebuild
 
 LABEL_H = 14
 DEFAULT_VARIANTS = ("lights-on", "day", "lights-off", "sunny", "night", "chairs-moved", "cabinets-open")
@@ -61,12 +62,10 @@ def render_gallery(
             return r.render(data, f)
         return cap.frame(render_radiance(r, data, f), f, seed=0)
 
-    def shown(scene) -> list[str]:
-        usable = [v for v in scene.variants if v not in scene.rebuild_variants]
-        return pick_variants(usable, variants, n_variants)
-
-    plans = {name: shown(build_scene(name, batch_static=False)) for name in names}  # cheap: no bake
-    baked = [(n, v) for n in names if load_spec(n).data["lighting"] == "baked" for v in plans[n]]
+    specs = {name: load_spec(name) for name in names}
+    plans = {name: pick_variants([v for v, spec in s.variants.items() if not needs_rebuild(spec)],
+                                 variants, n_variants) for name, s in specs.items()}
+    baked = [(n, v) for n in names if specs[n].data["lighting"] == "baked" for v in plans[n]]
     if baked:
         from sim.light.prebake import prebake
 

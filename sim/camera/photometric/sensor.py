@@ -31,6 +31,7 @@ import numpy as np
 from sim.camera.models import CameraModel
 from sim.camera.photometric.params import PhotometricParams
 from sim.camera.photometric.response import apply_response, invert_response
+from sim.camera.prefilter import camera_pixels
 from vpr.data.formats import PanoramaFormat
 
 __all__ = ["Exposure", "panorama_zenith", "panorama_pixel_area", "fisheye_zenith", "vignetting_factor",
@@ -79,9 +80,7 @@ def panorama_pixel_area(fmt: PanoramaFormat, camera: CameraModel, prefilter: boo
     d_az = 2 * np.pi / fmt.width
 
     def pix(e: np.ndarray, a: np.ndarray) -> np.ndarray:
-        e, a = np.broadcast_arrays(e, a)
-        d = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
-        return camera.project(d.reshape(-1, 3)).reshape(*e.shape, 2)
+        return camera_pixels(camera, e, a)
 
     e, a = el[:, None], az[None, :]
     du = pix(e, a + d_az / 2) - pix(e, a - d_az / 2)
