@@ -18,6 +18,8 @@ Top-level keys (defaults in parentheses)::
     hdr: false                    # exposure series + Robertson fusion, 16-bit PNG
     prefilter: false              # 7x7 box average while unfolding (paper 001 Table B.19)
     hdr_exposures: 5
+    hdr_tonemap: bracket          # log tone map bounds: bracket (the series' recordable range,
+                                  # fixed per bracket) | image (each image's own min .. max)
     random_shift: false           # paper 000: random integer column shift (yaw) per image
     random_yaw: false             # continuous random yaw per image (uniform in [0, 360) deg)
     lighting: null                # classic | baked (null = the scene's default)
@@ -51,6 +53,7 @@ from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import configs
+from sim.render.hdr import TONEMAPS
 from vpr.data.config import KEBAB, KEBAB_DOC, ConfigError, from_dict, load_yaml, param
 
 __all__ = ["DatasetSpec", "GridSpec", "SettingSpec", "VariantSpec", "preset_names",
@@ -109,6 +112,20 @@ class SettingSpec:
     variants: tuple[VariantSpec, ...]
     description: str = ""
 
+    def metering_variant(self, name: str) -> VariantSpec:
+        """The variant whose reference view sets the exposure of variant ``name`` in
+        ``"variant"`` exposure mode: the first upright variant with the same illumination and
+        the default arrangement (a fixed camera keeps its exposure when objects are moved or the
+        camera is tilted, as paper 000's gantry camera did); else ``name`` itself."""
+        own = next((v for v in self.variants if v.name == name), None)
+        if own is None:
+            raise KeyError(f"setting {self.name!r} has no variant {name!r}")
+        for v in self.variants:
+            if (v.illumination == own.illumination and v.arrangement == "default"
+                    and not v.tilt_x_deg and not v.tilt_y_deg):
+                return v
+        return own
+
 
 @dataclass(frozen=True)
 class DatasetSpec:
@@ -122,6 +139,7 @@ class DatasetSpec:
     random_shift: bool = False
     hdr: bool = False
     hdr_exposures: int = 5
+    hdr_tonemap: str = "bracket"
     prefilter: bool = False
     camera: str = "equidistant185"
     face_size: int = 128
@@ -140,6 +158,8 @@ class DatasetSpec:
         for key, default in _OPTIONAL_DEFAULTS.items():  # left out at their defaults, so the
             if d[key] == default:                          # metadata of older specs is unchanged
                 d.pop(key)
+        if not self.hdr:
+            d.pop("hdr_tonemap")
         return d
 
     def photometric_params(self) -> Any:
@@ -214,6 +234,7 @@ class _DatasetFile:
     formats: tuple[Literal[FORMATS], ...] = param(("pano288",), nonempty=True, unique=True)
     hdr: bool = False
     hdr_exposures: int = param(5, ge=2, le=12)
+    hdr_tonemap: Literal[TONEMAPS] = "bracket"
     prefilter: bool = False
     random_shift: bool = False
     random_yaw: bool = False
@@ -290,7 +311,8 @@ def validate_spec(raw: Any, file: str = "<spec>") -> DatasetSpec:
     return DatasetSpec(
         name=d.name, seed=d.seed, settings=tuple(settings), formats=tuple(d.formats),
         headings_deg=d.headings_deg, random_shift=d.random_shift, hdr=d.hdr,
-        hdr_exposures=d.hdr_exposures, prefilter=d.prefilter, camera=d.camera, face_size=d.face_size,
+        hdr_exposures=d.hdr_exposures, hdr_tonemap=d.hdr_tonemap, prefilter=d.prefilter,
+        camera=d.camera, face_size=d.face_size,
         scene_seed=d.scene_seed, clearance=d.clearance, description=d.description, source=file,
         **_camera_keys(d, file))
 
@@ -337,5 +359,8 @@ def load_spec(spec_or_preset: str | Path) -> DatasetSpec:
 
 
 def spec_from_dict(data: dict[str, Any], source: str = "metadata.json") -> DatasetSpec:
-    """Rebuild a :class:`DatasetSpec` from :meth:`DatasetSpec.to_dict` output (metadata.json)."""
+    """Rebuild a :class:`DatasetSpec` from :meth:`DatasetSpec.to_dict` output (metadata.json).
+    HDR metadata without ``hdr_tonemap`` was written before the key existed, with ``image``."""
+    if data.get("hdr") and "hdr_tonemap" not in data:
+        data = {**data, "hdr_tonemap": "image"}
     return replace(from_dict(DatasetSpec, data, source=source), source=source)

@@ -189,31 +189,43 @@ class JobRenderer:
         for fmt in self.spec.formats:
             images, times = s.renderer.render_exposures(s.data, fmt, self.spec.hdr_exposures,
                                                         prefilter=self.spec.prefilter)
-            out[fmt] = hdr_image(images, times, bits=16)
+            out[fmt] = hdr_image(images, times, bits=16, tonemap=self.spec.hdr_tonemap)
         return out
 
     def _camera_images(self, s: _Setting, job: CaptureJob) -> dict[str, np.ndarray]:
         """Radiance -> photometric camera per format (HDR: a bracket, fused). In ``"variant"``
-        exposure mode each (setting, variant, format) is metered once on its reference view:
-        the grid's centre, heading 0, untilted (the same view whatever the job order)."""
+        exposure mode each (setting, illumination, format) is metered once on the reference view
+        of its metering variant (:meth:`SettingSpec.metering_variant`): the grid's centre,
+        heading 0, untilted, default arrangement (the same view whatever the job order)."""
         from sim.render.radiance import render_radiance
 
         cap, spec = s.capture, self.spec
         ox, oy = self.origins[job.setting]
-        for fmt in spec.formats:
-            key = (job.setting, job.variant, fmt)
-            if cap.needs_reference(key):
-                w, h = grid_size(spec.setting(job.setting).grid)
-                s.scene.set_rig_pose(s.data, ox + w / 2.0, oy + h / 2.0, 0.0, 0.0, 0.0)
-                cap.meter(key, fmt, render_radiance(s.renderer, s.data, fmt))
+        setting = spec.setting(job.setting)
+        meter = setting.metering_variant(job.variant)
+        rebuilt = s.scene.rebuild_variants
+        if meter.scene_variant != job.scene_variant and (meter.scene_variant in rebuilt
+                                                         or job.scene_variant in rebuilt):
+            meter = next(v for v in setting.variants if v.name == job.variant)  # other build
+        keys = {fmt: (job.setting, meter.name, fmt) for fmt in spec.formats}
+        if any(cap.needs_reference(k) for k in keys.values()):
+            if meter.scene_variant != s.variant:
+                s.scene.apply_variant(s.scene.model, meter.scene_variant)
+            w, h = grid_size(setting.grid)
+            s.scene.set_rig_pose(s.data, ox + w / 2.0, oy + h / 2.0, 0.0, 0.0, 0.0)
+            for fmt, key in keys.items():
+                if cap.needs_reference(key):
+                    cap.meter(key, fmt, render_radiance(s.renderer, s.data, fmt))
+            if meter.scene_variant != s.variant:
+                s.scene.apply_variant(s.scene.model, job.scene_variant)
         s.scene.set_rig_pose(s.data, ox + job.x, oy + job.y, job.yaw, job.tilt_x, job.tilt_y)
         out = {}
         for fmt in spec.formats:
-            key = (job.setting, job.variant, fmt)
+            key = keys[fmt]
             rad = render_radiance(s.renderer, s.data, fmt)  # unfiltered: the camera filters its frames
             seed = job_seed(spec, job, fmt)
             if spec.hdr:
-                out[fmt] = cap.hdr(rad, fmt, seed, spec.hdr_exposures, key)
+                out[fmt] = cap.hdr(rad, fmt, seed, spec.hdr_exposures, key, tonemap=spec.hdr_tonemap)
             else:
                 img = cap.frame(rad, fmt, seed, key)
                 # 12-bit codes go into the high bits of a 16-bit PNG (the PNG sBIT convention).

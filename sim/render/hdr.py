@@ -31,9 +31,16 @@ if TYPE_CHECKING:
     from sim.render.renderer import PanoramaRenderer
     from vpr.data.formats import PanoramaFormat
 
-__all__ = ["exposure_factors", "render_exposure_series", "linear_response", "fuse_exposures",
-           "fix_saturation", "tonemap_log", "hdr_image", "radiance_exposure_series",
-           "hdr_from_radiance"]
+__all__ = ["TONEMAPS", "exposure_factors", "render_exposure_series", "linear_response",
+           "fuse_exposures", "fix_saturation", "bracket_range", "tonemap_log", "hdr_image",
+           "radiance_exposure_series", "hdr_from_radiance"]
+
+#: How the log tone map normalises: ``"bracket"`` maps the radiance range the exposure series can
+#: record (code 0 at the longest exposure .. code 255 at the shortest, :func:`bracket_range`) to
+#: the output range, the same for every image taken with the same bracket (a fixed camera gives a
+#: fixed mapping); ``"image"`` maps each image's own darkest .. brightest fused pixel, which moves
+#: with sensor noise in the shadows and with whatever is in view.
+TONEMAPS = ("bracket", "image")
 
 
 def exposure_factors(n: int = 5) -> np.ndarray:
@@ -106,9 +113,24 @@ def fuse_exposures(images: list[np.ndarray], times: np.ndarray | list[float],
         float32 ``[h, w]`` or ``[h, w, 3]`` radiance (arbitrary linear units), saturation fixed.
     """
     rgb, grey = _as_rgb(images)
+    t = _check_times(times, len(rgb))
+    return _merge(rgb, grey, t, _response_curve(rgb, t, response))
+
+
+def _merge(rgb: list[np.ndarray], grey: bool, t: np.ndarray, resp: np.ndarray) -> np.ndarray:
+    rad = fix_saturation(cv2.createMergeRobertson().process(rgb, t, resp), rgb, t)
+    return rad[..., 0].copy() if grey else rad
+
+
+def _check_times(times: np.ndarray | list[float], n: int) -> np.ndarray:
     t = np.asarray(times, dtype=np.float32).reshape(-1)
-    if t.size != len(rgb) or len(rgb) < 2 or np.any(t <= 0):
-        raise ValueError(f"times must hold {len(rgb)} positive exposure times (>= 2 images), got {t}")
+    if t.size != n or n < 2 or np.any(t <= 0):
+        raise ValueError(f"times must hold {n} positive exposure times (>= 2 images), got {t}")
+    return t
+
+
+def _response_curve(rgb: list[np.ndarray], t: np.ndarray, response: str | np.ndarray) -> np.ndarray:
+    """float32 ``[256, 1, 3]`` inverse response for the fusion (see :func:`fuse_exposures`)."""
     if isinstance(response, str):
         if response == "linear":
             resp = linear_response()
@@ -120,9 +142,7 @@ def fuse_exposures(images: list[np.ndarray], times: np.ndarray | list[float],
         resp = np.asarray(response, dtype=np.float32)
         if resp.shape != (256, 1, 3):
             raise ValueError(f"response must have shape [256, 1, 3], got {resp.shape}")
-    rad = cv2.createMergeRobertson().process(rgb, t, resp)
-    rad = fix_saturation(rad, rgb, t)
-    return rad[..., 0].copy() if grey else rad
+    return resp
 
 
 def fix_saturation(radiance: np.ndarray, images: list[np.ndarray], times: np.ndarray,
@@ -150,8 +170,23 @@ def fix_saturation(radiance: np.ndarray, images: list[np.ndarray], times: np.nda
     return np.maximum(rad, np.float32(lo * 0.5 if lo > 0 else 1e-9))
 
 
-def tonemap_log(radiance: np.ndarray, bits: int = 8) -> np.ndarray:
+def bracket_range(times: np.ndarray | list[float], response: np.ndarray) -> tuple[float, float]:
+    """The fused radiance an exposure series can record, ``(E_min, E_max)``: the inverse response
+    of code 0 over the longest exposure time, and of code 255 over the shortest (the units of
+    :func:`fuse_exposures`' output). ``response`` float32 ``[256, 1, 3]`` (the fusion's)."""
+    resp = np.asarray(response, dtype=np.float64).reshape(256, -1)
+    t = np.asarray(times, dtype=np.float64).reshape(-1)
+    if t.size < 1 or np.any(~np.isfinite(t)) or np.any(t <= 0):
+        raise ValueError(f"times must be positive exposure times, got {t}")
+    return float(resp[0].min() / t.max()), float(resp[255].max() / t.min())
+
+
+def tonemap_log(radiance: np.ndarray, bits: int = 8,
+                bounds: tuple[float, float] | None = None) -> np.ndarray:
     """Natural-log tone mapping: ``(ln E - ln E_min) / (ln E_max - ln E_min)`` to 8 or 16 bit.
+
+    ``bounds``: ``(E_min, E_max)`` (e.g. :func:`bracket_range`); radiance outside is clipped.
+    None: the image's own smallest and largest positive finite value.
 
     Returns uint8 (``bits = 8``) or uint16 (``bits = 16``) with the input's shape.
     """
@@ -161,17 +196,34 @@ def tonemap_log(radiance: np.ndarray, bits: int = 8) -> np.ndarray:
     pos = rad[np.isfinite(rad) & (rad > 0)]
     if pos.size == 0:
         raise ValueError("radiance holds no positive finite value")
-    lo, hi = np.log(pos.min()), np.log(pos.max())
-    log = np.log(np.clip(np.nan_to_num(rad, nan=pos.min()), pos.min(), pos.max()))
+    if bounds is None:
+        e_min, e_max = float(pos.min()), float(pos.max())
+    else:
+        e_min, e_max = (float(b) for b in bounds)
+        if not (np.isfinite(e_min) and np.isfinite(e_max) and 0 < e_min < e_max):
+            raise ValueError(f"bounds must be 0 < E_min < E_max (finite), got {bounds}")
+    lo, hi = np.log(e_min), np.log(e_max)
+    log = np.log(np.clip(np.nan_to_num(rad, nan=e_min), e_min, e_max))
     scale = (2**bits - 1) / max(hi - lo, 1e-12)
     out = np.rint((log - lo) * scale)
     return out.astype(np.uint8 if bits == 8 else np.uint16)
 
 
+def _check_tonemap(tonemap: str) -> None:
+    if tonemap not in TONEMAPS:
+        raise ValueError(f"tonemap must be one of {', '.join(TONEMAPS)}, got {tonemap!r}")
+
+
 def hdr_image(images: list[np.ndarray], times: np.ndarray | list[float], bits: int = 8,
-              response: str | np.ndarray = "linear") -> np.ndarray:
-    """Full HDR path: fuse -> saturation fix -> log tone mapping (uint8 or uint16, input shape)."""
-    return tonemap_log(fuse_exposures(images, times, response), bits)
+              response: str | np.ndarray = "linear", tonemap: str = "bracket") -> np.ndarray:
+    """Full HDR path: fuse -> saturation fix -> log tone mapping (uint8 or uint16, input shape).
+    ``tonemap``: the normalisation, one of :data:`TONEMAPS`."""
+    _check_tonemap(tonemap)
+    rgb, grey = _as_rgb(images)
+    t = _check_times(times, len(rgb))
+    resp = _response_curve(rgb, t, response)
+    bounds = bracket_range(t, resp) if tonemap == "bracket" else None
+    return tonemap_log(_merge(rgb, grey, t, resp), bits, bounds)
 
 
 def radiance_exposure_series(radiance: np.ndarray, params: PhotometricParams, n: int = 5,
@@ -211,15 +263,19 @@ def hdr_from_radiance(radiance: np.ndarray, params: PhotometricParams, n: int = 
                       rng: np.random.Generator | int | None = None, *,
                       zenith: np.ndarray | None = None, exposure: Exposure | None = None,
                       bits: int = 16, pixel_area: np.ndarray | float = 1.0,
-                      frame_filter: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+                      frame_filter: Callable[[np.ndarray], np.ndarray] | None = None,
+                      tonemap: str = "bracket") -> np.ndarray:
     """Bracket (:func:`radiance_exposure_series`) -> Robertson fusion with the model's inverse
     response -> saturation fix -> log tone mapping; uint8 or uint16 shaped like ``radiance``.
     ``frame_filter`` (e.g. the unfolding prefilter) is applied to every 8-bit bracket frame
-    before the fusion, as to a real camera's frames."""
+    before the fusion, as to a real camera's frames. ``tonemap``: one of :data:`TONEMAPS`."""
     from sim.camera.photometric import fusion_response
 
+    _check_tonemap(tonemap)
     images, times = radiance_exposure_series(radiance, params, n, rng, zenith=zenith,
                                              exposure=exposure, pixel_area=pixel_area)
     if frame_filter is not None:
         images = [frame_filter(im) for im in images]
-    return tonemap_log(fuse_exposures(images, times, fusion_response(params)), bits)
+    resp = fusion_response(params)
+    bounds = bracket_range(times, resp) if tonemap == "bracket" else None
+    return tonemap_log(fuse_exposures(images, times, resp), bits, bounds)

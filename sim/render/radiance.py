@@ -140,10 +140,12 @@ class PhotometricCapture:
         return img if filt is None else filt(img)
 
     def hdr(self, radiance: np.ndarray, fmt: str | PanoramaFormat, seed: int, n: int,
-            key: tuple = ()) -> np.ndarray:
-        """uint16 HDR image: an ``n``-exposure bracket around the frame's exposure, fused."""
+            key: tuple = (), tonemap: str = "bracket") -> np.ndarray:
+        """uint16 HDR image: an ``n``-exposure bracket around the frame's exposure, fused and
+        log tone-mapped (``tonemap``: :data:`sim.render.hdr.TONEMAPS`)."""
         from sim.render.hdr import hdr_from_radiance
 
         return hdr_from_radiance(radiance, self.params, n, seed, zenith=self.zenith(fmt),
                                  exposure=self.exposure(key), bits=16,
-                                 pixel_area=self.pixel_area(fmt), frame_filter=self._filter(fmt))
+                                 pixel_area=self.pixel_area(fmt), frame_filter=self._filter(fmt),
+                                 tonemap=tonemap)

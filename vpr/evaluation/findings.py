@@ -126,6 +126,18 @@ def pose_findings(runs: Mapping[str, Mapping[str, object]], minwarping: str | No
     return out
 
 
+#: PR AUC differences below this are ties (equal as printed; e.g. both at the ceiling of 1.00)
+AUC_TIE = 0.005
+
+
+def _lower_for_most(a: list[float], b: list[float]) -> bool | None:
+    """Whether ``a`` is lower than ``b`` for most methods that tell the two apart: methods whose
+    values tie (:data:`AUC_TIE`, e.g. both 1.00) are no evidence either way; None if all tie."""
+    diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    decided = diff[np.abs(diff) >= AUC_TIE]
+    return bool(np.mean(decided < 0) > 0.5) if decided.size else None
+
+
 def vpr_findings(auc: Mapping[str, Mapping[str, Mapping[int, float]]], subset_kinds: Mapping[str, str],
                  similarity: Mapping[str, Mapping[str, np.ndarray]], pairs: Mapping[str, str],
                  reference: list[dict]) -> list[Finding]:
@@ -150,11 +162,10 @@ def vpr_findings(auc: Mapping[str, Mapping[str, Mapping[int, float]]], subset_ki
     ill = [mean_auc(m, "illumination") for m in methods]
     rea = [mean_auc(m, "rearranged") for m in methods]
     if methods and all(np.isfinite(ill)) and all(np.isfinite(rea)):
-        holds = bool(np.mean(np.less(ill, rea)) > 0.5)
         ev = "; ".join(f"{m}: {i:.2f} vs {r:.2f}" for m, i, r in zip(methods, ill, rea, strict=True))
-        out.append(_finding(reference, "illumination_harder_than_rearranged", holds,
+        out.append(_finding(reference, "illumination_harder_than_rearranged", _lower_for_most(ill, rea),
                             f"mean PR AUC illumination vs rearranged subsets: {ev} (criterion: lower for "
-                            f"most methods)"))
+                            f"most methods that tell them apart; ties are no evidence)"))
     else:
         out.append(_finding(reference, "illumination_harder_than_rearranged", None,
                             "the dataset lacks illumination or rearranged subsets"))
@@ -162,19 +173,17 @@ def vpr_findings(auc: Mapping[str, Mapping[str, Mapping[int, float]]], subset_ki
     if len(factors) >= 2:
         fine = [mean_auc(m, factor=factors[0]) for m in methods]
         coarse = [mean_auc(m, factor=factors[-1]) for m in methods]
-        holds = bool(np.mean(np.less(fine, coarse)) > 0.5)
         ev = "; ".join(f"{m}: {a:.2f} vs {c:.2f}" for m, a, c in zip(methods, fine, coarse, strict=True))
-        out.append(_finding(reference, "finer_grid_harder", holds,
+        out.append(_finding(reference, "finer_grid_harder", _lower_for_most(fine, coarse),
                             f"mean PR AUC at {factors[0]}x vs {factors[-1]}x subsampling: {ev}"))
     else:
         out.append(_finding(reference, "finer_grid_harder", None, "a single grid spacing"))
     upright = [mean_auc(m, "illumination") for m in methods]
     tilt = [mean_auc(m, "tilt") for m in methods]
     if methods and all(np.isfinite(tilt)) and all(np.isfinite(upright)):
-        holds = bool(np.mean(np.less(tilt, upright)) > 0.5)
         ev = "; ".join(f"{m}: {t:.2f} vs {u:.2f}" for m, t, u in zip(methods, tilt, upright, strict=True))
-        out.append(_finding(reference, "tilt_is_hard", holds, f"mean PR AUC tilt vs upright illumination "
-                                                              f"subsets: {ev}"))
+        out.append(_finding(reference, "tilt_is_hard", _lower_for_most(tilt, upright),
+                            f"mean PR AUC tilt vs upright illumination subsets: {ev}"))
     else:
         out.append(_finding(reference, "tilt_is_hard", None, "no tilt subsets"))
     ce, me = pairs.get("compass_ef"), pairs.get("minwarping_ef")

@@ -101,13 +101,19 @@ def test_twelve_bit_and_hdr_outputs():
         img = r.render(job)["pano288"]
         assert img.dtype == np.uint16 and np.array_equal(img >> 12, img & 0xF)  # high 12 bits replicated
         assert 0.3 < img.mean() / 65535 < 0.6  # auto exposure to the target mean
-        hdr_spec = _spec(photometric="fleer", hdr=True, hdr_exposures=3)
-        r2 = JobRenderer(hdr_spec, resolve_origins(hdr_spec))
-        try:
-            h = r2.render(plan_jobs(hdr_spec)[0])["pano288"]
-        finally:
-            r2.close()
+        hdrs = {}
+        for tonemap in ("bracket", "image"):
+            hdr_spec = _spec(photometric="fleer", hdr=True, hdr_exposures=3, hdr_tonemap=tonemap)
+            r2 = JobRenderer(hdr_spec, resolve_origins(hdr_spec))
+            try:
+                hdrs[tonemap] = r2.render(plan_jobs(hdr_spec)[0])["pano288"]
+            finally:
+                r2.close()
+        h = hdrs["image"]  # the image's own darkest .. brightest pixel span the output range
         assert h.dtype == np.uint16 and h.min() == 0 and h.max() == 65535
+        h = hdrs["bracket"].astype(np.int64)  # the bracket's recordable range: inside, most of it
+        assert hdrs["bracket"].dtype == np.uint16 and (h.max() - h.min()) > 0.4 * 65535
+        assert not np.array_equal(hdrs["bracket"], hdrs["image"])
     finally:
         r.close()
 
@@ -132,3 +138,41 @@ def test_classic_stand_in_radiance_and_lighting_key():
         spec = _spec(lighting="baked")
         with pytest.raises(ValueError, match="lighting 'baked' is not available"):
             resolve_origins(spec)
+
+
+def test_metering_variant_shared_by_rearranged_and_tilted_variants():
+    spec = _spec(settings=[{"name": "lab", "grid": {"layout": "square", "spacing": 0.15, "nx": 1, "ny": 1},
+                            "variants": ["day", "night",
+                                         {"name": "moved", "scene_variant": "night", "illumination": "day",
+                                          "arrangement": "moved"}],
+                            "tilt": {"of": ["night"], "axes": ["x"], "angles_deg": [5]}}],
+                 photometric={"preset": "fleer", "exposure_mode": "variant"}, headings_deg=[0])
+    s = spec.setting("lab")
+    assert [s.metering_variant(v).name for v in ("day", "night", "moved", "night-tiltx-p5")] == \
+        ["day", "night", "day", "night"]
+    with pytest.raises(KeyError, match="no variant 'dusk'"):
+        s.metering_variant("dusk")
+    jobs = plan_jobs(spec)
+    images = {}
+    for order in (jobs, list(reversed(jobs))):  # the metering view does not depend on job order
+        r = JobRenderer(spec, resolve_origins(spec))
+        try:
+            images[len(images)] = {j.key: r.render(j)["pano288"] for j in order}
+            cap = next(iter(r._settings.values())).capture
+        finally:
+            r.close()
+        assert set(cap._exposure) == {("lab", "day", "pano288"), ("lab", "night", "pano288")}
+    assert all(np.array_equal(images[0][k], images[1][k]) for k in images[0])
+
+
+def test_hdr_tonemap_key_and_legacy_metadata():
+    from sim.capture.spec import spec_from_dict
+
+    assert _spec(hdr=True).hdr_tonemap == "bracket"
+    with pytest.raises(ValueError, match="cam.yaml: hdr_tonemap: expected one of bracket, image"):
+        _spec(hdr=True, hdr_tonemap="reinhard")
+    d = _spec(hdr=True).to_dict()
+    assert d["hdr_tonemap"] == "bracket" and "hdr_tonemap" not in _spec().to_dict()
+    assert spec_from_dict(d).hdr_tonemap == "bracket"
+    legacy = {k: v for k, v in d.items() if k != "hdr_tonemap"}  # written before the key existed
+    assert spec_from_dict(legacy).hdr_tonemap == "image"

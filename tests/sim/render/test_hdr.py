@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.render.hdr import exposure_factors, fix_saturation, fuse_exposures, hdr_image, tonemap_log
+from sim.render.hdr import (
+    exposure_factors,
+    fix_saturation,
+    fuse_exposures,
+    hdr_image,
+    linear_response,
+    tonemap_log,
+)
 
 
 def _series(radiance: np.ndarray, times: np.ndarray) -> list[np.ndarray]:
@@ -117,3 +124,29 @@ def test_hdr_from_radiance_reproduces_radiance_ratios():
         hdr = hdr_from_radiance(rad, p, 5, 11, zenith=fmt_z)
         assert hdr.dtype == np.uint16 and hdr.shape == rad.shape
         assert np.all(np.diff(np.median(hdr[..., 1], axis=0)[::96].astype(int)) > 0)
+
+
+def test_bracket_range_and_fixed_bounds():
+    from sim.render.hdr import bracket_range
+
+    resp = linear_response()
+    lo, hi = bracket_range([4.0, 1.0, 0.25], resp)
+    assert lo == pytest.approx(resp[0].min() / 4.0) and hi == pytest.approx(resp[255].max() / 0.25)
+    rad = _scene()
+    inside = tonemap_log(np.clip(rad, 2 * lo, hi / 2), 16, (lo, hi))
+    assert 0 < inside.min() and inside.max() < 65535  # a fixed range: the image does not fill it
+    a = tonemap_log(rad, 16, (lo, hi))
+    # a fixed range maps the same radiance to the same code whatever else is in the image
+    b = tonemap_log(np.concatenate([rad, rad * 1e-3], axis=1), 16, (lo, hi))
+    assert np.array_equal(a, b[:, : rad.shape[1]])
+    wide = tonemap_log(np.concatenate([rad, rad * 1e-3], axis=1), 16)  # own min .. max: it moves
+    assert not np.array_equal(tonemap_log(rad, 16), wide[:, : rad.shape[1]])
+    with pytest.raises(ValueError, match="bounds must be 0 < E_min < E_max"):
+        tonemap_log(rad, 8, (1.0, 0.5))
+    with pytest.raises(ValueError, match="times must be positive"):
+        bracket_range([1.0, 0.0], resp)
+    images = _series(rad, np.array([4.0, 1.0, 0.25], np.float32))
+    with pytest.raises(ValueError, match="tonemap must be one of bracket, image"):
+        hdr_image(images, [4.0, 1.0, 0.25], tonemap="global")
+    assert not np.array_equal(hdr_image(images, [4.0, 1.0, 0.25]),
+                              hdr_image(images, [4.0, 1.0, 0.25], tonemap="image"))

@@ -73,6 +73,21 @@ def test_vpr_findings_follow_the_data():
     assert f["edge_filter_helps_illumination"].holds is False
 
 
+def test_vpr_findings_ties_at_the_ceiling_are_no_evidence():
+    kinds = {"illumination": "illumination", "rearranged-constant": "rearranged"}
+    ceiling = {"illumination": {2: 1.0}, "rearranged-constant": {2: 1.0}}
+    lower = {"illumination": {2: 0.7}, "rearranged-constant": {2: 0.9}}
+    higher = {"illumination": {2: 0.9}, "rearranged-constant": {2: 0.8}}
+    auc = {"a": ceiling, "b": ceiling, "c": lower, "d": lower, "e": higher}
+    f = _by_id(vpr_findings(auc, kinds, {}, {}, []))
+    assert f["illumination_harder_than_rearranged"].holds is True  # 2 of the 3 that differ
+    assert "ties are no evidence" in f["illumination_harder_than_rearranged"].evidence
+    f = _by_id(vpr_findings({"a": ceiling, "b": ceiling}, kinds, {}, {}, []))
+    assert f["illumination_harder_than_rearranged"].holds is None  # nothing tells them apart
+    f = _by_id(vpr_findings({"a": ceiling, "e": higher}, kinds, {}, {}, []))
+    assert f["illumination_harder_than_rearranged"].holds is False
+
+
 def test_similarity_by_distance_hand():
     d = np.array([0.0, 0.01, 0.06, 0.07, 0.2])
     s = similarity_by_distance(d, np.array([-1.0, -3.0, -2.0, -2.0, -5.0]), 0.05)
