@@ -4,7 +4,7 @@
 # 100 epochs x 200 batches of 32, the epoch with the best validation recall@10 is kept.
 kind: retrieval
 name: retrieval
-description: "paper 000 CosPlace fine-tuning"
+description: "paper 000 CosPlace-style retrieval, ResNet-50 (from scratch or a given state_dict)"
 model: {backbone: resnet50, fc_dim: 512, circular: true, height_padding: zeros, gem_p: 3.0, init_weights: null}
 loss: {s: 30.0, m: 0.4}
 augmentation: {brightness: 0.2, contrast: 0.2, saturation: 0.2, hue: 0.0}

@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register", "train_hybrid_command", "train_retrieval_command"]
+__all__ = ["preset_lines", "register", "train_hybrid_command", "train_retrieval_command"]
 
 
 def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
@@ -100,13 +100,38 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object (no progress bars)")
 
 
+def preset_lines(kind: str | None = None) -> list[str]:
+    """One help line per shipped training preset (``configs/training``), optionally only those of
+    ``kind`` (``"hybrid"``, ``"retrieval"``): ``"  NAME  (KIND) DESCRIPTION"``, sorted by name."""
+    import configs
+    from vpr.data.config import load_yaml
+
+    rows = []
+    for name in configs.preset_names("training"):
+        data = load_yaml(configs.preset_path("training", name)) or {}
+        if kind is None or data.get("kind") == kind:
+            rows.append((name, str(data.get("kind", "?")), str(data.get("description", "")).strip()))
+    width = max((len(n) for n, _, _ in rows), default=0)
+    return [f"  {n:<{width}}  ({k}) {d}" if kind is None else f"  {n:<{width}}  {d}" for n, k, d in rows]
+
+
+def _epilog(kind: str | None) -> str:
+    what = "training presets" if kind is None else f"{kind} presets"
+    return f"{what} (CONFIG_OR_PRESET; the YAML files of configs/training):\n" + "\n".join(preset_lines(kind))
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``panonav train hybrid|retrieval`` to the top-level ``subparsers``."""
-    train = subparsers.add_parser("train", help="train hybrid models and the retrieval network")
+    """Add ``panonav train hybrid|retrieval`` to the top-level ``subparsers``; their ``--help``
+    (and that of ``panonav train``) lists the presets with one line each."""
+    raw = argparse.RawDescriptionHelpFormatter
+    train = subparsers.add_parser("train", help="train hybrid models and the retrieval network",
+                                  epilog=_epilog(None), formatter_class=raw)
     sub = train.add_subparsers(dest="train_command", metavar="MODEL", required=True)
-    h = sub.add_parser("hybrid", help="CNN + Visual Compass / MinWarping (triplet or relative-pose loss)")
+    h = sub.add_parser("hybrid", help="CNN + Visual Compass / MinWarping (triplet or relative-pose loss)",
+                       epilog=_epilog("hybrid"), formatter_class=raw)
     _common(h)
     h.set_defaults(func=train_hybrid_command)
-    r = sub.add_parser("retrieval", help="CosPlace-style retrieval network (large-margin cosine loss)")
+    r = sub.add_parser("retrieval", help="CosPlace-style retrieval network (large-margin cosine loss)",
+                       epilog=_epilog("retrieval"), formatter_class=raw)
     _common(r)
     r.set_defaults(func=train_retrieval_command)

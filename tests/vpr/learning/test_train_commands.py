@@ -79,3 +79,22 @@ def test_training_yaml_without_model_is_an_error(tmp_path):
     a = _parse(["train", "hybrid", str(cfg), "--dataset", str(tmp_path), "--out", str(tmp_path / "r")])
     with pytest.raises(ValueError, match="nomodel.yaml: model: missing required section"):
         a.func(a)
+
+
+def test_train_help_lists_every_preset_with_its_description(capsys):
+    """``panonav train --help`` (and ``train hybrid|retrieval --help``) list the presets, one line each."""
+    from agents.cli import main
+    from vpr.learning.runs import preset_names
+
+    assert main(["train", "--help"]) == 0
+    out = capsys.readouterr().out
+    lines = {ln.split()[0]: ln for ln in out.splitlines() if ln.startswith("  ") and ln.split()
+             and ln.split()[0] in preset_names()}
+    assert set(lines) == set(preset_names()) and len(lines) >= 9
+    assert "(hybrid) paper 000 hybrid Visual Compass" in lines["hybrid-vc"]
+    assert "(retrieval)" in lines["retrieval-small"]
+    for kind in ("hybrid", "retrieval"):
+        assert main(["train", kind, "--help"]) == 0
+        listed = {ln.split()[0] for ln in capsys.readouterr().out.splitlines()
+                  if ln.startswith("  ") and ln.split() and ln.split()[0] in preset_names()}
+        assert listed == set(preset_names(kind))
