@@ -170,6 +170,15 @@ def _cmd_homing_matrix(args: argparse.Namespace) -> int:
     return 0
 
 
+#: what ``panonav localization run`` prints (its ``--help`` and its output end with this)
+LOCALIZATION_FIGURES = """\
+figures: accuracy = right answers / all steps ('none' is right where no map node lies within
+spacing / sqrt(2) of the robot); recall_at_1 = over the steps whose view has a true map node, the
+fraction answered with that node; none_precision = right 'none' answers / all 'none' answers;
+reported_distance_mean_m = mean distance (m) from the robot to the node it reported; steps and
+n_nodes are counts; mean_reward = mean env reward per step."""
+
+
 def _cmd_localization_run(args: argparse.Namespace) -> int:
     from agents.localization import LocalizationAgent, evaluate_localization
     from sim.envs.localization import LocalizationEnv
@@ -198,9 +207,13 @@ def _cmd_localization_run(args: argparse.Namespace) -> int:
         print(json.dumps({k: _finite(v) for k, v in res.items()}))
     else:
         for k, v in res.items():
-            print(f"  {k:<26} {v:.3f}" if isinstance(v, float) else f"  {k:<26} {v}")
-        print("  (accuracy: right answers over all steps, 'none' answers included; recall_at_1: over\n"
-              "   the steps whose view has a true map node, the fraction reported as that node)")
+            if isinstance(v, float):
+                text = f"{v:.3f}" if math.isfinite(v) else "n/a (no 'none' answers)" \
+                    if k == "none_precision" else "n/a"
+            else:
+                text = str(v)
+            print(f"  {k:<26} {text}")
+        print("\n".join("  " + line for line in LOCALIZATION_FIGURES.splitlines()))
     return 0
 
 
@@ -300,15 +313,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     lsub = loc.add_subparsers(dest="localization_command", metavar="COMMAND")
     lsub.required = True
-    lrun = lsub.add_parser("run", help="run localization episodes and print accuracy and recall")
+    lrun = lsub.add_parser(
+        "run", help="run localization episodes and print accuracy and recall",
+        description="Localize the robot's views against a map of grid images "
+        "(panonav/Localization-v0): each step the agent answers the map node with the smallest image "
+        "distance, or 'none'.", epilog=LOCALIZATION_FIGURES,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     lrun.add_argument("--scene", default="computer-lab",
                       help="scene name or spec path (default computer-lab)")
-    lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
-    lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
+    lrun.add_argument("--map-variant", default=None,
+                      help="variant A of the map images (default: the scene's first variant)")
+    lrun.add_argument("--current-variant", default=None,
+                      help="variant B of the robot's views (default: the map variant)")
     lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass",
                       help="image distance of the map lookup (default compass)")
     lrun.add_argument("--threshold", type=finite_float(0, 1), default=None,
-                      help="report none above this d_min")
+                      help="answer 'none' when the best image distance d_min (in [0, 1]) is above "
+                      "this (default: no threshold, always the best node)")
     lrun.add_argument("--spacing", type=finite_float(0.05, 10), default=0.5,
                       help="map grid spacing, m (default 0.5)")
     lrun.add_argument("--episodes", type=int_range(1, 100_000), default=1,
@@ -317,7 +338,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="step limit per episode (default 100)")
     lrun.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
                       help="episode i resets with seed + i (default 0)")
-    lrun.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    lrun.add_argument("--json", action="store_true",
+                      help="print the figures as one JSON object (NaN as null; default: a table)")
     lrun.set_defaults(func=_cmd_localization_run)
 
 
