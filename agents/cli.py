@@ -114,7 +114,7 @@ def _cmd_homing_run(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         seed=args.seed,
         out=args.out,
-        progress=not args.json,
+        progress=True,  # on stderr: stdout holds the results (one JSON object with --json)
         env_params=env_params,
     )
     s = res.summary

@@ -28,12 +28,14 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from agents.homing import HomingAgent, make_agent
 from vpr.data.atomic import atomic_write_bytes
@@ -178,7 +180,9 @@ def run_homing(
         agent: ``minwarping``, ``oracle`` or ``random``.
         episodes: number of episodes (>= 1); episode ``i`` uses seed ``seed + i``.
         out: folder for ``episode_XXX.png`` trajectory images and ``summary.json`` (None = none).
-        progress: print one line per episode.
+        progress: progress on stderr (stdout stays free for results, e.g. ``--json``): a line when
+            the scene is being built (it bakes uncached lighting first), a tqdm bar over the
+            episodes and one line per finished episode.
         env_params: further :class:`~sim.envs.config.HomingConfig` fields.
         agent_params: parameters of the agent's constructor.
     """
@@ -189,6 +193,9 @@ def run_homing(
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
+    if progress:
+        print(f"homing: building {scene} (lighting is baked first unless cached) ...", file=sys.stderr,
+              flush=True)
     env = HomingEnv(
         render_mode="rgb_array" if out_dir is not None else None,
         scene=scene,
@@ -200,6 +207,8 @@ def run_homing(
         ag = make_agent(agent, seed=seed, control_period=env.config.control_period, params=agent_params)
         records: list[EpisodeRecord] = []
         wall = 0.0
+        bar = tqdm(total=episodes, desc="homing", unit="episode", file=sys.stderr, disable=not progress,
+                   dynamic_ncols=True)
         for i in range(episodes):
             rec, dt = run_episode(env, ag, seed + i)
             records.append(rec)
@@ -209,11 +218,13 @@ def run_homing(
 
                 cv2.imwrite(str(out_dir / f"episode_{i:03d}.png"), env.render()[:, :, ::-1])
             if progress:
-                print(
+                bar.write(
                     f"episode {i} seed {rec.seed}: {rec.reason} start {rec.start_distance_m:.2f} m final "
                     f"{rec.final_distance_m:.3f} m path {rec.path_length_m:.2f} m steps {rec.steps}",
-                    flush=True,
+                    file=sys.stderr,
                 )
+                bar.update()
+        bar.close()
         summary = {
             "scene": env.world.scene.name,
             "snapshot_variant": env.world.reference_variant,

@@ -49,8 +49,8 @@ def render_gallery(
     ``fisheye``), then ``fmt`` panoramas of up to ``n_variants`` variants in two rows, labelled.
     Scenes with baked lighting are shown through the default photometric camera (paper 001's:
     auto exposure per frame), as datasets record them; their shown variants are baked first (on
-    ``workers`` processes; cached bakes are reused). ``progress``: a progress bar (one step per
-    setting) on stderr."""
+    ``workers`` processes; cached bakes are reused). ``progress``: progress bars on stderr, one
+    step per baked variant (``bake``), then one per setting (``gallery``)."""
     from tqdm import tqdm
 
     from sim.camera.photometric import photometric_preset
@@ -69,7 +69,7 @@ def render_gallery(
     if baked:
         from sim.light.prebake import prebake
 
-        prebake(baked, workers=min(workers, len(baked)), progress=False)
+        prebake(baked, workers=min(workers, len(baked)), progress=progress)
     rows = []
     for name in tqdm(names, desc="gallery", unit="setting", disable=not progress, dynamic_ncols=True):
         scene = build_scene(name)

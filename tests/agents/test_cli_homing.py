@@ -30,7 +30,12 @@ def test_homing_run_json(tmp_path, capsys):
         ]
     )
     assert code == 0
-    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)  # stdout holds the JSON object alone
+    # progress went to stderr while it ran: the build line, one line per episode, the bar
+    assert "homing: building computer-lab" in captured.err
+    assert "episode 0 seed 3:" in captured.err and "episode 1 seed 4:" in captured.err
+    assert "2/2" in captured.err
     for key in ("success_rate", "final_distance_median_m", "final_distance_mean_m", "spl", "steps_per_s"):
         assert isinstance(summary[key], float | int), key
     assert summary["episodes"] == 2 and summary["success_rate"] == 1.0

@@ -97,11 +97,16 @@ def test_render_malformed_yaml_exit_2(tmp_path: Path, capsys: pytest.CaptureFixt
 
 
 @pytest.mark.slow
-def test_gallery(tmp_path: Path) -> None:
+def test_gallery(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "g.png"
     assert (
         main(["scenes", "gallery", "--out", str(out), "--scenes", "lab", "short-hallway", "--variants", "2"])
         == 0
     )
+    captured = capsys.readouterr()
+    assert captured.out == f"{out}\n"  # stdout: the written path only
+    # progress on stderr: the bake bar (4 variants; cached ones count too), then one step per setting
+    assert "bake" in captured.err and "4/4" in captured.err
+    assert "gallery" in captured.err and "2/2" in captured.err
     img = cv2.imread(str(out))
     assert img is not None and img.shape[0] > 100 and img.std() > 10
