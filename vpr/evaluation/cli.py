@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 
-__all__ = ["register"]
+__all__ = ["register", "summary_console"]
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -50,7 +50,8 @@ def _pose_table(doc: dict):
 
     table = Table(title=f"{doc['experiment']}: errors in degrees ({doc['wall_s']:.0f} s)")
     for col in ("method", "pairs", "orient. mean", "median", "95%", "bearing mean", "median", "95%"):
-        table.add_column(col, justify="left" if col in ("method", "pairs") else "right")
+        table.add_column(col, justify="left" if col in ("method", "pairs") else "right",
+                         no_wrap=col == "method")
     for name, row in doc["methods"].items():
         for kind in ("same", "cross"):
             if not row.get(f"{kind}_orientation_count"):
@@ -68,25 +69,43 @@ def _vpr_tables(doc: dict):
     methods = doc["methods"]
     subsets = list(dict.fromkeys(s for r in methods.values() for s in r["pr_auc"]))
     spacings = list(dict.fromkeys(sp for r in methods.values() for per in r["pr_auc"].values() for sp in per))
+    degenerate = doc.get("degenerate", {})
     for sp in spacings:
-        table = Table(title=f"{doc['experiment']}: PR AUC, {sp} spacing ({doc['wall_s']:.0f} s)")
-        table.add_column("method")
+        marked = [s for s in subsets if sp in degenerate.get(s, ())]
+        table = Table(title=f"{doc['experiment']}: PR AUC, {sp} spacing ({doc['wall_s']:.0f} s)",
+                      caption="* degenerate: no query had a wrong candidate (1 by construction)"
+                      if marked else None)
+        table.add_column("method", no_wrap=True)
         for s in subsets:
             table.add_column(s, justify="right")
         for name, r in methods.items():
             vals = [r["pr_auc"].get(s, {}).get(sp) for s in subsets]
-            table.add_row(name, *("–" if v is None else f"{v:.2f}" for v in vals))
+            table.add_row(name, *("–" if v is None else f"{v:.2f}" + ("*" if s in marked else "")
+                                  for s, v in zip(subsets, vals, strict=True)))
         tables.append(table)
     return tables
 
 
-def _print_summary(doc: dict, out: str) -> None:
+def summary_console(file=None):
+    """The rich console of the summary tables: on a terminal its width; otherwise (a pipe, a
+    file) wide enough that no table cuts or wraps a method name (rich's default is 80 columns)."""
     from rich.console import Console
 
-    console = Console()
+    console = Console(file=file)
+    return console if console.is_terminal else Console(file=file, width=_PIPE_WIDTH)
+
+
+_PIPE_WIDTH = 400  # columns of the summary when stdout is not a terminal
+
+
+def _print_summary(doc: dict, out: str) -> None:
+    console = summary_console()
     vpr = any("pr_auc" in r for r in doc["methods"].values())
     for table in _vpr_tables(doc) if vpr else _pose_table(doc):
         console.print(table)
+    if doc.get("warnings"):
+        console.print(f"{len(doc['warnings'])} warning(s) about degenerate subsets or databases: on "
+                      "stderr and in the report's Warnings section")
     held = [k for k, v in doc["findings"].items() if v is True]
     console.print(f"paper findings holding on this data: {len(held)} of {len(doc['findings'])} "
                   f"({', '.join(held) or 'none'}); report: {out}/report.md")

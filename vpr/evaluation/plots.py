@@ -35,10 +35,36 @@ def _figure(**kwargs) -> Figure:
     return fig
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
+_DPI = 110
+
+
+def _fit_titles(fig: Figure, margin_px: float = 10.0, tries: int = 4) -> None:
+    """Widen ``fig`` until every axes title lies inside it (``tight_layout`` places the axes but
+    does not widen the figure for a title longer than the axes are wide: it was clipped)."""
+    for _ in range(tries):
+        fig.tight_layout()
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        width_px = fig.get_figwidth() * fig.dpi
+        overflow = 0.0
+        for ax in fig.axes:
+            title = ax.title
+            if not title.get_text():
+                continue
+            box = title.get_window_extent(renderer)
+            overflow = max(overflow, margin_px - box.x0, box.x1 - (width_px - margin_px))
+        if overflow <= 0:
+            return
+        fig.set_figwidth(fig.get_figwidth() + 2 * overflow / fig.dpi)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    """Lay out ``fig`` (titles kept inside it) and write it as a PNG at 110 dpi."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.set_dpi(_DPI)
+    _fit_titles(fig)
+    fig.savefig(path, dpi=_DPI)
     return path
 
 

@@ -24,7 +24,8 @@ from vpr.evaluation.data import ImageTable
 from vpr.evaluation.methods import EvalMethod
 from vpr.metrics.pose import angular_error, bearing_errors, runtime_stats, summarize, wrap_angle
 
-__all__ = ["PairSet", "PoseRun", "PoseResults", "evaluate_pose", "sample_pairs", "ground_truth",
+__all__ = ["degenerate_databases",
+           "PairSet", "PoseRun", "PoseResults", "evaluate_pose", "sample_pairs", "ground_truth",
            "run_pairs", "time_stages", "vector_field", "KINDS"]
 
 KINDS = ("same", "cross")
@@ -218,7 +219,8 @@ def vector_field(images: ImageTable, method: EvalMethod, setting: str, variant: 
         ``{"x", "y"}`` (metres, float64 ``[m]``) of every other image, ``"direction"`` the estimated
         world direction from it towards the reference (``yaw_S + alpha_est + pi``, radians),
         ``"true_direction"``, and ``"reference"`` (float64 ``[2]``); None if the method gives no
-        bearing or the database has fewer than 2 images.
+        bearing or the database has no image at another position than the reference (fewer than
+        2 images, or a single grid node).
     """
     idx = images.indices(setting, variant)
     if not method.gives_bearing or idx.size < 2:
@@ -230,6 +232,8 @@ def vector_field(images: ImageTable, method: EvalMethod, setting: str, variant: 
     others = idx[idx != ref]
     others = others[np.hypot(images["x"][others] - images["x"][ref],
                              images["y"][others] - images["y"][ref]) > 1e-9]
+    if others.size == 0:
+        return None
     source = images.aligned(method.input_format)
     alpha = np.array([method.estimate(source.load(ref), source.load(i)).alpha for i in others])
     snap = np.full(others.size, ref)
@@ -253,6 +257,9 @@ class PoseResults:
         pairsets: the sampled pairs.
         extras: the methods' report contributions (:meth:`EvalMethod.report_extras`, each with
             ``"name"`` and ``"hook"``), collected after the runs.
+        warnings: one sentence per degenerate database (every pair closer than the bearing's
+            minimum distance, e.g. a single grid node: no bearing error is measured there); the
+            report and the console show them.
     """
 
     runs: dict[str, dict[str, PoseRun]]
@@ -261,6 +268,25 @@ class PoseResults:
     field_database: str
     pairsets: list[PairSet]
     extras: list[dict] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def degenerate_databases(images: ImageTable, pairsets: Sequence[PairSet], min_distance: float) -> list[str]:
+    """Warnings for the pair sets whose pairs all lie closer than ``min_distance`` (m), e.g. a
+    database of a single grid node: their bearing errors are all left out (orientation only)."""
+    out = []
+    for ps in pairsets:
+        if ps.snapshot.size == 0:
+            continue
+        dist = ground_truth(images, ps.snapshot, ps.current)[2]
+        if np.all(dist < min_distance):
+            nodes = {(int(a), int(b)) for a, b in zip(images["ix"][ps.snapshot], images["iy"][ps.snapshot],
+                                                       strict=True)}
+            what = "a single grid node" if len(nodes) == 1 else f"{len(nodes)} grid nodes"
+            out.append(f"database {ps.database!r} ({ps.kind} pairs) is degenerate: its {ps.snapshot.size} "
+                       f"pairs ({what}) all lie closer than {100 * min_distance:g} cm, so no bearing "
+                       f"error is measured there (orientation only)")
+    return out
 
 
 def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: PoseProtocol, seed: int,
@@ -292,4 +318,6 @@ def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: P
         if vf is not None:
             fields[m.name] = vf
     extras = [{"name": m.name, **x} for m in methods if (x := m.report_extras()) is not None]
-    return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets, extras)
+    warnings = degenerate_databases(images, pairsets, protocol.min_bearing_distance)
+    return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets, extras,
+                       warnings)

@@ -26,7 +26,7 @@ from vpr.evaluation.pose import KINDS, PoseResults
 from vpr.metrics.pose import bin_by_distance, runtime_stats
 
 __all__ = ["load_reference", "markdown_table", "write_csv", "pose_headline", "write_pose_report",
-           "finite_or_none", "findings_markdown"]
+           "finite_or_none", "findings_markdown", "warnings_markdown"]
 
 DEG = 180.0 / math.pi
 _KIND_TITLE = {"same": "same database (constant illumination)", "cross": "day/night across databases"}
@@ -74,6 +74,13 @@ def findings_markdown(findings: Sequence[Finding]) -> str:
     return "\n".join(f"- {mark[f.holds]}: {f.text} ({f.source}). Here: {f.evidence}." for f in findings)
 
 
+def warnings_markdown(warnings: Sequence[str]) -> list[str]:
+    """The report's ``## Warnings`` section (Markdown lines; none without warnings)."""
+    if not warnings:
+        return []
+    return ["## Warnings", "", *(f"- **warning**: {w}." for w in warnings), ""]
+
+
 # ------------------------------------------------------------------------------------- pose
 def pose_headline(results: PoseResults) -> dict[str, dict[str, float | None]]:
     """Per method: ``{same,cross}_{bearing,orientation}_{mean,median,p95}_deg`` (None if absent)."""
@@ -113,6 +120,7 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
           f"(paper: 10000 each); wall time {wall_s:.0f} s.", "",
           "Errors in degrees: orientation |wrap(psi_est - psi_true)|, bearing |wrap(alpha_est - "
           f"alpha_true)|, bearing left out below {100 * p.min_bearing_distance:.0f} cm.", ""]
+    md += warnings_markdown(results.warnings)
     md += ["Databases: " + ", ".join(sorted({ps.database for ps in results.pairsets if ps.kind == "same"}))
            + "; day/night pairs: " + (", ".join(sorted({ps.database for ps in results.pairsets
                                                         if ps.kind == "cross"})) or "none"), ""]
@@ -176,7 +184,8 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
     headline = pose_headline(results)
     doc = {"experiment": cfg.name, "dataset": str(dataset), "methods": headline,
-           "findings": {f.id: f.holds for f in found}, "wall_s": round(wall_s, 1)}
+           "findings": {f.id: f.holds for f in found}, "warnings": list(results.warnings),
+           "wall_s": round(wall_s, 1)}
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc

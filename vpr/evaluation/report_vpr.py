@@ -22,6 +22,7 @@ from vpr.evaluation.report import (
     load_reference,
     markdown_table,
     plugin_sections,
+    warnings_markdown,
     write_csv,
 )
 from vpr.evaluation.vpr import VprResults
@@ -44,6 +45,11 @@ def vpr_headline(results: VprResults) -> dict[str, dict[str, Any]]:
         out[method] = {"pr_auc": auc, "recall_at_1": r1,
                        "ms_per_distance": finite_or_none(results.ms_per_distance.get(method, float("nan")))}
     return out
+
+
+def _cell(value: float, degenerate: bool) -> float | str:
+    """A PR AUC table cell: the value, marked ``*`` when its (subset, spacing) is degenerate."""
+    return f"{value:.2f}*" if degenerate and np.isfinite(value) else value
 
 
 def _method_roles(cfg: ExperimentConfig) -> dict[str, str]:
@@ -76,6 +82,7 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
           f"appearance subset, precision := 1 at zero recall, macro-averaged over variant pairs within a "
           f"setting, then over settings; wall time {wall_s:.0f} s.", "",
           "Variant pairs per subset: " + ", ".join(f"{s} {n_pairs.get(s, 0)}" for s in subsets) + ".", ""]
+    md += warnings_markdown(results.warnings)
     values = np.full((len(methods), len(factors) * len(subsets)), np.nan)
     csv_rows = []
     for r, m in enumerate(methods):
@@ -91,9 +98,12 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
     png = plot_auc_heatmap(values, methods, labels, subsets, f"{cfg.name}: PR AUC (Fig. 17 layout)",
                            out / "pr_auc.png")
     md += ["## Fig. 17 layout: PR AUC", "", f"![PR AUC]({png.name})", ""]
-    for g in range(len(factors)):
-        rows = [[m] + list(values[r, g * len(subsets):(g + 1) * len(subsets)]) for r, m in enumerate(methods)]
+    for g, f in enumerate(factors):
+        rows = [[m] + [_cell(values[r, g * len(subsets) + c], f in results.degenerate.get(s, {}))
+                       for c, s in enumerate(subsets)] for r, m in enumerate(methods)]
         md += [f"**{labels[g]} spacing**", "", markdown_table(["Method"] + subsets, rows), ""]
+    if results.degenerate:
+        md += ["\\* degenerate: no query had a wrong candidate (see Warnings); 1 by construction.", ""]
     md += [f"Paper: {ref.get('pr_auc', {}).get('source', 'Fig. 17')}. "
            f"{ref.get('pr_auc', {}).get('note', '')}", ""]
     md += ["## Recall@K of each method's ranking of the whole map", "",
@@ -143,8 +153,11 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
     found = vpr_findings(results.auc, results.subset_kinds, pooled, roles, ref.get("findings", []))
     md += ["## Paper 000 findings on this data", "", findings_markdown(found), ""]
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
+    degenerate = {s: [_spacing_label(results.spacing_cm[f]) for f in sorted(per)]
+                  for s, per in results.degenerate.items()}
     doc = {"experiment": cfg.name, "dataset": str(dataset), "methods": vpr_headline(results),
-           "findings": {f.id: f.holds for f in found}, "wall_s": round(wall_s, 1)}
+           "findings": {f.id: f.holds for f in found}, "warnings": list(results.warnings),
+           "degenerate": degenerate, "wall_s": round(wall_s, 1)}
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc

@@ -21,7 +21,9 @@ def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out
     Returns:
         The headline JSON object (also written to ``out/results.json``): ``experiment``,
         ``dataset``, ``methods`` (per method name the headline figures of the protocol),
-        ``findings`` (id -> True / False / None) and ``wall_s``.
+        ``findings`` (id -> True / False / None), ``warnings`` (degenerate subsets or databases,
+        also printed to stderr as ``panonav evaluate: warning: ...``; the VPR protocol adds
+        ``degenerate``: subset -> spacing labels) and ``wall_s``.
 
     Raises:
         ValueError: unknown experiment (the message lists the built-in names), bad config, a
@@ -44,10 +46,14 @@ def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out
         from vpr.evaluation.pose import evaluate_pose
         from vpr.evaluation.report import write_pose_report
 
-        results = evaluate_pose(images, methods, cfg.pose, cfg.seed, progress)
-        return write_pose_report(cfg, results, out, dataset, images.fmt.name, time.perf_counter() - t0)
-    from vpr.evaluation.report_vpr import write_vpr_report
-    from vpr.evaluation.vpr import evaluate_vpr
+        pose = evaluate_pose(images, methods, cfg.pose, cfg.seed, progress)
+        doc = write_pose_report(cfg, pose, out, dataset, images.fmt.name, time.perf_counter() - t0)
+    else:
+        from vpr.evaluation.report_vpr import write_vpr_report
+        from vpr.evaluation.vpr import evaluate_vpr
 
-    results = evaluate_vpr(images, methods, cfg.vpr, progress)
-    return write_vpr_report(cfg, results, out, dataset, images.fmt.name, time.perf_counter() - t0)
+        vpr = evaluate_vpr(images, methods, cfg.vpr, progress)
+        doc = write_vpr_report(cfg, vpr, out, dataset, images.fmt.name, time.perf_counter() - t0)
+    for warning in doc["warnings"]:  # also in report.md and results.json
+        print(f"panonav evaluate: warning: {warning}", file=sys.stderr)
+    return doc

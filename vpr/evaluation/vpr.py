@@ -127,6 +127,10 @@ class VprResults:
         extras: the methods' and the retrieval stage's report contributions
             (:meth:`EvalMethod.report_extras`), each with ``name`` (method name) and ``role``
             (``method`` / ``retrieval``) added.
+        degenerate: subset -> factor -> largest number of grid nodes in a subsampled map, for the
+            (subset, factor) cells where no query of any variant pair had a wrong candidate (e.g.
+            a map of a single node): their PR AUC and Recall@K are 1 by construction.
+        warnings: one sentence per degenerate cell (the report and the console show them).
     """
 
     auc: dict[str, dict[str, dict[int, float]]]
@@ -140,6 +144,8 @@ class VprResults:
     ms_per_distance: dict[str, float]
     recall_ks: tuple[int, ...] = field(default=(1, 5, 10))
     extras: list[dict] = field(default_factory=list)
+    degenerate: dict[str, dict[int, int]] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
 
 def similarity_by_distance(distance: np.ndarray, similarity: np.ndarray, bin_width: float
@@ -192,7 +198,8 @@ def _evaluate_pair(images: ImageTable, pair: VariantPair, methods: Sequence[Eval
         timing[m.name].append((time.perf_counter() - t0) * 1e3 / max(d.size, 1))
         sims[m.name] = -d
     r_sim = retrieval.similarity(queries, maps)
-    return {"m_sel": {f: masks_m[f][use_m] for f in factors},
+    nodes = images["ix"][m_idx].astype(np.int64) * 1_000_003 + images["iy"][m_idx]
+    return {"m_sel": {f: masks_m[f][use_m] for f in factors}, "m_nodes": nodes,
             "q_sel": {f: masks_q[f][use_q] for f in factors},
             "pos": pos, "dist": dist_phys, "sims": sims, "r_sim": r_sim}
 
@@ -216,6 +223,8 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
     simdist: dict = defaultdict(list)      # (subset, method) -> [(distance, similarity)]
     timing: dict[str, list[float]] = {m.name: [] for m in methods}
     counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    informative: dict[tuple[str, int], bool] = {}  # (subset, factor) -> some query had a wrong candidate
+    map_nodes: dict[tuple[str, int], int] = defaultdict(int)  # (subset, factor) -> most nodes in a map
     for pair in tqdm(pairs, desc="variant pairs", unit="pair", disable=not progress, mininterval=1.0):
         r = _evaluate_pair(images, pair, methods, factors, retrieval, timing)
         counts[pair.subset][pair.setting] += 1
@@ -230,6 +239,9 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
                 cand = np.zeros_like(pos)
                 np.put_along_axis(cand, top_k(rs, k_ret), True, axis=1)
                 r_recalls[(pair.subset, f)].append((pair.setting, float(recall_at_ks(rs, pos, [k_ret])[0])))
+            key = (pair.subset, f)
+            informative[key] = informative.get(key, False) or bool((cand & ~pos).any())
+            map_nodes[key] = max(map_nodes[key], int(np.unique(r["m_nodes"][ms]).size))
             for name, sim in r["sims"].items():
                 s = sim[np.ix_(qs, ms)]
                 scores[(name, pair.subset, f)].append(VariantPairScores.from_matrix(
@@ -262,12 +274,25 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
         stats.update(normalized_mean=norm["mean"], normalized_std=norm["std"])
         similarity[subset][name] = stats
     base = _grid_spacing(images, pairs[0].setting)
+    spacing_cm = {f: round(100 * base * f, 1) for f in factors}
+    degenerate: dict = defaultdict(dict)
+    warnings = []
+    for (subset, f), ok in informative.items():
+        if not ok:
+            n = map_nodes[(subset, f)]
+            degenerate[subset][f] = n
+            what = "a single grid node" if n == 1 else f"at most {n} grid nodes"
+            warnings.append(
+                f"subset {subset!r} at {spacing_cm[f]:g} cm spacing is degenerate: every map holds "
+                f"{what} and no query has a wrong candidate, so its PR AUC and Recall@K are 1 by "
+                f"construction, not a measurement (use a finer spacing or a larger grid)")
     return VprResults(
         auc=_plain(auc), curves=_plain(curves), recall=_plain(recall), retrieval_recall=r_rec,
         similarity=_plain(similarity), subset_kinds=kinds, pair_counts=_plain(counts),
-        spacing_cm={f: round(100 * base * f, 1) for f in factors},
+        spacing_cm=spacing_cm,
         ms_per_distance={k: float(np.mean(v)) if v else float("nan") for k, v in timing.items()},
-        recall_ks=tuple(protocol.recall_ks), extras=_extras(methods, retrieval, protocol.retrieval.name))
+        recall_ks=tuple(protocol.recall_ks), extras=_extras(methods, retrieval, protocol.retrieval.name),
+        degenerate=_plain(degenerate), warnings=warnings)
 
 
 def _extras(methods: Sequence[EvalMethod], retrieval: Retrieval, retrieval_name: str) -> list[dict]:

@@ -187,3 +187,83 @@ def test_day_or_night_label_matching_nothing_is_an_error(pose_ds, key):
     images = open_images(pose_ds)
     with pytest.raises(ValueError, match=f"pose.{key} 'sunday': no variant of the dataset .*expected one of"):
         sample_pairs(images, PoseProtocol(same_pairs=5, cross_pairs=5, **{key: "sunday"}), seed=0)
+
+
+def test_degenerate_vpr_subset_is_warned_about(vpr_ds, tmp_path, capsys):
+    """A spacing whose maps hold one grid node scores PR AUC 1 by construction: the report, the
+    JSON and the console say so (issue 17), and the finer spacing stays unmarked."""
+    from vpr.evaluation.runner import evaluate
+
+    exp = _experiment(tmp_path, "offermann-vpr", "vpr", subsampling=[1, 4], subsets=["illumination"],
+                      max_pairs_per_setting=1,
+                      methods=[{"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}}])
+    out = tmp_path / "r"
+    doc = evaluate(exp, vpr_ds, out, progress=False)
+    err = capsys.readouterr().err
+    assert doc["degenerate"] == {"illumination": ["20cm"]}
+    assert len(doc["warnings"]) == 1 and "'illumination' at 20 cm" in doc["warnings"][0]
+    assert "single grid node" in doc["warnings"][0] and "by construction" in doc["warnings"][0]
+    assert f"panonav evaluate: warning: {doc['warnings'][0]}" in err
+    report = (out / "report.md").read_text()
+    assert "## Warnings" in report and doc["warnings"][0] in report
+    assert "1.00*" in report  # the 20 cm cell is marked, the 5 cm one is not
+    assert json.loads((out / "results.json").read_text())["warnings"] == doc["warnings"]
+
+
+def test_no_warning_without_degenerate_subsets(vpr_ds, tmp_path, capsys):
+    from vpr.evaluation.runner import evaluate
+
+    exp = _experiment(tmp_path, "offermann-vpr", "vpr", subsampling=[1], subsets=["illumination"],
+                      max_pairs_per_setting=1,
+                      methods=[{"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}}])
+    doc = evaluate(exp, vpr_ds, tmp_path / "r", progress=False)
+    assert doc["warnings"] == [] and doc["degenerate"] == {}
+    assert "warning" not in capsys.readouterr().err
+    assert "## Warnings" not in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_single_node_pose_database_is_warned_about(tmp_path, capsys):
+    """fleer-pose on databases of one grid node (two headings): every pair is at distance 0, no
+    bearing is measured; the report and the console say so instead of an empty bearing column."""
+    from vpr.evaluation.runner import evaluate
+
+    ds = write_dataset(tmp_path / "one", pose_spec(nx=1, ny=1))
+    exp = _experiment(tmp_path, "fleer-pose", "pose", same_pairs=2, cross_pairs=2, runtime_pairs=1,
+                      min_bin_count=1)
+    doc = evaluate(exp, ds, tmp_path / "r", progress=False)
+    err = capsys.readouterr().err
+    same = [w for w in doc["warnings"] if "(same pairs)" in w]
+    assert len(same) == 4 and all("single grid node" in w and "no bearing error" in w for w in same)
+    assert all(f"panonav evaluate: warning: {w}" in err for w in doc["warnings"])
+    assert "## Warnings" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_summary_tables_keep_method_names_off_a_terminal(vpr_ds, tmp_path, capsys):
+    """Piped output (not a terminal): rich's 80 columns used to cut long method names."""
+    name = "minwarping-edge-filtered-with-a-long-descriptive-name"
+    exp = _experiment(tmp_path, "offermann-vpr", "vpr", subsampling=[1], max_pairs_per_setting=1,
+                      methods=[{"name": name, "method": "compass", "params": {"edge_filter": True}},
+                               {"name": "compass-raw", "method": "compass",
+                                "params": {"edge_filter": False}}])
+    parser = argparse.ArgumentParser(prog="panonav")
+    evaluation_cli.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["evaluate", str(exp), "--dataset", str(vpr_ds), "--out", str(tmp_path / "r")])
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    assert name in out and "rearranged-constant" in out and "…" not in out
+
+
+def test_pr_auc_heatmap_title_is_not_clipped(tmp_path):
+    """A narrow heat map (one subset, three spacings) used to cut its title at the right edge."""
+    import cv2
+
+    from vpr.evaluation.plots import plot_auc_heatmap
+
+    values = np.array([[0.9, 0.8, 1.0], [0.7, 0.6, 1.0]])
+    png = plot_auc_heatmap(values, ["compass-ef", "minwarping-raw"], ["10cm", "20cm", "40cm"],
+                           ["illumination"], "offermann-vpr: PR AUC (Fig. 17 layout)", tmp_path / "h.png")
+    img = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE)
+    band = img[: int(0.12 * img.shape[0])]  # the title's rows, above the spacing labels
+    dark = np.flatnonzero((band < 128).any(axis=0))
+    assert dark.size > 50  # the title is drawn
+    assert dark.min() >= 4 and dark.max() <= img.shape[1] - 5  # and ends inside the image
