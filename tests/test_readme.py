@@ -64,7 +64,7 @@ def test_readme_command_lines_match_the_cli(line: str) -> None:
         assert _PLACEHOLDER.match(rest[0]), f"{line!r}: unknown command {rest[0]!r} " \
             f"(commands: {', '.join(subs)})"
         return
-    if subs:  # the group itself must run without a sub-command (`panonav scenes`)
+    if subs and "--help" not in rest:  # the group itself must run without one (`panonav scenes`)
         assert not any(isinstance(a, argparse._SubParsersAction) and a.required
                        for a in parser._actions), f"{line!r}: needs one of {', '.join(subs)}"
     assert path, f"{line!r} names no command"
@@ -89,7 +89,7 @@ def test_readme_command_lines_match_the_cli(line: str) -> None:
 
 #: example command lines: options given, no placeholders, brackets, alternatives or ellipses (a
 #: bare reference such as `panonav evaluate fleer-pose` in a sentence is not a whole command line)
-CONCRETE = [c for c in COMMANDS if " --" in c and not re.search(r"[\[\]|]|\.\.\.", c)
+CONCRETE = [c for c in COMMANDS if " --" in c and "--help" not in c and not re.search(r"[\[\]|]|\.\.\.", c)
             and not any(re.fullmatch(r"[A-Z][A-Z0-9_]*", t) for t in c.split()[1:])]  # F.png is a name
 
 
