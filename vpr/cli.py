@@ -126,7 +126,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("current", help="current-view panorama image")
     p.add_argument("--method", choices=("minwarping", "compass"), default="minwarping")
     p.add_argument("--backend", choices=backend_names(), default="native")
-    p.add_argument("--preset", default=None, help="MinWarping preset (default, fleer, offermann, fast)")
+    p.add_argument("--preset", default=None,
+                   help="MinWarping preset: default (no edge saturation), fleer (paper 001 as "
+                   "published: edge saturation, equalisation; the best on rendered pairs, README), "
+                   "offermann, fast (default: default)")
     p.add_argument("--format", choices=format_names(), default="pano288", help="panorama format")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=home)

@@ -11,7 +11,10 @@ options (``backend``, ``device``, ``threads``). Named configurations (:data:`PRE
 
 - ``default``: paper 001 Table B.19 with the two DESIGN.md deviations: NSAD alone (the paper's text
   averages NSAD and NSADA) and the full search (no compass acceleration; it inflates the error
-  tails on realistic pairs).
+  tails on realistic pairs); also without Table B.19's edge saturation (``edge_clip`` None, as
+  the library defaults). On rendered same-light pairs that saturation matters: without it the
+  bearing often snaps to a room axis (README "MinWarping presets on rendered pairs"; with it, or
+  with ``fleer``, far less).
 - ``fleer``: paper 001's pipeline as published: histogram equalisation of the unfolded image
   (Sec. 2.2.1), Table B.19's edge saturation (its integer "pixel scale": ``edge_clip`` =
   :data:`~vpr.holistic.preprocessing.FLEER_EDGE_CLIP`), compass acceleration 0.3 and the distance
