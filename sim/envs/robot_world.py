@@ -195,6 +195,8 @@ class RobotWorld:
         from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
 
         r = built.renderer
+        if built.scene.bake is not None:  # the robot and moved bodies: shaded where they are now
+            built.scene.bake.shade_dynamic(built.scene, built.data)
         if self._photometric is None and not yields_radiance(r):
             return r.render(built.data, self.fmt)
         if self._capture is None:

@@ -64,6 +64,7 @@ class BakedLighting:
     atlases: dict[str, BakeResult] = field(default_factory=dict)
     dynamic: DynamicShading | None = None
     _texel_pos: np.ndarray | None = None
+    _shade_src: tuple[str, np.ndarray, np.ndarray] | None = None
 
     def emitters(self, scene, name: str) -> Emitters:
         """The sources of variant ``name`` of ``scene``."""
@@ -136,17 +137,21 @@ class BakedLighting:
             self.shade_dynamic(scene, data)
         return res
 
-    def shade_dynamic(self, scene, data: mujoco.MjData) -> None:
-        """Re-shade the geoms outside the atlas (robot, ground features) at their poses in
-        ``data`` from the shown variant's atlas (see :mod:`sim.light.dynamic`)."""
+    def shade_dynamic(self, scene, data: mujoco.MjData) -> bool:
+        """Re-shade the geoms outside the atlas (robot, ground features, moved bodies) at their
+        poses in ``data`` from the shown variant's atlas (see :mod:`sim.light.dynamic`); cheap
+        when nothing moved. Returns whether colours were recomputed."""
         if self.dynamic is None or not len(self.dynamic.geoms) or scene.variant not in self.atlases:
-            return
-        lay = self.layout
-        if self._texel_pos is None:
-            self._texel_pos = extract_surfaces(scene.model, data, lay).pos
-        atlas = self.atlases[scene.variant].atlas
-        rad = atlas[lay.texel_xy[:, 1], lay.texel_xy[:, 0]].astype(np.float64)
-        surfaces = self.emitters(scene, scene.variant).surfaces
-        mats = np.array([m in surfaces for m in lay.mesh_material])
-        keep = ~mats[lay.mesh[lay.texel_chart]]
-        self.dynamic.shade(scene.model, data, self._texel_pos[keep], rad[keep])
+            return False
+        if self._shade_src is None or self._shade_src[0] != scene.variant:
+            lay = self.layout
+            if self._texel_pos is None:
+                self._texel_pos = extract_surfaces(scene.model, data, lay).pos
+            atlas = self.atlases[scene.variant].atlas
+            rad = atlas[lay.texel_xy[:, 1], lay.texel_xy[:, 0]].astype(np.float64)
+            surfaces = self.emitters(scene, scene.variant).surfaces
+            mats = np.array([m in surfaces for m in lay.mesh_material])
+            keep = ~mats[lay.mesh[lay.texel_chart]]
+            self._shade_src = (scene.variant, self._texel_pos[keep], rad[keep])
+        name, pos, rad = self._shade_src
+        return self.dynamic.shade(scene.model, data, pos, rad, source=name)

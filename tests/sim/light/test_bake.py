@@ -227,3 +227,27 @@ def test_classic_lighting_unchanged():
     assert build_scene("lab", batch_static=False).bake is None
     with pytest.raises(ValueError, match="lighting"):
         build_scene("lab", lighting="glow")
+
+
+def test_robot_shading_follows_the_robot_each_view(room):
+    """The robot (outside the atlas) is re-shaded from the baked radiance where it is at every
+    rendered view, and a view depends on the current state only."""
+    from sim.envs.robot_world import RobotWorld
+
+    w = RobotWorld(room[3], 0, "sunny", None, fmt="pano288", face_size=32)
+    try:
+        bake, dyn = w.scene.bake, w.scene.bake.dynamic
+        bodies = {mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in w.robot.handles.bodies}
+        robot_geoms = [g for g in dyn.geoms if w.model.geom_bodyid[g] in bodies]
+        assert robot_geoms
+        colours = []
+        for x, y in ((2.0, 0.6), (0.6, 2.4), (2.0, 0.6)):  # in the window's light, a far corner
+            w.reset(x, y, 0.0)
+            w.render()
+            colours.append(w.model.geom_rgba[robot_geoms, :3].copy())
+        assert not np.array_equal(colours[0], colours[1])  # moved: shaded from other surroundings
+        assert colours[0].mean() > colours[1].mean()
+        assert np.array_equal(colours[0], colours[2])      # back again: the same shading
+        assert not bake.shade_dynamic(w.scene, w.data)     # nothing moved: nothing recomputed
+    finally:
+        w.close()
