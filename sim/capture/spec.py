@@ -112,16 +112,20 @@ class SettingSpec:
     variants: tuple[VariantSpec, ...]
     description: str = ""
 
-    def metering_variant(self, name: str) -> VariantSpec:
-        """The variant whose reference view sets the exposure of variant ``name`` in
-        ``"variant"`` exposure mode: the first upright variant with the same illumination and
-        the default arrangement (a fixed camera keeps its exposure when objects are moved or the
-        camera is tilted, as paper 000's gantry camera did); else ``name`` itself."""
+    def metering_variant(self, name: str, per: str = "illumination") -> VariantSpec:
+        """The variant whose reference view sets the exposure of variant ``name`` in a metered
+        exposure mode. ``per="illumination"`` (``"variant"`` mode): the first upright variant
+        with the same illumination and the default arrangement (a camera keeps its exposure when
+        objects are moved or it is tilted); ``per="setting"`` (``"setting"`` mode): the first
+        upright variant with the default arrangement, for every variant (a fixed camera, as paper
+        000's gantry camera). Else ``name`` itself."""
         own = next((v for v in self.variants if v.name == name), None)
         if own is None:
             raise KeyError(f"setting {self.name!r} has no variant {name!r}")
+        if per not in ("illumination", "setting"):
+            raise ValueError(f"per must be 'illumination' or 'setting', got {per!r}")
         for v in self.variants:
-            if (v.illumination == own.illumination and v.arrangement == "default"
+            if ((per == "setting" or v.illumination == own.illumination) and v.arrangement == "default"
                     and not v.tilt_x_deg and not v.tilt_y_deg):
                 return v
         return own

@@ -194,15 +194,17 @@ class JobRenderer:
 
     def _camera_images(self, s: _Setting, job: CaptureJob) -> dict[str, np.ndarray]:
         """Radiance -> photometric camera per format (HDR: a bracket, fused). In ``"variant"``
-        exposure mode each (setting, illumination, format) is metered once on the reference view
-        of its metering variant (:meth:`SettingSpec.metering_variant`): the grid's centre,
-        heading 0, untilted, default arrangement (the same view whatever the job order)."""
+        exposure mode each (setting, illumination, format), in ``"setting"`` mode each (setting,
+        format), is metered once on the reference view of its metering variant
+        (:meth:`SettingSpec.metering_variant`): the grid's centre, heading 0, untilted, default
+        arrangement (the same view whatever the job order)."""
         from sim.render.radiance import render_radiance
 
         cap, spec = s.capture, self.spec
         ox, oy = self.origins[job.setting]
         setting = spec.setting(job.setting)
-        meter = setting.metering_variant(job.variant)
+        per = "setting" if cap.params.exposure_mode == "setting" else "illumination"
+        meter = setting.metering_variant(job.variant, per)
         rebuilt = s.scene.rebuild_variants
         if meter.scene_variant != job.scene_variant and (meter.scene_variant in rebuilt
                                                          or job.scene_variant in rebuilt):

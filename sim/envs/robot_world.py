@@ -191,7 +191,8 @@ class RobotWorld:
 
     def _view(self, built: _Built, variant: str) -> np.ndarray:
         """One panorama of ``built`` at its state: the renderer's image, or radiance through the
-        photometric camera (``"variant"`` exposure: metered on the variant's first view)."""
+        photometric camera (``"variant"`` exposure: metered on the variant's first view;
+        ``"setting"``: on the first view of any variant)."""
         from sim.render.radiance import PhotometricCapture, render_radiance, yields_radiance
 
         r = built.renderer
@@ -204,7 +205,7 @@ class RobotWorld:
 
             self._capture = PhotometricCapture(photometric_preset(self._photometric or "fleer"))
         rad = render_radiance(r, built.data, self.fmt)
-        key = (variant, self.fmt)
+        key = (self.fmt,) if self._capture.params.exposure_mode == "setting" else (variant, self.fmt)
         if self._capture.needs_reference(key):
             self._capture.meter(key, self.fmt, rad)
         self._frames += 1

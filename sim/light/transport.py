@@ -2,12 +2,21 @@
 
 Per texel of the atlas: irradiance from every area light (stratified samples over its rectangle),
 point/spot source and the sun, each tested for visibility with Embree (``embreex``); then
-``bounces`` diffuse bounces by gathering: every ``step``-th texel (columns and rows of its chart) casts
-``rays`` cosine-distributed rays once and finds the texels they hit; each bounce is a gather over
-those fixed hits, ``E_k+1 = pi * mean(L_k[hit])`` (emitters and escaping rays contribute nothing
-there: emission is in the direct term). Each block of texels takes its gathering texel's
-indirect irradiance, smoothed by ``smooth`` passes of a 3x3 box inside each chart. Radiance leaving a texel:
-``albedo / pi * (E_direct + E_indirect)``, or the emitted radiance on emissive materials.
+``bounces`` diffuse bounces, computed at every ``step``-th texel (columns and rows of its chart):
+
+- the first bounce (light reflected once, from the directly lit surfaces) combines, by multiple
+  importance sampling (:func:`first_bounce`), the gather rays below with ``rays`` texels drawn in
+  proportion to their directly lit radiance and tested for visibility. A small source lighting a
+  small patch (a lamp's pool, a night light) is then found by every texel sample instead of by
+  the few hemisphere rays that happen to hit it, so the ceiling it lights is smooth, not blotchy,
+  while near and large surfaces keep the hemisphere rays' low variance;
+- each further bounce is a gather of the previous bounce's radiance over ``rays``
+  cosine-distributed rays cast once per gathering texel, ``E_k+1 = pi * mean(albedo/pi E_k[hit])``.
+
+Emitters and escaping rays contribute nothing there (emission is in the direct term). Each block of
+texels takes its gathering texel's indirect irradiance, smoothed by ``smooth`` passes of a 3x3 box
+inside each chart. Radiance leaving a texel: ``albedo / pi * (E_direct + E_1 + E_2 + ...)``, or the
+emitted radiance on emissive materials.
 
 Random numbers come from one ``numpy`` generator seeded by ``seed``, drawn in a fixed order, and
 every ray query is independent, so a bake is the same bit for bit in any process.
@@ -239,6 +248,62 @@ def gather_hits(tr: Tracer, lay: Layout, surf: Surfaces, which: np.ndarray, rays
     return hits
 
 
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.ndarray,
+                 emissive: np.ndarray, area: float, hits: np.ndarray, samples: int,
+                 rng: np.random.Generator, chunk: int = 1 << 14) -> np.ndarray:
+    """Irradiance float64 ``[len(which), 3]`` at texels ``which`` from the light the surfaces
+    reflect once (``radiance`` float64 ``[N, 3]``: the directly lit radiance; ``emissive`` texels
+    are left out), by multiple importance sampling with the balance heuristic of two strategies:
+
+    - the cosine-distributed gather rays ``hits`` (int ``[len(which), R]``, texel hit or -1), pdf
+      ``cos_p / pi`` per solid angle: good for large and near surfaces;
+    - ``samples`` texels per receiver drawn in proportion to their luminance, each tested for
+      visibility, pdf ``P(q) r^2 / (A cos_q)`` per solid angle (``area`` = A, a texel's m^2):
+      good for a small bright patch (a lamp's pool of light, a sun patch) that few rays hit.
+
+    Every sample of either kind adds ``L_q cos_p / (R cos_p / pi + samples P(q) r^2 / (A cos_q))``."""
+    out = np.zeros((len(which), 3))
+    w = np.where(emissive, 0.0, np.maximum(radiance @ LUMA, 0.0))
+    total = float(w.sum())
+    if total <= 0.0 or not len(which):
+        return out
+    prob = w / total
+    cdf = np.cumsum(prob)
+    n_ray = hits.shape[1]
+
+    def add(sel_rows: np.ndarray, p: np.ndarray, n: np.ndarray, q: np.ndarray, keep: np.ndarray) -> None:
+        d = surf.pos[q] - p
+        r2 = np.maximum((d * d).sum(-1), 1e-12)
+        u = d / np.sqrt(r2)[..., None]
+        cos_p = np.clip((u * n).sum(-1), 0.0, 1.0)
+        cos_q = np.maximum(-(u * surf.normal[q]).sum(-1), 1e-6)
+        denom = n_ray * cos_p / np.pi + samples * prob[q] * r2 / (area * cos_q)
+        f = np.where(keep & (denom > 0), cos_p / np.where(denom > 0, denom, 1.0), 0.0)
+        out[sel_rows] += np.einsum("ms,msc->mc", f, radiance[q])
+
+    per = max(1, chunk // max(samples, n_ray))
+    for a in range(0, len(which), per):
+        rows = np.arange(a, min(a + per, len(which)))
+        sel = which[rows]
+        p, n = surf.pos[sel][:, None], surf.normal[sel][:, None]
+        h = hits[rows]
+        add(rows, p, n, np.maximum(h, 0), (h >= 0) & ~emissive[np.maximum(h, 0)])
+        q = np.minimum(np.searchsorted(cdf, rng.random((len(sel), samples)), side="right"),
+                       len(cdf) - 1)
+        d = surf.pos[q] - p
+        dist = np.sqrt(np.maximum((d * d).sum(-1), 1e-12))
+        u = d / dist[..., None]
+        ok = ((u * n).sum(-1) > 0) & (-(u * surf.normal[q]).sum(-1) > 0) & (w[q] > 0)
+        i, j = np.nonzero(ok)
+        vis = np.zeros(ok.shape, dtype=bool)
+        vis[i, j] = tr.visible(p[i, 0] + n[i, 0] * EPS, u[i, j], np.maximum(dist[i, j] - 2 * EPS, 0.0))
+        add(rows, p, n, q, vis)
+    return out
+
+
 def chart_neighbours(lay: Layout) -> np.ndarray:
     """int64 [N, 9]: the texel itself and its 8 atlas neighbours of the same chart (else itself)."""
     flat = _flat_to_texel(lay)
@@ -280,18 +345,28 @@ def bake_radiance(lay: Layout, surf: Surfaces, em: Emitters, params: BakeParams)
     radiance = rho * e_dir
     if params.bounces:
         which, slot = gather_set(lay, params.step)
-        hits = gather_hits(tr, lay, surf, which, params.rays, rng)
-        valid = hits >= 0
-        idx = np.where(valid, hits, 0)
-        valid &= ~emissive[idx]
-        weight = valid.astype(np.float32) / np.float32(params.rays)
         nb = chart_neighbours(lay)
-        for _ in range(params.bounces):
-            lin = radiance.astype(np.float32)
-            gathered = np.stack([(lin[:, c][idx] * weight).sum(axis=1) for c in range(3)], -1)
-            e_ind = np.pi * gathered.astype(np.float64)[slot]
+
+        def spread(e_at_gather: np.ndarray) -> np.ndarray:  # blocks take their gatherer's value
+            e = e_at_gather[slot]
             for _ in range(params.smooth):
-                e_ind = _chart_smooth(nb, e_ind)
-            radiance = rho * (e_dir + e_ind)
+                e = _chart_smooth(nb, e)
+            return e
+
+        hits = gather_hits(tr, lay, surf, which, params.rays, rng)
+        e_k = spread(first_bounce(tr, surf, which, radiance, emissive, lay.texel ** 2, hits,
+                                  params.rays, rng))
+        e_ind = e_k
+        if params.bounces > 1:
+            valid = hits >= 0
+            idx = np.where(valid, hits, 0)
+            valid &= ~emissive[idx]
+            weight = valid.astype(np.float32) / np.float32(params.rays)
+            for _ in range(params.bounces - 1):
+                lin = (rho * e_k).astype(np.float32)  # the light reflected k times
+                gathered = np.stack([(lin[:, c][idx] * weight).sum(axis=1) for c in range(3)], -1)
+                e_k = spread(np.pi * gathered.astype(np.float64))
+                e_ind = e_ind + e_k
+        radiance = rho * (e_dir + e_ind)
     radiance[emissive] = emitted[emissive]
     return radiance, {"rays": tr.rays, "texels": len(surf.pos)}

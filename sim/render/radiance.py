@@ -22,6 +22,7 @@ import numpy as np
 
 from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.camera.photometric import (
+    METERED_MODES,
     Exposure,
     PhotometricParams,
     expose,
@@ -111,8 +112,9 @@ class PhotometricCapture:
         return self._area[name]
 
     def needs_reference(self, key: tuple) -> bool:
-        """True in ``"variant"`` mode while ``key`` (setting, variant, format) is not metered."""
-        return self.params.exposure_mode == "variant" and key not in self._exposure
+        """True in a metered mode (``"variant"``, ``"setting"``) while ``key`` (setting, metering
+        variant, format) is not metered."""
+        return self.params.exposure_mode in METERED_MODES and key not in self._exposure
 
     def meter(self, key: tuple, fmt: str | PanoramaFormat, radiance: np.ndarray) -> Exposure:
         """Meter the reference view of ``key`` once (settle_exposure) and keep its exposure."""
@@ -121,8 +123,9 @@ class PhotometricCapture:
         return self._exposure[key]
 
     def exposure(self, key: tuple) -> Exposure | None:
-        """The variant's metered exposure (``"variant"`` mode), else None (per-frame rule)."""
-        return self._exposure.get(key) if self.params.exposure_mode == "variant" else None
+        """The metered exposure of ``key`` (``"variant"``/``"setting"`` mode), else None
+        (per-frame rule)."""
+        return self._exposure.get(key) if self.params.exposure_mode in METERED_MODES else None
 
     def _filter(self, fmt: str | PanoramaFormat):
         name = fmt.name if isinstance(fmt, PanoramaFormat) else str(fmt)

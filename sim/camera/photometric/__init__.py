@@ -5,6 +5,7 @@ and read noise, fisheye vignetting). See :mod:`.sensor` for the image formation 
 
 from sim.camera.photometric.params import (
     DEFAULT_PRESET,
+    METERED_MODES,
     PhotometricParams,
     photometric_from_dict,
     photometric_preset,
@@ -32,7 +33,7 @@ from sim.camera.photometric.sensor import (
     vignetting_factor,
 )
 
-__all__ = ["DEFAULT_PRESET", "Exposure", "PhotometricParams", "apply_response", "as_rng",
+__all__ = ["DEFAULT_PRESET", "METERED_MODES", "Exposure", "PhotometricParams", "apply_response", "as_rng",
            "check_radiance", "expose", "fisheye_zenith", "frame_exposure", "fusion_response",
            "invert_response", "linear_to_srgb", "load_crf", "panorama_pixel_area", "panorama_zenith",
            "photometric_from_dict", "photometric_preset", "photometric_preset_names", "sensor_level",

@@ -22,13 +22,15 @@ from typing import Any
 
 from vpr.data.config import load_yaml
 
-__all__ = ["PhotometricParams", "EXPOSURE_MODES", "RESPONSES", "VIGNETTING", "PRESET_DIR",
+__all__ = ["PhotometricParams", "EXPOSURE_MODES", "METERED_MODES", "RESPONSES", "VIGNETTING", "PRESET_DIR",
            "DEFAULT_PRESET", "photometric_preset_names", "photometric_preset",
            "photometric_from_dict"]
 
 PRESET_DIR = Path(__file__).resolve().parents[3] / "configs" / "photometric"
 DEFAULT_PRESET = "fleer"
-EXPOSURE_MODES = ("auto", "variant", "fixed")
+EXPOSURE_MODES = ("auto", "variant", "setting", "fixed")
+#: the modes that meter once on a reference view and then keep the exposure
+METERED_MODES = ("variant", "setting")
 RESPONSES = ("srgb", "gamma", "linear", "crf")
 VIGNETTING = ("none", "cos4", "poly")
 
@@ -41,7 +43,9 @@ class PhotometricParams:
         exposure_mode: ``"auto"`` (per frame: the exposure that brings the metered mean output
             to ``target_mean``, within the exposure and gain limits, as a camera's controller
             settles to), ``"variant"`` (metered once per lighting variant on a reference view,
-            then fixed) or ``"fixed"`` (``exposure`` at gain 1).
+            then fixed), ``"setting"`` (metered once per setting, on its first variant, then
+            fixed for every variant: a fixed camera, as paper 000's gantry camera with its
+            fixed gain and exposure times) or ``"fixed"`` (``exposure`` at gain 1).
         exposure: relative exposure time of ``"fixed"`` mode (see the module docstring).
         target_mean: mean output level in (0, 1) that auto exposure aims for (after the response
             curve, over the metered pixels).

@@ -247,7 +247,7 @@ def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.n
                    exposure: Exposure | None) -> Exposure:
     """The exposure of a frame: ``exposure`` if given, else by ``params.exposure_mode``
     (``"fixed"``: ``params.exposure`` at gain 1; ``"auto"``: :func:`settle_exposure` on this
-    radiance; ``"variant"``: ``ValueError``, the caller meters the variant once)."""
+    radiance; ``"variant"`` / ``"setting"``: ``ValueError``, the caller meters once)."""
     if exposure is not None:
         if not isinstance(exposure, Exposure):
             raise TypeError(f"exposure must be an Exposure or None, got {type(exposure).__name__}")
@@ -256,7 +256,7 @@ def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.n
         return Exposure(params.exposure)
     if params.exposure_mode == "auto":
         return settle_exposure(radiance, params, zenith)
-    raise ValueError("exposure_mode 'variant' needs the variant's metered exposure "
+    raise ValueError(f"exposure_mode {params.exposure_mode!r} needs the metered exposure "
                      "(settle_exposure on its reference view) passed as exposure=")
 
 
