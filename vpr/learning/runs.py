@@ -184,14 +184,20 @@ def read_checkpoint(path: str | Path, kind: str) -> dict[str, Any]:
 
     Raises:
         FileNotFoundError: nothing there.
-        ValueError: not a panonav checkpoint, or one of another kind.
+        ValueError: not a torch file, not a panonav checkpoint, or one of another kind.
     """
     p = Path(path)
     if p.is_dir():
         p = p / "last.pt"
     if not p.is_file():
         raise FileNotFoundError(f"no checkpoint at {str(p)!r} (expected a run folder or a .pt file)")
-    ckpt = torch.load(p, map_location="cpu", weights_only=False)
+    try:
+        ckpt = torch.load(p, map_location="cpu", weights_only=False)
+    except OSError:
+        raise
+    except Exception as err:  # pickle / zip / torch errors of a file that is not a checkpoint
+        raise ValueError(f"{p}: not a readable torch checkpoint ({type(err).__name__}: "
+                         f"{str(err).splitlines()[0] if str(err) else 'no details'})") from None
     if not isinstance(ckpt, dict) or "kind" not in ckpt or "model" not in ckpt:
         raise ValueError(f"{p}: not a panonav training checkpoint (no 'kind'/'model' entries)")
     if ckpt["kind"] != kind:

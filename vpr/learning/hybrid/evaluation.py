@@ -5,7 +5,8 @@ Registered with :mod:`vpr.evaluation.methods` when this module is imported:
 - methods ``hybrid-vc``, ``hybrid-mw``, ``hybrid-mw-rpe``: params ``run`` (a hybrid run folder or
   checkpoint, required), ``backend`` (``native`` default: the CNN output feeds the native kernel,
   see the quantisation note in :mod:`vpr.learning.hybrid.models`; ``torch``: the float path), ``device``,
-  ``threads``, ``fine_search`` (MinWarping: Offermann's fine search at inference, default off). The
+  ``threads``, ``fine_search`` (MinWarping: Offermann's fine search at inference, default off),
+  ``symmetric`` (MinWarping: the symmetric search, default off; the homing agents turn it on). The
   kind must match the run (a compass run for ``hybrid-vc``, a triplet MinWarping run for
   ``hybrid-mw``, a pose-trained one for ``hybrid-mw-rpe``).
 - method ``cosplace`` (CosPlace without spatial verification: distance ``(1 - cos) / 2``) and
@@ -91,7 +92,8 @@ class HybridEvalMethod(EvalMethod):
         p = _check_params(
             kind,
             params,
-            {"run": None, "backend": "native", "device": "cpu", "threads": 0, "fine_search": False},
+            {"run": None, "backend": "native", "device": "cpu", "threads": 0, "fine_search": False,
+             "symmetric": False},
         )
         if not p["run"]:
             raise ValueError(
@@ -113,10 +115,15 @@ class HybridEvalMethod(EvalMethod):
         self.gives_bearing = method == "minwarping"
         self.backend, self._torch = p["backend"], torch
         self.impl = self.model.native_method(
-            p["backend"] if p["backend"] != "torch" else "torch", p["threads"], p["fine_search"]
+            p["backend"] if p["backend"] != "torch" else "torch", p["threads"], p["fine_search"],
+            bool(p["symmetric"]),
         )
         self.features = _FeatureCache(self.model.feature_images)
         self.kind, self.run = kind, str(p["run"])
+
+    def clear_cache(self) -> None:
+        """Forget the cached CNN outputs (e.g. between homing episodes: every current view is new)."""
+        self.features.store.clear()
 
     def report_extras(self) -> dict[str, Any]:
         """Fig. 16/18 (CNN outputs as RGB) and the table against the edge-filtering baseline."""

@@ -181,11 +181,14 @@ class HybridModel(nn.Module):
         self.train(was)
         return np.ascontiguousarray(torch.cat(out).numpy(), dtype=np.float32)
 
-    def native_method(self, backend: str = "native", threads: int = 0, fine_search: bool = False):
+    def native_method(self, backend: str = "native", threads: int = 0, fine_search: bool = False,
+                      symmetric: bool = False):
         """The holistic method configured for this model's CNN outputs (edge filter off).
 
         ``fine_search`` (MinWarping): Offermann's fine search with the numpy-seeded draws of
         :class:`vpr.holistic.minwarping.MinWarping` (off by default: the batched kernel path is much faster).
+        ``symmetric`` (MinWarping): the symmetric search (both images as snapshot; what the homing
+        agents use).
         """
         c = self.conf
         if self.method == "compass":
@@ -201,6 +204,7 @@ class HybridModel(nn.Module):
             n_alpha=c["n_alpha"],
             n_psi=c["n_psi"],
             fine_search=fine_search,
+            symmetric=symmetric,
             fine_samples=c["fine_samples"],
             fine_std=c["fine_std"],
             distance=c["distance"],
