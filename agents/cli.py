@@ -13,14 +13,18 @@ Errors go through one path, :func:`vpr.data.cli_args.run_command`: bad input (``
 ran and found problems (``dataset verify``); ``panonav --debug COMMAND ...`` shows tracebacks.
 
 The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [--current-variant B]
-[--agent minwarping|oracle|random] --episodes N [--seed K] [--out DIR] [--json]`` runs closed-loop
-homing episodes (:func:`agents.homing_run.run_homing`) and prints success rate, final distance
-(mean, median), SPL and steps/s; ``--json`` prints the summary as one JSON object.
-``panonav homing matrix [--settings all|S,S] [--illumination same,cross] [--ground none,ramp,...]
-[--agents minwarping,...] --episodes N --out DIR [--workers K] [--ray ADDRESS|local]`` runs the
-homing matrix (:mod:`agents.homing_matrix`, resumable per cell) and prints its table.
-``panonav localization run --scene S ...`` does the same for ``panonav/Localization-v0``;
-``panonav bench homing`` times the homing closed loop.
+[--agent minwarping|oracle|random|hybrid-mw|hybrid-vc] [--checkpoint RUN_DIR] --episodes N [--seed K]
+[--out DIR] [--json]`` runs closed-loop homing episodes (:func:`agents.homing_run.run_homing`) and
+prints success rate, final distance (mean, median), SPL and steps/s; ``--json`` prints the summary
+as one JSON object. The hybrid agents need ``--checkpoint`` (a ``panonav train hybrid`` run,
+:mod:`agents.learned`). ``panonav homing matrix [--settings all|S,S] [--illumination same,cross]
+[--ground none,ramp,...] [--agents minwarping,...] [--checkpoint [AGENT=]RUN_DIR ...] --episodes N
+--out DIR [--workers K] [--ray ADDRESS|local]`` runs the homing matrix (:mod:`agents.homing_matrix`,
+resumable per cell) and prints its table. ``panonav localization run --scene S [--agent
+compass|minwarping|hybrid-vc|hybrid-mw|cosplace] [--checkpoint RUN_DIR] ...`` does the same for
+``panonav/Localization-v0``; ``panonav homing ppo --scene S --timesteps N --episodes E --out DIR``
+trains the stable-baselines3 PPO baseline and evaluates it next to MinWarping (:mod:`agents.ppo`,
+the optional extra ``rl``); ``panonav bench homing`` times the homing closed loop.
 """
 
 from __future__ import annotations
@@ -33,8 +37,9 @@ import sys
 from collections.abc import Sequence
 from types import ModuleType
 
-from agents.homing import AGENTS
+from agents.homing import AGENTS, HYBRID_AGENTS
 from agents.homing_run import OUTCOMES
+from agents.localization import METHODS as LOCALIZATION_AGENTS
 from vpr.data.cli_args import (
     CliParser,
     debug_requested,
@@ -116,6 +121,7 @@ def _cmd_homing_run(args: argparse.Namespace) -> int:
         out=args.out,
         progress=not args.json,
         env_params=env_params,
+        checkpoint=args.checkpoint,
     )
     s = res.summary
     if args.json:
@@ -147,15 +153,33 @@ def _csv_list(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
 
 
+def _matrix_checkpoints(specs: list[str], agents: list[str]) -> dict[str, str]:
+    """``--checkpoint [AGENT=]RUN_DIR`` values -> ``{agent: RUN_DIR}``; a bare RUN_DIR is for every
+    hybrid agent of ``agents``."""
+    out: dict[str, str] = {}
+    for spec in specs:
+        agent, sep, path = spec.partition("=")
+        if sep and agent in AGENTS:
+            out[agent] = path
+        elif sep and "/" not in agent:
+            raise ValueError(f"--checkpoint {spec!r}: unknown agent {agent!r}; expected "
+                             f"[{'|'.join(HYBRID_AGENTS)}=]RUN_DIR")
+        else:
+            out.update({a: spec for a in agents if a in HYBRID_AGENTS})
+    return out
+
+
 def _cmd_homing_matrix(args: argparse.Namespace) -> int:
     from agents.homing_matrix import matrix_table, plan_cells, run_matrix
 
     settings = None if args.settings == "all" else _csv_list(args.settings)
-    cells = plan_cells(settings, _csv_list(args.illumination), _csv_list(args.ground), _csv_list(args.agents))
+    agents = _csv_list(args.agents)
+    cells = plan_cells(settings, _csv_list(args.illumination), _csv_list(args.ground), agents)
     results = run_matrix(args.out, cells, episodes=args.episodes, seed=args.seed,
                          start_radius=tuple(args.start_radius) if args.start_radius else None,
                          max_steps=args.max_steps, workers=args.workers, ray=args.ray,
-                         trajectories=args.trajectories, progress=True)
+                         trajectories=args.trajectories, progress=True,
+                         checkpoints=_matrix_checkpoints(args.checkpoint, agents))
     rows = matrix_table(results)
     print(f"{'setting':<20} {'condition':<10} {'agent':<11} {'success':>7} {'SPL':>6} {'final m':>7} "
           f"{'coll.':>6} {'steps/s':>7}  failures")
@@ -170,11 +194,38 @@ def _cmd_homing_matrix(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_homing_ppo(args: argparse.Namespace) -> int:
+    from agents.ppo import json_ready, train_and_compare
+
+    s = train_and_compare(args.out, scene=args.scene, timesteps=args.timesteps, episodes=args.episodes,
+                          seed=args.seed, n_steps=args.n_steps, batch_size=args.batch_size,
+                          learning_rate=args.learning_rate, max_steps=args.max_steps, device=args.device,
+                          threads=args.threads, progress=not args.json)
+    if args.json:
+        print(json.dumps(json_ready(s)))
+        return 0
+    print(f"PPO baseline in {s['scene']} ({s['snapshot_variant']}): {s['budget_timesteps']} training steps "
+          f"in {s['train_s']:.0f} s ({s['train_steps_per_s']:.1f} steps/s, {s['training_episodes']} "
+          f"training episodes); {s['ppo']['episodes']} evaluation episodes per agent, same starts")
+    print(f"  {'agent':<11} {'success':>7} {'SPL':>6} {'final m':>8} {'coll.':>6}  outcomes")
+    for name in ("ppo", "minwarping"):
+        r = s[name]
+        outcomes = ", ".join(f"{k} {v}" for k, v in r["outcomes"].items())
+        print(f"  {name:<11} {r['success_rate']:7.2f} {r['spl']:6.2f} {r['final_distance_mean_m']:8.3f} "
+              f"{r['collision_rate']:6.2f}  {outcomes}")
+    print(f"  summary.json, ppo_homing.zip and ppo_vs_minwarping.png in {args.out}")
+    return 0
+
+
 def _cmd_localization_run(args: argparse.Namespace) -> int:
     from agents.localization import LocalizationAgent, evaluate_localization
+    from sim.envs.config import LocalizationConfig
     from sim.envs.localization import LocalizationEnv
 
+    fmt = LocalizationConfig().format
+    agent = LocalizationAgent(args.agent, threshold=args.threshold, checkpoint=args.checkpoint, fmt=fmt)
     env = LocalizationEnv(
+        format=fmt,
         scene=args.scene,
         map_variant=args.map_variant,
         current_variant=args.current_variant,
@@ -182,13 +233,13 @@ def _cmd_localization_run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
     )
     try:
-        agent = LocalizationAgent(args.method, threshold=args.threshold)
         res = evaluate_localization(env, agent, episodes=args.episodes, seed=args.seed)
         res = {
             "scene": env.world.scene.name,
             "map_variant": env.world.reference_variant,
             "current_variant": env.world.current_variant,
-            "method": args.method,
+            "agent": args.agent,
+            "checkpoint": args.checkpoint,
             "n_nodes": env.n_nodes,
             **res,
         }
@@ -252,6 +303,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--current-variant", default=None, help="variant B of the current views (default: A)")
     run.add_argument("--agent", choices=AGENTS, default="minwarping", help="agent (default minwarping)")
+    run.add_argument("--checkpoint", metavar="RUN_DIR", default=None,
+                     help="hybrid-mw / hybrid-vc: a `panonav train hybrid` run folder or .pt file")
     run.add_argument("--episodes", type=int_range(1, 100_000), default=10,
                      help="number of episodes (default 10)")
     run.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
@@ -279,6 +332,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     mx.add_argument("--ground", default="none",
                     help="none and/or ramp, threshold, carpet, bump (comma-separated; default none)")
     mx.add_argument("--agents", default="minwarping", help=f"comma-separated, of {', '.join(AGENTS)}")
+    mx.add_argument("--checkpoint", metavar="[AGENT=]RUN_DIR", action="append", default=[],
+                    help="checkpoint of the hybrid agents (repeat as hybrid-mw=DIR, hybrid-vc=DIR; "
+                         "a bare RUN_DIR is for every hybrid agent)")
     mx.add_argument("--episodes", type=int_range(1, 100_000), required=True, help="episodes per cell")
     mx.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0,
                     help="episode i resets with seed + i (default 0)")
@@ -295,6 +351,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="output folder (cells/, matrix.md, matrix.csv, matrix.png)")
     mx.set_defaults(func=_cmd_homing_matrix)
 
+    ppo = hsub.add_parser("ppo", help="train the stable-baselines3 PPO baseline and compare it with "
+                          "MinWarping (needs the extra 'rl')")
+    ppo.add_argument("--scene", default="computer-lab", help="scene name or spec path (default computer-lab)")
+    ppo.add_argument("--timesteps", type=int_range(2, 100_000_000), default=20_000,
+                     help="training budget in env steps (default 20000)")
+    ppo.add_argument("--episodes", type=int_range(1, 100_000), default=20,
+                     help="evaluation episodes per agent (default 20)")
+    ppo.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0, help="PPO and training seed")
+    ppo.add_argument("--n-steps", type=int_range(2, 1_000_000), default=512,
+                     help="env steps per PPO update (default 512)")
+    ppo.add_argument("--batch-size", type=int_range(2, 1_000_000), default=64,
+                     help="PPO minibatch size (default 64)")
+    ppo.add_argument("--learning-rate", type=finite_float(1e-8, 1.0), default=3e-4,
+                     help="PPO learning rate (default 3e-4)")
+    ppo.add_argument("--max-steps", type=int_range(1, 1_000_000), default=None,
+                     help="step limit per episode (default 400)")
+    ppo.add_argument("--device", default="cpu", help="torch device of the policy (default cpu)")
+    ppo.add_argument("--threads", type=int_range(1, 1024), default=1, help="torch threads (default 1)")
+    ppo.add_argument("--out", required=True, type=out_dir,
+                     help="output folder (summary.json, ppo_homing.zip, ppo_vs_minwarping.png)")
+    ppo.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    ppo.set_defaults(func=_cmd_homing_ppo)
+
     loc = subparsers.add_parser(
         "localization", help="visual localization against a map (panonav/Localization-v0)"
     )
@@ -305,8 +384,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                       help="scene name or spec path (default computer-lab)")
     lrun.add_argument("--map-variant", default=None, help="variant A of the map images (default: first)")
     lrun.add_argument("--current-variant", default=None, help="variant B of the robot's views (default: A)")
-    lrun.add_argument("--method", choices=("compass", "minwarping"), default="compass",
-                      help="image distance of the map lookup (default compass)")
+    lrun.add_argument("--agent", "--method", dest="agent", choices=LOCALIZATION_AGENTS, default="compass",
+                      help="image distance of the map lookup (default compass); the learned ones "
+                           "need --checkpoint")
+    lrun.add_argument("--checkpoint", metavar="RUN_DIR", default=None,
+                      help="hybrid-vc / hybrid-mw: a `panonav train hybrid` run; cosplace: a `panonav "
+                           "train retrieval` run (folder or .pt file)")
     lrun.add_argument("--threshold", type=finite_float(0, 1), default=None,
                       help="report none above this d_min")
     lrun.add_argument("--spacing", type=finite_float(0.05, 10), default=0.5,

@@ -1,4 +1,5 @@
-"""Homing agents for ``panonav/Homing-v0``: MinWarping (visual), oracle (ground truth), random.
+"""Homing agents for ``panonav/Homing-v0``: MinWarping (visual), oracle (ground truth), random,
+and the trained hybrid models (``hybrid-mw``, ``hybrid-vc``: :mod:`agents.learned`).
 
 Every agent has ``reset(obs, info)`` at the start of an episode and ``act(obs, info) -> action``
 (float32 ``[2]`` = forward speed, turn rate in [-1, 1]); ``diagnostics`` holds what it last
@@ -26,7 +27,9 @@ tens of degrees. So the agent
 
 A stop rule on ``d_min`` alone fires on its noise far from home (low-texture rooms), and a home
 vector followed step by step near home makes the robot circle; both were the failures of the
-earlier controller. ``give_up_steps`` after "near" it stops anyway.
+earlier controller. ``give_up_steps`` after "near" it stops anyway. The estimates come from a
+:class:`PoseEstimator`: MinWarping on the raw panoramas by default, a trained hybrid MinWarping
+model for the ``hybrid-mw`` agent (:class:`agents.learned.HybridEstimator`).
 Units: radians, metres, seconds.
 """
 
@@ -35,7 +38,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -46,6 +50,9 @@ from vpr.holistic.minwarping import MinWarpingParams
 __all__ = [
     "steer",
     "HomingAgent",
+    "PoseEstimator",
+    "MinWarpingEstimator",
+    "HYBRID_AGENTS",
     "MinWarpingHomingParams",
     "MinWarpingHomingAgent",
     "OracleHomingAgent",
@@ -54,7 +61,9 @@ __all__ = [
     "AGENTS",
 ]
 
-AGENTS = ("minwarping", "oracle", "random")
+#: agents that run a trained hybrid model (``--checkpoint RUN_DIR`` of ``panonav train hybrid``)
+HYBRID_AGENTS = ("hybrid-mw", "hybrid-vc")
+AGENTS = ("minwarping", "oracle", "random", *HYBRID_AGENTS)
 STOP = np.zeros(2, dtype=np.float32)
 PHASES = ("approach", "back", "stop")
 
@@ -92,6 +101,32 @@ class HomingAgent:
         raise NotImplementedError
 
 
+class PoseEstimator(Protocol):
+    """What :class:`MinWarpingHomingAgent` asks every step: ``estimate(snapshot, current)`` ->
+    ``(d_min in [0, 1], home_vector rad in C's frame, psi = yaw_C - yaw_S rad)`` of two raw
+    panoramas of the env's format; ``reset()`` at the start of an episode."""
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]: ...
+
+    def reset(self) -> None: ...
+
+
+class MinWarpingEstimator:
+    """:class:`PoseEstimator` of MinWarping on the raw panoramas (``params``: its parameters)."""
+
+    def __init__(self, params: MinWarpingParams) -> None:
+        from vpr.holistic.minwarping import MinWarping
+
+        self.minwarping = MinWarping(params)
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
+        r = self.minwarping.estimate(snapshot, current)
+        return float(r.distance), float(r.home_vector), float(r.psi)
+
+    def reset(self) -> None:
+        """Nothing to forget between episodes."""
+
+
 def _symmetric_minwarping() -> MinWarpingParams:
     return MinWarpingParams(symmetric=True)
 
@@ -122,7 +157,7 @@ class MinWarpingHomingParams:
         turn_gain, turn_in_place: steering (see :func:`steer`).
         v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
-            the defaults with the symmetric search).
+            the defaults with the symmetric search; unused with another ``estimator``).
     """
 
     cruise: float = param(0.8, gt=0, le=1)
@@ -159,18 +194,22 @@ class MinWarpingHomingAgent(HomingAgent):
     Args:
         params: controller parameters (default :class:`MinWarpingHomingParams`; from a mapping:
             ``vpr.data.config.from_dict(MinWarpingHomingParams, {...})`` or :func:`make_agent`).
+        estimator: where the estimates come from (default: :class:`MinWarpingEstimator` with
+            ``params.minwarping``).
+        name: the agent's name in reports (default ``"minwarping"``).
     """
 
     name = "minwarping"
 
-    def __init__(self, params: MinWarpingHomingParams | None = None) -> None:
+    def __init__(self, params: MinWarpingHomingParams | None = None,
+                 estimator: PoseEstimator | None = None, name: str | None = None) -> None:
         super().__init__()
         if params is not None and not isinstance(params, MinWarpingHomingParams):
             raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
         self.params = params or MinWarpingHomingParams()
-        from vpr.holistic.minwarping import MinWarping
-
-        self.minwarping = MinWarping(self.params.minwarping)
+        self.estimator = estimator if estimator is not None else MinWarpingEstimator(self.params.minwarping)
+        if name is not None:
+            self.name = name
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -187,6 +226,7 @@ class MinWarpingHomingAgent(HomingAgent):
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
+        self.estimator.reset()
         self._reset_state()
 
     def _update_direction(self, h: float, psi: float) -> float:
@@ -212,8 +252,7 @@ class MinWarpingHomingAgent(HomingAgent):
         p = self.params
         if self.stopped:
             return STOP.copy()
-        r = self.minwarping.estimate(obs["snapshot"], obs["current"])
-        d, h, psi = float(r.distance), float(r.home_vector), float(r.psi)
+        d, h, psi = self.estimator.estimate(obs["snapshot"], obs["current"])
         dev = self._update_direction(h, psi)
         self._near = self._near or self._scatter > p.near_scatter
         self._near_steps += int(self._near)
@@ -295,18 +334,34 @@ class RandomAgent(HomingAgent):
 
 
 def make_agent(name: str, seed: int | None = None, control_period: float = 0.1,
-               params: Mapping[str, Any] | None = None) -> HomingAgent:
-    """Agent by name (``minwarping``, ``oracle``, ``random``); ``params`` (a mapping) are its
-    parameters: :class:`MinWarpingHomingParams` fields (checked by :mod:`vpr.data.config`), the
-    keyword arguments of :class:`OracleHomingAgent`; the random agent takes none."""
+               params: Mapping[str, Any] | None = None, checkpoint: str | Path | None = None,
+               fmt: str = "pano288") -> HomingAgent:
+    """Agent by name (:data:`AGENTS`); ``params`` (a mapping) are its parameters:
+    :class:`MinWarpingHomingParams` fields (``minwarping``, ``hybrid-mw``; checked by
+    :mod:`vpr.data.config`), :class:`agents.learned.CompassDescentParams` fields
+    (``hybrid-vc``), the keyword arguments of :class:`OracleHomingAgent`; the random agent takes
+    none. The hybrid agents load ``checkpoint`` (a ``panonav train hybrid`` run folder or ``.pt``
+    file) for panoramas of ``fmt`` (the env's format); the others take no checkpoint.
+
+    Raises:
+        ValueError: an unknown agent or parameter, a hybrid agent without a checkpoint (or another
+            agent with one), a checkpoint of the wrong kind or format.
+        FileNotFoundError: no checkpoint there.
+    """
     params = dict(params or {})
+    if name not in AGENTS:
+        raise ValueError(f"unknown agent {name!r}; valid: {', '.join(AGENTS)}")
+    if name in HYBRID_AGENTS:
+        from agents.learned import make_hybrid_agent
+
+        return make_hybrid_agent(name, checkpoint, fmt, control_period, params)
+    if checkpoint is not None:
+        raise ValueError(f"agent {name!r} takes no checkpoint (only {', '.join(HYBRID_AGENTS)} do)")
     if name == "minwarping":
         values = {"control_period": control_period, **params}
         return MinWarpingHomingAgent(from_dict(MinWarpingHomingParams, values, source="agent params"))
     if name == "oracle":
         return OracleHomingAgent(**params)
-    if name == "random":
-        if params:
-            raise ValueError(f"agent params: the random agent takes none, got {sorted(params)}")
-        return RandomAgent(seed=seed)
-    raise ValueError(f"unknown agent {name!r}; valid: {', '.join(AGENTS)}")
+    if params:
+        raise ValueError(f"agent params: the random agent takes none, got {sorted(params)}")
+    return RandomAgent(seed=seed)

@@ -13,8 +13,8 @@ tasks with ``ray``), and writes into ``out``:
 
 - ``cells/<setting>__<condition>__<agent>.json``: one cell's summary and episodes, written
   atomically (:mod:`vpr.data.atomic`) when the cell is done. A rerun skips every cell whose file
-  holds the same run settings (episodes, seed, start radius, step limit): the matrix resumes per
-  cell;
+  holds the same run settings (episodes, seed, start radius, step limit, the hybrid agents'
+  checkpoints): the matrix resumes per cell;
 - ``matrix.md``, ``matrix.csv``: one row per cell (success, SPL, final distance, collisions,
   steps/s, every outcome class of :data:`agents.homing_run.OUTCOMES` with its count);
 - ``matrix.png``: heat map of the success rate, settings x conditions, one panel per agent;
@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from agents.homing import AGENTS
+from agents.homing import AGENTS, HYBRID_AGENTS
 from agents.homing_run import OUTCOMES
 from vpr.data.atomic import atomic_write_bytes
 
@@ -112,7 +112,8 @@ def plan_cells(settings: list[str] | None = None, illumination: tuple[str, ...] 
 def run_cell(cell: MatrixCell, run: dict[str, Any], trajectories: Path | None = None) -> dict[str, Any]:
     """Play one cell's episodes; return ``{"cell": ..., "run": run, **summary, "episodes": [...]}``.
 
-    ``run`` holds ``episodes``, ``seed`` and optionally ``start_radius`` (m, m) and ``max_steps``.
+    ``run`` holds ``episodes``, ``seed`` and optionally ``start_radius`` (m, m), ``max_steps`` and
+    ``checkpoints`` (``{agent: run folder}`` of the hybrid agents).
     """
     from agents.homing_run import run_homing
 
@@ -122,7 +123,7 @@ def run_cell(cell: MatrixCell, run: dict[str, Any], trajectories: Path | None = 
     res = run_homing(scene=cell.setting, snapshot_variant=cell.snapshot_variant,
                      current_variant=cell.current_variant, agent=cell.agent,
                      episodes=int(run["episodes"]), seed=int(run["seed"]), out=trajectories,
-                     env_params=env_params)
+                     env_params=env_params, checkpoint=(run.get("checkpoints") or {}).get(cell.agent))
     return {"cell": asdict(cell), "run": dict(run), **res.to_json()}
 
 
@@ -148,7 +149,7 @@ def _load_done(path: Path, run: dict[str, Any]) -> dict[str, Any] | None:
 def run_matrix(out: str | Path, cells: list[MatrixCell], episodes: int, seed: int = 0,
                start_radius: tuple[float, float] | None = None, max_steps: int | None = None,
                workers: int = 1, ray: str | None = None, trajectories: bool = False,
-               progress: bool = False) -> list[dict[str, Any]]:
+               progress: bool = False, checkpoints: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """Run (or resume) the cells and write the reports; return the cell results in cell order.
 
     Args:
@@ -160,6 +161,8 @@ def run_matrix(out: str | Path, cells: list[MatrixCell], episodes: int, seed: in
         ray: a Ray address, or ``"local"`` for a loopback-only local Ray (None = no Ray).
         trajectories: write each episode's trajectory PNG.
         progress: print a line per finished cell.
+        checkpoints: ``{agent: checkpoint}`` of the hybrid agents among the cells (each loaded once
+            here first, so a wrong or missing one fails before any cell runs).
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
@@ -167,12 +170,15 @@ def run_matrix(out: str | Path, cells: list[MatrixCell], episodes: int, seed: in
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     if not cells:
         raise ValueError("cells: expected at least one cell, got none")
+    checkpoints = _check_checkpoints(cells, checkpoints or {})
     out = Path(out)
     cell_dir = out / "cells"
     cell_dir.mkdir(parents=True, exist_ok=True)
     run = {"episodes": episodes, "seed": seed,
            "start_radius": list(start_radius) if start_radius is not None else None,
            "max_steps": max_steps}
+    if checkpoints:
+        run["checkpoints"] = checkpoints
     results: dict[str, dict[str, Any]] = {}
     todo = []
     for cell in cells:
@@ -206,6 +212,22 @@ def run_matrix(out: str | Path, cells: list[MatrixCell], episodes: int, seed: in
     ordered = [results[c.key] for c in cells]
     write_reports(out, ordered)
     return ordered
+
+
+def _check_checkpoints(cells: list[MatrixCell], checkpoints: dict[str, str]) -> dict[str, str]:
+    """``checkpoints`` as absolute paths, after loading each hybrid agent of ``cells`` once."""
+    from agents.homing import make_agent
+
+    agents = list(dict.fromkeys(c.agent for c in cells))
+    extra = sorted(set(checkpoints) - {a for a in agents if a in HYBRID_AGENTS})
+    if extra:
+        raise ValueError(f"checkpoints: given for {', '.join(extra)}, which are not hybrid agents of this "
+                         f"matrix (its agents: {', '.join(agents)})")
+    out = {a: str(Path(checkpoints[a]).resolve()) if a in checkpoints else None
+           for a in agents if a in HYBRID_AGENTS}  # fmt: skip
+    for agent, path in out.items():
+        make_agent(agent, checkpoint=path)  # loads it: a wrong or missing checkpoint raises here
+    return {a: p for a, p in out.items() if p is not None}
 
 
 def _run_ray(todo: list[MatrixCell], run: dict[str, Any], traj: Any, workers: int, address: str,

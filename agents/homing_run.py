@@ -170,34 +170,36 @@ def run_homing(
     progress: bool = False,
     env_params: dict[str, Any] | None = None,
     agent_params: dict[str, Any] | None = None,
+    checkpoint: str | Path | None = None,
 ) -> HomingRunResult:
     """Run ``episodes`` closed-loop homing episodes and return the metrics.
 
     Args:
         scene, snapshot_variant, current_variant: the setting (see :class:`sim.envs.config.HomingConfig`).
-        agent: ``minwarping``, ``oracle`` or ``random``.
+        agent: a name of :data:`agents.homing.AGENTS` (``minwarping``, ``oracle``, ``random``,
+            ``hybrid-mw``, ``hybrid-vc``).
         episodes: number of episodes (>= 1); episode ``i`` uses seed ``seed + i``.
         out: folder for ``episode_XXX.png`` trajectory images and ``summary.json`` (None = none).
         progress: print one line per episode.
         env_params: further :class:`~sim.envs.config.HomingConfig` fields.
         agent_params: parameters of the agent's constructor.
+        checkpoint: the hybrid agents' ``panonav train hybrid`` run folder or ``.pt`` file (loaded,
+            and rejected if wrong, before the scene is built).
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    from sim.envs.config import HomingConfig
     from sim.envs.homing import HomingEnv
 
+    config = HomingConfig().replace(scene=scene, snapshot_variant=snapshot_variant,
+                                    current_variant=current_variant, **(env_params or {}))
+    ag = make_agent(agent, seed=seed, control_period=config.control_period, params=agent_params,
+                    checkpoint=checkpoint, fmt=config.format)
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-    env = HomingEnv(
-        render_mode="rgb_array" if out_dir is not None else None,
-        scene=scene,
-        snapshot_variant=snapshot_variant,
-        current_variant=current_variant,
-        **(env_params or {}),
-    )
+    env = HomingEnv(config, render_mode="rgb_array" if out_dir is not None else None)
     try:
-        ag = make_agent(agent, seed=seed, control_period=env.config.control_period, params=agent_params)
         records: list[EpisodeRecord] = []
         wall = 0.0
         for i in range(episodes):
@@ -219,6 +221,7 @@ def run_homing(
             "snapshot_variant": env.world.reference_variant,
             "current_variant": env.world.current_variant,
             "agent": agent,
+            "checkpoint": str(checkpoint) if checkpoint is not None else None,
             "seed": seed,
             "start_radius_m": list(env.config.start_radius),
             "success_radius_m": env.config.success_radius,

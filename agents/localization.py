@@ -1,8 +1,12 @@
-"""Localization agent for ``panonav/Localization-v0``: nearest map image by a holistic distance.
+"""Localization agent for ``panonav/Localization-v0``: nearest map image by an image distance.
 
-:class:`LocalizationAgent` compares the current panorama with every map image (the Visual Compass
-or MinWarping ``d_min``, one batched native call) and reports the best node, or "none"
-(``n_nodes``) when even the best distance is above ``threshold``. Distances are in [0, 1];
+:class:`LocalizationAgent` compares the current panorama with every map image and reports the best
+node, or "none" (``n_nodes``) when even the best distance is above ``threshold``. The distance is
+the Visual Compass or MinWarping ``d_min`` (one batched native call), or that of a trained model
+loaded from a checkpoint through the evaluation plug-ins (:func:`agents.learned.load_learned_method`):
+``hybrid-vc`` / ``hybrid-mw`` (``d_min`` of the holistic method on the CNN outputs; the map images'
+CNN outputs are computed once and cached) and ``cosplace`` (the retrieval network's descriptor
+distance ``(1 - cos) / 2``). Distances are in [0, 1];
 ``threshold=None`` never abstains. :func:`evaluate_localization` runs episodes and returns the
 usual VPR figures (accuracy, recall of the best match, mean reported-node distance).
 """
@@ -20,18 +24,27 @@ if TYPE_CHECKING:
 
 __all__ = ["LocalizationAgent", "METHODS", "evaluate_localization"]
 
-METHODS = ("compass", "minwarping")
+HOLISTIC = ("compass", "minwarping")
+METHODS = (*HOLISTIC, "hybrid-vc", "hybrid-mw", "cosplace")
 
 
 class LocalizationAgent:
-    """Best map node by Visual Compass or MinWarping distance, "none" above ``threshold``.
+    """Best map node by an image distance (:data:`METHODS`), "none" above ``threshold``.
 
     Args:
-        method: ``"compass"`` (fast) or ``"minwarping"``.
-        threshold: largest accepted ``d_min`` (None = always report the best node).
-        params: the method's parameters (:class:`vpr.holistic.compass.CompassParams` /
+        method: ``"compass"`` (fast), ``"minwarping"``, or a learned model: ``"hybrid-vc"``,
+            ``"hybrid-mw"``, ``"cosplace"`` (these need ``checkpoint``).
+        threshold: largest accepted distance (None = always report the best node).
+        params: the holistic method's parameters (:class:`vpr.holistic.compass.CompassParams` /
             :class:`vpr.holistic.minwarping.MinWarpingParams`; None = its defaults).
-        backend, threads: runtime options of the method (backend name, batch threads).
+        backend, threads: runtime options of the holistic method (backend name, batch threads).
+        checkpoint: the learned model's training run folder or ``.pt`` file.
+        fmt: the panorama format name of the env's images (the learned model must fit it).
+
+    Raises:
+        ValueError: an unknown method, a bad threshold, a learned method without a checkpoint (or
+            a holistic one with one), a checkpoint of the wrong kind or format.
+        FileNotFoundError: nothing at ``checkpoint``.
     """
 
     def __init__(
@@ -41,13 +54,22 @@ class LocalizationAgent:
         params: CompassParams | MinWarpingParams | None = None,
         backend: str = "native",
         threads: int = 0,
+        checkpoint: str | None = None,
+        fmt: str = "pano288",
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
         if threshold is not None and not (isinstance(threshold, int | float) and 0 <= threshold <= 1):
             raise ValueError(f"threshold must be None or a distance in [0, 1], got {threshold!r}")
         self.method, self.threshold = method, threshold
-        if method == "compass":
+        self._learned = method not in HOLISTIC
+        if self._learned:
+            from agents.learned import load_learned_method
+
+            self._matcher = load_learned_method(method, checkpoint, fmt)
+        elif checkpoint is not None:
+            raise ValueError(f"method {method!r} takes no checkpoint (only {', '.join(METHODS[2:])} do)")
+        elif method == "compass":
             from vpr.holistic.compass import VisualCompass
 
             self._matcher = VisualCompass(params, backend=backend, threads=threads)
@@ -62,7 +84,9 @@ class LocalizationAgent:
         self.diagnostics = {}
 
     def distances(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """float32 ``[n_nodes]`` distance of the current view to every map image."""
+        """float ``[n_nodes]`` distance of the current view to every map image."""
+        if self._learned:
+            return np.asarray(self._matcher.distances(obs["current"], obs["map"]))
         return np.asarray(self._matcher.distances(obs["current"], obs["map"], query_role="current"))
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any] | None = None) -> int:

@@ -37,8 +37,8 @@ def test_agent_parameters_are_checked():
     with pytest.raises(ValueError, match=r"minwarping: expected a mapping, got \(\('symmetric', True\),\)"):
         MinWarpingHomingParams(minwarping=(("symmetric", True),))
     agent = MinWarpingHomingAgent(MinWarpingHomingParams(minwarping=MinWarpingParams(compass_fraction=0.3)))
-    assert agent.minwarping.keep_psi == 29 and not agent.minwarping.params.symmetric
-    assert MinWarpingHomingAgent().minwarping.params.symmetric  # the default
+    assert agent.estimator.minwarping.keep_psi == 29 and not agent.estimator.minwarping.params.symmetric
+    assert MinWarpingHomingAgent().estimator.minwarping.params.symmetric  # the default
 
 
 def test_random_agent_is_seeded():
