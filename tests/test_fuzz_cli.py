@@ -118,6 +118,9 @@ OPTIONS: list[tuple[list[str], str, int]] = [
     *[(["bench", "homing"], o, 1) for o in ("--steps", "--seed")],
     *[(["homing", "run"], o, 1) for o in ("--episodes", "--seed", "--max-steps", "--control-period")],
     (["homing", "run"], "--start-radius", 2),
+    *[(["homing", "ppo", "--out", "/nonexistent-panonav-fuzz/p"], o, 1)
+      for o in ("--timesteps", "--episodes", "--seed", "--n-steps", "--batch-size", "--learning-rate",
+                "--max-steps", "--threads")],
     *[(["localization", "run"], o, 1)
       for o in ("--threshold", "--spacing", "--episodes", "--max-steps", "--seed")],
     (["dataset", "generate", "fleer-small", "--out", "/nonexistent-panonav-fuzz/d"], "--workers", 1),

@@ -19,12 +19,14 @@ __all__ = ["register"]
 
 
 def _floats(text: str) -> list[float]:
+    """``--tilts``: comma-separated finite angles within +-90 degrees (a PTU tilts far less)."""
     try:
         values = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not values or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected comma-separated finite numbers, got {text!r}")
+    if not values or not all(math.isfinite(v) and abs(v) <= 90.0 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated finite angles in degrees within [-90, 90], got {text!r}")
     return values
 
 
