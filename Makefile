@@ -21,8 +21,11 @@ export MUJOCO_GL ?= egl
 # benchmark, the fleer-small grid dataset (resumable: a rerun renders nothing), the paper 001
 # relative-pose evaluation on it with MinWarping and the ORB-500 two-point baseline, the paper 000
 # VPR evaluation (Markdown reports with plots), closed-loop MinWarping homing in the default
-# scene (trajectory PNGs), and a small slice of the homing matrix (3 settings, same light, 3
-# episodes each; resumable: a rerun plays nothing).
+# scene (trajectory PNGs), a small slice of the homing matrix (3 settings, same light, 3
+# episodes each; resumable: a rerun plays nothing), and the learned model in the loop: the
+# homing-tiny dataset (80 images, resumable), a tiny hybrid MinWarping model trained on it (about
+# 1-2 minutes; a rerun resumes it, with no epoch left to train) and a few homing episodes with
+# that checkpoint.
 demo: install
 	$(VENV)/bin/panonav scenes gallery --out $(DEMO_OUT)/gallery.png --workers 2
 	$(VENV)/bin/panonav bench render --lighting baked
@@ -33,7 +36,12 @@ demo: install
 	$(VENV)/bin/panonav homing run --scene computer-lab --episodes 5 --seed 0 --out $(DEMO_OUT)/homing
 	$(VENV)/bin/panonav homing matrix --settings blank-living-room,long-hallway,lab --illumination same \
 	  --episodes 3 --workers 2 --out $(DEMO_OUT)/homing-matrix
-	@echo "demo outputs in $(DEMO_OUT)/: gallery.png, report-fleer-pose/report.md, report-vpr/report.md, homing/, homing-matrix/matrix.md"
+	$(VENV)/bin/panonav dataset generate homing-tiny --out $(DEMO_OUT)/homing-tiny --workers 2
+	$(VENV)/bin/panonav train hybrid hybrid-mw-tiny --dataset $(DEMO_OUT)/homing-tiny \
+	  --out $(DEMO_OUT)/runs/hybrid-mw-tiny $$(test -f $(DEMO_OUT)/runs/hybrid-mw-tiny/last.pt && echo --resume)
+	$(VENV)/bin/panonav homing run --scene office --agent hybrid-mw --checkpoint $(DEMO_OUT)/runs/hybrid-mw-tiny \
+	  --episodes 3 --seed 0 --out $(DEMO_OUT)/homing-hybrid-mw
+	@echo "demo outputs in $(DEMO_OUT)/: gallery.png, report-fleer-pose/report.md, report-vpr/report.md, homing/, homing-matrix/matrix.md, runs/hybrid-mw-tiny/, homing-hybrid-mw/"
 
 test: install
 	$(VENV)/bin/python -m pytest -q

@@ -155,3 +155,18 @@ def test_matrix_with_a_hybrid_agent_resumes_per_checkpoint(learned_runs, tmp_pat
         run_matrix(tmp_path / "m2", cells, episodes=1)
     with pytest.raises(ValueError, match="given for hybrid-vc, which are not hybrid agents of this matrix"):
         run_matrix(tmp_path / "m2", cells, episodes=1, checkpoints={"hybrid-vc": "x"})
+
+
+def test_demo_presets_fit_the_homing_env():
+    """``make demo`` trains hybrid-mw-tiny on homing-tiny and runs it in Homing-v0: the dataset
+    must have the env's observation format (no prefilter, no HDR) and both splits."""
+    from sim.capture.spec import load_spec
+    from sim.envs.config import HomingConfig
+    from vpr.learning.hybrid.train import resolve_config
+    from vpr.learning.runs import load_config
+
+    spec = load_spec("homing-tiny")
+    assert spec.formats == (HomingConfig().format,) and not spec.prefilter and not spec.hdr
+    assert {s.split for s in spec.settings} == {"training", "validation"}
+    for name, method in (("hybrid-mw-tiny", "minwarping"), ("hybrid-vc-tiny", "compass")):
+        assert resolve_config(load_config(name, "hybrid"))["model"]["method"] == method
