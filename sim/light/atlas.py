@@ -237,6 +237,17 @@ def layout_atlas(spec: mujoco.MjSpec, mesh_names: list[str], texel: float) -> La
     return lay
 
 
+def texel_areas(lay: Layout) -> np.ndarray:
+    """float64 ``[N]``: the surface area (m^2) each texel stands for: its chart's area (a
+    parallelogram for quad charts, half of it for triangle charts) over the chart's texel count.
+    Charts have at least 2 x 2 texels and their edges round up, so this is often well below the
+    nominal ``texel ** 2``."""
+    area = np.linalg.norm(np.cross(lay.e1, lay.e2), axis=1)
+    area = np.where(lay.kind == KIND_TRI, 0.5 * area, area)
+    count = lay.size[:, 0].astype(np.float64) * lay.size[:, 1]
+    return (area / count)[lay.texel_chart]
+
+
 def _texels(lay: Layout) -> None:
     """Fill the per-texel arrays (chart, parameters, atlas position) of ``lay``."""
     nu, nv = lay.size[:, 0].astype(np.int64), lay.size[:, 1].astype(np.int64)

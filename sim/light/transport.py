@@ -30,7 +30,7 @@ import embreex.mesh_construction as embree_mesh
 import embreex.rtcore_scene as embree_scene
 import numpy as np
 
-from sim.light.atlas import Layout
+from sim.light.atlas import Layout, texel_areas
 from sim.light.emitters import AreaLight, Emitters, PointLight
 from sim.light.geometry import Surfaces
 
@@ -252,7 +252,7 @@ LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.ndarray,
-                 emissive: np.ndarray, area: float, hits: np.ndarray, samples: int,
+                 emissive: np.ndarray, area: np.ndarray, hits: np.ndarray, samples: int,
                  rng: np.random.Generator, chunk: int = 1 << 14) -> np.ndarray:
     """Irradiance float64 ``[len(which), 3]`` at texels ``which`` from the light the surfaces
     reflect once (``radiance`` float64 ``[N, 3]``: the directly lit radiance; ``emissive`` texels
@@ -260,29 +260,30 @@ def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.nda
 
     - the cosine-distributed gather rays ``hits`` (int ``[len(which), R]``, texel hit or -1), pdf
       ``cos_p / pi`` per solid angle: good for large and near surfaces;
-    - ``samples`` texels per receiver drawn in proportion to their luminance, each tested for
-      visibility, pdf ``P(q) r^2 / (A cos_q)`` per solid angle (``area`` = A, a texel's m^2):
-      good for a small bright patch (a lamp's pool of light, a sun patch) that few rays hit.
+    - ``samples`` texels per receiver drawn in proportion to their reflected power (luminance
+      times ``area``, float64 ``[N]`` m^2 per texel, :func:`sim.light.atlas.texel_areas`), each
+      tested for visibility, pdf ``P(q) r^2 / (A_q cos_q)`` per solid angle: good for a small
+      bright patch (a lamp's pool of light, a sun patch) that few rays hit.
 
-    Every sample of either kind adds ``L_q cos_p / (R cos_p / pi + samples P(q) r^2 / (A cos_q))``."""
+    Every sample of either kind adds ``L_q cos_p / (R cos_p / pi + samples P(q) r^2 / (A_q cos_q))``."""
     out = np.zeros((len(which), 3))
-    w = np.where(emissive, 0.0, np.maximum(radiance @ LUMA, 0.0))
-    total = float(w.sum())
+    lum = np.where(emissive, 0.0, np.maximum(radiance @ LUMA, 0.0))
+    power = lum * area
+    total = float(power.sum())
     if total <= 0.0 or not len(which):
         return out
-    prob = w / total
-    cdf = np.cumsum(prob)
+    cdf = np.cumsum(power) / total
     n_ray = hits.shape[1]
 
-    def add(sel_rows: np.ndarray, p: np.ndarray, n: np.ndarray, q: np.ndarray, keep: np.ndarray) -> None:
+    def add(rows: np.ndarray, p: np.ndarray, n: np.ndarray, q: np.ndarray, keep: np.ndarray) -> None:
         d = surf.pos[q] - p
         r2 = np.maximum((d * d).sum(-1), 1e-12)
         u = d / np.sqrt(r2)[..., None]
         cos_p = np.clip((u * n).sum(-1), 0.0, 1.0)
         cos_q = np.maximum(-(u * surf.normal[q]).sum(-1), 1e-6)
-        denom = n_ray * cos_p / np.pi + samples * prob[q] * r2 / (area * cos_q)
+        denom = n_ray * cos_p / np.pi + samples * lum[q] * r2 / (total * cos_q)  # P(q)/A_q = lum/total
         f = np.where(keep & (denom > 0), cos_p / np.where(denom > 0, denom, 1.0), 0.0)
-        out[sel_rows] += np.einsum("ms,msc->mc", f, radiance[q])
+        out[rows] += np.einsum("ms,msc->mc", f, radiance[q])
 
     per = max(1, chunk // max(samples, n_ray))
     for a in range(0, len(which), per):
@@ -296,7 +297,7 @@ def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.nda
         d = surf.pos[q] - p
         dist = np.sqrt(np.maximum((d * d).sum(-1), 1e-12))
         u = d / dist[..., None]
-        ok = ((u * n).sum(-1) > 0) & (-(u * surf.normal[q]).sum(-1) > 0) & (w[q] > 0)
+        ok = ((u * n).sum(-1) > 0) & (-(u * surf.normal[q]).sum(-1) > 0) & (lum[q] > 0)
         i, j = np.nonzero(ok)
         vis = np.zeros(ok.shape, dtype=bool)
         vis[i, j] = tr.visible(p[i, 0] + n[i, 0] * EPS, u[i, j], np.maximum(dist[i, j] - 2 * EPS, 0.0))
@@ -354,7 +355,7 @@ def bake_radiance(lay: Layout, surf: Surfaces, em: Emitters, params: BakeParams)
             return e
 
         hits = gather_hits(tr, lay, surf, which, params.rays, rng)
-        e_k = spread(first_bounce(tr, surf, which, radiance, emissive, lay.texel ** 2, hits,
+        e_k = spread(first_bounce(tr, surf, which, radiance, emissive, texel_areas(lay), hits,
                                   params.rays, rng))
         e_ind = e_k
         if params.bounces > 1:

@@ -251,3 +251,40 @@ def test_robot_shading_follows_the_robot_each_view(room):
         assert not bake.shade_dynamic(w.scene, w.data)     # nothing moved: nothing recomputed
     finally:
         w.close()
+
+
+@pytest.mark.parametrize("variant", ["point-lights", "sunny"])
+def test_first_bounce_agrees_with_plain_hemisphere_gathering(room, variant):
+    """The importance-sampled first bounce estimates the same irradiance as a plain (noisy)
+    cosine-hemisphere gather with many rays, and is far less noisy under small sources."""
+    from sim.light.atlas import texel_areas
+    from sim.light.transport import Tracer, direct_irradiance, first_bounce, gather_hits, gather_set
+
+    scene = room[0]
+    bake = scene.bake
+    lay = bake.layout
+    data = mujoco.MjData(scene.model)
+    scene.apply_variant(data, variant)
+    surf = extract_surfaces(scene.model, data, lay)
+    em = bake.emitters(scene, variant)
+    emissive = np.zeros(len(surf.pos), dtype=bool)
+    for k, mat in enumerate(surf.mesh_material):
+        if mat in em.surfaces:
+            emissive |= surf.texel_mesh == k
+    sky = np.array([m is not None and m.startswith("sky") for m in surf.mesh_material])
+    tr = Tracer(surf, sky[surf.tri_mesh])
+    rng = np.random.default_rng(0)
+    lit = surf.albedo / np.pi * direct_irradiance(tr, surf, em, PARAMS, rng)
+    which, _ = gather_set(lay, 3)
+    which = which[rng.permutation(len(which))[:300]]
+    hits = gather_hits(tr, lay, surf, which, 16, rng)
+    luma = np.array([0.2126, 0.7152, 0.0722])
+    mis = first_bounce(tr, surf, which, lit, emissive, texel_areas(lay), hits, 16, rng) @ luma
+    many = gather_hits(tr, lay, surf, which, 1024, rng)
+    ok = (many >= 0) & ~emissive[np.maximum(many, 0)]
+    ref = np.pi * np.where(ok, lit[np.maximum(many, 0)] @ [0.2126, 0.7152, 0.0722], 0.0).mean(axis=1)
+    plain = gather_hits(tr, lay, surf, which, 32, rng)  # the old estimator at twice the rays
+    ok = (plain >= 0) & ~emissive[np.maximum(plain, 0)]
+    old = np.pi * np.where(ok, lit[np.maximum(plain, 0)] @ [0.2126, 0.7152, 0.0722], 0.0).mean(axis=1)
+    assert mis.mean() == pytest.approx(ref.mean(), rel=0.1)  # unbiased over the room
+    assert np.abs(mis - ref).mean() < np.abs(old - ref).mean()  # and closer per texel
