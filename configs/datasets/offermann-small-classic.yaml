@@ -5,7 +5,7 @@ description: "offermann-small with the classic MuJoCo lighting (for side-by-side
 seed: 2024
 formats: [pano384]
 hdr: true
-hdr_exposures: 5
+hdr_exposures: 10
 random_shift: true
 lighting: classic   # MuJoCo classic lights, no camera model (compare with offermann-small)
 headings_deg: [0]

@@ -10,7 +10,8 @@ description: "offermann reduced: 3x3 20 cm grids, 7x5 5 cm triangle grids, fewer
 seed: 2024
 formats: [pano384]
 hdr: true
-hdr_exposures: 5
+hdr_exposures: 10          # paper 000: 5 double exposures, halving from 51.2 ms to 0.1 ms (512x)
+photometric: offermann     # its gantry camera: fixed gain, one exposure per setting
 random_shift: true
 headings_deg: [0]
 clearance: 0.02

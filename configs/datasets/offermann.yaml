@@ -5,8 +5,9 @@
 # The 5 cm settings: equilateral triangle grid, 62 rows of 35 nodes (1.75 m x 2.7 m, every second
 # row shifted by 2.5 cm); upright illumination variants, the "Lights"/"No Lights" variants tilted
 # about x and y by +-5 and +-10 deg (8 tilted images per node and illumination), and rearranged
-# objects (Table 2). Images: 384x64 colour (the bottom 64 rows of 384x99), HDR (5 exposures,
-# Robertson, log tone mapping; 16-bit PNG), random forward-direction shift per image.
+# objects (Table 2). Images: 384x64 colour (the bottom 64 rows of 384x99), HDR (10 exposures,
+# Robertson, log tone mapping over the bracket's range; 16-bit PNG), random forward-direction shift
+# per image, through the gantry camera model (configs/photometric/offermann.yaml).
 # Where a scene offers no variant matching the paper's description the closest scene variant is
 # used under its own name (e.g. Gantry Lab's "Sunny Morning Lights" -> lights-near).
 name: offermann
@@ -14,7 +15,8 @@ description: "Paper 000 grid datasets (Table 1 split): 20 cm training grids, 5 c
 seed: 2024
 formats: [pano384]
 hdr: true
-hdr_exposures: 5
+hdr_exposures: 10          # paper 000: 5 double exposures, halving from 51.2 ms to 0.1 ms (512x)
+photometric: offermann     # its gantry camera: fixed gain, one exposure per setting
 random_shift: true
 headings_deg: [0]
 clearance: 0.02
