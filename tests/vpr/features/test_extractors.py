@@ -63,6 +63,12 @@ def test_extractors_detect_in_mask_and_match_a_rotated_copy(name: str) -> None:
     assert len(match_features(f, g, "ratio", 0.8)) > 5
 
 
+def test_pinned_opencv_has_brisk_and_akaze() -> None:
+    # pyproject pins opencv-python-headless < 5: OpenCV 5 moved BRISK and AKAZE out of the main
+    # module, and brisk-2pt / akaze-2pt would refuse. SURF is non-free: present only in such builds.
+    assert {"orb500", "orb1500", "sift", "brisk", "akaze"} <= set(available_extractors()), cv2.__version__
+
+
 def test_zero_features_and_bad_input() -> None:
     blank = np.full((320, 320), 128, np.uint8)
     f = Extractor("orb500")(blank)

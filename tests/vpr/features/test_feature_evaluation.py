@@ -42,13 +42,16 @@ def test_pose_experiment_with_feature_methods(fisheye_ds: Path, tmp_path: Path) 
            "methods": [{"name": "minwarping-compass", "method": "minwarping", "params": {"preset": "fleer"}},
                        {"name": "orb500-2pt", "method": "orb500-2pt"},
                        {"name": "sift-2pt", "method": "sift-2pt"},
-                       {"name": "sift-5pt", "method": "sift-5pt"}],
+                       {"name": "sift-5pt", "method": "sift-5pt"},
+                       {"name": "brisk-2pt", "method": "brisk-2pt"},
+                       {"name": "akaze-2pt", "method": "akaze-2pt"}],
            "pose": {"same_pairs": 12, "cross_pairs": 12, "day": "day", "night": "night", "bin_width": 0.1,
                     "min_bin_count": 2, "min_bearing_distance": 0.05, "runtime_pairs": 3}}
     path = tmp_path / "exp.yaml"
     path.write_text(yaml.safe_dump(exp))
     doc = evaluate(path, fisheye_ds, tmp_path / "report", progress=False)
-    assert set(doc["methods"]) == {"minwarping-compass", "orb500-2pt", "sift-2pt", "sift-5pt"}
+    assert set(doc["methods"]) == {"minwarping-compass", "orb500-2pt", "sift-2pt", "sift-5pt", "brisk-2pt",
+                                   "akaze-2pt"}
     sift = doc["methods"]["sift-2pt"]
     assert sift["same_orientation_count"] == 3 * 12   # day, night, tilted day: failures included
     assert 0.0 <= sift["same_orientation_median_deg"] <= 180.0
@@ -57,8 +60,14 @@ def test_pose_experiment_with_feature_methods(fisheye_ds: Path, tmp_path: Path) 
                  "Table 3 layout", "Upright vs tilted databases", "Table 10 layout",
                  "SIFT two-point is robust under day/night", "paper 001 Table 1"):
         assert text in report, text
+    for name in ("brisk-2pt", "akaze-2pt"):  # OpenCV < 5 (pinned) has them: a row in each table
+        rows = [line for line in report.splitlines() if line.startswith(f"| {name} |")]
+        assert len(rows) >= 4, (name, rows)   # Table 1, Table 13, Table 3, Table 10 layouts
     res = json.loads((tmp_path / "report" / "results.json").read_text())
     assert res["methods"]["orb500-2pt"]["cross_bearing_count"] >= 1
+    for name in ("brisk-2pt", "akaze-2pt"):
+        assert res["methods"][name]["same_orientation_count"] == 3 * 12
+        assert res["methods"][name]["same_bearing_median_deg"] < 90.0   # estimates, not all failures
 
 
 def test_fisheye_method_skipped_without_fisheye_images(fisheye_ds: Path, tmp_path: Path, capsys) -> None:
