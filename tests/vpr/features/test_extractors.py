@@ -125,3 +125,20 @@ def test_learned_features_match_with_lightglue() -> None:
     r = pipe.pair(a, b)
     assert r.n_matches > 5
     assert rng is not None
+
+
+@pytest.mark.parametrize("mode", ["cross", "ratio"])
+def test_float_matching_equals_opencv_brute_force(mode: str) -> None:
+    # the BLAS search of SIFT descriptors (whole numbers: exact float32 sums) gives BFMatcher's matches
+    sift = Extractor("sift")
+    f, g = sift(textured(2)), sift(np.ascontiguousarray(np.rot90(textured(2))))
+    assert len(f) > 50 and len(g) > 50
+    if mode == "cross":
+        ref = [(m.queryIdx, m.trainIdx) for m in
+               cv2.BFMatcher(cv2.NORM_L2, crossCheck=True).match(f.descriptors, g.descriptors)]
+    else:
+        knn = cv2.BFMatcher(cv2.NORM_L2).knnMatch(f.descriptors, g.descriptors, k=2)
+        ref = [(m[0].queryIdx, m[0].trainIdx) for m in knn if m[0].distance < 0.8 * m[1].distance]
+    got = match_features(f, g, mode, 0.8)
+    assert sorted(map(tuple, got.tolist())) == sorted(ref) and len(ref) > 20
+    assert np.all(np.diff(got[:, 0]) > 0)   # sorted by the first image's index, one match each
