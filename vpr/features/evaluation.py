@@ -22,16 +22,22 @@ Features of each image are computed once and cached (keyed by the pixels' hash a
 settings, shared by the methods that use the same extractor); pair results are cached too, so that
 an inlier-scored and an alignment-scored entry of the same pipeline share the work. Timed
 estimates (the runtime tables) re-extract the current image, paper 001's "homing" scenario:
-extraction of one image (the snapshot's features are stored) + matching + RANSAC.
+extraction of one image (the snapshot's features are stored) + matching + RANSAC. They run on one
+core as the paper's (Section 2.4.2): OpenCV's and the BLAS library's thread pools are limited to
+one thread for the call (:func:`one_core`).
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
+import cv2
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from vpr.data.camera_models import camera_from_metadata
 from vpr.data.formats import PanoramaFormat
@@ -39,7 +45,7 @@ from vpr.evaluation.methods import EvalMethod, PoseEstimate, register_method
 from vpr.features.pipeline import PRESETS, FeatureParams, FeaturePipeline, ImageFeatures, PairResult
 from vpr.features.scores import SCORES, inlier_score
 
-__all__ = ["FeatureEvalMethod", "REPORT_HOOK", "STAGES"]
+__all__ = ["FeatureEvalMethod", "REPORT_HOOK", "STAGES", "one_core"]
 
 REPORT_HOOK = "vpr.features.report:report_sections"
 STAGES = ("detection/extraction", "matching", "RANSAC")
@@ -48,6 +54,19 @@ _PAIR_CACHE: dict[tuple, PairResult] = {}
 _PAIR_CACHE_LIMIT = 200_000
 _FEATURE_CACHE: dict[tuple, ImageFeatures] = {}   # shared by methods with the same extractor
 _FEATURE_CACHE_LIMIT = 20_000
+
+
+@contextmanager
+def one_core() -> Iterator[None]:
+    """Run the body with OpenCV and BLAS (numpy's matrix products) on one thread each; the
+    previous thread counts come back afterwards."""
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        with threadpool_limits(limits=1):
+            yield
+    finally:
+        cv2.setNumThreads(before)
 
 
 def _key(img: np.ndarray) -> bytes:
@@ -128,7 +147,12 @@ class FeatureEvalMethod(EvalMethod):
         return r.alignment if self.score == "alignment" else inlier_score(r.pose)
 
     def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
-        r, ms = self.pair(snapshot, current, fresh=timed)
+        if timed:
+            self.image_features(snapshot)   # stored beforehand (homing), outside the timed calls
+            with one_core():
+                r, ms = self.pair(snapshot, current, fresh=True)
+        else:
+            r, ms = self.pair(snapshot, current)
         if not timed:
             self.pair_stats.append((r.n_matches, r.n_inliers, r.ok))
             if not r.ok:

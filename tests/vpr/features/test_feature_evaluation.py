@@ -117,3 +117,16 @@ def test_bad_images_give_failures_not_exceptions(fisheye_ds: Path) -> None:
         build_method(MethodConfig("x", "sift-2pt", {"nfeatures": 3}), images.fmt)
     with pytest.raises(ValueError, match="params.input"):
         build_method(MethodConfig("x", "sift-2pt", {"input": "cube"}), images.fmt)
+
+
+def test_timed_estimates_run_on_one_core() -> None:
+    import cv2
+    from threadpoolctl import threadpool_info
+
+    from vpr.features.evaluation import one_core
+
+    before = cv2.getNumThreads()
+    with one_core():
+        assert cv2.getNumThreads() == 1
+        assert all(p["num_threads"] == 1 for p in threadpool_info() if p["user_api"] == "blas")
+    assert cv2.getNumThreads() == before
