@@ -23,6 +23,13 @@ Continuous random yaw (``random_yaw: true``): the robot is rendered at ``yaw = h
 with ``u`` uniform in ``[0, 2*pi)`` from the job's own RNG (:func:`job_uniform`), so relative
 orientations between images are not multiples of the 90 deg headings (paper 001's robot headings
 were only nominal). ``shift`` stays 0; the recorded yaw is the true one.
+
+Random tilt per image (a variant's ``random_tilt_deg: r > 0``): every job of the variant draws its
+own tilt of magnitude ``r * sqrt(u1)`` in the direction ``2*pi*u2`` (uniform over the disc of
+radius ``r`` degrees; ``u1``, ``u2`` from the job's RNG, streams apart from the yaw's) and adds
+``(m*cos(d), m*sin(d))`` to the variant's fixed ``tilt_x``/``tilt_y``. Two images of such a variant
+are tilted differently, so their relative rotation is not a pure yaw (paper 001 Section 2.4.3:
+tilts up to 3 deg from rough ground). The recorded ``tilt_x``/``tilt_y`` are the drawn ones.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ import numpy as np
 from sim.capture.spec import DatasetSpec, GridSpec, SettingSpec
 
 __all__ = ["CaptureJob", "plan_jobs", "grid_positions", "grid_size", "shift_steps", "job_randint",
-           "job_uniform", "plan_table", "FORMAT_WIDTHS"]
+           "job_uniform", "random_tilt", "plan_table", "FORMAT_WIDTHS"]
 
 FORMAT_WIDTHS = {"pano288": 288, "pano384": 384, "pano384full": 384}
 
@@ -116,12 +123,29 @@ def job_randint(seed: int, setting: str, variant: str, ix: int, iy: int, heading
     return (h * n) >> 64
 
 
-def job_uniform(seed: int, setting: str, variant: str, ix: int, iy: int, heading: int) -> float:
+_STREAMS = {"yaw": b"panonav-yaw", "tilt-size": b"panonav-tilt-r", "tilt-direction": b"panonav-tilt-d"}
+
+
+def job_uniform(seed: int, setting: str, variant: str, ix: int, iy: int, heading: int,
+                stream: str = "yaw") -> float:
     """Uniform float in ``[0, 1)`` from the job's own counter-based RNG (53 bits of a BLAKE2b
-    digest of the job, personalised apart from :func:`job_randint`)."""
+    digest of the job, personalised apart from :func:`job_randint`); ``stream`` (``yaw``,
+    ``tilt-size``, ``tilt-direction``) gives independent numbers for the same job."""
+    if stream not in _STREAMS:
+        raise ValueError(f"unknown random stream {stream!r}; valid: {sorted(_STREAMS)}")
     key = f"{seed}|{setting}|{variant}|{ix}|{iy}|{heading}".encode()
-    h = int.from_bytes(hashlib.blake2b(key, digest_size=8, person=b"panonav-yaw").digest(), "little")
+    h = int.from_bytes(hashlib.blake2b(key, digest_size=8, person=_STREAMS[stream]).digest(), "little")
     return (h >> 11) / float(1 << 53)
+
+
+def random_tilt(seed: int, setting: str, variant: str, ix: int, iy: int, heading: int,
+                max_deg: float) -> tuple[float, float]:
+    """The job's random tilt ``(tilt_x, tilt_y)`` in radians, magnitude at most ``max_deg`` degrees
+    (uniform over that disc; module docstring)."""
+    args = (seed, setting, variant, ix, iy, heading)
+    m = math.radians(max_deg) * math.sqrt(job_uniform(*args, stream="tilt-size"))
+    d = 2.0 * math.pi * job_uniform(*args, stream="tilt-direction")
+    return m * math.cos(d), m * math.sin(d)
 
 
 def _setting_jobs(spec: DatasetSpec, s: SettingSpec, steps: int) -> list[CaptureJob]:
@@ -139,9 +163,14 @@ def _setting_jobs(spec: DatasetSpec, s: SettingSpec, steps: int) -> list[Capture
                 if spec.random_yaw:
                     u = job_uniform(spec.seed, s.name, v.name, int(ix[n]), int(iy[n]), heading)
                     yaw = math.fmod(math.radians(heading) + 2.0 * math.pi * u, 2.0 * math.pi)
+                jx, jy = tx, ty
+                if v.random_tilt_deg:
+                    rx, ry = random_tilt(spec.seed, s.name, v.name, int(ix[n]), int(iy[n]), heading,
+                                         v.random_tilt_deg)
+                    jx, jy = tx + rx, ty + ry
                 jobs.append(CaptureJob(s.name, v.name, int(ix[n]), int(iy[n]), heading,
                                        round(float(x[n]), 9), round(float(y[n]), 9), yaw, shift,
-                                       tx, ty, v.scene_variant))
+                                       jx, jy, v.scene_variant))
     return jobs
 
 

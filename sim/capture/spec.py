@@ -39,9 +39,13 @@ Top-level keys (defaults in parentheses)::
 
 A variant mapping has ``name``, ``scene_variant`` (default: name), ``illumination`` (label used
 for appearance subsets; default: scene_variant), ``arrangement`` (default ``"default"``),
-``tilt_x_deg``/``tilt_y_deg`` (0) and ``description``. ``tilt`` adds, for each variant in ``of``,
-one variant per axis and angle named ``<base>-tilt<axis>-p<deg>`` / ``-m<deg>`` (same scene
-variant, illumination and arrangement, camera tilted about the world x or y axis).
+``tilt_x_deg``/``tilt_y_deg`` (0), ``random_tilt_deg`` (0: none; else every image of the variant
+gets its own random tilt of at most this many degrees, in a random direction, on top of
+``tilt_x_deg``/``tilt_y_deg``: rough ground under a robot, paper 001 Section 2.4.3; the drawn tilt
+is the image's ``tilt_x``/``tilt_y`` in the index, see :mod:`sim.capture.plan`) and
+``description``. ``tilt`` adds, for each variant in ``of``, one variant per axis and angle named
+``<base>-tilt<axis>-p<deg>`` / ``-m<deg>`` (same scene variant, illumination and arrangement,
+camera tilted about the world x or y axis).
 """
 
 from __future__ import annotations
@@ -96,6 +100,7 @@ class VariantSpec:
     tilt_x_deg: float = 0.0
     tilt_y_deg: float = 0.0
     description: str = ""
+    random_tilt_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -140,6 +145,10 @@ class DatasetSpec:
         for key, default in _OPTIONAL_DEFAULTS.items():  # left out at their defaults, so the
             if d[key] == default:                          # metadata of older specs is unchanged
                 d.pop(key)
+        for s in d["settings"]:
+            for v in s["variants"]:
+                if not v["random_tilt_deg"]:
+                    v.pop("random_tilt_deg")
         return d
 
     def photometric_params(self) -> Any:
@@ -182,6 +191,7 @@ class _VariantEntry:
     arrangement: str = _name(default="default")
     tilt_x_deg: float = param(0.0, ge=-MAX_TILT_DEG, le=MAX_TILT_DEG)
     tilt_y_deg: float = param(0.0, ge=-MAX_TILT_DEG, le=MAX_TILT_DEG)
+    random_tilt_deg: float = param(0.0, ge=0.0, le=MAX_TILT_DEG)
     description: str = ""
 
 
@@ -230,7 +240,7 @@ def _variant(v: _VariantEntry) -> VariantSpec:
     scene_variant = v.scene_variant if v.scene_variant is not None else v.name
     illumination = v.illumination if v.illumination is not None else scene_variant
     return VariantSpec(v.name, scene_variant, illumination, v.arrangement, v.tilt_x_deg, v.tilt_y_deg,
-                       v.description)
+                       v.description, v.random_tilt_deg)
 
 
 def _tilted(t: _TiltEntry, base: dict[str, VariantSpec], path: str, file: str) -> list[VariantSpec]:
@@ -239,7 +249,7 @@ def _tilted(t: _TiltEntry, base: dict[str, VariantSpec], path: str, file: str) -
         if name not in base:
             raise ConfigError(file, f"{path}.of[{i}]", f"unknown variant {name!r}; valid: {', '.join(base)}")
         b = base[name]
-        if b.tilt_x_deg or b.tilt_y_deg:
+        if b.tilt_x_deg or b.tilt_y_deg or b.random_tilt_deg:
             raise ConfigError(file, f"{path}.of[{i}]", f"variant {name!r} is already tilted")
         for axis in t.axes:
             for a in t.angles_deg:

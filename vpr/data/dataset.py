@@ -15,6 +15,8 @@ Paper 000's evaluation design, as implemented here:
   ``tilt<a>-constant`` / ``tilt<a>-mixed`` -- one variant upright, the other tilted by ``a``
   degrees (5 or 10 in the paper), both with the default arrangement; the upright one has an
   illumination that was also recorded tilted; constant = same illumination, mixed = different;
+  a variant whose images each have their own random tilt of at most ``r`` degrees
+  (``random_tilt_deg`` in its metadata) gives ``tilt-random<r>-constant`` / ``-mixed`` the same way;
   ``rearranged-constant`` / ``rearranged-mixed`` -- both upright, different object arrangements
   (at least one rearranged), same or different illumination.
 - **Subsampling** by ``f`` (2x/4x/8x = 10/20/40 cm from a 5 cm grid), applied to map and query
@@ -55,15 +57,27 @@ class VariantInfo:
     arrangement: str = "default"
     tilt_x_deg: float = 0.0
     tilt_y_deg: float = 0.0
+    random_tilt_deg: float = 0.0
 
     @property
     def tilt_deg(self) -> float:
-        """Tilt magnitude in degrees (0 = upright)."""
+        """Magnitude of the variant's fixed tilt in degrees (0 = none)."""
         return float(np.hypot(self.tilt_x_deg, self.tilt_y_deg))
 
     @property
     def upright(self) -> bool:
-        return self.tilt_deg == 0.0
+        """Neither a fixed tilt nor a random tilt per image (the index holds each image's tilt)."""
+        return self.tilt_deg == 0.0 and self.random_tilt_deg == 0.0
+
+    @property
+    def tilt_label(self) -> str:
+        """``tilt<a>`` (fixed tilt of ``a`` deg), ``tilt-random<r>`` (random per image, at most
+        ``r`` deg) or ``tilt<a>-random<r>``; ``""`` when upright."""
+        if self.upright:
+            return ""
+        fixed = f"{round(self.tilt_deg, 6):g}" if self.tilt_deg else ""
+        rnd = f"-random{round(self.random_tilt_deg, 6):g}" if self.random_tilt_deg else ""
+        return f"tilt{fixed}{rnd}"
 
     @property
     def rearranged(self) -> bool:
@@ -215,7 +229,8 @@ class GridDataset:
             self._variants = {s: {v["name"]: VariantInfo(v["name"], v["illumination"],
                                                          v.get("arrangement", "default"),
                                                          float(v.get("tilt_x_deg", 0.0)),
-                                                         float(v.get("tilt_y_deg", 0.0)))
+                                                         float(v.get("tilt_y_deg", 0.0)),
+                                                         float(v.get("random_tilt_deg", 0.0)))
                                   for v in d["variants"]} for s, d in settings.items()}
             self._grids = {s: d["grid"] for s, d in settings.items()}
             self._splits = {s: d["split"] for s, d in settings.items()}
@@ -297,12 +312,11 @@ class GridDataset:
             for b in plain:
                 if a.illumination != b.illumination:
                     add("illumination", a, b)
-        for mag in sorted({round(v.tilt_deg, 6) for v in tilted}):
-            for t in (v for v in tilted if round(v.tilt_deg, 6) == mag):
-                for u in (v for v in plain if v.illumination in tilt_illum):
-                    kind = "constant" if u.illumination == t.illumination else "mixed"
-                    add(f"tilt{mag:g}-{kind}", u, t)
-                    add(f"tilt{mag:g}-{kind}", t, u)
+        for t in sorted(tilted, key=lambda v: (v.tilt_deg, v.random_tilt_deg)):
+            for u in (v for v in plain if v.illumination in tilt_illum):
+                kind = "constant" if u.illumination == t.illumination else "mixed"
+                add(f"{t.tilt_label}-{kind}", u, t)
+                add(f"{t.tilt_label}-{kind}", t, u)
         upright = [v for v in vs if v.upright]
         for a in upright:
             for b in upright:

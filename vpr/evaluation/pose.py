@@ -49,9 +49,13 @@ class PairSet:
 
 
 def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
-    """Variants of ``setting`` named ``label`` or with illumination ``label``."""
-    return [v for v in images.variants(setting)
-            if v == label or images.info(setting, v).illumination == label]
+    """The variant of ``setting`` named ``label`` if there is one, else its variants with
+    illumination ``label`` (so a tilted copy of the ``day`` variant, lit alike, stays out of the
+    day/night pairs when ``day`` itself exists)."""
+    names = images.variants(setting)
+    if label in names:
+        return [label]
+    return [v for v in names if images.info(setting, v).illumination == label]
 
 
 def _check_labels(images: ImageTable, protocol: PoseProtocol) -> None:

@@ -48,12 +48,13 @@ def _verdict(holds: bool | None) -> str:
     return {True: "holds", False: "does not hold", None: "not tested"}[holds]
 
 
-def _tilted(dataset: Path) -> dict[str, tuple[bool, str]]:
-    """``"setting/variant"`` -> (the variant's camera is tilted, its illumination label)."""
+def _tilted(dataset: Path) -> dict[str, tuple[bool, str, bool]]:
+    """``"setting/variant"`` -> (the variant's camera is tilted, its illumination label, each image
+    has its own random tilt)."""
     from vpr.data.dataset import open_dataset
 
     ds = open_dataset(dataset)
-    return {f"{s}/{v.name}": (bool(v.tilt_x_deg or v.tilt_y_deg), v.illumination)
+    return {f"{s}/{v.name}": (not v.upright, v.illumination, v.random_tilt_deg > 0)
             for s in ds.settings for v in ds.variants(s)}
 
 
@@ -102,18 +103,20 @@ def _count_section(items, ref) -> list[str]:
             f"real camera; here the methods read the rendered {items[0]['input']} image.", ""]
 
 
-def _tilt_section(results, tilted: dict[str, tuple[bool, str]]
+def _tilt_section(results, tilted: dict[str, tuple[bool, str, bool]]
                   ) -> tuple[list[str], dict[str, dict[str, float]]]:
     """Bearing medians per method: all upright databases, the upright ones lit like the tilted ones
     (``"upright-lit"``: the fair comparison) and the tilted ones."""
-    lit = {illum for t, illum in tilted.values() if t}
+    lit = {illum for t, illum, _ in tilted.values() if t}
+    random_tilt = any(r for t, _, r in tilted.values() if t)
+    fixed_tilt = any(not r for t, _, r in tilted.values() if t)
     med: dict[str, dict[str, float]] = {}
     rows = []
     for name, per in results.runs.items():
         run = per.get("same")
         if run is None:
             continue
-        info = [tilted.get(str(d), (False, "")) for d in run.database]
+        info = [tilted.get(str(d), (False, "", False)) for d in run.database]
         t = np.array([i[0] for i in info])
         same_lit = np.array([(not i[0]) and i[1] in lit for i in info])
         med[name] = {key: _bearing_median(run, sel) if sel.any() else float("nan")
@@ -125,10 +128,18 @@ def _tilt_section(results, tilted: dict[str, tuple[bool, str]]
     md = ["### Upright vs tilted databases (paper 001 Section 2.4.3, Fig. 19)", "",
           markdown_table(["Method", "bearing median, all upright", f"upright, {'/'.join(sorted(lit))} only",
                           "tilted"], rows), "",
-          "Pairs within one database. In a tilted database both views are tilted by the same angle "
-          "about the world x axis: the relative rotation stays a pure yaw and only the translation "
-          "leaves the cameras' horizontal plane (by the tilt angle), a milder violation of planar "
-          "motion than tilting one of the two views.", ""]
+          "Pairs within one database."]
+    if random_tilt:
+        md[-1] += (" In a database with a random tilt per image each view has its own tilt (uniform "
+                   "over the disc of the stated radius, in any direction), so the relative rotation "
+                   "leaves the floor plane as in paper 001's experiment (rotated bearing vectors, up "
+                   "to 3 deg).")
+    if fixed_tilt:
+        md[-1] += (" In a database with one fixed tilt both views are tilted by the same angle about "
+                   "the same world axis: the relative rotation stays a pure yaw and only the "
+                   "translation leaves the cameras' horizontal plane (by the tilt angle), a milder "
+                   "violation of planar motion than tilting the two views differently.")
+    md.append("")
     return md, med
 
 

@@ -50,6 +50,48 @@ def test_continuous_random_yaw_plan():
     assert [j.yaw for j in plain] == [math.radians(j.heading) for j in plain]
 
 
+def _tilt_spec(r: float = 3.0, **variant):
+    variants = ["day", {"name": "day-rough", "scene_variant": "day", "random_tilt_deg": r, **variant}]
+    return validate_spec({**BASE, "settings": [{**BASE["settings"][0], "variants": variants}]}, "cam.yaml")
+
+
+def test_random_tilt_per_image_plan_and_metadata():
+    from sim.capture.engine import build_metadata
+    from sim.capture.plan import plan_table
+    from sim.capture.spec import spec_from_dict
+    from vpr.data.dataset import GridDataset
+
+    spec = _tilt_spec(3.0)
+    jobs = plan_jobs(spec)
+    rough = [j for j in jobs if j.variant == "day-rough"]
+    plain = [j for j in jobs if j.variant == "day"]
+    assert all(j.tilt_x == 0.0 and j.tilt_y == 0.0 for j in plain)
+    t = np.array([(j.tilt_x, j.tilt_y) for j in rough])
+    mag = np.degrees(np.hypot(t[:, 0], t[:, 1]))
+    assert np.all(mag <= 3.0 + 1e-12) and np.all(mag > 0.0)
+    assert len(set(map(tuple, t.round(12)))) == len(rough)
+    assert [(j.tilt_x, j.tilt_y) for j in plan_jobs(_tilt_spec(3.0))] == [(j.tilt_x, j.tilt_y) for j in jobs]
+    # on top of a fixed tilt; another seed draws other tilts
+    shifted = [j for j in plan_jobs(_tilt_spec(3.0, tilt_y_deg=2.0)) if j.variant == "day-rough"]
+    assert np.allclose([j.tilt_y - math.radians(2.0) for j in shifted], t[:, 1])
+    other = validate_spec({**spec.to_dict(), "seed": 6}, "cam.yaml")
+    assert [j.tilt_x for j in plan_jobs(other) if j.variant == "day-rough"] != list(t[:, 0])
+    # recorded in the ground truth (index) and metadata; absent from the metadata of plain variants
+    table = plan_table(spec, jobs)
+    sel = table["variant"] == "day-rough"
+    assert np.array_equal(table["tilt_x"][sel], t[:, 0]) and np.array_equal(table["tilt_y"][sel], t[:, 1])
+    variants = spec.to_dict()["settings"][0]["variants"]
+    assert "random_tilt_deg" not in variants[0] and variants[1]["random_tilt_deg"] == 3.0
+    assert spec_from_dict(spec.to_dict()).settings[0].variants[1].random_tilt_deg == 3.0
+    ds = GridDataset(build_metadata(spec, {"lab": (0.0, 0.0)}), table, source="plan")
+    info = {v.name: v for v in ds.variants("lab")}
+    assert info["day"].upright and not info["day-rough"].upright
+    assert info["day-rough"].tilt_label == "tilt-random3"
+    assert set(ds.appearance_subsets("lab")) == {"tilt-random3-constant"}
+    with pytest.raises(ValueError, match=r"cam.yaml: settings\[0\].variants\[1\].random_tilt_deg"):
+        _tilt_spec(-1.0)
+
+
 @pytest.fixture(scope="module")
 def camera_spec():
     return _spec(formats=["pano288", "pano384"], random_yaw=True,

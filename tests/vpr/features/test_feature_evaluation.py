@@ -130,3 +130,14 @@ def test_timed_estimates_run_on_one_core() -> None:
         assert cv2.getNumThreads() == 1
         assert all(p["num_threads"] == 1 for p in threadpool_info() if p["user_api"] == "blas")
     assert cv2.getNumThreads() == before
+
+
+def test_day_night_pairs_leave_out_the_tilted_day_copy(fisheye_ds: Path) -> None:
+    # the tilted variant is lit like 'day' (illumination label day); the variant named 'day' wins
+    from vpr.evaluation.config import PoseProtocol
+    from vpr.evaluation.pose import sample_pairs
+
+    images = open_images(fisheye_ds, "pano288")
+    sets = sample_pairs(images, PoseProtocol(same_pairs=4, cross_pairs=4), seed=0)
+    assert {str(p.database) for p in sets if p.kind == "cross"} == {"lab/day+night"}
+    assert {str(p.database) for p in sets if p.kind == "same"} == {"lab/day", "lab/night", "lab/day-tiltx-p3"}
