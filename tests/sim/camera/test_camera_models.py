@@ -127,6 +127,9 @@ def test_load_camera_configs():
     assert isinstance(cam, EquidistantFisheye) and cam.fov_deg == 185.0 and cam.size == (480, 480)
     assert isinstance(load_camera("ocam_example"), OCamModel)
     assert load_camera(CAMERA_DIR / "equidistant185.yaml") == cam
+    hires = load_camera("equidistant185-880")   # paper 001's 880-pixel image disc
+    assert hires.size == (880, 880) and hires.fov_deg == 185.0
+    assert np.isclose(2 * hires.f * np.pi / 2, 880 * 180 / 185)   # horizon circle: 856 px across
 
 
 def test_load_camera_errors(tmp_path):

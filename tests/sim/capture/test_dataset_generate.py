@@ -61,13 +61,21 @@ def reference(tiny_spec: Path, tmp_path_factory: pytest.TempPathFactory) -> dict
 
 # ----------------------------------------------------------------------------- spec and plan
 def test_presets_load_and_expand() -> None:
-    assert {"offermann", "fleer", "offermann-small", "fleer-small"} <= set(preset_names())
+    assert {"offermann", "fleer", "offermann-small", "fleer-small", "fleer-features",
+            "fleer-features-hires"} <= set(preset_names())
     fleer = load_spec("fleer")
     assert [s.name for s in fleer.settings] == ["lab", "office"]
     assert fleer.headings_deg == (0.0, 90.0, 180.0, 270.0)
     g = fleer.settings[0].grid
     assert (g.layout, g.nx, g.ny, g.spacing) == ("square", 16, 12, 0.15)
     assert len(plan_jobs(fleer)) == 4 * 768  # 4 databases of 768 images (paper 001)
+    for name in ("fleer-features", "fleer-features-hires"):  # a rough-ground day copy, own tilts
+        feat = load_spec(name)
+        rough = [v for v in feat.settings[0].variants if v.random_tilt_deg]
+        assert [(v.name, v.scene_variant, v.random_tilt_deg) for v in rough] == \
+            [("day-tilt-random3", "day", 3.0)]
+    hires = load_spec("fleer-features-hires")
+    assert (hires.camera, hires.face_size) == ("equidistant185-880", 512)
     off = load_spec("offermann")
     splits = {sp: [s.name for s in off.settings if s.split == sp]
               for sp in ("training", "validation", "test")}
