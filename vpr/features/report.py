@@ -198,11 +198,15 @@ def pose_sections(items: list[dict], *, cfg, results, dataset: Path) -> list[str
                "paper 000's SuperPoint + SphereGlue, whose weights cannot be had offline.", ""]
     md += _error_section(items, results, ref)
     md += _count_section(items, ref)
-    tilt_md, med = _tilt_section(results, _tilted(dataset))
+    tilted = _tilted(dataset)
+    tilt_md, med = _tilt_section(results, tilted)
     md += tilt_md
     rt_md, rt = _runtime_section(items, results, cfg, ref)
     md += rt_md
-    md += _pose_findings(items, results, med, rt, ref)
+    kinds = {("a random tilt per image (relative rotation not planar)" if rnd else
+              "one fixed tilt shared by both views (relative rotation stays a yaw)")
+             for t, _, rnd in tilted.values() if t}
+    md += _pose_findings(items, results, med, rt, ref, kinds)
     fails = {it["name"]: it["failures"] for it in items if it["failures"]}
     if fails:
         text = "; ".join(f"{k}: " + ", ".join(f"{r} {n}" for r, n in v.items()) for k, v in fails.items())
@@ -210,7 +214,8 @@ def pose_sections(items: list[dict], *, cfg, results, dataset: Path) -> list[str
     return md
 
 
-def _pose_findings(items, results, med, rt, ref) -> list[str]:
+def _pose_findings(items, results, med, rt, ref, tilt_kinds: set[str] = frozenset()) -> list[str]:
+    """The findings table; ``tilt_kinds`` describes the dataset's tilted databases (evidence)."""
     pre = _by_preset(items)
     rows = []
 
@@ -224,6 +229,10 @@ def _pose_findings(items, results, med, rt, ref) -> list[str]:
         a, b = _bearing_median(s_same), _bearing_median(s_cross)
         holds = bool(b <= 5.0 and b <= max(2.0 * a, a + 2.0))
         ev = f"sift-2pt bearing median {a:.2f} deg same, {b:.2f} deg day/night (paper 0.64 / 0.81)"
+        feats = np.asarray(pre["sift-2pt"]["features"], dtype=np.float64)
+        paper_f = ref.get("counts", {}).get("sift", {}).get("features", [None])[0]
+        if feats.size:  # the paper's robustness rests on many features: say how many there are here
+            ev += f"; {feats.mean():.0f} SIFT features per image here (paper {paper_f})"
     rows.append(["SIFT two-point is robust under day/night (Table 13)", _verdict(holds), ev])
     holds, ev = None, "needs an ORB two-point method and sift-2pt with day/night pairs"
     orbs = [p for p in ("orb500-2pt", "orb1500-2pt") if run(p, "cross") is not None]
@@ -257,6 +266,8 @@ def _pose_findings(items, results, med, rt, ref) -> list[str]:
                            for p, b2, b5 in vals) + f" (bearing median, {where} databases)"
             if where == "tilted":
                 ev += f"; for reference {ev_base} deg (same illumination)"
+                if tilt_kinds:
+                    ev += "; tilted databases: " + ", ".join(sorted(tilt_kinds))
         rows.append([text[0].upper() + text[1:], _verdict(holds), ev])
     for preset, tgt in ref.get("targets", {}).items():
         it = pre.get(preset)

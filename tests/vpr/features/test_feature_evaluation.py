@@ -58,7 +58,9 @@ def test_pose_experiment_with_feature_methods(fisheye_ds: Path, tmp_path: Path) 
     report = (tmp_path / "report" / "report.md").read_text()
     for text in ("Sparse-feature baselines (paper 001)", "Table 1 layout, feature methods",
                  "Table 3 layout", "Upright vs tilted databases", "Table 10 layout",
-                 "SIFT two-point is robust under day/night", "paper 001 Table 1"):
+                 "SIFT two-point is robust under day/night", "paper 001 Table 1",
+                 "SIFT features per image here (paper 1579)",
+                 "tilted databases: one fixed tilt shared by both views"):
         assert text in report, text
     for name in ("brisk-2pt", "akaze-2pt"):  # OpenCV < 5 (pinned) has them: a row in each table
         rows = [line for line in report.splitlines() if line.startswith(f"| {name} |")]
