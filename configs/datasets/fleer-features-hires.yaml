@@ -1,9 +1,9 @@
 # fleer-features at paper 001's camera resolution: the raw fisheye image has an 880-pixel image
 # disc (camera equidistant185-880; the paper's Table 3 counts features on such a disc), rendered
-# from 512 px cube faces, so SIFT finds paper-like feature counts (about 1500 per image; the 480 px
-# image from 128 px faces gives a few hundred). Same grid and variants: day, night and a
+# from 512 px cube faces, so SIFT finds more features (about 990 per image against 630 on the 480 px
+# image from 128 px faces; paper 001 Table 3: 1579). Same grid and variants: day, night and a
 # rough-ground copy of day with a random tilt of at most 3 deg per image. 576 views, each as
-# pano288 and fisheye; about 6x the render time of fleer-features.
+# pano288 and fisheye; about 4x the render time of fleer-features (460 s against 110 s, 1 worker).
 name: fleer-features-hires
 description: "880 px fisheye (paper 001 image disc), 512 px faces; fleer 6x4 at 15 cm, 4 headings, day / night / day with a random tilt <= 3 deg per image, pano288 + fisheye"
 seed: 2017
