@@ -60,8 +60,12 @@ def test_pose_experiment_with_feature_methods(fisheye_ds: Path, tmp_path: Path) 
                  "Table 3 layout", "Upright vs tilted databases", "Table 10 layout",
                  "SIFT two-point is robust under day/night", "paper 001 Table 1",
                  "SIFT features per image here (paper 1579)",
-                 "tilted databases: one fixed tilt shared by both views"):
+                 "tilted databases: one fixed tilt shared by both views",
+                 "Upright databases only: the pairs within lab/day-tiltx-p3 are in the tilt table"):
         assert text in report, text
+    table1 = report.split("### Table 1 layout, feature methods (same)")[1].split("###")[0]
+    sift_row = next(line for line in table1.splitlines() if line.startswith("| sift-2pt |"))
+    assert sift_row.split("|")[9].strip() == str(2 * 12)   # pairs: day and night, not the tilted one
     for name in ("brisk-2pt", "akaze-2pt"):  # OpenCV < 5 (pinned) has them: a row in each table
         rows = [line for line in report.splitlines() if line.startswith(f"| {name} |")]
         assert len(rows) >= 4, (name, rows)   # Table 1, Table 13, Table 3, Table 10 layouts
