@@ -63,6 +63,12 @@ def test_extractors_detect_in_mask_and_match_a_rotated_copy(name: str) -> None:
     assert len(match_features(f, g, "ratio", 0.8)) > 5
 
 
+def test_pinned_opencv_has_brisk_and_akaze() -> None:
+    # pyproject pins opencv-python-headless < 5: OpenCV 5 moved BRISK and AKAZE out of the main
+    # module, and brisk-2pt / akaze-2pt would refuse. SURF is non-free: present only in such builds.
+    assert {"orb500", "orb1500", "sift", "brisk", "akaze"} <= set(available_extractors()), cv2.__version__
+
+
 def test_zero_features_and_bad_input() -> None:
     blank = np.full((320, 320), 128, np.uint8)
     f = Extractor("orb500")(blank)
@@ -119,3 +125,20 @@ def test_learned_features_match_with_lightglue() -> None:
     r = pipe.pair(a, b)
     assert r.n_matches > 5
     assert rng is not None
+
+
+@pytest.mark.parametrize("mode", ["cross", "ratio"])
+def test_float_matching_equals_opencv_brute_force(mode: str) -> None:
+    # the BLAS search of SIFT descriptors (whole numbers: exact float32 sums) gives BFMatcher's matches
+    sift = Extractor("sift")
+    f, g = sift(textured(2)), sift(np.ascontiguousarray(np.rot90(textured(2))))
+    assert len(f) > 50 and len(g) > 50
+    if mode == "cross":
+        ref = [(m.queryIdx, m.trainIdx) for m in
+               cv2.BFMatcher(cv2.NORM_L2, crossCheck=True).match(f.descriptors, g.descriptors)]
+    else:
+        knn = cv2.BFMatcher(cv2.NORM_L2).knnMatch(f.descriptors, g.descriptors, k=2)
+        ref = [(m[0].queryIdx, m[0].trainIdx) for m in knn if m[0].distance < 0.8 * m[1].distance]
+    got = match_features(f, g, mode, 0.8)
+    assert sorted(map(tuple, got.tolist())) == sorted(ref) and len(ref) > 20
+    assert np.all(np.diff(got[:, 0]) > 0)   # sorted by the first image's index, one match each
