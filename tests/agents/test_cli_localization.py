@@ -28,7 +28,8 @@ def test_help_describes_every_option_with_its_default(capsys):
     assert main(["localization", "run", "--help"]) == 0
     text = capsys.readouterr().out
     blocks = _option_blocks(text)
-    assert {"--scene", "--map-variant", "--current-variant", "--method", "--threshold", "--spacing",
+    assert {"--scene", "--map-variant", "--current-variant", "--agent", "--checkpoint", "--threshold",
+            "--spacing",
             "--episodes", "--max-steps", "--seed", "--json"} <= set(blocks)
     for opt, block in blocks.items():
         if opt in ("-h", "--help"):
