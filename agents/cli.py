@@ -280,7 +280,10 @@ def _cmd_bench_homing(args: argparse.Namespace) -> int:
     )
     for key in ("physics_ms", "render_ms", "agent_ms", "env_step_ms"):
         print(f"  {key:<12} {res[key]:7.2f} ms per step")
-    print(f"  steps/s      {res['steps_per_s']:7.1f}")
+    print(f"  steps/s      {res['steps_per_s']:7.1f}  ({res['steps_per_cpu_s']:.1f} per CPU second)")
+    ref = res["test_room_pano384full_per_s"]
+    print(f"  reference    {ref:7.1f} test-room pano384full/s in this run; steps/s / reference = "
+          f"{res['steps_per_s'] / ref:.3f}")
     return 0
 
 

@@ -253,9 +253,13 @@ def bench_homing(scene: str = "computer-lab", steps: int = 100, seed: int = 0) -
     Runs ``steps`` env steps (resetting when an episode ends) and returns milliseconds per step of
     ``physics`` (one control period of MuJoCo), ``render`` (one panorama), ``agent`` (one
     MinWarping estimate and the controller), ``env_step`` (the whole ``env.step``) and
-    ``steps_per_s`` of the loop. Run it under ``taskset -c 0`` for a one-core figure.
+    ``steps_per_s`` of the loop, ``steps_per_cpu_s`` (per CPU second of this process, which other
+    load disturbs less) and ``test_room_pano384full_per_s``, the render benchmark's in-run reference
+    (:func:`sim.render.bench.test_room_rate`) measured in the same process, so that runs on busy
+    machines compare as ratios. Run it under ``taskset -c 0`` for a one-core figure.
     """
     from sim.envs.homing import HomingEnv
+    from sim.render.bench import test_room_rate
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -265,7 +269,7 @@ def bench_homing(scene: str = "computer-lab", steps: int = 100, seed: int = 0) -
         obs, info = env.reset(seed=seed)
         agent.reset(obs, info)
         t_agent, t_env = [], []
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             a = time.perf_counter()
             action = agent.act(obs, info)
@@ -277,7 +281,7 @@ def bench_homing(scene: str = "computer-lab", steps: int = 100, seed: int = 0) -
             if term or trunc:
                 obs, info = env.reset()
                 agent.reset(obs, info)
-        loop = time.perf_counter() - t0
+        loop, loop_cpu = time.perf_counter() - t0, time.process_time() - c0
         world, n = env.world, min(steps, 30)
         a = time.perf_counter()
         for _ in range(n):
@@ -296,4 +300,6 @@ def bench_homing(scene: str = "computer-lab", steps: int = 100, seed: int = 0) -
         "agent_ms": float(np.median(t_agent)) * 1e3,
         "env_step_ms": float(np.median(t_env)) * 1e3,
         "steps_per_s": steps / loop,
+        "steps_per_cpu_s": steps / max(loop_cpu, 1e-9),
+        "test_room_pano384full_per_s": test_room_rate(),
     }

@@ -20,7 +20,7 @@ import numpy as np
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from vpr.data.cli_args import finite_float, int_range
 
-__all__ = ["build_test_room", "run_render_benchmark", "add_bench_render_parser"]
+__all__ = ["build_test_room", "test_room_rate", "run_render_benchmark", "add_bench_render_parser"]
 
 
 def build_test_room(face_size: int = 128, seed: int = 0, n_boxes: int = 30,
@@ -78,6 +78,18 @@ def _rate(fn, seconds: float, cpu: dict | None = None) -> tuple[float, int]:
             if cpu is not None:
                 cpu["per_s"] = n / max(time.process_time() - c0, 1e-9)
             return n / dt, n
+
+
+def test_room_rate(face_size: int = 128, seconds: float = 2.0) -> float:
+    """pano384full panoramas per second of :func:`build_test_room`: the in-run reference of the
+    benchmarks (a fixed renderer-only workload, to compare runs on a busy machine)."""
+    from sim.render.renderer import PanoramaRenderer
+
+    room, room_names = build_test_room(face_size)
+    room_data = mujoco.MjData(room)
+    mujoco.mj_forward(room, room_data)
+    with PanoramaRenderer(room, room_names, face_size=face_size) as r:
+        return _rate(lambda: r.render(room_data, "pano384full"), seconds)[0]
 
 
 def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
@@ -148,12 +160,7 @@ def _measure(seconds_per_case: float, face_size: int, scene: str | None, batch_s
         classic.set_rig_pose(cdata, x, y, np.deg2rad(yaw_deg))
         with PanoramaRenderer(classic.model, names, face_size=face_size) as r:
             out["classic_pano288_per_s"], _ = _rate(lambda: r.render(cdata, "pano288"), seconds_per_case)
-    room, room_names = build_test_room(face_size)
-    room_data = mujoco.MjData(room)
-    mujoco.mj_forward(room, room_data)
-    with PanoramaRenderer(room, room_names, face_size=face_size) as r:
-        out["test_room_pano384full_per_s"], _ = _rate(lambda: r.render(room_data, "pano384full"),
-                                                      seconds_per_case)
+    out["test_room_pano384full_per_s"] = test_room_rate(face_size, seconds_per_case)
     with PanoramaRenderer(model, names, face_size=face_size) as r:
         out["backend"] = r.backend
         cpu: dict = {}

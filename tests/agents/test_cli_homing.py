@@ -48,3 +48,13 @@ def test_homing_run_text_and_bad_scene(capsys):
     assert "success rate" in capsys.readouterr().out
     assert main(["homing", "run", "--scene", "no-such-room", "--episodes", "1"]) == 2
     assert "panonav: error: unknown scene 'no-such-room'" in capsys.readouterr().err
+
+
+def test_bench_homing_reports_the_in_run_reference(capsys):
+    assert main(["bench", "homing", "--steps", "3", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    for key in ("physics_ms", "render_ms", "agent_ms", "env_step_ms", "steps_per_s", "steps_per_cpu_s",
+                "test_room_pano384full_per_s"):
+        assert res[key] > 0, key
+    assert main(["bench", "homing", "--steps", "3"]) == 0
+    assert "steps/s / reference" in capsys.readouterr().out
