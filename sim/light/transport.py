@@ -275,12 +275,17 @@ def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.nda
     cdf = np.cumsum(power) / total
     n_ray = hits.shape[1]
 
-    def add(rows: np.ndarray, p: np.ndarray, n: np.ndarray, q: np.ndarray, keep: np.ndarray) -> None:
+    def geometry(p: np.ndarray, n: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Receivers at ``p`` (normals ``n``) [m, 1, 3] to texels ``q`` [m, s]: squared distance,
+        unit direction, and the cosines at both ends (unclipped)."""
         d = surf.pos[q] - p
         r2 = np.maximum((d * d).sum(-1), 1e-12)
         u = d / np.sqrt(r2)[..., None]
-        cos_p = np.clip((u * n).sum(-1), 0.0, 1.0)
-        cos_q = np.maximum(-(u * surf.normal[q]).sum(-1), 1e-6)
+        return r2, u, (u * n).sum(-1), -(u * surf.normal[q]).sum(-1)
+
+    def add(rows: np.ndarray, q: np.ndarray, keep: np.ndarray, geo: tuple[np.ndarray, ...]) -> None:
+        r2, _, cos_p, cos_q = geo
+        cos_p, cos_q = np.clip(cos_p, 0.0, 1.0), np.maximum(cos_q, 1e-6)
         denom = n_ray * cos_p / np.pi + samples * lum[q] * r2 / (total * cos_q)  # P(q)/A_q = lum/total
         f = np.where(keep & (denom > 0), cos_p / np.where(denom > 0, denom, 1.0), 0.0)
         out[rows] += np.einsum("ms,msc->mc", f, radiance[q])
@@ -290,18 +295,18 @@ def first_bounce(tr: Tracer, surf: Surfaces, which: np.ndarray, radiance: np.nda
         rows = np.arange(a, min(a + per, len(which)))
         sel = which[rows]
         p, n = surf.pos[sel][:, None], surf.normal[sel][:, None]
-        h = hits[rows]
-        add(rows, p, n, np.maximum(h, 0), (h >= 0) & ~emissive[np.maximum(h, 0)])
+        h = np.maximum(hits[rows], 0)
+        add(rows, h, (hits[rows] >= 0) & ~emissive[h], geometry(p, n, h))
         q = np.minimum(np.searchsorted(cdf, rng.random((len(sel), samples)), side="right"),
                        len(cdf) - 1)
-        d = surf.pos[q] - p
-        dist = np.sqrt(np.maximum((d * d).sum(-1), 1e-12))
-        u = d / dist[..., None]
-        ok = ((u * n).sum(-1) > 0) & (-(u * surf.normal[q]).sum(-1) > 0) & (lum[q] > 0)
+        geo = geometry(p, n, q)
+        r2, u, cos_p, cos_q = geo
+        ok = (cos_p > 0) & (cos_q > 0) & (lum[q] > 0)
         i, j = np.nonzero(ok)
         vis = np.zeros(ok.shape, dtype=bool)
-        vis[i, j] = tr.visible(p[i, 0] + n[i, 0] * EPS, u[i, j], np.maximum(dist[i, j] - 2 * EPS, 0.0))
-        add(rows, p, n, q, vis)
+        vis[i, j] = tr.visible(p[i, 0] + n[i, 0] * EPS, u[i, j],
+                               np.maximum(np.sqrt(r2[i, j]) - 2 * EPS, 0.0))
+        add(rows, q, vis, geo)
     return out
 
 
