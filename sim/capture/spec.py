@@ -117,6 +117,13 @@ class SettingSpec:
     variants: tuple[VariantSpec, ...]
     description: str = ""
 
+    def variant(self, name: str) -> VariantSpec:
+        """The variant called ``name`` (KeyError naming the setting if there is none)."""
+        for v in self.variants:
+            if v.name == name:
+                return v
+        raise KeyError(f"setting {self.name!r} has no variant {name!r}")
+
     def metering_variant(self, name: str, per: str = "illumination") -> VariantSpec:
         """The variant whose reference view sets the exposure of variant ``name`` in a metered
         exposure mode. ``per="illumination"`` (``"variant"`` mode): the first upright variant
@@ -124,9 +131,7 @@ class SettingSpec:
         objects are moved or it is tilted); ``per="setting"`` (``"setting"`` mode): the first
         upright variant with the default arrangement, for every variant (a fixed camera, as paper
         000's gantry camera). Else ``name`` itself."""
-        own = next((v for v in self.variants if v.name == name), None)
-        if own is None:
-            raise KeyError(f"setting {self.name!r} has no variant {name!r}")
+        own = self.variant(name)
         if per not in ("illumination", "setting"):
             raise ValueError(f"per must be 'illumination' or 'setting', got {per!r}")
         for v in self.variants:

@@ -208,7 +208,7 @@ class JobRenderer:
         rebuilt = s.scene.rebuild_variants
         if meter.scene_variant != job.scene_variant and (meter.scene_variant in rebuilt
                                                          or job.scene_variant in rebuilt):
-            meter = next(v for v in setting.variants if v.name == job.variant)  # other build
+            meter = setting.variant(job.variant)  # the metering view would need another build
         keys = {fmt: (job.setting, meter.name, fmt) for fmt in spec.formats}
         if any(cap.needs_reference(k) for k in keys.values()):
             if meter.scene_variant != s.variant:
