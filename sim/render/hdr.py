@@ -276,6 +276,4 @@ def hdr_from_radiance(radiance: np.ndarray, params: PhotometricParams, n: int = 
                                              exposure=exposure, pixel_area=pixel_area)
     if frame_filter is not None:
         images = [frame_filter(im) for im in images]
-    resp = fusion_response(params)
-    bounds = bracket_range(times, resp) if tonemap == "bracket" else None
-    return tonemap_log(fuse_exposures(images, times, resp), bits, bounds)
+    return hdr_image(images, times, bits, fusion_response(params), tonemap)
