@@ -71,6 +71,26 @@ def _pose_tables(docs: dict[str, dict], ref: dict[str, Any]) -> list[str]:
     return md
 
 
+def _database_tables(docs: dict[str, dict]) -> list[str]:
+    """Per database (and day/night pair) of each method, the datasets side by side: orientation
+    median and bearing median / mean in degrees (kinds with more than one database only)."""
+    md = []
+    for kind, title in (("same", "same database"), ("cross", "day/night")):
+        methods = dict.fromkeys(m for d in docs.values() for m in d.get("databases", {})
+                                if kind in d["databases"][m])
+        for method in methods:
+            per = {lab: d.get("databases", {}).get(method, {}).get(kind, {}) for lab, d in docs.items()}
+            dbs = list(dict.fromkeys(db for p in per.values() for db in p))
+            if len(dbs) < 2:
+                continue
+            cols = [("orientation_median_deg", "orient. median"), ("bearing_median_deg", "bearing median"),
+                    ("bearing_mean_deg", "bearing mean")]
+            header = ["Database"] + [f"{name} {lab}" for _, name in cols for lab in per]
+            rows = [[db] + [per[lab].get(db, {}).get(key) for key, _ in cols for lab in per] for db in dbs]
+            md += [f"### Per database, {title}: {method}", "", markdown_table(header, rows), ""]
+    return md
+
+
 def _check(value: float | None, op: str, bound: float) -> str:
     if value is None:
         return "–"
@@ -126,7 +146,8 @@ def comparison_markdown(cfg: ExperimentConfig, docs: dict[str, dict], datasets: 
           "Datasets: " + "; ".join(f"`{lab}` = `{datasets[lab]}` (report: `{lab}/report.md`)"
                                    for lab in docs) + ".", ""]
     if cfg.protocol == "pose":
-        md += ["## Errors in degrees", ""] + _pose_tables(docs, ref) + _pose_targets(docs, ref)
+        md += (["## Errors in degrees", ""] + _pose_tables(docs, ref) + _pose_targets(docs, ref)
+               + _database_tables(docs))
     else:
         md += ["## PR AUC", ""] + _vpr_tables(docs)
         note = ref.get("pr_auc", {}).get("note")

@@ -169,11 +169,17 @@ class PoseRun:
                                                            self.distance, self.min_bearing_distance))
         self.bearing_error[counted] = np.pi
 
-    def summary_deg(self) -> dict[str, dict[str, float | int]]:
-        """``{"orientation": {...}, "bearing": {...}}`` mean/median/p95/count in degrees."""
+    def summary_deg(self, database: str | None = None) -> dict[str, dict[str, float | int]]:
+        """``{"orientation": {...}, "bearing": {...}}`` mean/median/p95/count in degrees, over all
+        pairs or over the pairs of one ``database`` label (e.g. ``"lab/night"``)."""
         deg = 180.0 / np.pi
-        return {"orientation": summarize(self.orientation_error).scaled(deg).as_dict(),
-                "bearing": summarize(self.bearing_error).scaled(deg).as_dict()}
+        keep = slice(None) if database is None else self.database == database
+        return {"orientation": summarize(self.orientation_error[keep]).scaled(deg).as_dict(),
+                "bearing": summarize(self.bearing_error[keep]).scaled(deg).as_dict()}
+
+    def databases(self) -> list[str]:
+        """The database labels of the pairs, in first-seen (sampling) order."""
+        return list(dict.fromkeys(self.database.tolist()))
 
 
 def run_pairs(images: ImageTable, method: EvalMethod, pairsets: Sequence[PairSet], kind: str,

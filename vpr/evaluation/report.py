@@ -166,6 +166,8 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
                f"{100 * p.bin_width:.0f} cm centred on multiples of {100 * p.bin_width:.0f} cm with at least "
                f"{p.min_bin_count} pairs (paper: 100); a distance on a bin edge (e.g. the 15 cm "
                f"neighbours of a 15 cm grid) falls into the upper bin.", ""]
+    db_md, by_database = _database_section(results, out)
+    md += db_md
     write_csv(out / "pose_errors.csv", ["method", "kind", "quantity", "mean_deg", "median_deg", "p95_deg",
                                         "count"], err_rows)
     write_csv(out / "pose_errors_by_distance.csv", ["method", "kind", "quantity", "bin_center_m", "count",
@@ -184,11 +186,45 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
     headline = pose_headline(results)
     doc = {"experiment": cfg.name, "dataset": str(dataset), "methods": headline,
+           "databases": by_database,
            "findings": {f.id: f.holds for f in found}, "warnings": list(results.warnings),
            "wall_s": round(wall_s, 1)}
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc
+
+
+def _database_section(results: PoseResults, out: Path) -> tuple[list[str], dict[str, Any]]:
+    """Per-database errors: ``pose_errors_by_database.csv``, one Markdown table per kind with more
+    than one database (pooled figures hide a single database that fails, e.g. one setting's night
+    with 180 deg orientation flips), and ``{method: {kind: {database: figures}}}`` for
+    ``results.json`` (degrees; None where no pair was measured)."""
+    header = ["Method", "Database", "Orient. median", "Orient. 95%", "Bearing mean", "Bearing median",
+              "Bearing 95%", "pairs"]
+    md: list[str] = []
+    csv_rows: list[list[Any]] = []
+    doc: dict[str, Any] = {}
+    for kind in KINDS:
+        rows = []
+        for method, per in results.runs.items():
+            if kind not in per:
+                continue
+            run = per[kind]
+            for db in run.databases():
+                s = run.summary_deg(db)
+                o, b = s["orientation"], s["bearing"]
+                rows.append([method, db, o["median"], o["p95"], b["mean"], b["median"], b["p95"], o["count"]])
+                csv_rows += [[method, kind, db, q, s[q]["mean"], s[q]["median"], s[q]["p95"], s[q]["count"]]
+                             for q in ("orientation", "bearing")]
+                doc.setdefault(method, {}).setdefault(kind, {})[db] = {
+                    f"{q}_{stat}_deg": finite_or_none(s[q][stat])
+                    for q in ("orientation", "bearing") for stat in ("mean", "median", "p95")
+                } | {"pairs": int(o["count"])}
+        if len({r[1] for r in rows}) > 1:
+            md += [f"## Per database: {_KIND_TITLE[kind]}", "", markdown_table(header, rows), ""]
+    write_csv(out / "pose_errors_by_database.csv", ["method", "kind", "database", "quantity", "mean_deg",
+                                                    "median_deg", "p95_deg", "count"], csv_rows)
+    return md, doc
 
 
 def plugin_sections(cfg: ExperimentConfig, results: Any, out: Path, dataset: Path) -> list[str]:

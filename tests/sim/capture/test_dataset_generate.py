@@ -14,6 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -107,6 +108,27 @@ def test_spec_errors_name_file_and_key(patch: dict, match: str) -> None:
     with pytest.raises(ValueError, match=r"^my\.yaml: ") as info:
         validate_spec({**TINY, **patch}, "my.yaml")
     assert re.search(match, str(info.value)), str(info.value)
+
+
+def test_presets_name_existing_scene_variants() -> None:
+    """Every variant of every shipped dataset preset is a variant its scene has (checked here
+    rather than after the bakes of a generation run), and settings-day-night covers every shipped
+    setting with its three illuminations."""
+    from sim.world.spec import load_spec as load_scene_spec
+
+    scenes: dict[str, set[str]] = {}
+    for preset in preset_names():
+        for s in load_spec(preset).settings:
+            have = scenes.setdefault(s.scene, set(load_scene_spec(s.scene).variants))
+            for v in s.variants:
+                assert v.scene_variant in have, (preset, s.name, v.name, v.scene_variant)
+    sdn = load_spec("settings-day-night")
+    shipped = sorted(f.name[:-5].replace("_", "-") for f in resources.files("scenes").iterdir()
+                     if f.name.endswith(".yaml") and f.name != "variants.yaml")
+    assert sorted(s.name for s in sdn.settings) == shipped
+    for s in sdn.settings:
+        assert {v.name for v in s.variants} == {"day", "night", "lights"}
+        assert {v.illumination for v in s.variants} == {"day", "night", "lights"}
 
 
 def test_unknown_preset_lists_valid_ones() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
 
@@ -96,6 +97,17 @@ def test_fleer_pose_end_to_end(pose_ds, tmp_path, capsys):
     assert "Table 1 layout" in report and "Table 13 layout" in report and "Table 9 layout" in report
     assert "paper 001 Table 1, Min-Warping row" in report and "3.02" in report  # the paper's numbers
     assert "findings on this data" in report
+    # per-database breakdown: every database of each kind, counts adding up to the pooled count
+    assert "Per database: same database" in report and "Per database: day/night" in report
+    with open(out / "pose_errors_by_database.csv", newline="") as f:
+        per_db = [r for r in csv.DictReader(f)
+                  if r["method"] == "minwarping" and r["quantity"] == "orientation"]
+    same = {r["database"]: int(r["count"]) for r in per_db if r["kind"] == "same"}
+    assert len(same) == 4 and sum(same.values()) == doc["minwarping"]["same_orientation_count"]
+    cross = {r["database"]: int(r["count"]) for r in per_db if r["kind"] == "cross"}
+    assert len(cross) == 2 and sum(cross.values()) == doc["minwarping"]["cross_orientation_count"]
+    medians = [float(r["median_deg"]) for r in per_db]
+    assert all(0.0 <= m <= 180.0 for m in medians)
     results = json.loads((out / "results.json").read_text())
     assert set(results["findings"]) >= {"errors_grow_with_distance", "daynight_mean_far_above_median"}
 

@@ -55,6 +55,14 @@ def test_compare_two_lighting_modes_cli(two_datasets, tmp_path, capsys):
     assert "cross_bearing_median_deg <= 6.0" in md and ("(met)" in md or "(missed)" in md)
     assert "daynight_mean_far_above_median" in md
     saved = json.loads((out / "comparison.json").read_text())
+    # per database, both datasets side by side, taken from each run's results.json
+    cross_dbs = saved["runs"]["baked"]["databases"]["minwarping"]["cross"]
+    assert len(cross_dbs) >= 2 and "### Per database, day/night: minwarping" in md
+    for db, fig in cross_dbs.items():
+        line = next(ln for ln in md.splitlines() if ln.startswith(f"| {db} |"))
+        assert f"{fig['bearing_median_deg']:.2f}" in line
+        classic = saved["runs"]["classic"]["databases"]["minwarping"]["cross"][db]
+        assert f"{classic['bearing_median_deg']:.2f}" in line
     assert saved["datasets"] == {"baked": str(a), "classic": str(b)}
 
 
