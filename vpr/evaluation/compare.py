@@ -83,8 +83,10 @@ def _database_tables(docs: dict[str, dict]) -> list[str]:
             dbs = list(dict.fromkeys(db for p in per.values() for db in p))
             if len(dbs) < 2:
                 continue
-            cols = [("orientation_median_deg", "orient. median"), ("bearing_median_deg", "bearing median"),
-                    ("bearing_mean_deg", "bearing mean")]
+            cols = [(key, name) for key, name in (("orientation_median_deg", "orient. median"),
+                                                  ("bearing_median_deg", "bearing median"),
+                                                  ("bearing_mean_deg", "bearing mean"))
+                    if any(f.get(key) is not None for p in per.values() for f in p.values())]
             header = ["Database"] + [f"{name} {lab}" for _, name in cols for lab in per]
             rows = [[db] + [per[lab].get(db, {}).get(key) for key, _ in cols for lab in per] for db in dbs]
             md += [f"### Per database, {title}: {method}", "", markdown_table(header, rows), ""]
