@@ -18,8 +18,8 @@ import numpy as np
 from vpr.data.camera_models import CameraModel
 from vpr.data.formats import PanoramaFormat
 
-__all__ = ["fisheye_mask", "fisheye_bearings", "panorama_bearings", "planar_pose", "essential",
-           "epipolar_errors", "threshold_from_opengv", "UPRIGHT"]
+__all__ = ["fisheye_mask", "mask_roi", "fisheye_bearings", "panorama_bearings", "planar_pose",
+           "essential", "epipolar_errors", "reprojection_errors", "threshold_from_opengv", "UPRIGHT"]
 
 #: maps mount-frame bearings to poselib's "upright" frame (vertical = camera y): ``b' = M b``
 UPRIGHT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -41,6 +41,29 @@ def fisheye_mask(camera: CameraModel, min_elevation_deg: float = 0.0) -> np.ndar
     back = camera.project(dirs)
     ok &= np.hypot(back[:, 0] - u.ravel(), back[:, 1] - v.ravel()) < 0.5
     return np.where(ok, 255, 0).astype(np.uint8).reshape(h, w)
+
+
+def mask_roi(mask: np.ndarray, margin: int = 32) -> tuple[slice, slice]:
+    """``(rows, cols)`` slices of the bounding box of a detection mask's nonzero pixels, widened by
+    ``margin`` pixels on every side and clipped to the image.
+
+    Detecting inside this region of interest instead of the full frame skips the pixels that no
+    feature can come from (a camera frame larger than its image circle, e.g. paper 001's
+    1280x1024 frame around an 880-pixel disc). The margin keeps the pixels that detectors read
+    around a keypoint (ORB's 31-pixel edge threshold and patch, SIFT's first blur radii).
+
+    Raises:
+        ValueError: ``mask`` is not 2-D, or ``margin`` is negative.
+    """
+    m = np.asarray(mask)
+    if m.ndim != 2 or margin < 0:
+        raise ValueError(f"mask must be 2-D and margin >= 0, got shape {m.shape}, margin {margin}")
+    rows, cols = np.nonzero(m.any(axis=1))[0], np.nonzero(m.any(axis=0))[0]
+    if rows.size == 0:
+        return slice(0, 0), slice(0, 0)
+    h, w = m.shape
+    return (slice(max(0, int(rows[0]) - margin), min(h, int(rows[-1]) + 1 + margin)),
+            slice(max(0, int(cols[0]) - margin), min(w, int(cols[-1]) + 1 + margin)))
 
 
 def fisheye_bearings(camera: CameraModel, keypoints: np.ndarray) -> np.ndarray:
@@ -101,6 +124,43 @@ def epipolar_errors(E: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray
     num = np.abs(np.einsum("kin,in->kn", ex1, x2.T, optimize=False))
     den2 = np.minimum(np.einsum("kin,kin->kn", ex1, ex1), np.einsum("kin,kin->kn", etx2, etx2))
     return np.minimum(num / np.sqrt(np.maximum(den2, 1e-30)), 1.0)
+
+
+def reprojection_errors(R: np.ndarray, t: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    """OpenGV's RANSAC error of every pair under every pose hypothesis (papers 000 and 001).
+
+    OpenGV's ``CentralRelativePoseSacProblem`` triangulates each pair with ``triangulate2`` (the
+    midpoint of the closest points of the two rays), reprojects the point into both cameras and
+    scores ``(1 - f1.r1) + (1 - f2.r2)`` for the bearings ``f`` and the reprojected unit vectors
+    ``r``; a pair is an inlier when the score is below the threshold (paper 001: 3e-5, paper 000:
+    3e-4). A point that triangulates behind a camera reprojects to the opposite direction, so the
+    test also enforces cheirality. Parallel rays (no triangulation) give ``inf``.
+
+    Args:
+        R: float64 ``[k, 3, 3]`` rotations, ``t``: float64 ``[k, 3]`` translations of ``k``
+            hypotheses ``x_C = R x_S + t``.
+        x1, x2: float64 ``[n, 3]`` unit bearings of the snapshot S and the current view C.
+
+    Returns:
+        float64 ``[k, n]`` scores in ``[0, 4]`` (or ``inf``).
+    """
+    R = np.asarray(R, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64)
+    t12 = -np.einsum("kji,kj->ki", R, t)                 # C's position in S: -R^T t
+    f2u = np.einsum("kji,nj->kni", R, x2)                # C's bearings in S's axes: R^T x2
+    c = np.einsum("ni,kni->kn", x1, f2u)
+    b0 = x1 @ t12.T                                      # [n, k]
+    b1 = np.einsum("ki,kni->kn", t12, f2u)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        det = c * c - 1.0                                # det of [[1, -c], [c, -1]]
+        l0 = (c * b1 - b0.T) / det
+        l1 = (b1 - c * b0.T) / det
+        p = 0.5 * (l0[..., None] * x1[None] + t12[:, None, :] + l1[..., None] * f2u)
+        e1 = 1.0 - np.einsum("ni,kni->kn", x1, p) / np.linalg.norm(p, axis=2)
+        q = p - t12[:, None, :]
+        e2 = 1.0 - np.einsum("kni,kni->kn", f2u, q) / np.linalg.norm(q, axis=2)
+        err = e1 + e2
+    return np.where(np.isfinite(err), err, np.inf)
 
 
 def threshold_from_opengv(epsilon: float = 3e-5) -> float:

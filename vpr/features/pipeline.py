@@ -20,7 +20,7 @@ import numpy as np
 from vpr.data.camera_models import CameraModel
 from vpr.data.formats import PanoramaFormat
 from vpr.features.extractors import EXTRACTORS, Extractor, Features
-from vpr.features.geometry import fisheye_bearings, fisheye_mask, panorama_bearings
+from vpr.features.geometry import fisheye_bearings, fisheye_mask, mask_roi, panorama_bearings
 from vpr.features.learned import LEARNED, LearnedExtractor, LightGlueMatcher
 from vpr.features.matching import MATCHERS, match_features
 from vpr.features.ransac import RansacParams, RelativePose, estimate_relative_pose
@@ -165,6 +165,9 @@ class FeaturePipeline:
             self.extract, self.lightglue = Extractor(params.extractor), None
         self.mask = None if camera is None else fisheye_mask(camera, params.min_elevation_deg)
         self.shape = (self.mask.shape if camera is not None else (fmt.height, fmt.width))
+        # raw fisheye images: detect inside the mask's bounding box only (see mask_roi)
+        self.roi = None if self.mask is None or not self.mask.any() else mask_roi(self.mask)
+        self._roi_mask = None if self.roi is None else np.ascontiguousarray(self.mask[self.roi])
         self._ransac = params.ransac()
 
     def image_features(self, image: np.ndarray) -> ImageFeatures:
@@ -175,7 +178,12 @@ class FeaturePipeline:
             empty = Features(np.zeros((0, 2)), np.zeros((0, 0), np.float32), False)
             return ImageFeatures(empty, np.zeros((0, 3)), 0.0,
                                  f"image {img.shape[:2]} does not fit the {self.shape} mask/format")
-        f = self.extract(img, self.mask)
+        if self.roi is None:
+            f = self.extract(img, self.mask)
+        else:  # keypoints back in full-frame pixels
+            rows, cols = self.roi
+            f = self.extract(img[rows, cols], self._roi_mask)
+            f = Features(f.keypoints + [cols.start, rows.start], f.descriptors, f.binary)
         b = (fisheye_bearings(self.camera, f.keypoints) if self.camera is not None
              else panorama_bearings(self.fmt, f.keypoints))
         return ImageFeatures(f, b, (time.perf_counter() - t0) * 1e3, "" if len(f) else "no features")

@@ -2,12 +2,17 @@
 
 poselib's own RANSAC takes 2D image points only (it divides by z, so bearings past 90 degrees
 flip; DESIGN.md "Third-party facts"), so the loop is here: draw minimal samples, solve, count the
-pairs whose angular epipolar error (:func:`vpr.features.geometry.epipolar_errors`) is within the
-threshold, keep the hypothesis with most inliers, stop when the estimated probability of having
-drawn an outlier-free sample reaches ``confidence`` or after ``max_iterations`` samples (paper:
-1000; threshold OpenGV's ``1 - cos <= 3e-5``). The sign of the translation is then fixed by the
-majority of inliers in front of both cameras, and an optional Levenberg-Marquardt refinement
-refits the pose on the inliers. Same seed -> same result.
+pairs whose OpenGV reprojection error (:func:`vpr.features.geometry.reprojection_errors`: triangulate,
+reproject into both views, sum of ``1 - cos``; cheirality included) is below ``epsilon``, keep the
+hypothesis with most inliers, stop when the estimated probability of having drawn an outlier-free
+sample reaches ``confidence`` or after ``max_iterations`` samples (paper 001: 1000 iterations,
+``epsilon = 3e-5``; paper 000: 3e-4). The sign of the translation is then fixed by the majority of
+inliers in front of both cameras, and an optional Levenberg-Marquardt refinement refits the pose on
+the inliers. Same seed -> same result.
+
+Samples are drawn and scored in batches: the first batch is small (most pairs of nearby images
+have many inliers and stop after a few samples), later ones ``batch`` at a time; the batch sizes
+do not depend on the data, so the result depends on the seed only.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vpr.features.geometry import epipolar_errors, essential, planar_pose, threshold_from_opengv
+from vpr.features.geometry import planar_pose, reprojection_errors, threshold_from_opengv
 from vpr.features.solvers import SOLVERS, cheirality, refine
 
 __all__ = ["RansacParams", "RelativePose", "estimate_relative_pose", "NO_ESTIMATE_REASONS"]
@@ -33,9 +38,10 @@ class RansacParams:
         solver: ``"2pt"`` (planar) or ``"5pt"`` (general).
         max_iterations: sample limit (paper 001: 1000).
         confidence: stop once an outlier-free sample was drawn with this probability (OpenGV's 0.99).
-        epsilon: OpenGV's threshold on ``1 - cos(angle)`` (paper 001: 3e-5, about 0.44 degrees).
+        epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
+            (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
-        batch: samples scored together (speed only; the result does not depend on it).
+        batch: samples scored together after the first batch of ``first_batch`` (speed only).
     """
 
     solver: str = "2pt"
@@ -44,6 +50,7 @@ class RansacParams:
     epsilon: float = 3e-5
     refine: bool = False
     batch: int = 16
+    first_batch: int = 4
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -53,8 +60,8 @@ class RansacParams:
         if not 0.0 < self.confidence < 1.0:
             raise ValueError(f"confidence must lie in (0, 1), got {self.confidence}")
         threshold_from_opengv(self.epsilon)  # validates
-        if self.batch < 1:
-            raise ValueError(f"batch must be >= 1, got {self.batch}")
+        if self.batch < 1 or self.first_batch < 1:
+            raise ValueError(f"batch and first_batch must be >= 1, got {self.batch}, {self.first_batch}")
 
 
 @dataclass(frozen=True)
@@ -136,12 +143,13 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     k, solve = SOLVERS[params.solver]
     if n < k + 1:
         return _none(n, 0, NO_ESTIMATE_REASONS[0])
-    thr = float(np.sin(threshold_from_opengv(params.epsilon)))
+    eps = params.epsilon
+    thr = threshold_from_opengv(eps)   # the angle of one view's error at the threshold (refinement)
     rng = np.random.default_rng(seed)
     best_count, best_err, best = -1, np.inf, None
     needed, drawn = params.max_iterations, 0
     while drawn < min(needed, params.max_iterations):
-        m = min(params.batch, params.max_iterations - drawn)
+        m = min(params.batch if drawn else params.first_batch, params.max_iterations - drawn)
         hyp = []
         for s in _samples(rng, n, k, m):
             hyp.extend(solve(x1[s], x2[s]))
@@ -150,8 +158,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
             continue
         R = np.stack([h[0] for h in hyp])
         t = np.stack([h[1] for h in hyp])
-        err = epipolar_errors(essential(R, t), x1, x2)
-        inl = err <= thr
+        err = reprojection_errors(R, t, x1, x2)
+        inl = err < eps
         count = inl.sum(axis=1)
         cost = np.where(inl, err, 0.0).sum(axis=1)
         j = int(np.lexsort((cost, -count))[0])
@@ -166,8 +174,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
         t = -t
     if params.refine:  # refit on the pairs near the threshold, then reselect; a few rounds
         for _ in range(3):
-            near = epipolar_errors(essential(R, t)[None], x1, x2)[0] <= 3.0 * thr
+            near = reprojection_errors(R[None], t[None], x1, x2)[0] < 9.0 * eps  # 3x the angle
             R, t = refine(R, t, x1[near], x2[near], params.solver == "2pt", thr)
-        inl = epipolar_errors(essential(R, t)[None], x1, x2)[0] <= thr
+        inl = reprojection_errors(R[None], t[None], x1, x2)[0] < eps
     alpha, psi = planar_pose(R, t)
     return RelativePose(True, alpha, psi, R, t, inl, drawn)

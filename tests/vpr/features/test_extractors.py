@@ -9,7 +9,7 @@ import pytest
 from vpr.data.camera_models import EquidistantFisheye, camera_from_metadata
 from vpr.data.formats import get_format
 from vpr.features.extractors import EXTRACTORS, Extractor, available_extractors
-from vpr.features.geometry import fisheye_bearings, fisheye_mask, panorama_bearings
+from vpr.features.geometry import fisheye_bearings, fisheye_mask, mask_roi, panorama_bearings
 from vpr.features.matching import match_features
 from vpr.features.pipeline import FeatureParams, FeaturePipeline
 
@@ -142,3 +142,27 @@ def test_float_matching_equals_opencv_brute_force(mode: str) -> None:
     got = match_features(f, g, mode, 0.8)
     assert sorted(map(tuple, got.tolist())) == sorted(ref) and len(ref) > 20
     assert np.all(np.diff(got[:, 0]) > 0)   # sorted by the first image's index, one match each
+
+
+def test_detection_inside_the_mask_roi_of_a_larger_frame() -> None:
+    """A camera frame wider than its image circle (paper 001: 1280x1024 around an 880 px disc):
+    the pipeline detects in the mask's bounding box and reports full-frame pixels."""
+    cam = EquidistantFisheye(size=(480, 400), fov_deg=185.0, f=90.0, cx=250.0, cy=190.0)
+    mask = fisheye_mask(cam)
+    rows, cols = mask_roi(mask, margin=32)
+    disc = np.nonzero(mask)
+    assert rows.start == max(0, disc[0].min() - 32) and cols.stop == min(480, disc[1].max() + 33)
+    assert (rows.stop - rows.start) * (cols.stop - cols.start) < mask.size
+    img = np.zeros((400, 480), np.uint8)
+    img[rows, cols] = textured(3, 480)[: rows.stop - rows.start, : cols.stop - cols.start, 0]
+    pipe = FeaturePipeline(FeatureParams(extractor="sift"), camera=cam)
+    f = pipe.image_features(img)
+    full = Extractor("sift")(img, mask)
+    assert f.reason == "" and len(f.features) > 50
+    # same keypoints as detecting on the whole frame, up to the blur's border effects
+    d = np.linalg.norm(f.features.keypoints[:, None] - full.keypoints[None], axis=2).min(axis=1)
+    assert np.mean(d < 0.25) > 0.85
+    u, v = np.rint(f.features.keypoints).astype(int).T
+    assert np.all(mask[v, u] > 0)
+    with pytest.raises(ValueError, match="2-D"):
+        mask_roi(np.zeros(5, np.uint8))

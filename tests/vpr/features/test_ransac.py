@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from vpr.data.camera_models import EquidistantFisheye
-from vpr.features.geometry import UPRIGHT, planar_pose
+from vpr.features.geometry import UPRIGHT, planar_pose, reprojection_errors
 from vpr.features.ransac import RansacParams, estimate_relative_pose
 from vpr.features.solvers import five_point, two_point
 from vpr.features.synthetic import synthetic_pair
@@ -92,3 +92,29 @@ def test_same_seed_same_result_and_bad_input() -> None:
         RansacParams(solver="7pt")
     with pytest.raises(ValueError, match="epsilon"):
         RansacParams(epsilon=2.0)
+
+
+def _opengv_error(R: np.ndarray, t: np.ndarray, f1: np.ndarray, f2: np.ndarray) -> float:
+    """OpenGV's ``triangulate2`` + reprojection score of one pair, written out step by step."""
+    R12, t12 = R.T, -R.T @ t                     # C's orientation and position in S's frame
+    f2u = R12 @ f2
+    A = np.array([[f1 @ f1, -(f1 @ f2u)], [f1 @ f2u, -(f2u @ f2u)]])
+    lam = np.linalg.solve(A, np.array([t12 @ f1, t12 @ f2u]))
+    p = (lam[0] * f1 + t12 + lam[1] * f2u) / 2.0
+    r1 = p / np.linalg.norm(p)
+    p2 = R12.T @ (p - t12)
+    return float((1.0 - f1 @ r1) + (1.0 - f2 @ (p2 / np.linalg.norm(p2))))
+
+
+def test_reprojection_errors_match_opengv_and_enforce_cheirality() -> None:
+    pair = synthetic_pair(CAMERA, n=40, noise_px=1.0, outliers=0.3, seed=2, tilt_deg=(1.0, 2.0))
+    R = np.stack([pair.R, pair.R])
+    t = np.stack([pair.t, -pair.t])              # the true pose and its mirrored translation
+    err = reprojection_errors(R, t, pair.x1, pair.x2)
+    want = [[_opengv_error(R[k], t[k], a, b) for a, b in zip(pair.x1, pair.x2, strict=True)]
+            for k in range(2)]
+    assert err.shape == (2, 40) and np.allclose(err, want, rtol=1e-9, atol=1e-12)
+    # true correspondences with 1 px noise (~0.2 deg) pass paper 000's 3e-4; outliers do not
+    assert np.all(err[0][pair.inlier] < 3e-4) and np.mean(err[0][~pair.inlier] < 3e-4) < 0.1
+    # the same epipolar geometry with the translation reversed puts the points behind the cameras
+    assert np.all(err[1][pair.inlier] > 0.5)
