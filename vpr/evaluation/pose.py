@@ -198,21 +198,32 @@ def run_pairs(images: ImageTable, method: EvalMethod, pairsets: Sequence[PairSet
                    dist, min_bearing_distance=protocol.min_bearing_distance, failed=failed)
 
 
-def time_stages(images: ImageTable, method: EvalMethod, pairset: PairSet, n_pairs: int
-                ) -> dict[str, list[float]]:
-    """Per-stage wall-clock milliseconds of ``method`` on the first ``n_pairs`` pairs of a set."""
-    times: dict[str, list[float]] = {s: [] for s in method.stages}
+def time_stages(images: ImageTable, methods: Sequence[EvalMethod], pairset: PairSet, n_pairs: int
+                ) -> dict[str, dict[str, list[float]]]:
+    """Per-stage wall-clock milliseconds of every method on the first ``n_pairs`` pairs of a set.
+
+    The timed calls are interleaved (pair 1 with every method, then pair 2, ...), so that the
+    methods share the machine's load over time and their ratios (the report's in-run reference)
+    do not depend on when each method happened to run on a shared machine.
+
+    Returns:
+        method name -> stage -> milliseconds per timed call.
+    """
+    times: dict[str, dict[str, list[float]]] = {m.name: {s: [] for s in m.stages} for m in methods}
     n = min(n_pairs, pairset.snapshot.size)
-    source = images.aligned(method.input_format)
+    sources = {m.name: images.aligned(m.input_format) for m in methods}
     for k in range(n):
-        s, c = source.load(pairset.snapshot[k]), source.load(pairset.current[k])
-        r = method.estimate(s, c, timed=True)
-        for stage, ms in r.stage_ms.items():
-            if np.isfinite(ms):
-                times.setdefault(stage, []).append(ms)
-    times = {k: v for k, v in times.items() if v}
-    runtime_stats(times)  # validates
-    return times
+        for m in methods:
+            src = sources[m.name]
+            r = m.estimate(src.load(pairset.snapshot[k]), src.load(pairset.current[k]), timed=True)
+            for stage, ms in r.stage_ms.items():
+                if np.isfinite(ms):
+                    times[m.name].setdefault(stage, []).append(ms)
+    out = {}
+    for name, per in times.items():
+        out[name] = {k: v for k, v in per.items() if v}
+        runtime_stats(out[name])  # validates
+    return out
 
 
 def vector_field(images: ImageTable, method: EvalMethod, setting: str, variant: str
@@ -317,10 +328,10 @@ def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: P
             run = run_pairs(images, m, pairsets, kind, protocol, progress)
             if run is not None:
                 runs[m.name][kind] = run
-        runtimes[m.name] = time_stages(images, m, first_same, protocol.runtime_pairs)
         vf = vector_field(images, m, field_setting, field_variant)
         if vf is not None:
             fields[m.name] = vf
+    runtimes = time_stages(images, methods, first_same, protocol.runtime_pairs)
     extras = [{"name": m.name, **x} for m in methods if (x := m.report_extras()) is not None]
     warnings = degenerate_databases(images, pairsets, protocol.min_bearing_distance)
     return PoseResults(runs, runtimes, fields, f"{field_setting}/{field_variant}", pairsets, extras,

@@ -233,6 +233,7 @@ def _runtime_section(results: PoseResults, ref: dict[str, Any], out: Path) -> li
     n = max((r.count for per in stats.values() for r in per.values()), default=0)
     return ["## Table 9 layout: runtimes (ms, wall clock, this machine)", "",
             markdown_table(header, rows), "",
-            f"{n} timed pairs per method, one call at a time. Paper: {paper.get('source', 'Table 9')}; "
+            f"{n} timed pairs per method, one call at a time, the methods interleaved pair by pair. "
+            f"Paper: {paper.get('source', 'Table 9')}; "
             f"its MinWarping homing step takes {paper.get('homing_desktop', {}).get('median', '–')} ms "
             f"median on the desktop ({paper.get('homing_source', '')}).", ""]
