@@ -16,6 +16,11 @@ def set_isa(name: str) -> None:
 
 def get_isa() -> str: ...
 
+def hamming_match(a: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)], b: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> tuple:
+    """
+    Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row of every column (ties: lowest index).
+    """
+
 class Stack:
     """Immutable scale-plane stack of one pair (made by a kernel's stack())."""
 

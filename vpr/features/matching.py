@@ -13,16 +13,18 @@ OpenCV's ``BFMatcher``: squared L2 distances ``|a|^2 + |b|^2 - 2 a.b``. OpenCV's
 hold whole numbers up to 255, so these float32 sums are exact and the matches are ``BFMatcher``'s
 exactly, ties going to the lowest index as there (the tests compare both); for other float
 descriptors (SURF) they agree up to float32 rounding. Measured on one core here for about 1000 SIFT
-features per image: 4.6 ms against 23 ms (mutual check). Binary descriptors stay with
-``BFMatcher``'s popcount Hamming search, which is faster than the product of their bits (ORB-1500:
-15 ms against 40 ms).
+features per image: 4.6 ms against 23 ms (mutual check). Binary descriptors are searched by the
+native kernel ``vpr._native.hamming_match`` (XOR + hardware popcount on 64-bit words, one pass
+giving both directions and the two nearest distances): the same matches as ``BFMatcher``'s
+Hamming search (the tests compare both) at about a seventh of its time (one core, load ~8: ORB-500
+0.6 ms against 8.5 ms, ORB-1500 13 ms against 97 ms).
 """
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
+from vpr._native import hamming_match
 from vpr.features.extractors import Features
 
 __all__ = ["MATCHERS", "match_features"]
@@ -95,13 +97,12 @@ def match_features(a: Features, b: Features, mode: str = "cross", ratio: float =
 
 
 def _match_binary(a: np.ndarray, b: np.ndarray, mode: str, ratio: float) -> np.ndarray:
-    """OpenCV's brute-force Hamming matching of uint8 bit strings ``a [n, bytes]``, ``b [m, bytes]``."""
+    """Brute-force Hamming matching of uint8 bit strings ``a [n, bytes]``, ``b [m, bytes]``."""
+    j1, d1, d2, col_arg = hamming_match(np.ascontiguousarray(a, dtype=np.uint8),
+                                        np.ascontiguousarray(b, dtype=np.uint8))
+    rows = np.arange(a.shape[0])
     if mode == "cross":
-        found = cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=True).match(a, b)
-        pairs = [(m.queryIdx, m.trainIdx) for m in found]
-    else:
-        knn = cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=False).knnMatch(a, b, k=2)
-        pairs = [(m[0].queryIdx, m[0].trainIdx) for m in knn
-                 if len(m) == 2 and m[0].distance < ratio * m[1].distance]
-    out = np.array(pairs, dtype=np.int64).reshape(-1, 2)
-    return out[np.argsort(out[:, 0], kind="stable")]
+        keep = col_arg[j1] == rows
+    else:  # Lowe's test, as OpenCV's knnMatch + ratio (d2 is INT32_MAX with one column)
+        keep = d1.astype(np.float64) < ratio * d2.astype(np.float64)
+    return np.stack([rows[keep], j1[keep].astype(np.int64)], axis=1).astype(np.int64)

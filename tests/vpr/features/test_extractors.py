@@ -144,6 +144,30 @@ def test_float_matching_equals_opencv_brute_force(mode: str) -> None:
     assert np.all(np.diff(got[:, 0]) > 0)   # sorted by the first image's index, one match each
 
 
+@pytest.mark.parametrize("name", ["orb1500", "brisk", "akaze"])
+@pytest.mark.parametrize("mode", ["cross", "ratio"])
+def test_binary_matching_equals_opencv_brute_force(name: str, mode: str) -> None:
+    # the native popcount search (ORB 32, BRISK 64, AKAZE 61 bytes) gives BFMatcher's Hamming matches
+    ext = Extractor(name)
+    f, g = ext(textured(4)), ext(np.ascontiguousarray(np.rot90(textured(4))))
+    assert len(f) > 30 and len(g) > 30
+    if mode == "cross":
+        ref = [(m.queryIdx, m.trainIdx) for m in
+               cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=True).match(f.descriptors, g.descriptors)]
+    else:
+        knn = cv2.BFMatcher(cv2.NORM_HAMMING).knnMatch(f.descriptors, g.descriptors, k=2)
+        ref = [(m[0].queryIdx, m[0].trainIdx) for m in knn if m[0].distance < 0.8 * m[1].distance]
+    got = match_features(f, g, mode, 0.8)
+    assert sorted(map(tuple, got.tolist())) == sorted(ref) and len(ref) > 10
+    # duplicated descriptors: ties go to the lowest index, as in OpenCV
+    dup = type(g)(np.concatenate([g.keypoints, g.keypoints]),
+                  np.concatenate([g.descriptors, g.descriptors]), True)
+    got2 = match_features(f, dup, "ratio", 1.0)
+    assert got2.shape[0] == 0   # every row's two nearest are equal: no ratio below 1
+    j = match_features(dup, f, "cross")
+    assert np.all(j[:, 0] < len(g))
+
+
 def test_detection_inside_the_mask_roi_of_a_larger_frame() -> None:
     """A camera frame wider than its image circle (paper 001: 1280x1024 around an 880 px disc):
     the pipeline detects in the mask's bounding box and reports full-frame pixels."""

@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "hamming.hpp"
 #include "kernels.hpp"
 
 namespace nb = nanobind;
@@ -430,6 +431,28 @@ void bind_common(C& cls) {
         .def_prop_ro("qmax", [](const K& k) { return k.qmax(); });
 }
 
+nb::tuple hamming_match(const In<uint8_t, 2>& a, const In<uint8_t, 2>& b) {
+    if (a.shape(1) != b.shape(1))
+        throw std::invalid_argument("hamming_match: descriptor sizes differ: " + std::to_string(a.shape(1)) +
+                                    " and " + std::to_string(b.shape(1)) + " bytes");
+    if (a.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        b.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()) || a.shape(1) > 4096)
+        throw std::invalid_argument("hamming_match: too many descriptors or bytes per descriptor");
+    const int n = static_cast<int>(a.shape(0)), m = static_cast<int>(b.shape(0)), bytes = static_cast<int>(a.shape(1));
+    pn::HammingResult r;
+    {
+        nb::gil_scoped_release rel;
+        r = pn::hamming_nearest(a.data(), n, b.data(), m, bytes);
+    }
+    auto out = [](const std::vector<int32_t>& v) {
+        int32_t* d = nullptr;
+        auto arr = new_array<int32_t>({v.size()}, &d);
+        std::copy(v.begin(), v.end(), d);
+        return arr;
+    };
+    return nb::make_tuple(out(r.j1), out(r.d1), out(r.d2), out(r.col_arg));
+}
+
 std::string cpu_features() {
     std::string s;
     for (Isa i : {Isa::avx512, Isa::avx2, Isa::scalar})
@@ -445,6 +468,10 @@ NB_MODULE(_kernels, m) {
     m.def("set_isa", [](const std::string& name) { g_default_isa = name.empty() ? pn::best_isa() : pn::parse_isa(name.c_str()); },
           "name"_a, "Default ISA for kernels built afterwards ('' = best available).");
     m.def("get_isa", []() { return std::string(pn::isa_name(g_default_isa)); });
+    m.def("hamming_match", &hamming_match, "a"_a.noconvert(), "b"_a.noconvert(),
+          "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "
+          "int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row "
+          "of every column (ties: lowest index).");
 
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
