@@ -10,9 +10,8 @@ sample reaches ``confidence`` or after ``max_iterations`` samples (paper 001: 10
 inliers in front of both cameras, and an optional Levenberg-Marquardt refinement refits the pose on
 the inliers. Same seed -> same result.
 
-Samples are drawn and scored in batches: the first batch is small (most pairs of nearby images
-have many inliers and stop after a few samples), later ones ``batch`` at a time; the batch sizes
-do not depend on the data, so the result depends on the seed only.
+Samples are drawn and scored ``batch`` at a time, so at least ``batch`` samples are drawn (more
+than OpenGV, which can stop after a handful at high inlier rates; RANSAC is not the slow stage).
 """
 
 from __future__ import annotations
@@ -41,7 +40,7 @@ class RansacParams:
         epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
             (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
-        batch: samples scored together after the first batch of ``first_batch`` (speed only).
+        batch: samples scored together (at least this many are drawn).
     """
 
     solver: str = "2pt"
@@ -50,7 +49,6 @@ class RansacParams:
     epsilon: float = 3e-5
     refine: bool = False
     batch: int = 16
-    first_batch: int = 4
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -60,8 +58,8 @@ class RansacParams:
         if not 0.0 < self.confidence < 1.0:
             raise ValueError(f"confidence must lie in (0, 1), got {self.confidence}")
         threshold_from_opengv(self.epsilon)  # validates
-        if self.batch < 1 or self.first_batch < 1:
-            raise ValueError(f"batch and first_batch must be >= 1, got {self.batch}, {self.first_batch}")
+        if self.batch < 1:
+            raise ValueError(f"batch must be >= 1, got {self.batch}")
 
 
 @dataclass(frozen=True)
@@ -149,7 +147,7 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     best_count, best_err, best = -1, np.inf, None
     needed, drawn = params.max_iterations, 0
     while drawn < min(needed, params.max_iterations):
-        m = min(params.batch if drawn else params.first_batch, params.max_iterations - drawn)
+        m = min(params.batch, params.max_iterations - drawn)
         hyp = []
         for s in _samples(rng, n, k, m):
             hyp.extend(solve(x1[s], x2[s]))
