@@ -1,6 +1,7 @@
 # Paper 000's local-feature baseline for place recognition: SIFT and ALIKED + LightGlue matches,
-# five-point RANSAC, places scored by the inlier count or by the alignment score (Fig. 17 / 20),
-# beside MinWarping. Run it on a dataset with the fisheye format (e.g. fleer-features). Reduced
+# five-point RANSAC with paper 000's OpenGV threshold (maximum reprojection error 0.0003, at most
+# 1000 iterations; paper 001's pose experiments use 3e-5), places scored by the inlier count or by
+# the alignment score (Fig. 17 / 20), beside MinWarping. Run it on a dataset with the fisheye format (e.g. fleer-features). Reduced
 # (one variant pair per setting and subset, 2x subsampling) so that it finishes in minutes.
 name: vpr-features
 protocol: vpr
@@ -12,10 +13,10 @@ methods:
     method: minwarping
     description: "MinWarping, edge filter, compass acceleration 0.3"
     params: {edge_filter: true, compass_fraction: 0.3}
-  - {name: sift-5pt-alignment, method: sift-5pt, params: {score: alignment}}
-  - {name: sift-5pt-inliers, method: sift-5pt, params: {score: inliers}}
-  - {name: aliked-lg-5pt-alignment, method: aliked-lg-5pt, params: {score: alignment}}
-  - {name: aliked-lg-5pt-inliers, method: aliked-lg-5pt, params: {score: inliers}}
+  - {name: sift-5pt-alignment, method: sift-5pt, params: {score: alignment, epsilon: 3.0e-4}}
+  - {name: sift-5pt-inliers, method: sift-5pt, params: {score: inliers, epsilon: 3.0e-4}}
+  - {name: aliked-lg-5pt-alignment, method: aliked-lg-5pt, params: {score: alignment, epsilon: 3.0e-4}}
+  - {name: aliked-lg-5pt-inliers, method: aliked-lg-5pt, params: {score: inliers, epsilon: 3.0e-4}}
 vpr:
   split: test
   subsets: null

@@ -231,12 +231,17 @@ def _pose_findings(items, results, med, rt, ref, tilt_kinds: set[str] = frozense
         it = pre.get(preset)
         return results.runs.get(it["name"], {}).get(kind) if it else None
 
+    def upright(preset):  # Table 1's baseline: pairs within the upright databases (paper 001's are)
+        it = pre.get(preset)
+        return med.get(it["name"], {}).get("upright", float("nan")) if it else float("nan")
+
     s_same, s_cross = run("sift-2pt", "same"), run("sift-2pt", "cross")
     holds, ev = None, "needs sift-2pt with day/night pairs"
     if s_same is not None and s_cross is not None:
-        a, b = _bearing_median(s_same), _bearing_median(s_cross)
+        a, b = upright("sift-2pt"), _bearing_median(s_cross)
         holds = bool(b <= 5.0 and b <= max(2.0 * a, a + 2.0))
-        ev = f"sift-2pt bearing median {a:.2f} deg same, {b:.2f} deg day/night (paper 0.64 / 0.81)"
+        ev = (f"sift-2pt bearing median {a:.2f} deg upright databases, {b:.2f} deg day/night "
+              f"(paper 0.64 / 0.81)")
         feats = np.asarray(pre["sift-2pt"]["features"], dtype=np.float64)
         paper_f = ref.get("counts", {}).get("sift", {}).get("features", [None])[0]
         if feats.size:  # the paper's robustness rests on many features: say how many there are here
@@ -247,12 +252,14 @@ def _pose_findings(items, results, med, rt, ref, tilt_kinds: set[str] = frozense
     if orbs and s_cross is not None:
         parts, ok = [], []
         for p in orbs:
-            a, b = _bearing_median(run(p, "same")), _bearing_median(run(p, "cross"))
+            a, b = upright(p), _bearing_median(run(p, "cross"))
             ok.append(b > 2.0 * a and b > _bearing_median(s_cross))
-            parts.append(f"{p} {a:.2f} -> {b:.2f} deg")
+            mean = summarize(run(p, "cross").bearing_error * DEG).mean
+            parts.append(f"{p} {a:.2f} -> {b:.2f} deg (day/night mean {mean:.2f})")
         holds = bool(all(ok))
-        ev = "bearing median same -> day/night: " + ", ".join(parts) + \
-             f"; sift-2pt day/night {_bearing_median(s_cross):.2f} deg (paper orb500 0.97 -> 30.02)"
+        ev = "bearing median upright databases -> day/night: " + ", ".join(parts) + \
+             f"; sift-2pt day/night {_bearing_median(s_cross):.2f} deg (paper orb500 0.97 -> 30.02, mean " \
+             f"50.62; orb1500 0.66 -> 3.38, mean 24.38)"
     rows.append(["ORB degrades under day/night (Table 13)", _verdict(holds), ev])
     pairs = [(p2, p2.replace("-2pt", "-5pt")) for p2 in pre if p2.endswith("-2pt")
              and p2.replace("-2pt", "-5pt") in pre]
