@@ -19,7 +19,7 @@ from vpr.data.camera_models import CameraModel
 from vpr.data.formats import PanoramaFormat
 
 __all__ = ["fisheye_mask", "mask_roi", "fisheye_bearings", "panorama_bearings", "planar_pose",
-           "essential", "epipolar_errors", "reprojection_errors", "threshold_from_opengv", "UPRIGHT"]
+           "essential", "reprojection_errors", "threshold_from_opengv", "UPRIGHT"]
 
 #: maps mount-frame bearings to poselib's "upright" frame (vertical = camera y): ``b' = M b``
 UPRIGHT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -106,24 +106,6 @@ def essential(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     tx[..., 1, 0], tx[..., 1, 2] = t[..., 2], -t[..., 0]
     tx[..., 2, 0], tx[..., 2, 1] = -t[..., 1], t[..., 0]
     return tx @ np.asarray(R, dtype=np.float64)
-
-
-def epipolar_errors(E: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
-    """Sine of the angular distance of each bearing to the other's epipolar plane, the larger of two.
-
-    Args:
-        E: float64 ``[k, 3, 3]`` essential matrices (``x2^T E x1 = 0``).
-        x1, x2: float64 ``[n, 3]`` unit bearings of the snapshot and the current view.
-
-    Returns:
-        float64 ``[k, n]``: ``|x2.E x1| / min(|E x1|, |E^T x2|)`` clipped to 1 (compare it with
-        ``sin(threshold)``; for small angles it is the angle in radians).
-    """
-    ex1 = E @ x1.T                                        # [k, 3, n]: E x1
-    etx2 = np.swapaxes(E, 1, 2) @ x2.T                    # [k, 3, n]: E^T x2
-    num = np.abs(np.einsum("kin,in->kn", ex1, x2.T, optimize=False))
-    den2 = np.minimum(np.einsum("kin,kin->kn", ex1, ex1), np.einsum("kin,kin->kn", etx2, etx2))
-    return np.minimum(num / np.sqrt(np.maximum(den2, 1e-30)), 1.0)
 
 
 def reprojection_errors(R: np.ndarray, t: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:

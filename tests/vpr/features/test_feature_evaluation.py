@@ -66,6 +66,9 @@ def test_pose_experiment_with_feature_methods(fisheye_ds: Path, tmp_path: Path) 
     table1 = report.split("### Table 1 layout, feature methods (same)")[1].split("###")[0]
     sift_row = next(line for line in table1.splitlines() if line.startswith("| sift-2pt |"))
     assert sift_row.split("|")[9].strip() == str(2 * 12)   # pairs: day and night, not the tilted one
+    # the day/night findings compare with Table 1's upright baseline, not with the tilted pairs too
+    finding = next(line for line in report.splitlines() if line.startswith("| SIFT two-point is robust"))
+    assert f"sift-2pt bearing median {sift_row.split('|')[6].strip()} deg upright databases" in finding
     for name in ("brisk-2pt", "akaze-2pt"):  # OpenCV < 5 (pinned) has them: a row in each table
         rows = [line for line in report.splitlines() if line.startswith(f"| {name} |")]
         assert len(rows) >= 4, (name, rows)   # Table 1, Table 13, Table 3, Table 10 layouts
