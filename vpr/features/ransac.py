@@ -2,12 +2,16 @@
 
 poselib's own RANSAC takes 2D image points only (it divides by z, so bearings past 90 degrees
 flip; DESIGN.md "Third-party facts"), so the loop is here: draw minimal samples, solve, count the
-pairs whose angular epipolar error (:func:`vpr.features.geometry.epipolar_errors`) is within the
-threshold, keep the hypothesis with most inliers, stop when the estimated probability of having
-drawn an outlier-free sample reaches ``confidence`` or after ``max_iterations`` samples (paper:
-1000; threshold OpenGV's ``1 - cos <= 3e-5``). The sign of the translation is then fixed by the
-majority of inliers in front of both cameras, and an optional Levenberg-Marquardt refinement
-refits the pose on the inliers. Same seed -> same result.
+pairs whose OpenGV reprojection error (:func:`vpr.features.geometry.reprojection_errors`: triangulate,
+reproject into both views, sum of ``1 - cos``; cheirality included) is below ``epsilon``, keep the
+hypothesis with most inliers, stop when the estimated probability of having drawn an outlier-free
+sample reaches ``confidence`` or after ``max_iterations`` samples (paper 001: 1000 iterations,
+``epsilon = 3e-5``; paper 000: 3e-4). The sign of the translation is then fixed by the majority of
+inliers in front of both cameras, and an optional Levenberg-Marquardt refinement refits the pose on
+the inliers. Same seed -> same result.
+
+Samples are drawn and scored ``batch`` at a time, so at least ``batch`` samples are drawn (more
+than OpenGV, which can stop after a handful at high inlier rates; RANSAC is not the slow stage).
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vpr.features.geometry import epipolar_errors, essential, planar_pose, threshold_from_opengv
+from vpr.features.geometry import planar_pose, reprojection_errors, threshold_from_opengv
 from vpr.features.solvers import SOLVERS, cheirality, refine
 
 __all__ = ["RansacParams", "RelativePose", "estimate_relative_pose", "NO_ESTIMATE_REASONS"]
@@ -33,9 +37,10 @@ class RansacParams:
         solver: ``"2pt"`` (planar) or ``"5pt"`` (general).
         max_iterations: sample limit (paper 001: 1000).
         confidence: stop once an outlier-free sample was drawn with this probability (OpenGV's 0.99).
-        epsilon: OpenGV's threshold on ``1 - cos(angle)`` (paper 001: 3e-5, about 0.44 degrees).
+        epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
+            (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
-        batch: samples scored together (speed only; the result does not depend on it).
+        batch: samples scored together (at least this many are drawn).
     """
 
     solver: str = "2pt"
@@ -136,7 +141,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     k, solve = SOLVERS[params.solver]
     if n < k + 1:
         return _none(n, 0, NO_ESTIMATE_REASONS[0])
-    thr = float(np.sin(threshold_from_opengv(params.epsilon)))
+    eps = params.epsilon
+    thr = threshold_from_opengv(eps)   # the angle of one view's error at the threshold (refinement)
     rng = np.random.default_rng(seed)
     best_count, best_err, best = -1, np.inf, None
     needed, drawn = params.max_iterations, 0
@@ -150,8 +156,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
             continue
         R = np.stack([h[0] for h in hyp])
         t = np.stack([h[1] for h in hyp])
-        err = epipolar_errors(essential(R, t), x1, x2)
-        inl = err <= thr
+        err = reprojection_errors(R, t, x1, x2)
+        inl = err < eps
         count = inl.sum(axis=1)
         cost = np.where(inl, err, 0.0).sum(axis=1)
         j = int(np.lexsort((cost, -count))[0])
@@ -166,8 +172,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
         t = -t
     if params.refine:  # refit on the pairs near the threshold, then reselect; a few rounds
         for _ in range(3):
-            near = epipolar_errors(essential(R, t)[None], x1, x2)[0] <= 3.0 * thr
+            near = reprojection_errors(R[None], t[None], x1, x2)[0] < 9.0 * eps  # 3x the angle
             R, t = refine(R, t, x1[near], x2[near], params.solver == "2pt", thr)
-        inl = epipolar_errors(essential(R, t)[None], x1, x2)[0] <= thr
+        inl = reprojection_errors(R[None], t[None], x1, x2)[0] < eps
     alpha, psi = planar_pose(R, t)
     return RelativePose(True, alpha, psi, R, t, inl, drawn)
