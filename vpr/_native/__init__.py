@@ -5,10 +5,12 @@ Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
 :mod:`vpr.holistic.minwarping`); this package only re-exports the compiled extension module:
 
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
-- ``cpu_features()``: kernel ISAs this CPU supports, best first (``"avx512 avx2 scalar"``);
-- ``set_isa(name)`` / ``get_isa()``: default ISA of kernels built afterwards (``""`` = best).
+- ``cpu_features()``: kernel ISAs this CPU supports, best first (``"avx512 avx2 scalar"``).
+
+Each kernel object chooses its ISA when it is built (argument ``isa``, ``""`` = the best this CPU
+supports); there is no process-wide setting.
 """
 
-from vpr._native._kernels import CompassKernel, WarpKernel, cpu_features, get_isa, set_isa
+from vpr._native._kernels import CompassKernel, WarpKernel, cpu_features
 
-__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "get_isa", "set_isa"]
+__all__ = ["CompassKernel", "WarpKernel", "cpu_features"]

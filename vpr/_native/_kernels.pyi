@@ -11,11 +11,6 @@ from numpy.typing import NDArray
 def cpu_features() -> str:
     """Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar')."""
 
-def set_isa(name: str) -> None:
-    """Default ISA for kernels built afterwards ('' = best available)."""
-
-def get_isa() -> str: ...
-
 class Stack:
     """Immutable scale-plane stack of one pair (made by a kernel's stack())."""
 

@@ -1,5 +1,7 @@
-// Geometry, scratch, template runs, run-time ISA dispatch and the scalar fine-search score.
+// Geometry, scratch, quantisation choice, template covers, run-time ISA choice and the search steps
+// that are the same on every ISA (they call the ISA's Ops).
 #include <algorithm>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -18,20 +20,23 @@ constexpr int kLevelWidth[] = {PN_LEVEL_WIDTHS};
 constexpr int kSearchLevels = static_cast<int>(sizeof(kLevelWidth) / sizeof(int));
 static_assert(kSearchLevels <= 4, "at most 4 levels");
 
-Geometry make_geometry(int h, int w, int c, const int8_t* side, int K, const int32_t* row0,
-                       const float* frac, int distance, int sa, bool dup) {
-    if (h < 2 || w < 2 || c < 1 || K < 1) throw std::invalid_argument("need h >= 2, w >= 2, c >= 1, K >= 1");
+Geometry make_geometry(int h, int w, int c, const int8_t* side, int n_planes, const int32_t* row0,
+                       const float* frac, int distance, int alpha_step, bool search_layout) {
+    if (h < 2 || w < 2 || c < 1 || n_planes < 1) throw std::invalid_argument("need h >= 2, w >= 2, c >= 1, K >= 1");
     if (static_cast<long>(h) * c > 1 << 14 || w > 1 << 14)
         throw std::invalid_argument("image too large for the native kernel (h * c and w must be <= 16384)");
     if (distance < 0 || distance > 2) throw std::invalid_argument("distance must be 0 (nsad), 1 (nsada) or 2 (mean)");
-    if (sa < 1 || w % sa != 0) throw std::invalid_argument("w must be a multiple of the alpha step");
+    if (alpha_step < 1 || w % alpha_step != 0) throw std::invalid_argument("w must be a multiple of the alpha step");
     Geometry g;
-    g.h = h; g.w = w; g.c = c; g.K = K;
-    g.side.assign(side, side + K);
-    g.row0.assign(row0, row0 + static_cast<std::size_t>(K) * h);
-    g.frac.assign(frac, frac + static_cast<std::size_t>(K) * h);
-    for (int k = 0; k < K; ++k) {
-        if (g.side[k] < 0 || g.side[k] > 2) throw std::invalid_argument("side values must be 0, 1 or 2");
+    g.h = h;
+    g.w = w;
+    g.c = c;
+    g.n_planes = n_planes;
+    g.side.assign(side, side + n_planes);
+    g.row0.assign(row0, row0 + static_cast<std::size_t>(n_planes) * h);
+    g.frac.assign(frac, frac + static_cast<std::size_t>(n_planes) * h);
+    for (int k = 0; k < n_planes; ++k) {
+        if (g.side[k] < kNoSide || g.side[k] > kCurrentSide) throw std::invalid_argument("side values must be 0, 1 or 2");
         for (int r = 0; r < h; ++r) {
             int r0 = g.row0[static_cast<std::size_t>(k) * h + r];
             float f = g.frac[static_cast<std::size_t>(k) * h + r];
@@ -40,63 +45,133 @@ Geometry make_geometry(int h, int w, int c, const int8_t* side, int K, const int
         }
     }
     g.distance = distance;
-    g.nsets = distance == kMean ? 2 : 1;
-    g.sa = sa;
-    g.na = w / sa;
-    g.napad = round_up(g.na, 16);
-    g.tc = g.napad + g.na;
-    g.G = (h + 7) / 8;
-    g.dup = dup;
-    g.LP = dup ? round_up(g.na + round_up(g.na, 32), 64) : round_up(g.napad, 64);
+    g.n_sets = distance == kMean ? 2 : 1;
+    g.alpha_step = alpha_step;
+    g.n_lanes = w / alpha_step;
+    g.snap_blocks = round_up(g.n_lanes, 16);
+    g.cur_blocks = g.snap_blocks + g.n_lanes;
+    g.row_groups = (h + 7) / 8;
+    g.search_layout = search_layout;
+    // search layout: lane reads start anywhere in [0, n_lanes] and span up to round_up(n_lanes, 32)
+    g.plane_row_bytes = search_layout ? round_up(g.n_lanes + round_up(g.n_lanes, 32), 64) : round_up(g.snap_blocks, 64);
     g.qmax = std::min(255, 65535 / w);
     if (g.qmax < 1) throw std::invalid_argument("w too large");
     g.qscale = static_cast<float>(g.qmax) / static_cast<float>(c);
-    g.img_bytes_s = static_cast<std::size_t>(c) * g.G * sa * g.napad * 8;
-    g.img_bytes_c = static_cast<std::size_t>(c) * g.G * sa * g.tc * 8;
-    g.plane_bytes = static_cast<std::size_t>(K) * w * sa * g.LP;
-    g.levels = dup ? kSearchLevels : 1;
+    g.snap_image_bytes = static_cast<std::size_t>(c) * g.row_groups * alpha_step * g.snap_blocks * 8;
+    g.cur_image_bytes = static_cast<std::size_t>(c) * g.row_groups * alpha_step * g.cur_blocks * 8;
+    g.snap_den_floats = static_cast<std::size_t>(c) * alpha_step * g.snap_blocks;
+    g.cur_den_floats = static_cast<std::size_t>(c) * alpha_step * g.cur_blocks;
+    g.plane_bytes = static_cast<std::size_t>(n_planes) * w * alpha_step * g.plane_row_bytes;
+    g.levels = search_layout ? kSearchLevels : 1;
     for (int l = 0; l < g.levels; ++l) g.level_width[l] = kLevelWidth[l];
     return g;
 }
 
-void Scratch::init(const Geometry& g) {
-    const std::size_t slots = static_cast<std::size_t>(g.nsets) * (g.K + 1);
-    tq.assign((static_cast<std::size_t>(g.c) * g.w + 7) / 8 * 8 * g.G * 8, 0);
-    rowbuf.assign(static_cast<std::size_t>(g.w) * g.c, 0.0f);
-    colden.assign(static_cast<std::size_t>(g.c) * g.w, 0);
-    qs.assign(slots * g.img_bytes_s + 64, 0);
-    qc.assign(slots * g.img_bytes_c + 64, 0);
-    ds.assign(slots * g.c * g.sa * g.napad + 16, 0.0f);
-    dc.assign(slots * g.c * g.sa * g.tc + 16, 0.0f);
-    planes.assign(g.plane_bytes * g.levels + 64, 0);
-    auto align = [](const uint8_t* p) {
-        return static_cast<std::size_t>((64 - reinterpret_cast<std::uintptr_t>(p) % 64) % 64);
-    };
-    planes_off = align(planes.data());
-    qs_off = align(qs.data());
-    qc_off = align(qc.data());
+static std::size_t align64(const void* p) {
+    return static_cast<std::size_t>((64 - reinterpret_cast<std::uintptr_t>(p) % 64) % 64);
 }
 
-Runs make_runs(const Geometry& g, const int32_t* offsets, const int32_t* shift, const int32_t* plane,
-               int n_entries) {
-    const int w = g.w, K = g.K;
+PairQuant pair_quant(const Geometry& g, const ImageStats& s, const ImageStats& c) {
+    const float mx = std::max(s.max_abs, c.max_abs), mn = std::min(s.min, c.min);
+    const std::size_t n_values = 2 * static_cast<std::size_t>(g.h) * g.w * g.c;
+    // grid step of the pair: 1, 1/255 or none; at least one value of a full step (tiny inputs are not a grid)
+    double step = 0.0;
+    int gi = -1;
+    if (mx > 0.0f && !(mx > 1e6f)) {
+        const bool off1 = s.off_int || c.off_int, off255 = s.off_255 || c.off_255;
+        if (!off1 && mx >= 1.0f) {
+            step = 1.0;
+            gi = 0;
+        } else if (!off255 && mx * 255.0f >= 1.0f) {
+            step = 1.0 / 255.0;
+            gi = 1;
+        }
+    }
+    PairQuant q;
+    q.n_sets = g.n_sets;
+    for (int set = 0; set < g.n_sets; ++set) {
+        SetQuant& sq = q.set[set];
+        sq.absval = g.distance == kNsada || (g.distance == kMean && set == 1);
+        const bool nonneg = sq.absval || mn >= 0.0f;
+        sq.offset = nonneg ? 0 : 128;
+        // lim / max, or one quantum per grid step when at most 1% of the values saturate
+        const double lim = nonneg ? 255.0 : 127.0;
+        if (!(mx > 0.0f)) {
+            sq.scale = 0.0;
+        } else if (gi >= 0 && (nonneg ? s.over255[gi] + c.over255[gi] : s.over127[gi] + c.over127[gi]) * 100 <= n_values) {
+            sq.scale = 1.0 / step;
+        } else {
+            sq.scale = lim / static_cast<double>(mx);
+        }
+    }
+    return q;
+}
+
+void SideImages::init(const Geometry& g, int which_side) {
+    side = which_side;
+    const std::size_t slots = static_cast<std::size_t>(g.n_sets) * (g.n_planes + 1);
+    const bool snap = which_side == kSnapshotSide;
+    bytes.assign(slots * (snap ? g.snap_image_bytes : g.cur_image_bytes) + 64, 0);
+    den.assign(slots * (snap ? g.snap_den_floats : g.cur_den_floats) + 16, 0.0f);
+    bytes_off = align64(bytes.data());
+}
+
+static std::size_t slot_index(const Geometry& g, int set, int slot) {
+    return static_cast<std::size_t>(set) * (g.n_planes + 1) + slot;
+}
+
+uint8_t* SideImages::slot_image(const Geometry& g, int set, int slot) {
+    const std::size_t ib = side == kSnapshotSide ? g.snap_image_bytes : g.cur_image_bytes;
+    return bytes.data() + bytes_off + slot_index(g, set, slot) * ib;
+}
+
+float* SideImages::slot_den(const Geometry& g, int set, int slot) {
+    const std::size_t nd = side == kSnapshotSide ? g.snap_den_floats : g.cur_den_floats;
+    return den.data() + slot_index(g, set, slot) * nd;
+}
+
+const uint8_t* SideImages::image(const Geometry& g, int set, int k) const {
+    return const_cast<SideImages*>(this)->slot_image(g, set, g.side[k] == side ? k : g.n_planes);
+}
+
+const float* SideImages::denominators(const Geometry& g, int set, int k) const {
+    return const_cast<SideImages*>(this)->slot_den(g, set, g.side[k] == side ? k : g.n_planes);
+}
+
+void Scratch::init(const Geometry& g) {
+    rows_q.assign((static_cast<std::size_t>(g.c) * g.w + 7) / 8 * 8 * g.row_groups * 8, 0);
+    row_f.assign(static_cast<std::size_t>(g.w) * g.c, 0.0f);
+    col_den.assign(static_cast<std::size_t>(g.c) * g.w, 0);
+    snap.init(g, kSnapshotSide);
+    cur.init(g, kCurrentSide);
+    planes.assign(g.plane_bytes * g.levels + 64, 0);
+    planes_off = align64(planes.data());
+}
+
+bool build_stack(const Geometry& g, const Ops& ops, const float* snap, const float* cur, Scratch& s) {
+    const ImageStats ss = ops.stats(g, snap), cs = ops.stats(g, cur);
+    if (!ss.finite || !cs.finite) return false;
+    const PairQuant q = pair_quant(g, ss, cs);
+    ops.quantise(g, snap, q, s, s.snap);
+    ops.quantise(g, cur, q, s, s.cur);
+    ops.planes(g, s.snap, s.cur, s);
+    return true;
+}
+
+Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shift, const int32_t* plane,
+                   int n_entries) {
+    const int w = g.w, K = g.n_planes;
     if (offsets[0] != 0 || offsets[w] != n_entries) throw std::invalid_argument("template offsets must run from 0 to E");
-    Runs r;
-    r.w = w;
-    r.e_off.assign(offsets, offsets + w + 1);
-    r.e_y.resize(n_entries);
-    r.e_k.assign(plane, plane + n_entries);
-    r.c_off.push_back(0);
-    auto cover = [&](int level, int k, int row) {
-        r.c_idx.push_back((level * K + k) * 2 * w + ((row % w) + w) % w);
-    };
+    Covers cv;
+    cv.w = w;
+    cv.begin.push_back(0);
+    auto cover = [&](int level, int k, int row) { cv.row.push_back((level * K + k) * 2 * w + ((row % w) + w) % w); };
     for (int x = 0; x < w; ++x) {
         const int lo = offsets[x], hi = offsets[x + 1];
         if (hi < lo) throw std::invalid_argument("template offsets must not decrease");
         for (int e = lo; e < hi; ++e) {
             if (plane[e] < 0 || plane[e] >= K) throw std::invalid_argument("template plane index out of range");
             if (shift[e] <= -w || shift[e] >= w) throw std::invalid_argument("template shifts must lie in (-w, w)");
-            r.e_y[e] = (shift[e] + w) % w;
         }
         for (int e = lo; e < hi;) {
             int len = 1, dir = 1;
@@ -114,38 +189,54 @@ Runs make_runs(const Geometry& g, const int32_t* offsets, const int32_t* shift, 
             if (s0 < len) cover(level, plane[e], first + len - win);  // overlapping last window
             e += len;
         }
-        r.c_off.push_back(static_cast<int32_t>(r.c_idx.size()));
+        cv.begin.push_back(static_cast<int32_t>(cv.row.size()));
     }
-    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(g.sa) * g.LP;
-    r.row_off.resize(static_cast<std::size_t>(g.levels) * K * 2 * w);
+    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(g.alpha_step) * g.plane_row_bytes;
+    cv.row_offset.resize(static_cast<std::size_t>(g.levels) * K * 2 * w);
     for (int level = 0; level < g.levels; ++level)
         for (int k = 0; k < K; ++k)
             for (int rr = 0; rr < 2 * w; ++rr)
-                r.row_off[(static_cast<std::size_t>(level) * K + k) * 2 * w + rr] =
+                cv.row_offset[(static_cast<std::size_t>(level) * K + k) * 2 * w + rr] =
                     static_cast<std::ptrdiff_t>(level) * static_cast<std::ptrdiff_t>(g.plane_bytes) +
                     (static_cast<std::ptrdiff_t>(k) * w + rr % w) * RS;
-    return r;
+    return cv;
 }
 
-uint32_t score_pair(const Geometry& g, const Runs& r, const uint8_t* P, int a, int p) {
-    const int w = g.w;
-    a = ((a % w) + w) % w;
-    p = ((p % w) + w) % w;
-    const std::ptrdiff_t* ro = r.row_off.data() + (w - p);
-    uint32_t sum = 0;
-    for (int x = 0; x < w; ++x) {
-        if (r.c_off[x] == r.c_off[x + 1]) continue;  // empty template column contributes 0
-        int i = x + a;
-        if (i >= w) i -= w;
-        const uint8_t* col = P + static_cast<std::ptrdiff_t>(i % g.sa) * g.LP + i / g.sa;
-        uint8_t m = static_cast<uint8_t>(g.qmax);
-        for (int e = r.c_off[x]; e < r.c_off[x + 1]; ++e) {
-            const uint8_t v = col[ro[r.c_idx[e]]];
-            m = v < m ? v : m;
-        }
-        sum += m;
+void search_shift(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int p, uint16_t* out) {
+    ops.search_lanes(g, cv, P, p, 0, 0, (g.n_lanes + 31) / 32, out);
+}
+
+void fine_scores(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, const int32_t* pairs,
+                 std::size_t n, uint32_t* out) {
+    const int w = g.w, sa = g.alpha_step;
+    std::vector<int32_t> shift(n), residue(n), lane(n);
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const int a = ((pairs[2 * i] % w) + w) % w;
+        shift[i] = ((pairs[2 * i + 1] % w) + w) % w;
+        residue[i] = a % sa;
+        lane[i] = a / sa;
     }
-    return sum;
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) {
+        if (shift[u] != shift[v]) return shift[u] < shift[v];
+        if (residue[u] != residue[v]) return residue[u] < residue[v];
+        return lane[u] < lane[v];
+    });
+    std::vector<uint16_t> buf(static_cast<std::size_t>(g.plane_row_bytes), 0);
+    const int max_start = g.max_window_start();
+    for (std::size_t i = 0; i < n;) {
+        const std::size_t first = order[i];
+        const int p = shift[first], r = residue[first];
+        const int lane0 = std::min(lane[first], max_start);
+        ops.search_lanes(g, cv, P, p, r, lane0, 1, buf.data());
+        // every hypothesis of this shift and residue whose lane lies in the window
+        for (; i < n; ++i) {
+            const std::size_t j = order[i];
+            if (shift[j] != p || residue[j] != r || lane[j] >= lane0 + Geometry::kWindowLanes) break;
+            out[j] = buf[static_cast<std::size_t>(lane[j])];
+        }
+    }
 }
 
 bool cpu_has(Isa isa) {
@@ -189,6 +280,7 @@ const char* isa_name(Isa isa) {
 
 Isa parse_isa(const char* name) {
     const std::string s(name);
+    if (s.empty()) return best_isa();
     Isa isa;
     if (s == "avx512") isa = Isa::avx512;
     else if (s == "avx2") isa = Isa::avx2;

@@ -1,17 +1,18 @@
 // Shared declarations of the panonav native kernels (Visual Compass / MinWarping).
 //
 // Data layout (all sizes in bytes unless noted):
-//  * Quantised images ("qimg"): one per (value set, image variant). Byte index
-//      (((ch * G + g) * sa + ph) * T + t) * 8 + (r % 8),   g = r / 8,
-//    holds row r, channel ch of column j = ph + sa * t (mod w). G = ceil(h / 8) row groups per
-//    channel, rows past h hold the offset value (contribute nothing). T = napad for the snapshot,
-//    tc = napad + na for the current view (wrapped columns so no modulo is needed).
-//  * Scale planes ("P"), sheared and decimated: byte index ((k * w + delta) * sa + ph) * LP + t holds
-//    the quantised D_k(i, (i + delta) mod w) with i = ph + sa * (t mod na); positions t >= na repeat
-//    position t mod na (when dup), so a search over alpha reads na contiguous lanes.
-//  * With dup, min levels follow the planes: level l row delta holds the minimum of rows delta ..
-//    delta + width[l] - 1 (mod w), so the search covers a run of L consecutive template shifts on one
-//    plane with ceil(L / width) reads of the widest level with width <= L.
+//  * Quantised images (SideImages): one per (value set, image variant). Byte index
+//      (((ch * row_groups + grp) * alpha_step + phase) * blocks + t) * 8 + (r % 8),   grp = r / 8,
+//    holds row r, channel ch of column j = phase + alpha_step * t (mod w). Rows past h hold the
+//    offset value (they contribute nothing). blocks = snap_blocks for the snapshot, cur_blocks =
+//    snap_blocks + n_lanes for the current view (wrapped columns, so no modulo is needed).
+//  * Scale planes, sheared and decimated: byte index ((k * w + delta) * alpha_step + phase) *
+//    plane_row_bytes + t holds the quantised D_k(i, (i + delta) mod w), i = phase + alpha_step *
+//    (t mod n_lanes); with the search layout positions t >= n_lanes repeat t mod n_lanes, so a search
+//    over alpha reads contiguous lanes from any start.
+//  * With the search layout, min levels follow the planes: level l row delta holds the minimum of
+//    rows delta .. delta + level_width[l] - 1 (mod w), so the search covers a run of L consecutive
+//    template shifts on one plane with ceil(L / width) reads of the widest level with width <= L.
 #pragma once
 
 #include <cstddef>
@@ -22,76 +23,122 @@ namespace pn {
 
 enum class Isa : int { scalar = 0, avx2 = 1, avx512 = 2 };
 enum Distance : int { kNsad = 0, kNsada = 1, kMean = 2 };
+enum Side : int8_t { kNoSide = 0, kSnapshotSide = 1, kCurrentSide = 2 };
 
 // Immutable geometry of a stack (shared by all threads of a batch).
 struct Geometry {
-    int h = 0, w = 0, c = 0, K = 0;
-    std::vector<int8_t> side;    // [K]: 0 none, 1 magnify snapshot, 2 magnify current
-    std::vector<int32_t> row0;   // [K * h]
-    std::vector<float> frac;     // [K * h]
+    int h = 0, w = 0, c = 0;     // rows, columns, channels of one image
+    int n_planes = 0;            // K scale planes
+    std::vector<int8_t> side;    // [K]: which image plane k magnifies (Side)
+    std::vector<int32_t> row0;   // [K * h] magnification: source row of row r of plane k's variant
+    std::vector<float> frac;     // [K * h] and its interpolation weight
     int distance = kNsad;
-    int nsets = 1;               // 2 for the mean distance (signed set + absolute set)
-    int sa = 1;                  // column decimation of the alpha lanes (w / n_alpha)
-    int na = 0;                  // number of alpha lanes (w / sa)
-    int napad = 0;               // na rounded up to a multiple of 16
-    int tc = 0;                  // blocks per current-view row: napad + na
-    int G = 0;                   // row groups of 8 rows per channel
-    int LP = 0;                  // plane row length in bytes
-    bool dup = false;            // search kernel: repeat lanes t >= na and build the pair-min level
+    int n_sets = 1;              // value sets: 2 for the mean distance (signed set + absolute set)
+    int alpha_step = 1;          // column decimation of the alpha lanes (w / n_alpha)
+    int n_lanes = 0;             // alpha lanes per phase (w / alpha_step)
+    int snap_blocks = 0;         // column blocks per snapshot row: n_lanes rounded up to 16
+    int cur_blocks = 0;          // column blocks per current-view row: snap_blocks + n_lanes
+    int row_groups = 0;          // groups of 8 rows per channel
+    int plane_row_bytes = 0;     // bytes of one plane row (one delta and phase)
+    bool search_layout = false;  // repeat lanes t >= n_lanes and build the min levels
     int qmax = 255;              // largest quantised plane value: min(255, 65535 / w)
     float qscale = 255.f;        // q = trunc(D * qscale + 0.5), qscale = qmax / c
-    std::size_t img_bytes_s = 0, img_bytes_c = 0;  // bytes of one quantised snapshot / current
-    std::size_t plane_bytes = 0;                   // bytes of all K planes (one level)
-    int levels = 1;              // search kernels: level l row r = min of level-0 rows r .. r + width[l] - 1
+    std::size_t snap_image_bytes = 0, cur_image_bytes = 0;  // bytes of one quantised variant
+    std::size_t snap_den_floats = 0, cur_den_floats = 0;    // floats of one variant's denominators
+    std::size_t plane_bytes = 0;                            // bytes of all K planes (one level)
+    int levels = 1;              // min levels (search layout): 1 + the levels of minima
     int level_width[4] = {1, 1, 1, 1};
+    // lanes one fine-search window scores; the highest window start keeping its reads in a row
+    static constexpr int kWindowLanes = 32;
+    int max_window_start() const { return plane_row_bytes - kWindowLanes - n_lanes; }
 };
 
-Geometry make_geometry(int h, int w, int c, const int8_t* side, int K, const int32_t* row0,
-                       const float* frac, int distance, int sa, bool dup);
+Geometry make_geometry(int h, int w, int c, const int8_t* side, int n_planes, const int32_t* row0,
+                       const float* frac, int distance, int alpha_step, bool search_layout);
 
-// Per-thread scratch: magnified floats, quantised images, denominators and the planes.
+// Statistics of one float image that decide the quantisation of a pair it belongs to (so a shared
+// image's statistics are computed once; combining two gives exactly the pair's).
+struct ImageStats {
+    bool finite = true;
+    float max_abs = 0.0f, min = 0.0f;
+    bool off_int = false, off_255 = false;  // some value is off the grid of integers / of 1/255
+    // values beyond 127.5 / 255.5 grid steps, for the integer grid [0] and the 1/255 grid [1]
+    std::size_t over127[2] = {0, 0}, over255[2] = {0, 0};
+};
+
+// Quantisation of one value set: q = trunc((v or |v|) * scale + offset + 0.5) clamped to [0, 255].
+struct SetQuant {
+    double scale = 0.0;
+    int offset = 0;
+    bool absval = false;
+    bool operator==(const SetQuant& o) const { return scale == o.scale && offset == o.offset && absval == o.absval; }
+};
+struct PairQuant {
+    SetQuant set[2];
+    int n_sets = 1;
+    bool operator==(const PairQuant& o) const {
+        return n_sets == o.n_sets && set[0] == o.set[0] && (n_sets < 2 || set[1] == o.set[1]);
+    }
+};
+
+PairQuant pair_quant(const Geometry& g, const ImageStats& snap, const ImageStats& cur);
+
+// The quantised variants of one image of a pair (one side): per value set, every plane's own
+// magnified variant of this side plus the unmagnified one (slot K), with column denominators.
+struct SideImages {
+    int side = kSnapshotSide;
+    PairQuant quant;                       // what the bytes were quantised with
+    std::vector<uint8_t> bytes;            // [n_sets][K + 1][image bytes], 64-byte aligned start
+    std::vector<float> den;                // [n_sets][K + 1][c][alpha_step][blocks]
+    std::size_t bytes_off = 0;
+    void init(const Geometry& g, int which_side);
+    // variant of plane k (its own magnified one if plane k magnifies this side, else slot K)
+    const uint8_t* image(const Geometry& g, int set, int k) const;
+    const float* denominators(const Geometry& g, int set, int k) const;
+    uint8_t* slot_image(const Geometry& g, int set, int slot);
+    float* slot_den(const Geometry& g, int set, int slot);
+};
+
+// Per-thread scratch: the pair's quantised images, working rows and the planes.
 struct Scratch {
-    std::vector<uint8_t> tq;                // [G * 8][w * c rounded up to 8] one quantised image
-    std::vector<float> rowbuf;              // [w * c] one row of scaled values
-    std::vector<uint32_t> colden;           // [c * w] column denominators
-    std::vector<uint8_t> qs, qc;            // [nsets][K][img bytes]; planes without their own
-                                            // magnified variant point at variant 0
-    std::vector<float> ds, dc;              // denominators [nsets][K][c][sa][T]
-    std::vector<uint8_t> planes;            // [levels * plane_bytes], 64-byte aligned start (see off)
-    std::size_t planes_off = 0, qs_off = 0, qc_off = 0;
+    std::vector<uint8_t> rows_q;            // [row_groups * 8][w * c rounded up to 8] one quantised image
+    std::vector<float> row_f;               // [w * c] one magnified row
+    std::vector<uint32_t> col_den;          // [c * w] column denominators
+    SideImages snap, cur;
+    std::vector<uint8_t> planes;            // [levels * plane_bytes], 64-byte aligned start
+    std::size_t planes_off = 0;
     uint8_t* P() { return planes.data() + planes_off; }
     const uint8_t* P() const { return planes.data() + planes_off; }
-    uint8_t* QS() { return qs.data() + qs_off; }
-    const uint8_t* QS() const { return qs.data() + qs_off; }
-    uint8_t* QC() { return qc.data() + qc_off; }
-    const uint8_t* QC() const { return qc.data() + qc_off; }
     void init(const Geometry& g);
 };
 
-// Template entries in CSR form (fine search) and the search's cover list: runs of consecutive shifts
-// on one plane are covered by rows of the min levels, single entries by level-0 rows.
-struct Runs {
+// The template as the search reads it: for each column offset x the cover list (runs of consecutive
+// shifts on one plane covered by rows of the min levels, single entries by level-0 rows).
+struct Covers {
     int w = 0;
-    std::vector<int32_t> e_off, e_y, e_k;  // entries: [w + 1] offsets per column offset x; shift mod w; plane
-    std::vector<int32_t> c_off;            // covers: [w + 1] offsets per column offset x
-    std::vector<int32_t> c_idx;            // (level * K + k) * 2w + (first row mod w)
-    // [levels * K * 2w]: byte offset of (level, plane k, row r mod w) for r in [0, 2w); the search for
-    // shift p reads row_off[c_idx[e] + w - p], i.e. row (first - p) mod w without a branch.
-    std::vector<std::ptrdiff_t> row_off;
+    std::vector<int32_t> begin;  // [w + 1] first cover of column offset x
+    std::vector<int32_t> row;    // per cover: (level * K + k) * 2w + (first shift mod w)
+    // [levels * K * 2w]: byte offset of (level, plane k, plane row r mod w) for r in [0, 2w); the
+    // search for shift p reads row_offset[row[e] + w - p], i.e. row (first - p) mod w, branch-free.
+    std::vector<std::ptrdiff_t> row_offset;
+    bool empty_column(int x) const { return begin[x] == begin[x + 1]; }
 };
 
-Runs make_runs(const Geometry& g, const int32_t* offsets, const int32_t* shift, const int32_t* plane,
-               int n_entries);
+Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shift, const int32_t* plane,
+                   int n_entries);
 
-// Operations implemented once per ISA (same source, compiled with different flags).
+// Operations implemented once per ISA (kernels_impl.hpp templated on the vector traits).
 struct Ops {
     const char* name;
-    // quantise one pair into s.qs/s.qc and denominators; false if an input is not finite
-    bool (*prepare)(const Geometry& g, const float* snap, const float* cur, Scratch& s);
-    // fill s.planes from the quantised images
-    void (*planes)(const Geometry& g, Scratch& s);
-    // uint16 scores of all alpha lanes for shift p (columns): out[na rounded up to 32]
-    void (*search_p)(const Geometry& g, const Runs& r, const uint8_t* P, int p, uint16_t* out);
+    ImageStats (*stats)(const Geometry& g, const float* img);
+    // quantise all variants of one image [h, w, c] of a pair into out (out.side says which side)
+    void (*quantise)(const Geometry& g, const float* img, const PairQuant& q, Scratch& work, SideImages& out);
+    // fill s.planes from the snapshot's and the current view's quantised images
+    void (*planes)(const Geometry& g, const SideImages& snap, const SideImages& cur, Scratch& s);
+    // uint16 scores of alpha lanes lane0 .. lane0 + 32 * units - 1 for shift p (columns) and alpha
+    // residue (alpha = residue + alpha_step * lane): out[lane]
+    void (*search_lanes)(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0,
+                         int units, uint16_t* out);
     // compass sums for all w shifts: out[psi] = sum_i min_k D_k(i, i - psi)
     void (*compass)(const Geometry& g, const uint8_t* P, uint32_t* out);
 };
@@ -104,10 +151,19 @@ bool cpu_has(Isa isa);
 Isa best_isa();
 const Ops& ops_for(Isa isa);
 const char* isa_name(Isa isa);
-Isa parse_isa(const char* name);  // throws std::invalid_argument
+Isa parse_isa(const char* name);  // "" = best; throws std::invalid_argument
 
-// Fine search score of one (alpha column, psi column) pair at full resolution, uint32 sum of quantised
-// minima (reads the cover list like the search, one lane).
-uint32_t score_pair(const Geometry& g, const Runs& r, const uint8_t* P, int a, int p);
+// Stats, quantisation and planes of one pair into s; false if an input is not finite.
+bool build_stack(const Geometry& g, const Ops& ops, const float* snap, const float* cur, Scratch& s);
+
+// Coarse search over all alpha lanes of one shift p: out[n_lanes rounded up to 32].
+void search_shift(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int p, uint16_t* out);
+
+// Scores of n (alpha column, psi column) pairs at full resolution (any integers, taken mod w), uint32
+// sums of quantised minima (the coarse search's sums where both score a hypothesis). Hypotheses
+// sharing psi and the alpha residue (alpha mod alpha_step) are scored together, in windows of 32
+// consecutive alpha lanes of one vectorised search step.
+void fine_scores(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, const int32_t* pairs,
+                 std::size_t n, uint32_t* out);
 
 }  // namespace pn

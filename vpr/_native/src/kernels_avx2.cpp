@@ -1,15 +1,17 @@
-// avx2 build of kernels_impl.hpp (compile flags for this file are set in CMakeLists.txt).
+// avx2 build of kernels_impl.hpp with the avx2 vector traits (this file's compile flags are set in
+// CMakeLists.txt). Off x86 it is a second scalar build that is never selected (cpu_has is false).
+#include "kernels.hpp"
 #if defined(__x86_64__) || defined(__i386__)
-#define PN_ISA_AVX2 1  // otherwise this TU is a second scalar build, never selected
+#include "simd_avx2.hpp"
+using IsaTraits = pn::SimdAvx2;
+#else
+#include "simd_scalar.hpp"
+using IsaTraits = pn::SimdScalar;
 #endif
-#define PN_NS isa_avx2
 #include "kernels_impl.hpp"
 
 namespace pn {
 
-const Ops& ops_avx2() {
-    static const Ops ops{"avx2", &isa_avx2::prepare, &isa_avx2::planes, &isa_avx2::search_p, &isa_avx2::compass};
-    return ops;
-}
+const Ops& ops_avx2() { return kernel_ops<IsaTraits>(); }
 
 }  // namespace pn

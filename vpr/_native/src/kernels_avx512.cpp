@@ -1,15 +1,17 @@
-// avx512 build of kernels_impl.hpp (compile flags for this file are set in CMakeLists.txt).
+// avx512 build of kernels_impl.hpp with the avx512 vector traits (this file's compile flags are set in
+// CMakeLists.txt). Off x86 it is a second scalar build that is never selected (cpu_has is false).
+#include "kernels.hpp"
 #if defined(__x86_64__) || defined(__i386__)
-#define PN_ISA_AVX512 1  // otherwise this TU is a second scalar build, never selected
+#include "simd_avx512.hpp"
+using IsaTraits = pn::SimdAvx512;
+#else
+#include "simd_scalar.hpp"
+using IsaTraits = pn::SimdScalar;
 #endif
-#define PN_NS isa_avx512
 #include "kernels_impl.hpp"
 
 namespace pn {
 
-const Ops& ops_avx512() {
-    static const Ops ops{"avx512", &isa_avx512::prepare, &isa_avx512::planes, &isa_avx512::search_p, &isa_avx512::compass};
-    return ops;
-}
+const Ops& ops_avx512() { return kernel_ops<IsaTraits>(); }
 
 }  // namespace pn

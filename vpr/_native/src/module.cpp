@@ -30,15 +30,16 @@ namespace {
 using pn::Geometry;
 using pn::Isa;
 using pn::Ops;
-using pn::Runs;
+using pn::Covers;
+using pn::ImageStats;
+using pn::PairQuant;
+using pn::SideImages;
 using pn::Scratch;
 
 template <class T, int N>
 using In = nb::ndarray<const T, nb::ndim<N>, nb::c_contig, nb::device::cpu>;
 template <class T>
 using Out = nb::ndarray<nb::numpy, T>;
-
-Isa g_default_isa = pn::best_isa();
 
 template <class T>
 Out<T> new_array(std::initializer_list<std::size_t> shape, T** data) {
@@ -49,8 +50,6 @@ Out<T> new_array(std::initializer_list<std::size_t> shape, T** data) {
     *data = d;
     return Out<T>(d, shape, owner);
 }
-
-Isa pick_isa(const std::string& name) { return name.empty() ? g_default_isa : pn::parse_isa(name.c_str()); }
 
 void check_image(const In<float, 3>& a, const Geometry& g, const char* what) {
     if (a.shape(0) != static_cast<std::size_t>(g.h) || a.shape(1) != static_cast<std::size_t>(g.w) ||
@@ -77,14 +76,14 @@ Geometry geometry_from(int h, int w, int c, const In<int8_t, 1>& side, const In<
     return pn::make_geometry(h, w, c, side.data(), static_cast<int>(K), row0.data(), frac.data(), distance, sa, dup);
 }
 
-// What a kernel fixes once and every stack of it shares: geometry, ISA, template runs, and a pool
+// What a kernel fixes once and every stack of it shares: geometry, ISA, template covers, and a pool
 // of scratch buffers (a stack takes one; its destructor gives it back, so creating and dropping a
 // stack per pair allocates nothing in steady state).
 struct Config {
     Geometry g;
     Isa isa;
     const Ops* ops;
-    Runs runs;        // empty for a compass kernel
+    Covers covers;    // empty for a compass kernel
     int n_psi = 0;    // 0 for a compass kernel (no search)
     std::mutex mu;
     std::vector<std::unique_ptr<Scratch>> pool;
@@ -118,7 +117,7 @@ struct SearchResult {
 };
 
 // Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum).
-SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const uint8_t* P, int n_psi, int keep,
+SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int n_psi, int keep,
                         uint32_t* grid, std::vector<uint16_t>& buf, std::vector<uint32_t>& csum,
                         std::vector<int>& order) {
     const int sp = g.w / n_psi;
@@ -135,8 +134,8 @@ SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const 
     int ba = 0, bp = 0;
     for (int si = 0; si < n_sel; ++si) {
         const int pi = order[si];
-        ops.search_p(g, r, P, pi * sp, buf.data());
-        for (int a = 0; a < g.na; ++a) {
+        pn::search_shift(g, cv, ops, P, pi * sp, buf.data());
+        for (int a = 0; a < g.n_lanes; ++a) {
             const uint32_t v = buf[a];
             if (grid) grid[static_cast<std::size_t>(a) * n_psi + pi] = v;
             if (v < best || (v == best && (a < ba || (a == ba && pi < bp)))) {
@@ -146,10 +145,10 @@ SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const 
             }
         }
     }
-    return {ba * g.sa, bp * sp, best};
+    return {ba * g.alpha_step, bp * sp, best};
 }
 
-std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.na + 31) / 32 * 32); }
+std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
 
 // The scale-plane stack of one pair: owns its planes, immutable once built (every method is const
 // and keeps its working memory local), so any number of stacks of one kernel can live at once and
@@ -166,7 +165,7 @@ public:
 
     Out<float> planes() const {
         const Geometry& g = cfg_->g;
-        const int w = g.w, K = g.K;
+        const int w = g.w, K = g.n_planes;
         float* d;
         auto out = new_array<float>({static_cast<std::size_t>(K), static_cast<std::size_t>(w),
                                      static_cast<std::size_t>(w)},
@@ -177,7 +176,8 @@ public:
                 for (int j = 0; j < w; ++j) {
                     const int delta = ((j - i) % w + w) % w;
                     const uint8_t q =
-                        P[((static_cast<std::size_t>(k) * w + delta) * g.sa + i % g.sa) * g.LP + i / g.sa];
+                        P[((static_cast<std::size_t>(k) * w + delta) * g.alpha_step + i % g.alpha_step) * g.plane_row_bytes +
+                          i / g.alpha_step];
                     d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
                 }
         return out;
@@ -202,20 +202,20 @@ public:
         const Geometry& g = cf.g;
         if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
         std::vector<uint32_t> grid;
-        if (return_grid) grid.assign(static_cast<std::size_t>(g.na) * cf.n_psi, std::numeric_limits<uint32_t>::max());
+        if (return_grid) grid.assign(static_cast<std::size_t>(g.n_lanes) * cf.n_psi, std::numeric_limits<uint32_t>::max());
         std::vector<uint16_t> buf(search_buf_len(g), 0);
         std::vector<uint32_t> csum(g.w, 0);
         std::vector<int> order;
         SearchResult res;
         {
             nb::gil_scoped_release rel;
-            res = run_search(g, cf.runs, *cf.ops, s_->P(), cf.n_psi, keep_psi, return_grid ? grid.data() : nullptr,
+            res = run_search(g, cf.covers, *cf.ops, s_->P(), cf.n_psi, keep_psi, return_grid ? grid.data() : nullptr,
                              buf, csum, order);
         }
         const float score = static_cast<float>(res.best) / g.qscale;
         if (!return_grid) return nb::make_tuple(res.a, res.p, score, nb::none());
         float* d;
-        auto out = new_array<float>({static_cast<std::size_t>(g.na), static_cast<std::size_t>(cf.n_psi)}, &d);
+        auto out = new_array<float>({static_cast<std::size_t>(g.n_lanes), static_cast<std::size_t>(cf.n_psi)}, &d);
         for (std::size_t i = 0; i < grid.size(); ++i)
             d[i] = grid[i] == std::numeric_limits<uint32_t>::max() ? std::numeric_limits<float>::infinity()
                                                                    : static_cast<float>(grid[i]) / g.qscale;
@@ -232,9 +232,9 @@ public:
         const int32_t* pr = pairs.data();
         {
             nb::gil_scoped_release rel;
-            for (std::size_t i = 0; i < n; ++i)
-                d[i] = static_cast<float>(pn::score_pair(cf.g, cf.runs, s_->P(), pr[2 * i], pr[2 * i + 1])) /
-                       cf.g.qscale;
+            std::vector<uint32_t> sums(n, 0);
+            pn::fine_scores(cf.g, cf.covers, *cf.ops, s_->P(), pr, n, sums.data());
+            for (std::size_t i = 0; i < n; ++i) d[i] = static_cast<float>(sums[i]) / cf.g.qscale;
         }
         return out;
     }
@@ -289,6 +289,51 @@ void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     if (bad) throw std::invalid_argument("query/maps contain NaN or infinite values");
 }
 
+// The query of a batch, prepared once: its statistics and its quantised variants. A pair whose
+// quantisation (which depends on both images) equals the shared one reads these variants; any other
+// pair quantises the query itself. Either way the pair's stack is the one stack() would build.
+struct SharedQuery {
+    const float* data = nullptr;
+    bool is_snapshot = true;
+    ImageStats stats;
+    SideImages images;
+
+    SharedQuery(Config& cf, const float* query, bool query_is_snapshot, const float* first_map)
+        : data(query), is_snapshot(query_is_snapshot) {
+        const Geometry& g = cf.g;
+        stats = cf.ops->stats(g, query);
+        if (!stats.finite) throw std::invalid_argument("query contains NaN or infinite values");
+        images.init(g, query_is_snapshot ? pn::kSnapshotSide : pn::kCurrentSide);
+        const ImageStats first = first_map ? cf.ops->stats(g, first_map) : stats;
+        if (!first.finite) return;  // the pair loop reports the bad map
+        std::unique_ptr<Scratch> work = cf.take();
+        cf.ops->quantise(g, query, quant_with(g, first), *work, images);
+        cf.give(std::move(work));
+    }
+
+    PairQuant quant_with(const Geometry& g, const ImageStats& map) const {
+        return is_snapshot ? pn::pair_quant(g, stats, map) : pn::pair_quant(g, map, stats);
+    }
+
+    // the stack of (query, map) in s (the query in the snapshot role if is_snapshot); false if the
+    // map is not finite
+    bool build(const Geometry& g, const Ops& ops, const float* map, Scratch& s) const {
+        const ImageStats ms = ops.stats(g, map);
+        if (!ms.finite) return false;
+        const PairQuant q = quant_with(g, ms);
+        SideImages& map_side = is_snapshot ? s.cur : s.snap;
+        SideImages& own_query = is_snapshot ? s.snap : s.cur;
+        ops.quantise(g, map, q, s, map_side);
+        const SideImages* query_side = &images;
+        if (!(q == images.quant)) {
+            ops.quantise(g, data, q, s, own_query);
+            query_side = &own_query;
+        }
+        ops.planes(g, is_snapshot ? *query_side : s.snap, is_snapshot ? s.cur : *query_side, s);
+        return true;
+    }
+};
+
 // What both kernels share: building stacks, the batched compass, ISA and quantisation scale.
 class KernelBase {
 public:
@@ -302,8 +347,7 @@ public:
         bool ok;
         {
             nb::gil_scoped_release rel;
-            ok = cfg_->ops->prepare(g, snap.data(), cur.data(), *s);
-            if (ok) cfg_->ops->planes(g, *s);
+            ok = pn::build_stack(g, *cfg_->ops, snap.data(), cur.data(), *s);
         }
         if (!ok) {
             cfg_->give(std::move(s));
@@ -321,15 +365,17 @@ public:
         float* pd;
         auto op = new_array<int32_t>({n}, &pp);
         auto od = new_array<float>({n}, &pd);
-        const float* q = query.data();
         const float* m = maps.data();
         const Ops& ops = *cfg_->ops;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
         parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
             thread_local std::vector<uint32_t> csum;
             csum.assign(g.w, 0);
-            const float* mi = m + i * npx;
-            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
-            ops.planes(g, s);
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
             ops.compass(g, s.P(), csum.data());
             const auto it = std::min_element(csum.begin(), csum.end());
             pp[i] = static_cast<int32_t>(it - csum.begin());
@@ -353,10 +399,10 @@ public:
                In<int32_t, 1> offsets, In<int32_t, 1> shift, In<int32_t, 1> plane, int n_alpha, int n_psi,
                int distance, const std::string& isa)
         : KernelBase(std::make_shared<Config>(make_geo(h, w, c, side, row0, frac, n_alpha, n_psi, distance),
-                                              pick_isa(isa))) {
+                                              pn::parse_isa(isa.c_str()))) {
         if (offsets.shape(0) != static_cast<std::size_t>(w) + 1 || shift.shape(0) != plane.shape(0))
             throw std::invalid_argument("template: offsets must be [w + 1], shift and plane [E]");
-        cfg_->runs = pn::make_runs(cfg_->g, offsets.data(), shift.data(), plane.data(),
+        cfg_->covers = pn::make_covers(cfg_->g, offsets.data(), shift.data(), plane.data(),
                                    static_cast<int>(shift.shape(0)));
         cfg_->n_psi = n_psi;
     }
@@ -374,20 +420,22 @@ public:
         auto oa = new_array<int32_t>({n}, &pa);
         auto op = new_array<int32_t>({n}, &pp);
         auto od = new_array<float>({n}, &pd);
-        const float* q = query.data();
         const float* m = maps.data();
         const Ops& ops = *cf.ops;
         const int n_psi = cf.n_psi;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
         parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
             thread_local std::vector<uint16_t> buf;
             thread_local std::vector<uint32_t> csum;
             thread_local std::vector<int> order;
             buf.assign(search_buf_len(g), 0);
             csum.assign(g.w, 0);
-            const float* mi = m + i * npx;
-            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
-            ops.planes(g, s);
-            SearchResult r = run_search(g, cf.runs, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
+            SearchResult r = run_search(g, cf.covers, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
             pa[i] = r.a;
             pp[i] = r.p;
             pd[i] = static_cast<float>(r.best) / g.qscale / static_cast<float>(g.w);
@@ -410,7 +458,7 @@ public:
     CompassKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac, int distance,
                   const std::string& isa)
         : KernelBase(std::make_shared<Config>(geometry_from(h, w, c, side, row0, frac, distance, 1, false),
-                                              pick_isa(isa))) {}
+                                              pn::parse_isa(isa.c_str()))) {}
 };
 
 // Binds the members every kernel class has (nanobind sees each class on its own).
@@ -442,9 +490,6 @@ std::string cpu_features() {
 NB_MODULE(_kernels, m) {
     m.doc() = "panonav private native kernels (Visual Compass / MinWarping), runtime ISA dispatch";
     m.def("cpu_features", &cpu_features, "Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar').");
-    m.def("set_isa", [](const std::string& name) { g_default_isa = name.empty() ? pn::best_isa() : pn::parse_isa(name.c_str()); },
-          "name"_a, "Default ISA for kernels built afterwards ('' = best available).");
-    m.def("get_isa", []() { return std::string(pn::isa_name(g_default_isa)); });
 
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
