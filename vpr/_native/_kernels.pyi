@@ -17,6 +17,11 @@ class Stack:
     def planes(self) -> NDArray[numpy.float32]:
         """float32 [K, w, w] dequantised D_k(i, j) (channel sums)."""
 
+    def swapped(self) -> Stack:
+        """
+        The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), built by transposing these planes.
+        """
+
     def compass_sums(self) -> NDArray[numpy.float32]:
         """float32 [w] compass sums (channel sums)."""
 
@@ -59,6 +64,12 @@ class WarpKernel:
     @property
     def qmax(self) -> int: ...
 
+    @property
+    def mirrored(self) -> bool:
+        """
+        Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).
+        """
+
 class CompassKernel:
     """Visual Compass kernel: tables only."""
 
@@ -82,3 +93,9 @@ class CompassKernel:
 
     @property
     def qmax(self) -> int: ...
+
+    @property
+    def mirrored(self) -> bool:
+        """
+        Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).
+        """

@@ -52,7 +52,7 @@ from vpr.checks import check_choice, check_divisible, check_int, check_number
 from vpr.data.angles import column_angle, wrap_angle
 from vpr.data.formats import PanoramaFormat
 from vpr.holistic.backends import make_backend
-from vpr.holistic.backends.base import BackendSetup, Stack
+from vpr.holistic.backends.base import BackendSetup, Stack, swapped_stack
 from vpr.holistic.geometry import QUERY_ROLES, MethodGeometry, RuntimeOptions
 from vpr.holistic.preprocessing import FLEER_EDGE_CLIP
 from vpr.holistic.scale_planes import minwarping_scales
@@ -190,6 +190,8 @@ class MinWarping:
                              p.n_alpha, p.n_psi, device)  # fmt: skip
         self.tables = setup.tables
         self.backend = make_backend(backend, setup)
+        self._swap_index: tuple[np.ndarray, np.ndarray] | None = None
+        self._normals: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def preset(
@@ -231,16 +233,33 @@ class MinWarping:
         w = self.width
         return (ac + w // 2 - pc) % w, (-pc) % w
 
+    def _symmetric_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """int64 ``[n_alpha, n_psi]`` grid indices of each step's swapped-role hypothesis (nearest step)."""
+        if self._swap_index is None:
+            prm, w = self.params, self.width
+            a, p = np.meshgrid(np.arange(prm.n_alpha), np.arange(prm.n_psi), indexing="ij")
+            ac, pc = self._grid_pose(a, p)
+            ac2, pc2 = self._swap_cols(ac, pc)
+            a2 = np.rint(ac2 * prm.n_alpha / w).astype(np.int64) % prm.n_alpha
+            p2 = np.rint(pc2 * prm.n_psi / w).astype(np.int64) % prm.n_psi
+            self._swap_index = (a2, p2)
+        return self._swap_index
+
     def _symmetric_grid(self, g1: np.ndarray, g2: np.ndarray) -> np.ndarray:
         """Add the swapped-role grid ``g2`` mapped onto the original grid ``g1`` (nearest step)."""
-        prm, w = self.params, self.width
-        a, p = np.meshgrid(np.arange(prm.n_alpha), np.arange(prm.n_psi), indexing="ij")
-        ac, pc = self._grid_pose(a, p)
-        ac2, pc2 = self._swap_cols(ac, pc)
-        a2 = np.rint(ac2 * prm.n_alpha / w).astype(np.int64) % prm.n_alpha
-        p2 = np.rint(pc2 * prm.n_psi / w).astype(np.int64) % prm.n_psi
+        a2, p2 = self._symmetric_index()
         total = g1 + g2[a2, p2]
         return total if np.isfinite(total).any() else 2 * g1  # compass-pruned sets may not overlap
+
+    def _fine_normals(self) -> tuple[np.ndarray, np.ndarray]:
+        """float64 ``[fine_samples]`` x 2: the standard normal draws of the fine search, drawn once.
+
+        ``rng.normal(loc, std, n)`` of a fresh ``default_rng(seed)`` is ``loc + std * z`` with these
+        draws (bit for bit), so the samples equal drawing anew at every estimate."""
+        if self._normals is None:
+            z = np.random.default_rng(self.params.seed).standard_normal(2 * self.params.fine_samples)
+            self._normals = (z[: self.params.fine_samples], z[self.params.fine_samples :])
+        return self._normals
 
     def search_stacks(self, fwd: Stack, bwd: Stack | None, return_grid: bool = False) -> WarpResult:
         """The estimate from the stack of (snapshot, current) and, for the symmetric search, the
@@ -256,10 +275,9 @@ class MinWarping:
             score = float(grid[a, p])
             ac, pc = self._grid_pose(a, p)
         if prm.fine_search and prm.fine_samples > 0:
-            rng = np.random.default_rng(prm.seed)
             std = prm.fine_std * w
-            n = prm.fine_samples
-            extra = np.stack([np.rint(rng.normal(ac, std, n)), np.rint(rng.normal(pc, std, n))], axis=1)
+            za, zp = self._fine_normals()
+            extra = np.stack([np.rint(ac + std * za), np.rint(pc + std * zp)], axis=1)
             extra = extra.astype(np.int64) % w
             sc = fwd.scores(extra)
             if prm.symmetric:
@@ -283,8 +301,9 @@ class MinWarping:
     def estimate_preprocessed(self, s: np.ndarray, c: np.ndarray, return_grid: bool = False) -> WarpResult:
         """:meth:`estimate` of an already preprocessed pair (float32 ``[h', w, c]``, e.g. from
         ``self.geometry.pair``)."""
-        bwd = self.backend.stack(c, s) if self.params.symmetric else None
-        return self.search_stacks(self.backend.stack(s, c), bwd, return_grid)
+        fwd = self.backend.stack(s, c)
+        bwd = swapped_stack(self.backend, fwd, s, c) if self.params.symmetric else None
+        return self.search_stacks(fwd, bwd, return_grid)
 
     def estimate(self, snapshot: np.ndarray, current: np.ndarray, return_grid: bool = False) -> WarpResult:
         """Relative pose of ``current`` w.r.t. ``snapshot`` and their distance.

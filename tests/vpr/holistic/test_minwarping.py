@@ -161,6 +161,38 @@ def test_symmetric_search_is_role_consistent(pairs):
     assert abs(wrap_angle(rn.psi - psi)) <= STEP
 
 
+def _offermann_from_scratch(mw: MinWarping, s: np.ndarray, c: np.ndarray) -> tuple[int, int, float]:
+    """The symmetric + fine search spelled out: two stacks built from the images, fresh draws."""
+    a, b = mw.geometry.pair(s, c)
+    fwd, bwd = mw.backend.stack(a, b), mw.backend.stack(b, a)
+    prm, w = mw.params, mw.width
+    grid = fwd.search(None, True).grid
+    g2 = bwd.search(None, True).grid
+    a2, p2 = np.meshgrid(np.arange(prm.n_alpha), np.arange(prm.n_psi), indexing="ij")
+    ac2, pc2 = (a2 * 3 + w // 2 - p2 * 3) % w, (-p2 * 3) % w
+    total = grid + g2[np.rint(ac2 / 3).astype(int) % prm.n_alpha, np.rint(pc2 / 3).astype(int) % prm.n_psi]
+    ai, pi = divmod(int(np.argmin(total)), prm.n_psi)
+    ac, pc, score = ai * 3, pi * 3, float(total[ai, pi])
+    rng = np.random.default_rng(prm.seed)
+    std, n = prm.fine_std * w, prm.fine_samples
+    extra = np.stack([np.rint(rng.normal(ac, std, n)), np.rint(rng.normal(pc, std, n))], axis=1)
+    extra = extra.astype(int) % w
+    swapped = np.stack([(extra[:, 0] + w // 2 - extra[:, 1]) % w, (-extra[:, 1]) % w], axis=1)
+    sc = fwd.scores(extra) + bwd.scores(swapped)
+    best = int(np.argmin(sc))
+    if sc[best] < score:
+        ac, pc, score = int(extra[best, 0]), int(extra[best, 1]), float(sc[best])
+    return ac, pc, score / (2 * w)
+
+
+def test_offermann_preset_equals_the_search_from_scratch(pairs):
+    """The swapped stack (transposed planes) and the fine-search draws made once change nothing."""
+    mw = MinWarping.preset("offermann")
+    for s, c, _, _ in pairs[:4]:
+        r = mw.estimate(s, c)
+        assert (r.alpha_col, r.psi_col, r.distance) == _offermann_from_scratch(mw, s, c)
+
+
 @pytest.mark.parametrize("backend", ["native", "numpy"])
 def test_batch_distances_match_estimate(backend, pairs):
     mw = MinWarping(backend=backend, threads=2)

@@ -62,6 +62,16 @@ Geometry make_geometry(int h, int w, int c, const int8_t* side, int n_planes, co
     g.snap_den_floats = static_cast<std::size_t>(c) * alpha_step * g.snap_blocks;
     g.cur_den_floats = static_cast<std::size_t>(c) * alpha_step * g.cur_blocks;
     g.plane_bytes = static_cast<std::size_t>(n_planes) * w * alpha_step * g.plane_row_bytes;
+    g.mirrored = true;
+    for (int k = 0; k < n_planes && g.mirrored; ++k) {
+        const int m = n_planes - 1 - k;
+        const int8_t other = g.side[m] == kSnapshotSide ? kCurrentSide : (g.side[m] == kCurrentSide ? kSnapshotSide : kNoSide);
+        g.mirrored = g.side[k] == other &&
+                     std::equal(g.row0.begin() + static_cast<std::ptrdiff_t>(k) * h, g.row0.begin() + static_cast<std::ptrdiff_t>(k + 1) * h,
+                                g.row0.begin() + static_cast<std::ptrdiff_t>(m) * h) &&
+                     std::equal(g.frac.begin() + static_cast<std::ptrdiff_t>(k) * h, g.frac.begin() + static_cast<std::ptrdiff_t>(k + 1) * h,
+                                g.frac.begin() + static_cast<std::ptrdiff_t>(m) * h);
+    }
     g.levels = search_layout ? kSearchLevels : 1;
     for (int l = 0; l < g.levels; ++l) g.level_width[l] = kLevelWidth[l];
     return g;
@@ -223,19 +233,39 @@ void fine_scores(const Geometry& g, const Covers& cv, const Ops& ops, const uint
         if (residue[u] != residue[v]) return residue[u] < residue[v];
         return lane[u] < lane[v];
     });
-    std::vector<uint16_t> buf(static_cast<std::size_t>(g.plane_row_bytes), 0);
     const int max_start = g.max_window_start();
+    std::vector<int> win_residue, win_lane0;
+    std::vector<std::size_t> win_first;  // first position in order of each window's hypotheses
+    std::vector<uint16_t> buf;
     for (std::size_t i = 0; i < n;) {
-        const std::size_t first = order[i];
-        const int p = shift[first], r = residue[first];
-        const int lane0 = std::min(lane[first], max_start);
-        ops.search_lanes(g, cv, P, p, r, lane0, 1, buf.data());
-        // every hypothesis of this shift and residue whose lane lies in the window
-        for (; i < n; ++i) {
-            const std::size_t j = order[i];
-            if (shift[j] != p || residue[j] != r || lane[j] >= lane0 + Geometry::kWindowLanes) break;
-            out[j] = buf[static_cast<std::size_t>(lane[j])];
+        // the windows of one shift p: per residue, greedy runs of lanes within 32 of the run's start
+        const int p = shift[order[i]];
+        win_residue.clear();
+        win_lane0.clear();
+        win_first.clear();
+        std::size_t end = i;
+        while (end < n && shift[order[end]] == p) {
+            const std::size_t j = order[end];
+            const bool open = !win_lane0.empty() && win_residue.back() == residue[j] &&
+                              lane[j] < win_lane0.back() + Geometry::kWindowLanes;
+            if (!open) {
+                win_residue.push_back(residue[j]);
+                win_lane0.push_back(std::min(lane[j], max_start));
+                win_first.push_back(end);
+            }
+            ++end;
         }
+        const int nw = static_cast<int>(win_lane0.size());
+        buf.assign(static_cast<std::size_t>(nw) * 32, 0);
+        ops.search_windows(g, cv, P, p, nw, win_residue.data(), win_lane0.data(), buf.data());
+        for (int wi = 0; wi < nw; ++wi) {
+            const std::size_t stop = wi + 1 < nw ? win_first[wi + 1] : end;
+            for (std::size_t u = win_first[wi]; u < stop; ++u) {
+                const std::size_t j = order[u];
+                out[j] = buf[static_cast<std::size_t>(wi) * 32 + (lane[j] - win_lane0[wi])];
+            }
+        }
+        i = end;
     }
 }
 

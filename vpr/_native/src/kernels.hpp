@@ -47,6 +47,8 @@ struct Geometry {
     std::size_t snap_den_floats = 0, cur_den_floats = 0;    // floats of one variant's denominators
     std::size_t plane_bytes = 0;                            // bytes of all K planes (one level)
     int levels = 1;              // min levels (search layout): 1 + the levels of minima
+    bool mirrored = false;       // plane K-1-k magnifies the other image with plane k's tables, so the
+                                 // swapped pair's planes are transposed planes (Ops::swapped)
     int level_width[4] = {1, 1, 1, 1};
     // lanes one fine-search window scores; the highest window start keeping its reads in a row
     static constexpr int kWindowLanes = 32;
@@ -135,10 +137,16 @@ struct Ops {
     void (*quantise)(const Geometry& g, const float* img, const PairQuant& q, Scratch& work, SideImages& out);
     // fill s.planes from the snapshot's and the current view's quantised images
     void (*planes)(const Geometry& g, const SideImages& snap, const SideImages& cur, Scratch& s);
+    // fill s.planes with the planes of the swapped pair from the planes P of a pair (needs g.mirrored)
+    void (*swapped)(const Geometry& g, const uint8_t* P, Scratch& s);
     // uint16 scores of alpha lanes lane0 .. lane0 + 32 * units - 1 for shift p (columns) and alpha
     // residue (alpha = residue + alpha_step * lane): out[lane]
     void (*search_lanes)(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0,
                          int units, uint16_t* out);
+    // fine search: n windows of 32 lanes for shift p, window j = lanes lane0[j] .. + 31 of alpha residue
+    // residue[j]: out[32 * j + l]
+    void (*search_windows)(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int n, const int* residue,
+                           const int* lane0, uint16_t* out);
     // compass sums for all w shifts: out[psi] = sum_i min_k D_k(i, i - psi)
     void (*compass)(const Geometry& g, const uint8_t* P, uint32_t* out);
 };
@@ -161,8 +169,8 @@ void search_shift(const Geometry& g, const Covers& cv, const Ops& ops, const uin
 
 // Scores of n (alpha column, psi column) pairs at full resolution (any integers, taken mod w), uint32
 // sums of quantised minima (the coarse search's sums where both score a hypothesis). Hypotheses
-// sharing psi and the alpha residue (alpha mod alpha_step) are scored together, in windows of 32
-// consecutive alpha lanes of one vectorised search step.
+// sharing psi and the alpha residue (alpha mod alpha_step) are scored together in windows of 32
+// consecutive alpha lanes, and all windows of one psi in one pass over the template.
 void fine_scores(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, const int32_t* pairs,
                  std::size_t n, uint32_t* out);
 

@@ -350,6 +350,30 @@ void planes(const Geometry& g, const SideImages& snap, const SideImages& cur, Sc
     min_levels(g, P);
 }
 
+// The planes of the swapped pair (current, snapshot) from the planes src of (snapshot, current):
+// with mirrored tables (Geometry::mirrored) plane k of the swapped pair is plane K-1-k transposed,
+// D'_k(i, i + delta) = D_{K-1-k}(i + delta, i), bit for bit (same quantisation, |a - b| and den_a + den_b
+// are symmetric). Row (k, delta, phase ph) of the result is row (K-1-k, -delta) of src read from
+// column i + delta, i.e. from phase (ph + delta) mod alpha_step and lane offset (ph + delta) / alpha_step.
+void swapped_planes(const Geometry& g, const uint8_t* src, Scratch& s) {
+    const int w = g.w, sa = g.alpha_step, na = g.n_lanes, K = g.n_planes;
+    const std::size_t LP = g.plane_row_bytes;
+    uint8_t* P = s.P();
+    for (int k = 0; k < K; ++k)
+        for (int delta = 0; delta < w; ++delta) {
+            const int sd = (w - delta) % w;
+            for (int ph = 0; ph < sa; ++ph) {
+                const int q = ph + delta, sph = q % sa, off = (q / sa) % na;
+                const uint8_t* from = src + ((static_cast<std::size_t>(K - 1 - k) * w + sd) * sa + sph) * LP;
+                uint8_t* to = P + ((static_cast<std::size_t>(k) * w + delta) * sa + ph) * LP;
+                std::memcpy(to, from + off, static_cast<std::size_t>(na - off));
+                std::memcpy(to + (na - off), from, static_cast<std::size_t>(off));
+            }
+        }
+    duplicate_lanes(g, P);
+    min_levels(g, P);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Search: scores of consecutive alpha lanes for one shift
 // ---------------------------------------------------------------------------------------------
@@ -403,6 +427,56 @@ void search_lanes(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
     }
 }
 
+// Fine search: M windows of 32 lanes for one shift p, window j starting at alpha lane lane0[j] of
+// alpha residue residue[j]; one pass over the covers serves all M (the cover and row-offset loads are
+// shared), out[32 * j + l] = score of lane lane0[j] + l.
+template <class V, int M>
+void window_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, const int* residue, const int* lane0,
+                  uint16_t* out) {
+    const int32_t* cover_row = cv.row.data();
+    const std::ptrdiff_t* ro = cv.row_offset.data() + (g.w - p);
+    const int sa = g.alpha_step;
+    const uint8_t qmax = static_cast<uint8_t>(g.qmax);
+    typename V::NarrowAcc acc[M];
+    for (auto& a : acc) a = V::zero_narrow_acc();
+    for (int xi = 0; xi < g.w; ++xi) {
+        const int x = (xi % g.n_lanes) * sa + xi / g.n_lanes;
+        if (cv.empty_column(x)) continue;
+        const uint8_t* xb[M];
+        typename V::Narrow m[M];
+        for (int j = 0; j < M; ++j) {
+            const int col = x + residue[j];
+            xb[j] = P + static_cast<std::ptrdiff_t>(col % sa) * g.plane_row_bytes + col / sa + lane0[j];
+            m[j] = V::fill_narrow(qmax);
+        }
+        for (int e = cv.begin[x]; e < cv.begin[x + 1]; ++e) {
+            const std::ptrdiff_t off = ro[cover_row[e]];
+            for (int j = 0; j < M; ++j) m[j] = V::min_narrow(m[j], V::load_narrow(xb[j] + off));
+        }
+        for (int j = 0; j < M; ++j) V::widen_add_narrow(acc[j], m[j]);
+    }
+    for (int j = 0; j < M; ++j) V::store_narrow_acc(out + 32 * j, acc[j]);
+}
+
+template <class V>
+void search_windows(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int n_windows, const int* residue,
+                    const int* lane0, uint16_t* out) {
+    constexpr int kMax = 6;  // windows per pass (accumulators and minima stay in registers)
+    for (int j0 = 0; j0 < n_windows; j0 += kMax) {
+        const int* r = residue + j0;
+        const int* l = lane0 + j0;
+        uint16_t* o = out + 32 * j0;
+        switch (std::min(kMax, n_windows - j0)) {
+            case 1: window_chunk<V, 1>(g, cv, P, p, r, l, o); break;
+            case 2: window_chunk<V, 2>(g, cv, P, p, r, l, o); break;
+            case 3: window_chunk<V, 3>(g, cv, P, p, r, l, o); break;
+            case 4: window_chunk<V, 4>(g, cv, P, p, r, l, o); break;
+            case 5: window_chunk<V, 5>(g, cv, P, p, r, l, o); break;
+            default: window_chunk<V, 6>(g, cv, P, p, r, l, o); break;
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Compass sums
 // ---------------------------------------------------------------------------------------------
@@ -432,7 +506,8 @@ void compass(const Geometry& g, const uint8_t* P, uint32_t* out) {
 
 template <class V>
 const Ops& kernel_ops() {
-    static const Ops ops{V::kName, &image_stats, &quantise_side, &planes<V>, &search_lanes<V>, &compass};
+    static const Ops ops{V::kName,        &image_stats,       &quantise_side, &planes<V>,     &swapped_planes,
+                         &search_lanes<V>, &search_windows<V>, &compass};
     return ops;
 }
 

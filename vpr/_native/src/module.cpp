@@ -183,6 +183,21 @@ public:
         return out;
     }
 
+    // The stack of the swapped pair (current, snapshot), from these planes (no second quantisation).
+    Stack swapped() const {
+        const Geometry& g = cfg_->g;
+        if (!g.mirrored)
+            throw std::invalid_argument(
+                "swapped: needs inversion-symmetric scale planes (plane K-1-k magnifying the other image with "
+                "plane k's tables)");
+        std::unique_ptr<Scratch> s = cfg_->take();
+        {
+            nb::gil_scoped_release rel;
+            cfg_->ops->swapped(g, s_->P(), *s);
+        }
+        return Stack(cfg_, std::move(s));
+    }
+
     Out<float> compass_sums() const {
         const Geometry& g = cfg_->g;
         std::vector<uint32_t> csum(g.w, 0);
@@ -388,6 +403,7 @@ public:
     std::string isa() const { return pn::isa_name(cfg_->isa); }
     float qscale() const { return cfg_->g.qscale; }
     int qmax() const { return cfg_->g.qmax; }
+    bool mirrored() const { return cfg_->g.mirrored; }
 
 protected:
     std::shared_ptr<Config> cfg_;
@@ -475,7 +491,9 @@ void bind_common(C& cls) {
              "int32 [N] psi columns and float32 [N] d_min of one query against N maps.")
         .def_prop_ro("isa", [](const K& k) { return k.isa(); })
         .def_prop_ro("qscale", [](const K& k) { return k.qscale(); })
-        .def_prop_ro("qmax", [](const K& k) { return k.qmax(); });
+        .def_prop_ro("qmax", [](const K& k) { return k.qmax(); })
+        .def_prop_ro("mirrored", [](const K& k) { return k.mirrored(); },
+                     "Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).");
 }
 
 std::string cpu_features() {
@@ -493,6 +511,9 @@ NB_MODULE(_kernels, m) {
 
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
+        .def("swapped", &Stack::swapped,
+             "The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), "
+             "built by transposing these planes.")
         .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
         .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
              "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")

@@ -39,6 +39,7 @@ __all__ = [
     "check_keep",
     "check_pairs",
     "check_threads",
+    "swapped_stack",
 ]
 
 
@@ -220,6 +221,18 @@ def check_threads(threads: int) -> int:
     if isinstance(threads, bool) or int(threads) != threads or threads < 0:
         raise ValueError(f"threads: expected an integer >= 0 (0 = all cores), got {threads!r}")
     return int(threads)
+
+
+def swapped_stack(backend: Backend, stack: Stack, snapshot: np.ndarray, current: np.ndarray) -> Stack:
+    """The stack of the swapped pair ``(current, snapshot)`` for the symmetric search.
+
+    A stack that can transpose itself (``stack.swappable``: the native kernel with
+    inversion-symmetric planes, bit-identical to a new stack) does so; otherwise the backend builds
+    ``backend.stack(current, snapshot)`` from the images.
+    """
+    if getattr(stack, "swappable", False):
+        return stack.swapped()
+    return backend.stack(current, snapshot)
 
 
 def batch_by_stacks(

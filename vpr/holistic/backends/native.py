@@ -39,6 +39,11 @@ larger ones (the float reference's ``+1e-7`` in the denominator is not modelled)
 kernel's D sums the per-channel distances (``[0, c]``); this wrapper divides every value it returns
 by ``c`` (the mean, as :mod:`vpr.holistic.distances` and the other backends).
 
+Fine search (:meth:`NativeStack.scores`): hypotheses are grouped by psi and by alpha residue (alpha
+mod ``w / n_alpha``); each group's alpha lanes are scored in windows of 32 consecutive lanes of the
+vectorised search step, all windows of one psi in one pass over the template (exact: the same integer
+sums as the coarse search). 1024 samples around an optimum need about 50 passes.
+
 Search (exact on the quantised planes, integer arithmetic): the planes are stored sheared and
 decimated so that, for one psi step, the values of all ``n_alpha`` hypotheses of a template entry are
 contiguous bytes; the score is a uint8 vector min over the entries of each column offset, widened to
@@ -148,6 +153,21 @@ class NativeStack:
     def compass_sums(self) -> np.ndarray:
         """float64 ``[w]``: ``c(psi) = sum_i min_k D_k(i, (i - psi) mod w)`` for psi in columns."""
         return np.asarray(self._raw.compass_sums(), np.float64) / self._norm
+
+    @property
+    def swappable(self) -> bool:
+        """Whether :meth:`swapped` can transpose this stack (the kernel's planes are inversion-symmetric:
+        plane ``K-1-k`` magnifies the other image with plane k's tables, as the default scale sets)."""
+        return bool(self._owner._kernel.mirrored)
+
+    def swapped(self) -> NativeStack:
+        """The stack of the swapped pair ``(current, snapshot)``, bit-identical to building it from the
+        images: plane k of the swapped pair is plane ``K-1-k`` transposed (same quantisation, symmetric
+        SAD and denominators), so no second quantisation or SAD pass is needed (about a quarter of a
+        stack's time)."""
+        if not self.swappable:
+            raise ValueError("swapped: needs inversion-symmetric scale planes (see swappable)")
+        return NativeStack(self._raw.swapped(), self._owner)
 
     def search(self, keep_psi: int | None = None, return_grid: bool = False) -> SearchResult:
         """Coarse search (exact on the quantised planes; ties: lowest ``(alpha, psi)``).
