@@ -22,6 +22,11 @@ class Stack:
         The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), built by transposing these planes.
         """
 
+    def estimate(self, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float) -> tuple:
+        """
+        (alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack (WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).
+        """
+
     def compass_sums(self) -> NDArray[numpy.float32]:
         """float32 [w] compass sums (channel sums)."""
 
@@ -43,6 +48,11 @@ class WarpKernel:
     def search_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, keep_psi: int = 0, threads: int = 0) -> tuple:
         """
         int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.
+        """
+
+    def estimate_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float, threads: int = 0) -> tuple:
+        """
+        int32 [N] alpha columns, int32 [N] psi columns, float64 [N] scores of Stack.estimate for one query against N maps on all threads (one or two scratch buffers per thread).
         """
 
     def stack(self, snapshot: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], current: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)]) -> Stack:

@@ -52,7 +52,7 @@ from vpr.checks import check_choice, check_divisible, check_int, check_number
 from vpr.data.angles import column_angle, wrap_angle
 from vpr.data.formats import PanoramaFormat
 from vpr.holistic.backends import make_backend
-from vpr.holistic.backends.base import BackendSetup, Stack, swapped_stack
+from vpr.holistic.backends.base import BackendSetup, SearchPlan, Stack, swapped_stack
 from vpr.holistic.geometry import QUERY_ROLES, MethodGeometry, RuntimeOptions
 from vpr.holistic.preprocessing import FLEER_EDGE_CLIP
 from vpr.holistic.scale_planes import minwarping_scales
@@ -192,6 +192,7 @@ class MinWarping:
         self.backend = make_backend(backend, setup)
         self._swap_index: tuple[np.ndarray, np.ndarray] | None = None
         self._normals: tuple[np.ndarray, np.ndarray] | None = None
+        self._plan: SearchPlan | None = None
 
     @classmethod
     def preset(
@@ -261,6 +262,38 @@ class MinWarping:
             self._normals = (z[: self.params.fine_samples], z[self.params.fine_samples :])
         return self._normals
 
+    def search_plan(self) -> SearchPlan:
+        """The search after the stack as a :class:`~vpr.holistic.backends.base.SearchPlan`, for backends
+        that run it whole (the native kernel: ``Stack.estimate`` / ``estimate_batch``)."""
+        if self._plan is None:
+            prm = self.params
+            a2, p2 = self._symmetric_index()
+            fine = prm.fine_search and prm.fine_samples > 0
+            normals = np.concatenate(self._fine_normals()) if fine else np.zeros(0)
+            self._plan = SearchPlan(self.keep_psi, prm.symmetric, (a2 * prm.n_psi + p2).reshape(-1), normals,
+                                    prm.fine_std * self.width)  # fmt: skip
+        return self._plan
+
+    def _native_plan(self) -> bool:
+        """Whether the backend runs the whole search (:meth:`search_plan`) itself."""
+        return hasattr(self.backend, "estimate_batch") and (
+            not self.params.symmetric or getattr(self.backend, "mirrored", False)
+        )
+
+    def _result(self, ac: int, pc: int, score: float, grid: np.ndarray | None = None) -> WarpResult:
+        w = self.width
+        norm = w * (2 if self.params.symmetric else 1)
+        alpha, psi = column_angle(ac, w), column_angle(pc, w)
+        return WarpResult(
+            alpha=alpha,
+            psi=psi,
+            distance=float(score / norm),
+            alpha_col=int(ac),
+            psi_col=int(pc),
+            home_vector=wrap_angle(alpha + np.pi - psi),
+            grid=None if grid is None else np.asarray(grid, np.float64) / norm,
+        )
+
     def search_stacks(self, fwd: Stack, bwd: Stack | None, return_grid: bool = False) -> WarpResult:
         """The estimate from the stack of (snapshot, current) and, for the symmetric search, the
         stack of (current, snapshot): coarse search, symmetric grid and fine search as configured."""
@@ -286,22 +319,14 @@ class MinWarping:
             best = int(np.argmin(sc))
             if sc[best] < score:
                 ac, pc, score = int(extra[best, 0]), int(extra[best, 1]), float(sc[best])
-        norm = w * (2 if prm.symmetric else 1)
-        alpha, psi = column_angle(ac, w), column_angle(pc, w)
-        return WarpResult(
-            alpha=alpha,
-            psi=psi,
-            distance=float(score / norm),
-            alpha_col=int(ac),
-            psi_col=int(pc),
-            home_vector=wrap_angle(alpha + np.pi - psi),
-            grid=np.asarray(grid, np.float64) / norm if return_grid else None,
-        )
+        return self._result(ac, pc, score, grid if return_grid else None)
 
     def estimate_preprocessed(self, s: np.ndarray, c: np.ndarray, return_grid: bool = False) -> WarpResult:
         """:meth:`estimate` of an already preprocessed pair (float32 ``[h', w, c]``, e.g. from
         ``self.geometry.pair``)."""
         fwd = self.backend.stack(s, c)
+        if not return_grid and self._native_plan() and (self.params.symmetric or self.params.fine_search):
+            return self._result(*fwd.estimate(self.search_plan()))
         bwd = swapped_stack(self.backend, fwd, s, c) if self.params.symmetric else None
         return self.search_stacks(fwd, bwd, return_grid)
 
@@ -337,6 +362,9 @@ class MinWarping:
         prm, w = self.params, self.width
         if not (prm.symmetric or prm.fine_search):
             r = self.backend.search_batch(q, m, q_snap, self.keep_psi, self.options.threads)
+            ac, pc, d = r.alpha_col, r.psi_col, r.distance
+        elif self._native_plan():
+            r = self.backend.estimate_batch(q, m, q_snap, self.search_plan(), self.options.threads)
             ac, pc, d = r.alpha_col, r.psi_col, r.distance
         else:
             one = self.estimate_preprocessed

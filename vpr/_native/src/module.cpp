@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <limits>
@@ -148,7 +149,136 @@ SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, con
     return {ba * g.alpha_step, bp * sp, best};
 }
 
+// Everything of MinWarping's estimate after the stack (minwarping.py search_stacks, bit for bit):
+// coarse search, the symmetric grid (the swapped pair's grid mapped through swap_index), and the
+// fine search over given standard normal draws. Scores are in the wrapper's units (divided by the
+// channel count), computed with the same float32 / float64 steps as the Python path.
+struct EstimateSpec {
+    int keep = 0;                    // compass acceleration: psi steps searched (0 = all)
+    bool symmetric = false;
+    const int32_t* swap_index = nullptr;  // [n_alpha * n_psi]: flat bwd grid index of each step
+    const double* normals = nullptr;      // [2 * n_fine]: alpha draws, then psi draws
+    int n_fine = 0;
+    double fine_std = 0.0;           // columns
+    double channels = 1.0;
+};
+
+struct EstimateResult {
+    int a = 0, p = 0;  // columns
+    double score = 0;  // sum of w column minima (both directions with the symmetric search)
+};
+
+struct EstimateWork {
+    std::vector<uint32_t> grid, grid2, sums, sums2;
+    std::vector<int32_t> pairs, pairs2;
+    std::vector<double> total;
+    std::vector<uint16_t> buf;
+    std::vector<uint32_t> csum;
+    std::vector<int> order;
+};
+
+inline double wrapper_value(uint32_t sum, const Geometry& g, double channels) {
+    return static_cast<double>(static_cast<float>(sum) / g.qscale) / channels;
+}
+
+inline int mod(long long v, int w) { return static_cast<int>(((v % w) + w) % w); }
+
+EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk);
+
 std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
+
+EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk) {
+    const Geometry& g = cf.g;
+    const int w = g.w, n_psi = cf.n_psi, n_alpha = g.n_lanes, psi_step = w / n_psi;
+    const uint32_t none = std::numeric_limits<uint32_t>::max();
+    const std::size_t cells = static_cast<std::size_t>(n_alpha) * n_psi;
+    wk.buf.assign(search_buf_len(g), 0);
+    wk.csum.assign(g.w, 0);
+    EstimateResult res;
+    if (!sp.symmetric) {
+        const SearchResult r = run_search(g, cf.covers, *cf.ops, P, n_psi, sp.keep, nullptr, wk.buf, wk.csum, wk.order);
+        res = {r.a, r.p, wrapper_value(r.best, g, sp.channels)};
+    } else {
+        wk.grid.assign(cells, none);
+        wk.grid2.assign(cells, none);
+        run_search(g, cf.covers, *cf.ops, P, n_psi, sp.keep, wk.grid.data(), wk.buf, wk.csum, wk.order);
+        cf.ops->swapped(g, P, *bwd);
+        run_search(g, cf.covers, *cf.ops, bwd->P(), n_psi, sp.keep, wk.grid2.data(), wk.buf, wk.csum, wk.order);
+        const double inf = std::numeric_limits<double>::infinity();
+        auto value = [&](uint32_t u) { return u == none ? inf : wrapper_value(u, g, sp.channels); };
+        wk.total.resize(cells);
+        bool any = false;
+        for (std::size_t i = 0; i < cells; ++i) {
+            wk.total[i] = value(wk.grid[i]) + value(wk.grid2[static_cast<std::size_t>(sp.swap_index[i])]);
+            any |= wk.total[i] != inf;
+        }
+        if (!any)  // compass-pruned sets may not overlap: twice the forward grid
+            for (std::size_t i = 0; i < cells; ++i) wk.total[i] = 2 * value(wk.grid[i]);
+        const std::size_t best = static_cast<std::size_t>(std::min_element(wk.total.begin(), wk.total.end()) - wk.total.begin());
+        res = {static_cast<int>(best / n_psi) * g.alpha_step, static_cast<int>(best % n_psi) * psi_step, wk.total[best]};
+    }
+    if (sp.n_fine > 0) {
+        const std::size_t n = static_cast<std::size_t>(sp.n_fine);
+        wk.pairs.resize(2 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            wk.pairs[2 * i] = mod(static_cast<long long>(std::nearbyint(res.a + sp.fine_std * sp.normals[i])), w);
+            wk.pairs[2 * i + 1] = mod(static_cast<long long>(std::nearbyint(res.p + sp.fine_std * sp.normals[n + i])), w);
+        }
+        wk.sums.assign(n, 0);
+        pn::fine_scores(g, cf.covers, *cf.ops, P, wk.pairs.data(), n, wk.sums.data());
+        if (sp.symmetric) {
+            wk.pairs2.resize(2 * n);
+            for (std::size_t i = 0; i < n; ++i) {
+                const int ea = wk.pairs[2 * i], ep = wk.pairs[2 * i + 1];
+                wk.pairs2[2 * i] = mod(static_cast<long long>(ea) + w / 2 - ep, w);
+                wk.pairs2[2 * i + 1] = mod(-static_cast<long long>(ep), w);
+            }
+            wk.sums2.assign(n, 0);
+            pn::fine_scores(g, cf.covers, *cf.ops, bwd->P(), wk.pairs2.data(), n, wk.sums2.data());
+        }
+        double best = std::numeric_limits<double>::infinity();
+        std::size_t bi = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            double v = wrapper_value(wk.sums[i], g, sp.channels);
+            if (sp.symmetric) v = v + wrapper_value(wk.sums2[i], g, sp.channels);
+            if (v < best) {
+                best = v;
+                bi = i;
+            }
+        }
+        if (best < res.score) res = {wk.pairs[2 * bi], wk.pairs[2 * bi + 1], best};
+    }
+    return res;
+}
+
+// The spec of run_estimate from the binding's arguments (checked: shapes and index ranges).
+EstimateSpec estimate_spec(const Config& cf, int keep_psi, bool symmetric, const In<int32_t, 1>& swap_index,
+                           const In<double, 1>& normals, double fine_std) {
+    const Geometry& g = cf.g;
+    if (cf.n_psi == 0) throw std::runtime_error("estimate needs a WarpKernel");
+    if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
+    const std::size_t cells = static_cast<std::size_t>(g.n_lanes) * cf.n_psi;
+    EstimateSpec sp;
+    sp.keep = keep_psi;
+    sp.symmetric = symmetric;
+    if (symmetric) {
+        if (!g.mirrored) throw std::invalid_argument("symmetric estimate needs inversion-symmetric scale planes");
+        if (swap_index.shape(0) != cells) throw std::invalid_argument("swap_index must have n_alpha * n_psi entries");
+        for (std::size_t i = 0; i < cells; ++i)
+            if (swap_index.data()[i] < 0 || static_cast<std::size_t>(swap_index.data()[i]) >= cells)
+                throw std::invalid_argument("swap_index values must lie in [0, n_alpha * n_psi)");
+        sp.swap_index = swap_index.data();
+    }
+    if (normals.shape(0) % 2 != 0) throw std::invalid_argument("normals must hold 2 * n_fine draws");
+    sp.n_fine = static_cast<int>(normals.shape(0) / 2);
+    sp.normals = normals.data();
+    for (std::size_t i = 0; i < normals.shape(0); ++i)
+        if (!std::isfinite(normals.data()[i])) throw std::invalid_argument("normals must be finite");
+    if (!(std::isfinite(fine_std) && fine_std >= 0)) throw std::invalid_argument("fine_std must be finite and >= 0");
+    sp.fine_std = fine_std;
+    sp.channels = static_cast<double>(g.c);
+    return sp;
+}
 
 // The scale-plane stack of one pair: owns its planes, immutable once built (every method is const
 // and keeps its working memory local), so any number of stacks of one kernel can live at once and
@@ -181,6 +311,22 @@ public:
                     d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
                 }
         return out;
+    }
+
+    // MinWarping's estimate from this stack (coarse, symmetric and fine search as in run_estimate).
+    nb::tuple estimate(int keep_psi, bool symmetric, const In<int32_t, 1>& swap_index, const In<double, 1>& normals,
+                       double fine_std) const {
+        const Config& cf = *cfg_;
+        const EstimateSpec sp = estimate_spec(cf, keep_psi, symmetric, swap_index, normals, fine_std);
+        std::unique_ptr<Scratch> bwd = symmetric ? cfg_->take() : nullptr;
+        EstimateResult r;
+        {
+            nb::gil_scoped_release rel;
+            EstimateWork wk;
+            r = run_estimate(cf, s_->P(), bwd.get(), sp, wk);
+        }
+        if (bwd) cfg_->give(std::move(bwd));
+        return nb::make_tuple(r.a, r.p, r.score);
     }
 
     // The stack of the swapped pair (current, snapshot), from these planes (no second quantisation).
@@ -271,8 +417,9 @@ int resolve_threads(int threads, std::size_t n) {
     return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(t), std::max<std::size_t>(n, 1)));
 }
 
-// Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each.
-template <class F>
+// Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each (two with
+// second: body(scratch, second scratch, index)). Memory: one or two scratches per thread, whatever n.
+template <bool kTwo = false, class F>
 void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     std::atomic<std::size_t> next{0};
     std::atomic<bool> bad{false};
@@ -281,9 +428,15 @@ void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     auto worker = [&]() {
         try {
             std::unique_ptr<Scratch> s = cf.take();
-            for (std::size_t i = next++; i < n; i = next++)
-                if (!body(*s, i)) bad = true;
+            std::unique_ptr<Scratch> s2 = kTwo ? cf.take() : nullptr;
+            for (std::size_t i = next++; i < n; i = next++) {
+                bool ok;
+                if constexpr (kTwo) ok = body(*s, *s2, i);
+                else ok = body(*s, i);
+                if (!ok) bad = true;
+            }
             cf.give(std::move(s));
+            if (s2) cf.give(std::move(s2));
         } catch (...) {
             bool expected = false;
             if (has_err.compare_exchange_strong(expected, true)) err = std::current_exception();
@@ -460,6 +613,39 @@ public:
         return nb::make_tuple(oa, op, od);
     }
 
+    nb::tuple estimate_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int keep_psi,
+                             bool symmetric, const In<int32_t, 1>& swap_index, const In<double, 1>& normals,
+                             double fine_std, int threads) {
+        const Config& cf = *cfg_;
+        const Geometry& g = cf.g;
+        check_image(query, g, "query");
+        check_maps(maps, g);
+        const EstimateSpec sp = estimate_spec(cf, keep_psi, symmetric, swap_index, normals, fine_std);
+        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
+        int32_t *pa, *pp;
+        double* pd;
+        auto oa = new_array<int32_t>({n}, &pa);
+        auto op = new_array<int32_t>({n}, &pp);
+        auto od = new_array<double>({n}, &pd);
+        const float* m = maps.data();
+        const Ops& ops = *cf.ops;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
+        parallel_pairs<true>(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, Scratch& bwd, std::size_t i) {
+            thread_local EstimateWork wk;
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
+            const EstimateResult r = run_estimate(cf, s.P(), &bwd, sp, wk);
+            pa[i] = r.a;
+            pp[i] = r.p;
+            pd[i] = r.score;
+            return true;
+        });
+        return nb::make_tuple(oa, op, od);
+    }
+
 private:
     static Geometry make_geo(int h, int w, int c, const In<int8_t, 1>& side, const In<int32_t, 2>& row0,
                              const In<float, 2>& frac, int n_alpha, int n_psi, int distance) {
@@ -514,6 +700,10 @@ NB_MODULE(_kernels, m) {
         .def("swapped", &Stack::swapped,
              "The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), "
              "built by transposing these planes.")
+        .def("estimate", &Stack::estimate, "keep_psi"_a, "symmetric"_a, "swap_index"_a.noconvert(),
+             "normals"_a.noconvert(), "fine_std"_a,
+             "(alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack "
+             "(WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).")
         .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
         .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
              "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")
@@ -526,7 +716,12 @@ NB_MODULE(_kernels, m) {
              "h"_a, "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "tmpl_offsets"_a.noconvert(), "tmpl_shift"_a.noconvert(), "tmpl_plane"_a.noconvert(),
              "n_alpha"_a, "n_psi"_a, "distance"_a, "isa"_a = "")
         .def("search_batch", &WarpKernel::search_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a, "keep_psi"_a = 0,
-             "threads"_a = 0, "int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.");
+             "threads"_a = 0, "int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.")
+        .def("estimate_batch", &WarpKernel::estimate_batch, "query"_a.noconvert(), "maps"_a.noconvert(),
+             "query_is_snapshot"_a, "keep_psi"_a, "symmetric"_a, "swap_index"_a.noconvert(), "normals"_a.noconvert(),
+             "fine_std"_a, "threads"_a = 0,
+             "int32 [N] alpha columns, int32 [N] psi columns, float64 [N] scores of Stack.estimate for one query "
+             "against N maps on all threads (one or two scratch buffers per thread).");
     bind_common<WarpKernel>(warp);
 
     auto comp = nb::class_<CompassKernel>(m, "CompassKernel", "Visual Compass kernel: tables only.")

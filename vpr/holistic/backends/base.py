@@ -11,6 +11,11 @@ images into results:
   scores of given hypotheses.
 - :meth:`Backend.search_batch` / :meth:`Backend.compass_batch` (-> :class:`BatchResult`): one
   query against N map images in one call.
+- Optional, where a backend runs MinWarping's whole search itself (the native kernel):
+  ``Stack.estimate(plan)`` and ``Backend.estimate_batch(query, maps, query_is_snapshot, plan,
+  threads)`` with a :class:`SearchPlan` (the coarse, symmetric and fine search of
+  :class:`vpr.holistic.minwarping.MinWarping`, same results), and ``Stack.swapped()`` where
+  ``Stack.swappable`` (see :func:`swapped_stack`).
 
 Units are the same on every backend (DESIGN.md "Holistic methods"): column distances ``D`` in
 ``[0, 1]`` (the mean over channels), scores are sums of ``w`` column minima, ``d_min = score / w``,
@@ -33,6 +38,7 @@ __all__ = [
     "BackendSetup",
     "BatchResult",
     "ImageChecker",
+    "SearchPlan",
     "SearchResult",
     "Stack",
     "batch_by_stacks",
@@ -99,6 +105,27 @@ class SearchResult:
     def distance(self) -> float:
         """``d_min = score / w`` in [0, 1]."""
         return self.score / self.width
+
+
+@dataclass(frozen=True)
+class SearchPlan:
+    """MinWarping's search after the stack, for backends that run it whole (``Stack.estimate``).
+
+    Attributes:
+        keep_psi: compass acceleration (psi steps searched, None = all).
+        symmetric: also search the swapped pair and add its grid mapped through ``swap_index``.
+        swap_index: int32 ``[n_alpha * n_psi]``: for each grid step (alpha-major) the flat index of the
+            swapped pair's step (nearest) whose score is added.
+        normals: float64 ``[2 * n_fine]``: the fine search's standard normal draws (alpha, then psi);
+            empty: no fine search. Samples are ``rint(optimum + fine_std * z) mod w``.
+        fine_std: standard deviation of the fine search in columns.
+    """
+
+    keep_psi: int | None
+    symmetric: bool
+    swap_index: np.ndarray
+    normals: np.ndarray
+    fine_std: float
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,7 @@ from vpr.holistic.backends.base import (
     BackendSetup,
     BatchResult,
     ImageChecker,
+    SearchPlan,
     SearchResult,
     check_keep,
     check_pairs,
@@ -183,6 +184,18 @@ class NativeStack:
         a, p, score, grid = self._raw.search(check_keep(keep_psi, o.n_psi), bool(return_grid))
         grid = None if grid is None else np.asarray(grid, np.float64) / self._norm
         return SearchResult(int(a), int(p), float(score) / self._norm, o.width, grid)
+
+    def estimate(self, plan: SearchPlan) -> tuple[int, int, float]:
+        """``(alpha_col, psi_col, score)`` of MinWarping's search of this stack in one native call:
+        the coarse search, with ``plan.symmetric`` the swapped stack's grid added (the swapped stack is
+        this one transposed), then the fine search; ``score`` is the sum of ``w`` column minima (of both
+        directions when symmetric). The same floating-point steps as
+        :meth:`vpr.holistic.minwarping.MinWarping.search_stacks`, so the same result."""
+        o = self._owner
+        if not isinstance(o, NativeWarp):
+            raise ValueError("estimate: needs a stack of a NativeWarp (a NativeCompass has no template)")
+        a, p, score = self._raw.estimate(*o._plan_args(plan))
+        return int(a), int(p), float(score)
 
     def scores(self, pairs: np.ndarray) -> np.ndarray:
         """float64 ``[n]`` scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
@@ -310,6 +323,38 @@ class NativeWarp(_KernelBase):
         return BatchResult(
             np.asarray(p, np.int64), np.asarray(d, np.float64) / self.channels, np.asarray(a, np.int64)
         )
+
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether the planes are inversion-symmetric (stacks are swappable; symmetric plans run natively)."""
+        return bool(self._kernel.mirrored)
+
+    def _plan_args(self, plan: SearchPlan) -> tuple:
+        if plan.symmetric and not self.mirrored:
+            raise ValueError("plan: the symmetric search needs inversion-symmetric scale planes")
+        cells = self.n_alpha * self.n_psi
+        swap = np.ascontiguousarray(plan.swap_index, dtype=np.int32).reshape(-1)
+        if plan.symmetric and (swap.size != cells or swap.min() < 0 or swap.max() >= cells):
+            raise ValueError(f"plan.swap_index: expected {cells} indices in [0, {cells}), got {swap.size}")
+        normals = np.ascontiguousarray(plan.normals, dtype=np.float64).reshape(-1)
+        if normals.size % 2 or not np.all(np.isfinite(normals)):
+            raise ValueError(f"plan.normals: expected 2 * n finite draws, got {normals.size}")
+        keep = check_keep(plan.keep_psi, self.n_psi)
+        return keep, bool(plan.symmetric), swap, normals, float(plan.fine_std)
+
+    def estimate_batch(
+        self, query: np.ndarray, maps: np.ndarray, query_is_snapshot: bool, plan: SearchPlan, threads: int = 0
+    ) -> BatchResult:
+        """:meth:`NativeStack.estimate` of one query against N maps (float32 ``[N, h, w(, c)]``) on
+        ``threads`` workers (0 = all cores). ``distance`` is ``score / w`` (``/ 2w`` when symmetric).
+        Memory: one scratch per thread (two with the symmetric search, about 3.5 MB each) and the
+        query's quantised variants, whatever N."""
+        q, m = self._batch_args(query, maps, threads)
+        args = self._plan_args(plan)
+        a, p, score = self._kernel.estimate_batch(q, m, bool(query_is_snapshot), *args, int(threads))
+        dist = np.asarray(score, np.float64) / (self.width * (2 if plan.symmetric else 1))
+        return BatchResult(np.asarray(p, np.int64), dist, np.asarray(a, np.int64))
 
 
 class NativeCompass(_KernelBase):
