@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -108,7 +109,11 @@ def bench_minwarping(args: argparse.Namespace) -> int:
     """Handler of ``panonav bench minwarping``."""
     from vpr.holistic.bench import format_report, run_benchmark
 
-    fig = run_benchmark(pairs=args.pairs, maps=args.maps, threads=args.threads, seed=args.seed)
+    def progress(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    fig = run_benchmark(pairs=args.pairs, maps=args.maps, threads=args.threads, seed=args.seed,
+                        progress=progress)
     print(json.dumps(fig) if args.json else format_report(fig))
     return 0
 

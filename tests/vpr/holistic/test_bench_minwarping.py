@@ -7,20 +7,38 @@ import json
 import numpy as np
 
 from agents.cli import main
-from vpr.holistic.bench import bench_pairs, format_report
+from vpr.holistic.bench import WARPINGSIMD_YARDSTICKS, bench_pairs, format_report, yardstick_ms
 
 KEYS = ("native_stack_ms", "native_search_ms", "native_total_ms", "native_compass_total_ms",
-        "torch_total_ms", "torch_forward_backward_ms", "numpy_total_ms", "batch_pairs_per_s")
+        "torch_total_ms", "torch_forward_backward_ms", "numpy_total_ms", "batch_pairs_per_s",
+        "yardstick_ms", "offermann_ms", "batch_pairs_per_cpu_s")
+#: every figure of issue 16's "Must show" as a ratio to the in-run reference (the yardstick)
+RATIOS = ("native_total_yardsticks", "native_total_vs_warpingsimd", "native_compass_total_vs_warpingsimd",
+          "offermann_yardsticks", "offermann_vs_warpingsimd", "batch_pairs_per_yardstick",
+          "torch_forward_backward_yardsticks")
 
 
 def test_bench_json_smoke(capsys):
     assert main(["bench", "minwarping", "--json", "--pairs", "2", "--maps", "20"]) == 0
-    fig = json.loads(capsys.readouterr().out)
+    cap = capsys.readouterr()
+    fig = json.loads(cap.out)
     for key in KEYS:
         assert key in fig and np.isfinite(fig[key]) and fig[key] > 0
     assert fig["native_total_vs_numpy"] > 0
+    for key in RATIOS:
+        assert np.isfinite(fig[key]) and fig[key] > 0, key
+    # the ratios are the figures over the same in-run reference
+    assert fig["offermann_yardsticks"] == fig["offermann_ms"] / fig["yardstick_ms"]
+    ws = WARPINGSIMD_YARDSTICKS["single"]
+    assert fig["native_total_vs_warpingsimd"] == fig["native_total_yardsticks"] / ws
     text = format_report(fig)
-    assert "native stack" in text and "pairs/s" in text
+    assert "native stack" in text and "pairs/s" in text and "offermann" in text and "x WarpingSIMD" in text
+    assert "[1/7] yardstick" in cap.err
+
+
+def test_yardstick_is_positive_for_any_seed():
+    a, b = yardstick_ms(repeat=3, seed=0), yardstick_ms(repeat=3, seed=1)
+    assert a > 0 and b > 0
 
 
 def test_bench_pairs_are_seeded():
