@@ -172,10 +172,18 @@ Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shi
                    int n_entries) {
     const int w = g.w, K = g.n_planes;
     if (offsets[0] != 0 || offsets[w] != n_entries) throw std::invalid_argument("template offsets must run from 0 to E");
+    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(g.alpha_step) * g.plane_row_bytes;
+    if (static_cast<double>(g.plane_bytes) * g.levels > 2e9) throw std::invalid_argument("planes too large for the search");
     Covers cv;
     cv.w = w;
     cv.begin.push_back(0);
-    auto cover = [&](int level, int k, int row) { cv.row.push_back((level * K + k) * 2 * w + ((row % w) + w) % w); };
+    std::vector<std::pair<int, int32_t>> col;  // (first row, offset) of one column offset's covers
+    auto cover = [&](int level, int k, int row) {
+        const int first = ((row % w) + w) % w;
+        col.emplace_back(first, static_cast<int32_t>(static_cast<std::ptrdiff_t>(level) * static_cast<std::ptrdiff_t>(g.plane_bytes) +
+                                                     (static_cast<std::ptrdiff_t>(k) * w + first) * RS));
+    };
+    std::vector<std::vector<int>> firsts(w);
     for (int x = 0; x < w; ++x) {
         const int lo = offsets[x], hi = offsets[x + 1];
         if (hi < lo) throw std::invalid_argument("template offsets must not decrease");
@@ -183,6 +191,7 @@ Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shi
             if (plane[e] < 0 || plane[e] >= K) throw std::invalid_argument("template plane index out of range");
             if (shift[e] <= -w || shift[e] >= w) throw std::invalid_argument("template shifts must lie in (-w, w)");
         }
+        col.clear();
         for (int e = lo; e < hi;) {
             int len = 1, dir = 1;
             if (g.levels > 1 && e + 1 < hi && plane[e + 1] == plane[e] &&
@@ -199,16 +208,19 @@ Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shi
             if (s0 < len) cover(level, plane[e], first + len - win);  // overlapping last window
             e += len;
         }
-        cv.begin.push_back(static_cast<int32_t>(cv.row.size()));
+        std::stable_sort(col.begin(), col.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
+        for (const auto& c : col) {
+            cv.offset.push_back(c.second);
+            firsts[x].push_back(c.first);
+        }
+        if (col.size() > 65535) throw std::invalid_argument("template column too long for the search");
+        cv.begin.push_back(static_cast<int32_t>(cv.offset.size()));
     }
-    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(g.alpha_step) * g.plane_row_bytes;
-    cv.row_offset.resize(static_cast<std::size_t>(g.levels) * K * 2 * w);
-    for (int level = 0; level < g.levels; ++level)
-        for (int k = 0; k < K; ++k)
-            for (int rr = 0; rr < 2 * w; ++rr)
-                cv.row_offset[(static_cast<std::size_t>(level) * K + k) * 2 * w + rr] =
-                    static_cast<std::ptrdiff_t>(level) * static_cast<std::ptrdiff_t>(g.plane_bytes) +
-                    (static_cast<std::ptrdiff_t>(k) * w + rr % w) * RS;
+    cv.wrap.assign(static_cast<std::size_t>(w) * w, 0);
+    for (int p = 0; p < w; ++p)
+        for (int x = 0; x < w; ++x)
+            cv.wrap[static_cast<std::size_t>(p) * w + x] = static_cast<uint16_t>(
+                std::lower_bound(firsts[x].begin(), firsts[x].end(), p) - firsts[x].begin());
     return cv;
 }
 

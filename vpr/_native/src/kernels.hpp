@@ -115,14 +115,16 @@ struct Scratch {
 };
 
 // The template as the search reads it: for each column offset x the cover list (runs of consecutive
-// shifts on one plane covered by rows of the min levels, single entries by level-0 rows).
+// shifts on one plane covered by rows of the min levels, single entries by level-0 rows), sorted by
+// first shift. The search for shift p reads cover e at plane row (first - p) mod w: byte offset
+// offset[e] - p * RS for the covers with first >= p and offset[e] + (w - p) * RS for the
+// wrap[p * w + x] covers of x with first < p (RS = bytes of one plane row of all phases): one
+// load per cover and no branch.
 struct Covers {
     int w = 0;
-    std::vector<int32_t> begin;  // [w + 1] first cover of column offset x
-    std::vector<int32_t> row;    // per cover: (level * K + k) * 2w + (first shift mod w)
-    // [levels * K * 2w]: byte offset of (level, plane k, plane row r mod w) for r in [0, 2w); the
-    // search for shift p reads row_offset[row[e] + w - p], i.e. row (first - p) mod w, branch-free.
-    std::vector<std::ptrdiff_t> row_offset;
+    std::vector<int32_t> begin;    // [w + 1] first cover of column offset x
+    std::vector<int32_t> offset;   // per cover: byte offset of (level, plane k, row first)
+    std::vector<uint16_t> wrap;    // [w * w]: covers of x (the first ones) whose row wraps for shift p
     bool empty_column(int x) const { return begin[x] == begin[x + 1]; }
 };
 

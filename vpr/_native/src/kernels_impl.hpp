@@ -384,10 +384,12 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
                   uint16_t* out) {
     constexpr int NW = NU * 32 / V::kWide;
     constexpr bool NARROW = NU * 32 % V::kWide != 0;
-    // cover e of shift p reads row offset ro[cover_row[e]] (see Covers::row_offset)
-    const int32_t* cover_row = cv.row.data();
-    const std::ptrdiff_t* ro = cv.row_offset.data() + (g.w - p);
+    // cover e of shift p: row (first - p) mod w (see Covers)
+    const int32_t* offset = cv.offset.data();
+    const uint16_t* wrap = cv.wrap.data() + static_cast<std::size_t>(p) * g.w;
     const int sa = g.alpha_step;
+    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
+    const std::ptrdiff_t back = -static_cast<std::ptrdiff_t>(p) * RS, ahead = static_cast<std::ptrdiff_t>(g.w - p) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::WideAcc acc[NW > 0 ? NW : 1];
     for (auto& a : acc) a = V::zero_wide_acc();
@@ -401,11 +403,16 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
         typename V::Narrow m_n = V::fill_narrow(qmax);
         const int col = x + residue;  // snapshot column of lane 0 is col (mod w)
         const uint8_t* xb = P + static_cast<std::ptrdiff_t>(col % sa) * g.plane_row_bytes + col / sa + lane0;
-        for (int e = cv.begin[x]; e < cv.begin[x + 1]; ++e) {
-            const uint8_t* ptr = xb + ro[cover_row[e]];
-            for (int z = 0; z < NW; ++z) m[z] = V::min_wide(m[z], V::load_wide(ptr + V::kWide * z));
-            if constexpr (NARROW) m_n = V::min_narrow(m_n, V::load_narrow(ptr + V::kWide * NW));
-        }
+        const int e0 = cv.begin[x], e1 = cv.begin[x + 1], ew = e0 + wrap[x];
+        auto reads = [&](const uint8_t* base, int from, int to) {
+            for (int e = from; e < to; ++e) {
+                const uint8_t* ptr = base + offset[e];
+                for (int z = 0; z < NW; ++z) m[z] = V::min_wide(m[z], V::load_wide(ptr + V::kWide * z));
+                if constexpr (NARROW) m_n = V::min_narrow(m_n, V::load_narrow(ptr + V::kWide * NW));
+            }
+        };
+        reads(xb + ahead, e0, ew);  // rows first - p + w
+        reads(xb + back, ew, e1);   // rows first - p
         for (int z = 0; z < NW; ++z) V::widen_add_wide(acc[z], m[z]);
         if constexpr (NARROW) V::widen_add_narrow(acc_n, m_n);
     }
@@ -433,9 +440,11 @@ void search_lanes(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
 template <class V, int M>
 void window_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, const int* residue, const int* lane0,
                   uint16_t* out) {
-    const int32_t* cover_row = cv.row.data();
-    const std::ptrdiff_t* ro = cv.row_offset.data() + (g.w - p);
+    const int32_t* offset = cv.offset.data();
+    const uint16_t* wrap = cv.wrap.data() + static_cast<std::size_t>(p) * g.w;
     const int sa = g.alpha_step;
+    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
+    const std::ptrdiff_t back = -static_cast<std::ptrdiff_t>(p) * RS, ahead = static_cast<std::ptrdiff_t>(g.w - p) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::NarrowAcc acc[M];
     for (auto& a : acc) a = V::zero_narrow_acc();
@@ -449,8 +458,9 @@ void window_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
             xb[j] = P + static_cast<std::ptrdiff_t>(col % sa) * g.plane_row_bytes + col / sa + lane0[j];
             m[j] = V::fill_narrow(qmax);
         }
-        for (int e = cv.begin[x]; e < cv.begin[x + 1]; ++e) {
-            const std::ptrdiff_t off = ro[cover_row[e]];
+        const int e0 = cv.begin[x], e1 = cv.begin[x + 1], ew = e0 + wrap[x];
+        for (int e = e0; e < e1; ++e) {
+            const std::ptrdiff_t off = offset[e] + (e < ew ? ahead : back);
             for (int j = 0; j < M; ++j) m[j] = V::min_narrow(m[j], V::load_narrow(xb[j] + off));
         }
         for (int j = 0; j < M; ++j) V::widen_add_narrow(acc[j], m[j]);
