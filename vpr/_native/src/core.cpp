@@ -224,10 +224,6 @@ Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shi
     return cv;
 }
 
-void search_shift(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int p, uint16_t* out) {
-    ops.search_lanes(g, cv, P, p, 0, 0, (g.n_lanes + 31) / 32, out);
-}
-
 void fine_scores(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, const int32_t* pairs,
                  std::size_t n, uint32_t* out) {
     const int w = g.w, sa = g.alpha_step;

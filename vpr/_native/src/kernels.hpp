@@ -141,10 +141,10 @@ struct Ops {
     void (*planes)(const Geometry& g, const SideImages& snap, const SideImages& cur, Scratch& s);
     // fill s.planes with the planes of the swapped pair from the planes P of a pair (needs g.mirrored)
     void (*swapped)(const Geometry& g, const uint8_t* P, Scratch& s);
-    // uint16 scores of alpha lanes lane0 .. lane0 + 32 * units - 1 for shift p (columns) and alpha
-    // residue (alpha = residue + alpha_step * lane): out[lane]
-    void (*search_lanes)(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0,
-                         int units, uint16_t* out);
+    // coarse search: uint16 scores of all alpha lanes for each of n shifts (columns):
+    // out[s * stride + lane], stride = n_lanes rounded up to 32
+    void (*search_shifts)(const Geometry& g, const Covers& cv, const uint8_t* P, const int* shifts, int n,
+                          uint16_t* out);
     // fine search: n windows of 32 lanes for shift p, window j = lanes lane0[j] .. + 31 of alpha residue
     // residue[j]: out[32 * j + l]
     void (*search_windows)(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int n, const int* residue,
@@ -165,9 +165,6 @@ Isa parse_isa(const char* name);  // "" = best; throws std::invalid_argument
 
 // Stats, quantisation and planes of one pair into s; false if an input is not finite.
 bool build_stack(const Geometry& g, const Ops& ops, const float* snap, const float* cur, Scratch& s);
-
-// Coarse search over all alpha lanes of one shift p: out[n_lanes rounded up to 32].
-void search_shift(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int p, uint16_t* out);
 
 // Scores of n (alpha column, psi column) pairs at full resolution (any integers, taken mod w), uint32
 // sums of quantised minima (the coarse search's sums where both score a hypothesis). Hypotheses

@@ -378,10 +378,11 @@ void swapped_planes(const Geometry& g, const uint8_t* src, Scratch& s) {
 // Search: scores of consecutive alpha lanes for one shift
 // ---------------------------------------------------------------------------------------------
 
-// NU units of 32 lanes from lane0: as many wide vectors as fit, then one narrow (32-lane) vector.
+// NU units of 32 lanes from lane0: as many wide vectors as fit, then one narrow (32-lane) vector;
+// adds the column offsets x of positions xi0 .. xi1 - 1 of the phase-major order to out[lane].
 template <class V, int NU>
-void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0,
-                  uint16_t* out) {
+void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0, int xi0,
+                  int xi1, uint16_t* out) {
     constexpr int NW = NU * 32 / V::kWide;
     constexpr bool NARROW = NU * 32 % V::kWide != 0;
     // cover e of shift p: row (first - p) mod w (see Covers)
@@ -392,10 +393,11 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
     const std::ptrdiff_t back = -static_cast<std::ptrdiff_t>(p) * RS, ahead = static_cast<std::ptrdiff_t>(g.w - p) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::WideAcc acc[NW > 0 ? NW : 1];
-    for (auto& a : acc) a = V::zero_wide_acc();
+    for (int z = 0; z < NW; ++z) acc[z] = V::load_wide_acc(out + lane0 + V::kWide * z);
     typename V::NarrowAcc acc_n = V::zero_narrow_acc();
+    if constexpr (NARROW) acc_n = V::load_narrow_acc(out + lane0 + V::kWide * NW);
     // x in phase-major order: consecutive x share most rows and cache lines (lanes shift by one byte)
-    for (int xi = 0; xi < g.w; ++xi) {
+    for (int xi = xi0; xi < xi1; ++xi) {
         const int x = (xi % g.n_lanes) * sa + xi / g.n_lanes;
         if (cv.empty_column(x)) continue;  // an empty template column contributes 0
         typename V::Wide m[NW > 0 ? NW : 1];
@@ -420,16 +422,32 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
     if constexpr (NARROW) V::store_narrow_acc(out + lane0 + V::kWide * NW, acc_n);
 }
 
+// Coarse search: uint16 scores of all alpha lanes of n shifts, out[s * stride + lane] (stride = lanes
+// rounded up to 32). The columns are taken in blocks of kSearchBlock positions (of the phase-major
+// order) and every shift is searched per block, so a block's plane rows stay in the cache across the
+// shifts (288x47, 96x96, AVX-512, CPU time of the search: no blocks 0.69 ms, blocks of 24 0.63, of 8
+// 0.61, of 2 0.71).
+#ifndef PN_SEARCH_BLOCK
+#define PN_SEARCH_BLOCK 8
+#endif
 template <class V>
-void search_lanes(const Geometry& g, const Covers& cv, const uint8_t* P, int p, int residue, int lane0, int units,
-                  uint16_t* out) {
-    for (int u0 = 0; u0 < units; u0 += 4) {
-        const int l0 = lane0 + 32 * u0;
-        switch (std::min(4, units - u0)) {
-            case 1: search_chunk<V, 1>(g, cv, P, p, residue, l0, out); break;
-            case 2: search_chunk<V, 2>(g, cv, P, p, residue, l0, out); break;
-            case 3: search_chunk<V, 3>(g, cv, P, p, residue, l0, out); break;
-            default: search_chunk<V, 4>(g, cv, P, p, residue, l0, out); break;
+void search_shifts(const Geometry& g, const Covers& cv, const uint8_t* P, const int* shifts, int n, uint16_t* out) {
+    constexpr int kSearchBlock = PN_SEARCH_BLOCK;
+    const int units = (g.n_lanes + 31) / 32, stride = 32 * units;
+    std::fill(out, out + static_cast<std::size_t>(n) * stride, uint16_t{0});
+    for (int xi0 = 0; xi0 < g.w; xi0 += kSearchBlock) {
+        const int xi1 = std::min(g.w, xi0 + kSearchBlock);
+        for (int s = 0; s < n; ++s) {
+            uint16_t* o = out + static_cast<std::size_t>(s) * stride;
+            for (int u0 = 0; u0 < units; u0 += 4) {
+                const int l0 = 32 * u0;
+                switch (std::min(4, units - u0)) {
+                    case 1: search_chunk<V, 1>(g, cv, P, shifts[s], 0, l0, xi0, xi1, o); break;
+                    case 2: search_chunk<V, 2>(g, cv, P, shifts[s], 0, l0, xi0, xi1, o); break;
+                    case 3: search_chunk<V, 3>(g, cv, P, shifts[s], 0, l0, xi0, xi1, o); break;
+                    default: search_chunk<V, 4>(g, cv, P, shifts[s], 0, l0, xi0, xi1, o); break;
+                }
+            }
         }
     }
 }
@@ -517,7 +535,7 @@ void compass(const Geometry& g, const uint8_t* P, uint32_t* out) {
 template <class V>
 const Ops& kernel_ops() {
     static const Ops ops{V::kName,        &image_stats,       &quantise_side, &planes<V>,     &swapped_planes,
-                         &search_lanes<V>, &search_windows<V>, &compass};
+                         &search_shifts<V>, &search_windows<V>, &compass};
     return ops;
 }
 

@@ -117,6 +117,9 @@ struct SearchResult {
     uint32_t best;
 };
 
+// uint16 scores of one shift: the alpha lanes rounded up to 32
+std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
+
 // Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum).
 SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int n_psi, int keep,
                         uint32_t* grid, std::vector<uint16_t>& buf, std::vector<uint32_t>& csum,
@@ -131,13 +134,17 @@ SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, con
                          [&](int u, int v) { return csum[static_cast<std::size_t>(u) * sp] < csum[static_cast<std::size_t>(v) * sp]; });
         n_sel = keep;
     }
+    std::vector<int> shifts(static_cast<std::size_t>(n_sel));
+    for (int si = 0; si < n_sel; ++si) shifts[si] = order[si] * sp;
+    const std::size_t stride = search_buf_len(g);
+    buf.resize(stride * n_sel);
+    ops.search_shifts(g, cv, P, shifts.data(), n_sel, buf.data());
     uint32_t best = std::numeric_limits<uint32_t>::max();
     int ba = 0, bp = 0;
     for (int si = 0; si < n_sel; ++si) {
         const int pi = order[si];
-        pn::search_shift(g, cv, ops, P, pi * sp, buf.data());
         for (int a = 0; a < g.n_lanes; ++a) {
-            const uint32_t v = buf[a];
+            const uint32_t v = buf[si * stride + a];
             if (grid) grid[static_cast<std::size_t>(a) * n_psi + pi] = v;
             if (v < best || (v == best && (a < ba || (a == ba && pi < bp)))) {
                 best = v;
@@ -185,7 +192,6 @@ inline int mod(long long v, int w) { return static_cast<int>(((v % w) + w) % w);
 
 EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk);
 
-std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
 
 EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk) {
     const Geometry& g = cf.g;

@@ -65,6 +65,11 @@ struct SimdAvx2 {
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16), acc.hi);
     }
     static void store_narrow_acc(uint16_t* out, const NarrowAcc& acc) { store_wide_acc(out, acc); }
+    static WideAcc load_wide_acc(const uint16_t* p) {
+        return {_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)),
+                _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 16))};
+    }
+    static NarrowAcc load_narrow_acc(const uint16_t* p) { return load_wide_acc(p); }
 };
 
 }  // namespace pn

@@ -61,6 +61,8 @@ struct SimdAvx512 {
         _mm512_storeu_si512(out + 32, acc.hi);
     }
     static void store_narrow_acc(uint16_t* out, const NarrowAcc& acc) { _mm512_storeu_si512(out, acc); }
+    static WideAcc load_wide_acc(const uint16_t* p) { return {_mm512_loadu_si512(p), _mm512_loadu_si512(p + 32)}; }
+    static NarrowAcc load_narrow_acc(const uint16_t* p) { return _mm512_loadu_si512(p); }
 };
 
 }  // namespace pn

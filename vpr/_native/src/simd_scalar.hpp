@@ -16,6 +16,7 @@
 //   zero_wide_acc(), zero_narrow_acc(), widen_add_wide(acc, v), widen_add_narrow(acc, v):
 //                         acc[l] += v[l] (uint16, wrapping; the kernel keeps sums below 65536)
 //   store_wide_acc(out, acc), store_narrow_acc(out, acc): kWide resp. 32 uint16 to out
+//   load_wide_acc(p), load_narrow_acc(p): kWide resp. 32 uint16 from p
 // The scalar traits below are plain loops over small arrays (the compiler may vectorise them with
 // the baseline ISA); they define the results.
 #pragma once
@@ -136,6 +137,12 @@ struct SimdScalar {
     static void widen_add_narrow(NarrowAcc& acc, const Narrow& v) { widen_add_wide(acc, v); }
     static void store_wide_acc(uint16_t* out, const WideAcc& acc) { std::memcpy(out, acc.v, sizeof(acc.v)); }
     static void store_narrow_acc(uint16_t* out, const NarrowAcc& acc) { store_wide_acc(out, acc); }
+    static WideAcc load_wide_acc(const uint16_t* p) {
+        WideAcc a;
+        std::memcpy(a.v, p, sizeof(a.v));
+        return a;
+    }
+    static NarrowAcc load_narrow_acc(const uint16_t* p) { return load_wide_acc(p); }
 };
 
 }  // namespace pn
