@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 
 #include "kernels.hpp"
 
@@ -422,6 +423,83 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
     if constexpr (NARROW) V::store_narrow_acc(out + lane0 + V::kWide * NW, acc_n);
 }
 
+// search_chunk for two shifts pa < pb at once: each cover's offset is loaded once for both. Covers of
+// x wrap for the first wrap[p * w + x] positions, a count that grows with p, so the cover range splits
+// into three runs with fixed row bases (both wrap, only pb wraps, neither). (Written out for two:
+// a loop over an array of shifts kept them out of registers and was slower than one at a time.)
+template <class V, int NU>
+void search_chunk2(const Geometry& g, const Covers& cv, const uint8_t* P, int pa, int pb, int xi0, int xi1,
+                   uint16_t* out_a, uint16_t* out_b) {
+    constexpr int NW = NU * 32 / V::kWide;
+    constexpr bool NARROW = NU * 32 % V::kWide != 0;
+    constexpr int NWA = NW > 0 ? NW : 1;
+    if (pa > pb) {
+        std::swap(pa, pb);
+        std::swap(out_a, out_b);
+    }
+    const int32_t* offset = cv.offset.data();
+    const uint16_t* wrap_a = cv.wrap.data() + static_cast<std::size_t>(pa) * g.w;
+    const uint16_t* wrap_b = cv.wrap.data() + static_cast<std::size_t>(pb) * g.w;
+    const int sa = g.alpha_step;
+    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
+    const std::ptrdiff_t back_a = -static_cast<std::ptrdiff_t>(pa) * RS, ahead_a = static_cast<std::ptrdiff_t>(g.w - pa) * RS;
+    const std::ptrdiff_t back_b = -static_cast<std::ptrdiff_t>(pb) * RS, ahead_b = static_cast<std::ptrdiff_t>(g.w - pb) * RS;
+    const uint8_t qmax = static_cast<uint8_t>(g.qmax);
+    typename V::WideAcc acc_a[NWA], acc_b[NWA];
+    typename V::NarrowAcc accn_a = V::zero_narrow_acc(), accn_b = V::zero_narrow_acc();
+    for (int z = 0; z < NW; ++z) {
+        acc_a[z] = V::load_wide_acc(out_a + V::kWide * z);
+        acc_b[z] = V::load_wide_acc(out_b + V::kWide * z);
+    }
+    if constexpr (NARROW) {
+        accn_a = V::load_narrow_acc(out_a + V::kWide * NW);
+        accn_b = V::load_narrow_acc(out_b + V::kWide * NW);
+    }
+    for (int xi = xi0; xi < xi1; ++xi) {
+        const int x = (xi % g.n_lanes) * sa + xi / g.n_lanes;
+        if (cv.empty_column(x)) continue;
+        typename V::Wide m_a[NWA], m_b[NWA];
+        for (int z = 0; z < NWA; ++z) m_a[z] = m_b[z] = V::fill_wide(qmax);
+        typename V::Narrow mn_a = V::fill_narrow(qmax), mn_b = V::fill_narrow(qmax);
+        const uint8_t* xb = P + static_cast<std::ptrdiff_t>(x % sa) * g.plane_row_bytes + x / sa;
+        const int e0 = cv.begin[x], e1 = cv.begin[x + 1], ea = e0 + wrap_a[x], eb = e0 + wrap_b[x];
+        auto reads = [&](const uint8_t* base_a, const uint8_t* base_b, int from, int to) {
+            for (int e = from; e < to; ++e) {
+                const std::ptrdiff_t off = offset[e];
+                const uint8_t* qa = base_a + off;
+                const uint8_t* qb = base_b + off;
+                for (int z = 0; z < NW; ++z) {
+                    m_a[z] = V::min_wide(m_a[z], V::load_wide(qa + V::kWide * z));
+                    m_b[z] = V::min_wide(m_b[z], V::load_wide(qb + V::kWide * z));
+                }
+                if constexpr (NARROW) {
+                    mn_a = V::min_narrow(mn_a, V::load_narrow(qa + V::kWide * NW));
+                    mn_b = V::min_narrow(mn_b, V::load_narrow(qb + V::kWide * NW));
+                }
+            }
+        };
+        reads(xb + ahead_a, xb + ahead_b, e0, ea);
+        reads(xb + back_a, xb + ahead_b, ea, eb);
+        reads(xb + back_a, xb + back_b, eb, e1);
+        for (int z = 0; z < NW; ++z) {
+            V::widen_add_wide(acc_a[z], m_a[z]);
+            V::widen_add_wide(acc_b[z], m_b[z]);
+        }
+        if constexpr (NARROW) {
+            V::widen_add_narrow(accn_a, mn_a);
+            V::widen_add_narrow(accn_b, mn_b);
+        }
+    }
+    for (int z = 0; z < NW; ++z) {
+        V::store_wide_acc(out_a + V::kWide * z, acc_a[z]);
+        V::store_wide_acc(out_b + V::kWide * z, acc_b[z]);
+    }
+    if constexpr (NARROW) {
+        V::store_narrow_acc(out_a + V::kWide * NW, accn_a);
+        V::store_narrow_acc(out_b + V::kWide * NW, accn_b);
+    }
+}
+
 // Coarse search: uint16 scores of all alpha lanes of n shifts, out[s * stride + lane] (stride = lanes
 // rounded up to 32). The columns are taken in blocks of kSearchBlock positions (of the phase-major
 // order) and every shift is searched per block, so a block's plane rows stay in the cache across the
@@ -437,7 +515,20 @@ void search_shifts(const Geometry& g, const Covers& cv, const uint8_t* P, const 
     std::fill(out, out + static_cast<std::size_t>(n) * stride, uint16_t{0});
     for (int xi0 = 0; xi0 < g.w; xi0 += kSearchBlock) {
         const int xi1 = std::min(g.w, xi0 + kSearchBlock);
-        for (int s = 0; s < n; ++s) {
+        int s = 0;
+        // two shifts per pass where their registers fit (the 64-byte ISA, up to 3 units of 32 lanes:
+        // 0.61 -> 0.48 ms per search at 288x47, 96x96)
+        if constexpr (V::kWide >= 64)
+            for (; units <= 3 && s + 1 < n; s += 2) {
+                uint16_t* oa = out + static_cast<std::size_t>(s) * stride;
+                uint16_t* ob = oa + stride;
+                switch (units) {
+                    case 1: search_chunk2<V, 1>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
+                    case 2: search_chunk2<V, 2>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
+                    default: search_chunk2<V, 3>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
+                }
+            }
+        for (; s < n; ++s) {
             uint16_t* o = out + static_cast<std::size_t>(s) * stride;
             for (int u0 = 0; u0 < units; u0 += 4) {
                 const int l0 = 32 * u0;
