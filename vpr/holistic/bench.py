@@ -120,9 +120,9 @@ def _native(pairs, setup: BackendSetup, out: dict) -> None:
     stack, search, comp = [], [], []
     for s, c in pairs:
         st = kern.stack(s, c)  # warm-up
-        stack.append(_time(lambda s=s, c=c: kern.stack(s, c), 5))
-        search.append(_time(lambda st=st: st.search(None, False), 3))
-        comp.append(_time(lambda s=s, c=c: kern.stack(s, c).search(KEEP_PSI, False), 3))
+        stack.append(_time(lambda s=s, c=c: kern.stack(s, c), 9))
+        search.append(_time(lambda st=st: st.search(None, False), 9))
+        comp.append(_time(lambda s=s, c=c: kern.stack(s, c).search(KEEP_PSI, False), 9))
     out["native_isa"] = f"{kern.isa} (cpu: {cpu_features()})"
     out["native_stack_ms"] = float(np.median(stack))
     out["native_search_ms"] = float(np.median(search))
@@ -140,7 +140,7 @@ def _offermann(raw_pairs, out: dict) -> None:
     for s, c in raw_pairs:
         a, b = mw.geometry.pair(s, c)
         mw.estimate_preprocessed(a, b)  # warm-up
-        times.append(_time(lambda a=a, b=b: mw.estimate_preprocessed(a, b), 3))
+        times.append(_time(lambda a=a, b=b: mw.estimate_preprocessed(a, b), 7))
     out["offermann_ms"] = float(np.median(times))
 
 
