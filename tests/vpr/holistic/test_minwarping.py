@@ -193,6 +193,25 @@ def test_offermann_preset_equals_the_search_from_scratch(pairs):
         assert (r.alpha_col, r.psi_col, r.distance) == _offermann_from_scratch(mw, s, c)
 
 
+@pytest.mark.parametrize(
+    ("symmetric", "fine", "fraction"),
+    [(True, False, 0.3), (True, True, 0.3), (False, True, None), (False, True, 0.3)],
+)
+def test_native_whole_search_equals_the_python_search(pairs, symmetric, fine, fraction):
+    """Stack.estimate / estimate_batch (one native call) against search_stacks on stacks built from
+    the images (compass acceleration: the swapped pair's compass sums are shared, reversed)."""
+    prm = MinWarpingParams(symmetric=symmetric, fine_search=fine, compass_fraction=fraction)
+    mw = MinWarping(prm)
+    for s, c, _, _ in pairs[:3]:
+        a, b = mw.geometry.pair(s, c)
+        want = mw.search_stacks(mw.backend.stack(a, b), mw.backend.stack(b, a) if symmetric else None)
+        assert mw.estimate(s, c) == want
+    d, alpha, psi = mw.distances(pairs[0][1], np.stack([p[0] for p in pairs[:4]]), return_pose=True)
+    for i, (s, _, _, _) in enumerate(pairs[:4]):
+        r = mw.estimate(s, pairs[0][1])
+        assert (d[i], alpha[i], psi[i]) == (np.float32(r.distance), r.alpha, r.psi)
+
+
 @pytest.mark.parametrize("backend", ["native", "numpy"])
 def test_batch_distances_match_estimate(backend, pairs):
     mw = MinWarping(backend=backend, threads=2)

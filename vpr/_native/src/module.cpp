@@ -120,16 +120,17 @@ struct SearchResult {
 // uint16 scores of one shift: the alpha lanes rounded up to 32
 std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
 
-// Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum).
+// Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum;
+// have_csum: csum already holds this stack's compass sums).
 SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int n_psi, int keep,
                         uint32_t* grid, std::vector<uint16_t>& buf, std::vector<uint32_t>& csum,
-                        std::vector<int>& order) {
+                        std::vector<int>& order, bool have_csum = false) {
     const int sp = g.w / n_psi;
     order.resize(n_psi);
     std::iota(order.begin(), order.end(), 0);
     int n_sel = n_psi;
     if (keep > 0 && keep < n_psi) {
-        ops.compass(g, P, csum.data());
+        if (!have_csum) ops.compass(g, P, csum.data());
         std::stable_sort(order.begin(), order.end(),
                          [&](int u, int v) { return csum[static_cast<std::size_t>(u) * sp] < csum[static_cast<std::size_t>(v) * sp]; });
         n_sel = keep;
@@ -180,7 +181,7 @@ struct EstimateWork {
     std::vector<int32_t> pairs, pairs2;
     std::vector<double> total;
     std::vector<uint16_t> buf;
-    std::vector<uint32_t> csum;
+    std::vector<uint32_t> csum, csum2;
     std::vector<int> order;
 };
 
@@ -209,7 +210,15 @@ EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, co
         wk.grid2.assign(cells, none);
         run_search(g, cf.covers, *cf.ops, P, n_psi, sp.keep, wk.grid.data(), wk.buf, wk.csum, wk.order);
         cf.ops->swapped(g, P, *bwd);
-        run_search(g, cf.covers, *cf.ops, bwd->P(), n_psi, sp.keep, wk.grid2.data(), wk.buf, wk.csum, wk.order);
+        // the swapped pair's compass sums are this pair's reversed, c'(psi) = c(-psi) (exact integer
+        // sums: its planes are these transposed), so the compass runs once
+        const bool shared = sp.keep > 0 && sp.keep < n_psi;
+        if (shared) {
+            wk.csum2.resize(g.w);
+            for (int psi = 0; psi < g.w; ++psi) wk.csum2[psi] = wk.csum[(g.w - psi) % g.w];
+            std::swap(wk.csum, wk.csum2);
+        }
+        run_search(g, cf.covers, *cf.ops, bwd->P(), n_psi, sp.keep, wk.grid2.data(), wk.buf, wk.csum, wk.order, shared);
         const double inf = std::numeric_limits<double>::infinity();
         auto value = [&](uint32_t u) { return u == none ? inf : wrapper_value(u, g, sp.channels); };
         wk.total.resize(cells);
