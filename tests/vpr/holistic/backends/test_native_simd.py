@@ -4,6 +4,8 @@ ISA chosen per kernel object."""
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,8 @@ from vpr.holistic.backends.base import swapped_stack
 from vpr.holistic.backends.native import NativeWarp, cpu_features
 from vpr.holistic.bench import bench_pairs
 from vpr.holistic.preprocessing import edge_filter
-from vpr.holistic.scale_planes import ScaleSet
+from vpr.holistic.scale_planes import ScaleSet, magnification_tables, minwarping_scales
+from vpr.holistic.template import build_template
 
 ISAS = cpu_features().split()
 DISTANCES = ("nsad", "nsada", "mean")
@@ -191,3 +194,38 @@ def test_isa_is_chosen_per_kernel_object():
     grids = [k.stack(s, cur).search(None, True).grid for k in kernels]
     for g in grids[1:]:
         np.testing.assert_array_equal(g, grids[0])
+
+
+# --------------------------------------------------------------------------- the previous kernel
+
+#: SHA-256 prefixes of planes, compass sums, full and compass-pruned grids and 1024 fine scores at
+#: pano288 size, computed with the kernel before the vector-traits rewrite (main at 7aa1765)
+PREVIOUS_KERNEL = {
+    ("nsad", 1): "c5eedbf768b89dfc",
+    ("nsada", 1): "d6631407097122d6",
+    ("mean", 1): "c879fcbcd6edd26f",
+    ("mean", 3): "cff0528471828b56",
+}
+
+
+@pytest.mark.parametrize(("distance", "c"), sorted(PREVIOUS_KERNEL))
+def test_every_isa_reproduces_the_previous_kernel_bit_for_bit(distance, c):
+    """Integer inputs and tables rounded to 1/64 (exact whatever the libm), so the digest depends on
+    the kernel alone."""
+    scales = minwarping_scales()
+    tables = magnification_tables(np.deg2rad(75.0 * (1 - (np.arange(47) + 0.5) / 47)), scales)
+    frac = (np.round(tables.frac * 64) / 64).astype(np.float32)
+    tmpl = build_template(288, scales)
+    raw = np.random.default_rng(7).integers(0, 256, (2, 48, 288, 3))
+    s, cur = (np.diff(raw, axis=1) / 255.0).astype(np.float32)
+    pairs = (np.arange(2048, dtype=np.int32).reshape(1024, 2) * 37) % 288
+    side, row0 = np.ascontiguousarray(tables.side, np.int8), np.ascontiguousarray(tables.row0, np.int32)
+    entries = (tmpl.offsets.astype(np.int32), tmpl.shift.astype(np.int32), tmpl.plane.astype(np.int32))
+    for isa in ISAS:
+        k = _native.WarpKernel(47, 288, c, side, row0, frac, *entries, 96, 96, DISTANCES.index(distance), isa)
+        st = k.stack(np.ascontiguousarray(s[..., :c]), np.ascontiguousarray(cur[..., :c]))
+        digest = hashlib.sha256()
+        grids = (st.search(0, True)[3], st.search(29, True)[3])
+        for arr in (st.planes(), st.compass_sums(), *grids, st.scores(pairs)):
+            digest.update(np.ascontiguousarray(arr).tobytes())
+        assert digest.hexdigest()[:16] == PREVIOUS_KERNEL[(distance, c)], isa
