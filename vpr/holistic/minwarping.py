@@ -25,7 +25,7 @@ options (``backend``, ``device``, ``threads``). Named configurations (:data:`PRE
   symmetric search on top of the defaults (slowest, most accurate).
 - ``fast``: the speed-oriented choice: NSAD (one value set, where ``fleer``'s mean distance builds
   two) with compass acceleration 0.3, so only 29 of 96 psi steps are searched; the native stack +
-  search is about 1.5x faster than ``default`` (``native_compass_total_ms`` against
+  search is about 1.4x faster than ``default`` (``native_compass_total_ms`` against
   ``native_total_ms`` of ``panonav bench minwarping``), with heavier error tails.
 
 Backends (one protocol, :mod:`vpr.holistic.backends.base`, tested against each other): ``"native"``
