@@ -516,18 +516,17 @@ void search_shifts(const Geometry& g, const Covers& cv, const uint8_t* P, const 
     for (int xi0 = 0; xi0 < g.w; xi0 += kSearchBlock) {
         const int xi1 = std::min(g.w, xi0 + kSearchBlock);
         int s = 0;
-        // two shifts per pass where their registers fit (the 64-byte ISA, up to 3 units of 32 lanes:
-        // 0.61 -> 0.48 ms per search at 288x47, 96x96)
-        if constexpr (V::kWide >= 64)
-            for (; units <= 3 && s + 1 < n; s += 2) {
-                uint16_t* oa = out + static_cast<std::size_t>(s) * stride;
-                uint16_t* ob = oa + stride;
-                switch (units) {
-                    case 1: search_chunk2<V, 1>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
-                    case 2: search_chunk2<V, 2>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
-                    default: search_chunk2<V, 3>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
-                }
+        // two shifts per pass (up to 3 units of 32 lanes; 288x47, 96x96 search, CPU time: AVX-512
+        // 0.61 -> 0.48 ms, AVX2 0.70 -> 0.57 ms, the scalar build no slower)
+        for (; units <= 3 && s + 1 < n; s += 2) {
+            uint16_t* oa = out + static_cast<std::size_t>(s) * stride;
+            uint16_t* ob = oa + stride;
+            switch (units) {
+                case 1: search_chunk2<V, 1>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
+                case 2: search_chunk2<V, 2>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
+                default: search_chunk2<V, 3>(g, cv, P, shifts[s], shifts[s + 1], xi0, xi1, oa, ob); break;
             }
+        }
         for (; s < n; ++s) {
             uint16_t* o = out + static_cast<std::size_t>(s) * stride;
             for (int u0 = 0; u0 < units; u0 += 4) {
