@@ -50,7 +50,7 @@ contiguous bytes; the score is a uint8 vector min over the entries of each colum
 uint16 and summed over the ``w`` columns. Runs of consecutive template shifts on one plane are covered
 by a precomputed level of minima over 4 consecutive rows (``ceil(L / 4)`` reads instead of ``L``;
 5782 instead of 17322 reads per psi step for pano288); the columns are taken in blocks of 8 for all
-psi steps (cache reuse) and, on AVX-512, two psi steps share each pass. The ISA-specific code is only
+psi steps (cache reuse) and two psi steps share each pass. The ISA-specific code is only
 the vector traits (``vpr/_native/src/simd_*.hpp``); every ISA gives the same bits (tested against the
 scalar build and against the previous kernel). Memory: about 3 MB of planes per live stack
 and per batch thread (a kernel keeps up to 4 freed buffers for reuse). Ties go to the smallest
