@@ -11,11 +11,6 @@ from numpy.typing import NDArray
 def cpu_features() -> str:
     """Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar')."""
 
-def set_isa(name: str) -> None:
-    """Default ISA for kernels built afterwards ('' = best available)."""
-
-def get_isa() -> str: ...
-
 def hamming_match(a: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)], b: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> tuple:
     """
     Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row of every column (ties: lowest index).
@@ -26,6 +21,16 @@ class Stack:
 
     def planes(self) -> NDArray[numpy.float32]:
         """float32 [K, w, w] dequantised D_k(i, j) (channel sums)."""
+
+    def swapped(self) -> Stack:
+        """
+        The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), built by transposing these planes.
+        """
+
+    def estimate(self, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float) -> tuple:
+        """
+        (alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack (WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).
+        """
 
     def compass_sums(self) -> NDArray[numpy.float32]:
         """float32 [w] compass sums (channel sums)."""
@@ -50,6 +55,11 @@ class WarpKernel:
         int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.
         """
 
+    def estimate_batch(self, query: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], maps: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], query_is_snapshot: bool, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float, threads: int = 0) -> tuple:
+        """
+        int32 [N] alpha columns, int32 [N] psi columns, float64 [N] scores of Stack.estimate for one query against N maps on all threads (one or two scratch buffers per thread).
+        """
+
     def stack(self, snapshot: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], current: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)]) -> Stack:
         """
         A new, independent scale-plane stack of one pair (float32 [h, w, c] each).
@@ -68,6 +78,12 @@ class WarpKernel:
 
     @property
     def qmax(self) -> int: ...
+
+    @property
+    def mirrored(self) -> bool:
+        """
+        Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).
+        """
 
 class CompassKernel:
     """Visual Compass kernel: tables only."""
@@ -92,3 +108,9 @@ class CompassKernel:
 
     @property
     def qmax(self) -> int: ...
+
+    @property
+    def mirrored(self) -> bool:
+        """
+        Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).
+        """

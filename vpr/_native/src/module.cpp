@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <limits>
@@ -31,15 +32,16 @@ namespace {
 using pn::Geometry;
 using pn::Isa;
 using pn::Ops;
-using pn::Runs;
+using pn::Covers;
+using pn::ImageStats;
+using pn::PairQuant;
+using pn::SideImages;
 using pn::Scratch;
 
 template <class T, int N>
 using In = nb::ndarray<const T, nb::ndim<N>, nb::c_contig, nb::device::cpu>;
 template <class T>
 using Out = nb::ndarray<nb::numpy, T>;
-
-Isa g_default_isa = pn::best_isa();
 
 template <class T>
 Out<T> new_array(std::initializer_list<std::size_t> shape, T** data) {
@@ -50,8 +52,6 @@ Out<T> new_array(std::initializer_list<std::size_t> shape, T** data) {
     *data = d;
     return Out<T>(d, shape, owner);
 }
-
-Isa pick_isa(const std::string& name) { return name.empty() ? g_default_isa : pn::parse_isa(name.c_str()); }
 
 void check_image(const In<float, 3>& a, const Geometry& g, const char* what) {
     if (a.shape(0) != static_cast<std::size_t>(g.h) || a.shape(1) != static_cast<std::size_t>(g.w) ||
@@ -78,14 +78,14 @@ Geometry geometry_from(int h, int w, int c, const In<int8_t, 1>& side, const In<
     return pn::make_geometry(h, w, c, side.data(), static_cast<int>(K), row0.data(), frac.data(), distance, sa, dup);
 }
 
-// What a kernel fixes once and every stack of it shares: geometry, ISA, template runs, and a pool
+// What a kernel fixes once and every stack of it shares: geometry, ISA, template covers, and a pool
 // of scratch buffers (a stack takes one; its destructor gives it back, so creating and dropping a
 // stack per pair allocates nothing in steady state).
 struct Config {
     Geometry g;
     Isa isa;
     const Ops* ops;
-    Runs runs;        // empty for a compass kernel
+    Covers covers;    // empty for a compass kernel
     int n_psi = 0;    // 0 for a compass kernel (no search)
     std::mutex mu;
     std::vector<std::unique_ptr<Scratch>> pool;
@@ -118,27 +118,35 @@ struct SearchResult {
     uint32_t best;
 };
 
-// Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum).
-SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const uint8_t* P, int n_psi, int keep,
+// uint16 scores of one shift: the alpha lanes rounded up to 32
+std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.n_lanes + 31) / 32 * 32); }
+
+// Coarse search over n_alpha x n_psi hypotheses (keep > 0: only the keep best psi by compass sum;
+// have_csum: csum already holds this stack's compass sums).
+SearchResult run_search(const Geometry& g, const Covers& cv, const Ops& ops, const uint8_t* P, int n_psi, int keep,
                         uint32_t* grid, std::vector<uint16_t>& buf, std::vector<uint32_t>& csum,
-                        std::vector<int>& order) {
+                        std::vector<int>& order, bool have_csum = false) {
     const int sp = g.w / n_psi;
     order.resize(n_psi);
     std::iota(order.begin(), order.end(), 0);
     int n_sel = n_psi;
     if (keep > 0 && keep < n_psi) {
-        ops.compass(g, P, csum.data());
+        if (!have_csum) ops.compass(g, P, csum.data());
         std::stable_sort(order.begin(), order.end(),
                          [&](int u, int v) { return csum[static_cast<std::size_t>(u) * sp] < csum[static_cast<std::size_t>(v) * sp]; });
         n_sel = keep;
     }
+    std::vector<int> shifts(static_cast<std::size_t>(n_sel));
+    for (int si = 0; si < n_sel; ++si) shifts[si] = order[si] * sp;
+    const std::size_t stride = search_buf_len(g);
+    buf.resize(stride * n_sel);
+    ops.search_shifts(g, cv, P, shifts.data(), n_sel, buf.data());
     uint32_t best = std::numeric_limits<uint32_t>::max();
     int ba = 0, bp = 0;
     for (int si = 0; si < n_sel; ++si) {
         const int pi = order[si];
-        ops.search_p(g, r, P, pi * sp, buf.data());
-        for (int a = 0; a < g.na; ++a) {
-            const uint32_t v = buf[a];
+        for (int a = 0; a < g.n_lanes; ++a) {
+            const uint32_t v = buf[si * stride + a];
             if (grid) grid[static_cast<std::size_t>(a) * n_psi + pi] = v;
             if (v < best || (v == best && (a < ba || (a == ba && pi < bp)))) {
                 best = v;
@@ -147,10 +155,146 @@ SearchResult run_search(const Geometry& g, const Runs& r, const Ops& ops, const 
             }
         }
     }
-    return {ba * g.sa, bp * sp, best};
+    return {ba * g.alpha_step, bp * sp, best};
 }
 
-std::size_t search_buf_len(const Geometry& g) { return static_cast<std::size_t>((g.na + 31) / 32 * 32); }
+// Everything of MinWarping's estimate after the stack (minwarping.py search_stacks, bit for bit):
+// coarse search, the symmetric grid (the swapped pair's grid mapped through swap_index), and the
+// fine search over given standard normal draws. Scores are in the wrapper's units (divided by the
+// channel count), computed with the same float32 / float64 steps as the Python path.
+struct EstimateSpec {
+    int keep = 0;                    // compass acceleration: psi steps searched (0 = all)
+    bool symmetric = false;
+    const int32_t* swap_index = nullptr;  // [n_alpha * n_psi]: flat bwd grid index of each step
+    const double* normals = nullptr;      // [2 * n_fine]: alpha draws, then psi draws
+    int n_fine = 0;
+    double fine_std = 0.0;           // columns
+    double channels = 1.0;
+};
+
+struct EstimateResult {
+    int a = 0, p = 0;  // columns
+    double score = 0;  // sum of w column minima (both directions with the symmetric search)
+};
+
+struct EstimateWork {
+    std::vector<uint32_t> grid, grid2, sums, sums2;
+    std::vector<int32_t> pairs, pairs2;
+    std::vector<double> total;
+    std::vector<uint16_t> buf;
+    std::vector<uint32_t> csum, csum2;
+    std::vector<int> order;
+};
+
+inline double wrapper_value(uint32_t sum, const Geometry& g, double channels) {
+    return static_cast<double>(static_cast<float>(sum) / g.qscale) / channels;
+}
+
+inline int mod(long long v, int w) { return static_cast<int>(((v % w) + w) % w); }
+
+EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk);
+
+
+EstimateResult run_estimate(const Config& cf, const uint8_t* P, Scratch* bwd, const EstimateSpec& sp, EstimateWork& wk) {
+    const Geometry& g = cf.g;
+    const int w = g.w, n_psi = cf.n_psi, n_alpha = g.n_lanes, psi_step = w / n_psi;
+    const uint32_t none = std::numeric_limits<uint32_t>::max();
+    const std::size_t cells = static_cast<std::size_t>(n_alpha) * n_psi;
+    wk.buf.assign(search_buf_len(g), 0);
+    wk.csum.assign(g.w, 0);
+    EstimateResult res;
+    if (!sp.symmetric) {
+        const SearchResult r = run_search(g, cf.covers, *cf.ops, P, n_psi, sp.keep, nullptr, wk.buf, wk.csum, wk.order);
+        res = {r.a, r.p, wrapper_value(r.best, g, sp.channels)};
+    } else {
+        wk.grid.assign(cells, none);
+        wk.grid2.assign(cells, none);
+        run_search(g, cf.covers, *cf.ops, P, n_psi, sp.keep, wk.grid.data(), wk.buf, wk.csum, wk.order);
+        cf.ops->swapped(g, P, *bwd);
+        // the swapped pair's compass sums are this pair's reversed, c'(psi) = c(-psi) (exact integer
+        // sums: its planes are these transposed), so the compass runs once
+        const bool shared = sp.keep > 0 && sp.keep < n_psi;
+        if (shared) {
+            wk.csum2.resize(g.w);
+            for (int psi = 0; psi < g.w; ++psi) wk.csum2[psi] = wk.csum[(g.w - psi) % g.w];
+            std::swap(wk.csum, wk.csum2);
+        }
+        run_search(g, cf.covers, *cf.ops, bwd->P(), n_psi, sp.keep, wk.grid2.data(), wk.buf, wk.csum, wk.order, shared);
+        const double inf = std::numeric_limits<double>::infinity();
+        auto value = [&](uint32_t u) { return u == none ? inf : wrapper_value(u, g, sp.channels); };
+        wk.total.resize(cells);
+        bool any = false;
+        for (std::size_t i = 0; i < cells; ++i) {
+            wk.total[i] = value(wk.grid[i]) + value(wk.grid2[static_cast<std::size_t>(sp.swap_index[i])]);
+            any |= wk.total[i] != inf;
+        }
+        if (!any)  // compass-pruned sets may not overlap: twice the forward grid
+            for (std::size_t i = 0; i < cells; ++i) wk.total[i] = 2 * value(wk.grid[i]);
+        const std::size_t best = static_cast<std::size_t>(std::min_element(wk.total.begin(), wk.total.end()) - wk.total.begin());
+        res = {static_cast<int>(best / n_psi) * g.alpha_step, static_cast<int>(best % n_psi) * psi_step, wk.total[best]};
+    }
+    if (sp.n_fine > 0) {
+        const std::size_t n = static_cast<std::size_t>(sp.n_fine);
+        wk.pairs.resize(2 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            wk.pairs[2 * i] = mod(static_cast<long long>(std::nearbyint(res.a + sp.fine_std * sp.normals[i])), w);
+            wk.pairs[2 * i + 1] = mod(static_cast<long long>(std::nearbyint(res.p + sp.fine_std * sp.normals[n + i])), w);
+        }
+        wk.sums.assign(n, 0);
+        pn::fine_scores(g, cf.covers, *cf.ops, P, wk.pairs.data(), n, wk.sums.data());
+        if (sp.symmetric) {
+            wk.pairs2.resize(2 * n);
+            for (std::size_t i = 0; i < n; ++i) {
+                const int ea = wk.pairs[2 * i], ep = wk.pairs[2 * i + 1];
+                wk.pairs2[2 * i] = mod(static_cast<long long>(ea) + w / 2 - ep, w);
+                wk.pairs2[2 * i + 1] = mod(-static_cast<long long>(ep), w);
+            }
+            wk.sums2.assign(n, 0);
+            pn::fine_scores(g, cf.covers, *cf.ops, bwd->P(), wk.pairs2.data(), n, wk.sums2.data());
+        }
+        double best = std::numeric_limits<double>::infinity();
+        std::size_t bi = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            double v = wrapper_value(wk.sums[i], g, sp.channels);
+            if (sp.symmetric) v = v + wrapper_value(wk.sums2[i], g, sp.channels);
+            if (v < best) {
+                best = v;
+                bi = i;
+            }
+        }
+        if (best < res.score) res = {wk.pairs[2 * bi], wk.pairs[2 * bi + 1], best};
+    }
+    return res;
+}
+
+// The spec of run_estimate from the binding's arguments (checked: shapes and index ranges).
+EstimateSpec estimate_spec(const Config& cf, int keep_psi, bool symmetric, const In<int32_t, 1>& swap_index,
+                           const In<double, 1>& normals, double fine_std) {
+    const Geometry& g = cf.g;
+    if (cf.n_psi == 0) throw std::runtime_error("estimate needs a WarpKernel");
+    if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
+    const std::size_t cells = static_cast<std::size_t>(g.n_lanes) * cf.n_psi;
+    EstimateSpec sp;
+    sp.keep = keep_psi;
+    sp.symmetric = symmetric;
+    if (symmetric) {
+        if (!g.mirrored) throw std::invalid_argument("symmetric estimate needs inversion-symmetric scale planes");
+        if (swap_index.shape(0) != cells) throw std::invalid_argument("swap_index must have n_alpha * n_psi entries");
+        for (std::size_t i = 0; i < cells; ++i)
+            if (swap_index.data()[i] < 0 || static_cast<std::size_t>(swap_index.data()[i]) >= cells)
+                throw std::invalid_argument("swap_index values must lie in [0, n_alpha * n_psi)");
+        sp.swap_index = swap_index.data();
+    }
+    if (normals.shape(0) % 2 != 0) throw std::invalid_argument("normals must hold 2 * n_fine draws");
+    sp.n_fine = static_cast<int>(normals.shape(0) / 2);
+    sp.normals = normals.data();
+    for (std::size_t i = 0; i < normals.shape(0); ++i)
+        if (!std::isfinite(normals.data()[i])) throw std::invalid_argument("normals must be finite");
+    if (!(std::isfinite(fine_std) && fine_std >= 0)) throw std::invalid_argument("fine_std must be finite and >= 0");
+    sp.fine_std = fine_std;
+    sp.channels = static_cast<double>(g.c);
+    return sp;
+}
 
 // The scale-plane stack of one pair: owns its planes, immutable once built (every method is const
 // and keeps its working memory local), so any number of stacks of one kernel can live at once and
@@ -167,7 +311,7 @@ public:
 
     Out<float> planes() const {
         const Geometry& g = cfg_->g;
-        const int w = g.w, K = g.K;
+        const int w = g.w, K = g.n_planes;
         float* d;
         auto out = new_array<float>({static_cast<std::size_t>(K), static_cast<std::size_t>(w),
                                      static_cast<std::size_t>(w)},
@@ -178,10 +322,42 @@ public:
                 for (int j = 0; j < w; ++j) {
                     const int delta = ((j - i) % w + w) % w;
                     const uint8_t q =
-                        P[((static_cast<std::size_t>(k) * w + delta) * g.sa + i % g.sa) * g.LP + i / g.sa];
+                        P[((static_cast<std::size_t>(k) * w + delta) * g.alpha_step + i % g.alpha_step) * g.plane_row_bytes +
+                          i / g.alpha_step];
                     d[(static_cast<std::size_t>(k) * w + i) * w + j] = static_cast<float>(q) / g.qscale;
                 }
         return out;
+    }
+
+    // MinWarping's estimate from this stack (coarse, symmetric and fine search as in run_estimate).
+    nb::tuple estimate(int keep_psi, bool symmetric, const In<int32_t, 1>& swap_index, const In<double, 1>& normals,
+                       double fine_std) const {
+        const Config& cf = *cfg_;
+        const EstimateSpec sp = estimate_spec(cf, keep_psi, symmetric, swap_index, normals, fine_std);
+        std::unique_ptr<Scratch> bwd = symmetric ? cfg_->take() : nullptr;
+        EstimateResult r;
+        {
+            nb::gil_scoped_release rel;
+            EstimateWork wk;
+            r = run_estimate(cf, s_->P(), bwd.get(), sp, wk);
+        }
+        if (bwd) cfg_->give(std::move(bwd));
+        return nb::make_tuple(r.a, r.p, r.score);
+    }
+
+    // The stack of the swapped pair (current, snapshot), from these planes (no second quantisation).
+    Stack swapped() const {
+        const Geometry& g = cfg_->g;
+        if (!g.mirrored)
+            throw std::invalid_argument(
+                "swapped: needs inversion-symmetric scale planes (plane K-1-k magnifying the other image with "
+                "plane k's tables)");
+        std::unique_ptr<Scratch> s = cfg_->take();
+        {
+            nb::gil_scoped_release rel;
+            cfg_->ops->swapped(g, s_->P(), *s);
+        }
+        return Stack(cfg_, std::move(s));
     }
 
     Out<float> compass_sums() const {
@@ -203,20 +379,20 @@ public:
         const Geometry& g = cf.g;
         if (keep_psi < 0 || keep_psi > cf.n_psi) throw std::invalid_argument("keep_psi must lie in [0, n_psi]");
         std::vector<uint32_t> grid;
-        if (return_grid) grid.assign(static_cast<std::size_t>(g.na) * cf.n_psi, std::numeric_limits<uint32_t>::max());
+        if (return_grid) grid.assign(static_cast<std::size_t>(g.n_lanes) * cf.n_psi, std::numeric_limits<uint32_t>::max());
         std::vector<uint16_t> buf(search_buf_len(g), 0);
         std::vector<uint32_t> csum(g.w, 0);
         std::vector<int> order;
         SearchResult res;
         {
             nb::gil_scoped_release rel;
-            res = run_search(g, cf.runs, *cf.ops, s_->P(), cf.n_psi, keep_psi, return_grid ? grid.data() : nullptr,
+            res = run_search(g, cf.covers, *cf.ops, s_->P(), cf.n_psi, keep_psi, return_grid ? grid.data() : nullptr,
                              buf, csum, order);
         }
         const float score = static_cast<float>(res.best) / g.qscale;
         if (!return_grid) return nb::make_tuple(res.a, res.p, score, nb::none());
         float* d;
-        auto out = new_array<float>({static_cast<std::size_t>(g.na), static_cast<std::size_t>(cf.n_psi)}, &d);
+        auto out = new_array<float>({static_cast<std::size_t>(g.n_lanes), static_cast<std::size_t>(cf.n_psi)}, &d);
         for (std::size_t i = 0; i < grid.size(); ++i)
             d[i] = grid[i] == std::numeric_limits<uint32_t>::max() ? std::numeric_limits<float>::infinity()
                                                                    : static_cast<float>(grid[i]) / g.qscale;
@@ -233,9 +409,9 @@ public:
         const int32_t* pr = pairs.data();
         {
             nb::gil_scoped_release rel;
-            for (std::size_t i = 0; i < n; ++i)
-                d[i] = static_cast<float>(pn::score_pair(cf.g, cf.runs, s_->P(), pr[2 * i], pr[2 * i + 1])) /
-                       cf.g.qscale;
+            std::vector<uint32_t> sums(n, 0);
+            pn::fine_scores(cf.g, cf.covers, *cf.ops, s_->P(), pr, n, sums.data());
+            for (std::size_t i = 0; i < n; ++i) d[i] = static_cast<float>(sums[i]) / cf.g.qscale;
         }
         return out;
     }
@@ -257,8 +433,9 @@ int resolve_threads(int threads, std::size_t n) {
     return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(t), std::max<std::size_t>(n, 1)));
 }
 
-// Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each.
-template <class F>
+// Runs body(scratch, index) for index in [0, n) on `threads` threads, one scratch each (two with
+// second: body(scratch, second scratch, index)). Memory: one or two scratches per thread, whatever n.
+template <bool kTwo = false, class F>
 void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     std::atomic<std::size_t> next{0};
     std::atomic<bool> bad{false};
@@ -267,9 +444,15 @@ void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     auto worker = [&]() {
         try {
             std::unique_ptr<Scratch> s = cf.take();
-            for (std::size_t i = next++; i < n; i = next++)
-                if (!body(*s, i)) bad = true;
+            std::unique_ptr<Scratch> s2 = kTwo ? cf.take() : nullptr;
+            for (std::size_t i = next++; i < n; i = next++) {
+                bool ok;
+                if constexpr (kTwo) ok = body(*s, *s2, i);
+                else ok = body(*s, i);
+                if (!ok) bad = true;
+            }
             cf.give(std::move(s));
+            if (s2) cf.give(std::move(s2));
         } catch (...) {
             bool expected = false;
             if (has_err.compare_exchange_strong(expected, true)) err = std::current_exception();
@@ -290,6 +473,51 @@ void parallel_pairs(Config& cf, std::size_t n, int threads, F&& body) {
     if (bad) throw std::invalid_argument("query/maps contain NaN or infinite values");
 }
 
+// The query of a batch, prepared once: its statistics and its quantised variants. A pair whose
+// quantisation (which depends on both images) equals the shared one reads these variants; any other
+// pair quantises the query itself. Either way the pair's stack is the one stack() would build.
+struct SharedQuery {
+    const float* data = nullptr;
+    bool is_snapshot = true;
+    ImageStats stats;
+    SideImages images;
+
+    SharedQuery(Config& cf, const float* query, bool query_is_snapshot, const float* first_map)
+        : data(query), is_snapshot(query_is_snapshot) {
+        const Geometry& g = cf.g;
+        stats = cf.ops->stats(g, query);
+        if (!stats.finite) throw std::invalid_argument("query contains NaN or infinite values");
+        images.init(g, query_is_snapshot ? pn::kSnapshotSide : pn::kCurrentSide);
+        const ImageStats first = first_map ? cf.ops->stats(g, first_map) : stats;
+        if (!first.finite) return;  // the pair loop reports the bad map
+        std::unique_ptr<Scratch> work = cf.take();
+        cf.ops->quantise(g, query, quant_with(g, first), *work, images);
+        cf.give(std::move(work));
+    }
+
+    PairQuant quant_with(const Geometry& g, const ImageStats& map) const {
+        return is_snapshot ? pn::pair_quant(g, stats, map) : pn::pair_quant(g, map, stats);
+    }
+
+    // the stack of (query, map) in s (the query in the snapshot role if is_snapshot); false if the
+    // map is not finite
+    bool build(const Geometry& g, const Ops& ops, const float* map, Scratch& s) const {
+        const ImageStats ms = ops.stats(g, map);
+        if (!ms.finite) return false;
+        const PairQuant q = quant_with(g, ms);
+        SideImages& map_side = is_snapshot ? s.cur : s.snap;
+        SideImages& own_query = is_snapshot ? s.snap : s.cur;
+        ops.quantise(g, map, q, s, map_side);
+        const SideImages* query_side = &images;
+        if (!(q == images.quant)) {
+            ops.quantise(g, data, q, s, own_query);
+            query_side = &own_query;
+        }
+        ops.planes(g, is_snapshot ? *query_side : s.snap, is_snapshot ? s.cur : *query_side, s);
+        return true;
+    }
+};
+
 // What both kernels share: building stacks, the batched compass, ISA and quantisation scale.
 class KernelBase {
 public:
@@ -303,8 +531,7 @@ public:
         bool ok;
         {
             nb::gil_scoped_release rel;
-            ok = cfg_->ops->prepare(g, snap.data(), cur.data(), *s);
-            if (ok) cfg_->ops->planes(g, *s);
+            ok = pn::build_stack(g, *cfg_->ops, snap.data(), cur.data(), *s);
         }
         if (!ok) {
             cfg_->give(std::move(s));
@@ -322,15 +549,17 @@ public:
         float* pd;
         auto op = new_array<int32_t>({n}, &pp);
         auto od = new_array<float>({n}, &pd);
-        const float* q = query.data();
         const float* m = maps.data();
         const Ops& ops = *cfg_->ops;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
         parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
             thread_local std::vector<uint32_t> csum;
             csum.assign(g.w, 0);
-            const float* mi = m + i * npx;
-            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
-            ops.planes(g, s);
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
             ops.compass(g, s.P(), csum.data());
             const auto it = std::min_element(csum.begin(), csum.end());
             pp[i] = static_cast<int32_t>(it - csum.begin());
@@ -343,6 +572,7 @@ public:
     std::string isa() const { return pn::isa_name(cfg_->isa); }
     float qscale() const { return cfg_->g.qscale; }
     int qmax() const { return cfg_->g.qmax; }
+    bool mirrored() const { return cfg_->g.mirrored; }
 
 protected:
     std::shared_ptr<Config> cfg_;
@@ -354,10 +584,10 @@ public:
                In<int32_t, 1> offsets, In<int32_t, 1> shift, In<int32_t, 1> plane, int n_alpha, int n_psi,
                int distance, const std::string& isa)
         : KernelBase(std::make_shared<Config>(make_geo(h, w, c, side, row0, frac, n_alpha, n_psi, distance),
-                                              pick_isa(isa))) {
+                                              pn::parse_isa(isa.c_str()))) {
         if (offsets.shape(0) != static_cast<std::size_t>(w) + 1 || shift.shape(0) != plane.shape(0))
             throw std::invalid_argument("template: offsets must be [w + 1], shift and plane [E]");
-        cfg_->runs = pn::make_runs(cfg_->g, offsets.data(), shift.data(), plane.data(),
+        cfg_->covers = pn::make_covers(cfg_->g, offsets.data(), shift.data(), plane.data(),
                                    static_cast<int>(shift.shape(0)));
         cfg_->n_psi = n_psi;
     }
@@ -375,23 +605,58 @@ public:
         auto oa = new_array<int32_t>({n}, &pa);
         auto op = new_array<int32_t>({n}, &pp);
         auto od = new_array<float>({n}, &pd);
-        const float* q = query.data();
         const float* m = maps.data();
         const Ops& ops = *cf.ops;
         const int n_psi = cf.n_psi;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
         parallel_pairs(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, std::size_t i) {
             thread_local std::vector<uint16_t> buf;
             thread_local std::vector<uint32_t> csum;
             thread_local std::vector<int> order;
             buf.assign(search_buf_len(g), 0);
             csum.assign(g.w, 0);
-            const float* mi = m + i * npx;
-            if (!ops.prepare(g, query_is_snapshot ? q : mi, query_is_snapshot ? mi : q, s)) return false;
-            ops.planes(g, s);
-            SearchResult r = run_search(g, cf.runs, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
+            SearchResult r = run_search(g, cf.covers, ops, s.P(), n_psi, keep_psi, nullptr, buf, csum, order);
             pa[i] = r.a;
             pp[i] = r.p;
             pd[i] = static_cast<float>(r.best) / g.qscale / static_cast<float>(g.w);
+            return true;
+        });
+        return nb::make_tuple(oa, op, od);
+    }
+
+    nb::tuple estimate_batch(const In<float, 3>& query, const In<float, 4>& maps, bool query_is_snapshot, int keep_psi,
+                             bool symmetric, const In<int32_t, 1>& swap_index, const In<double, 1>& normals,
+                             double fine_std, int threads) {
+        const Config& cf = *cfg_;
+        const Geometry& g = cf.g;
+        check_image(query, g, "query");
+        check_maps(maps, g);
+        const EstimateSpec sp = estimate_spec(cf, keep_psi, symmetric, swap_index, normals, fine_std);
+        const std::size_t n = maps.shape(0), npx = static_cast<std::size_t>(g.h) * g.w * g.c;
+        int32_t *pa, *pp;
+        double* pd;
+        auto oa = new_array<int32_t>({n}, &pa);
+        auto op = new_array<int32_t>({n}, &pp);
+        auto od = new_array<double>({n}, &pd);
+        const float* m = maps.data();
+        const Ops& ops = *cf.ops;
+        std::unique_ptr<SharedQuery> shared;
+        {
+            nb::gil_scoped_release rel;
+            shared = std::make_unique<SharedQuery>(*cfg_, query.data(), query_is_snapshot, n > 0 ? m : nullptr);
+        }
+        parallel_pairs<true>(*cfg_, n, resolve_threads(threads, n), [&](Scratch& s, Scratch& bwd, std::size_t i) {
+            thread_local EstimateWork wk;
+            if (!shared->build(g, ops, m + i * npx, s)) return false;
+            const EstimateResult r = run_estimate(cf, s.P(), &bwd, sp, wk);
+            pa[i] = r.a;
+            pp[i] = r.p;
+            pd[i] = r.score;
             return true;
         });
         return nb::make_tuple(oa, op, od);
@@ -411,7 +676,7 @@ public:
     CompassKernel(int h, int w, int c, In<int8_t, 1> side, In<int32_t, 2> row0, In<float, 2> frac, int distance,
                   const std::string& isa)
         : KernelBase(std::make_shared<Config>(geometry_from(h, w, c, side, row0, frac, distance, 1, false),
-                                              pick_isa(isa))) {}
+                                              pn::parse_isa(isa.c_str()))) {}
 };
 
 // Binds the members every kernel class has (nanobind sees each class on its own).
@@ -428,7 +693,9 @@ void bind_common(C& cls) {
              "int32 [N] psi columns and float32 [N] d_min of one query against N maps.")
         .def_prop_ro("isa", [](const K& k) { return k.isa(); })
         .def_prop_ro("qscale", [](const K& k) { return k.qscale(); })
-        .def_prop_ro("qmax", [](const K& k) { return k.qmax(); });
+        .def_prop_ro("qmax", [](const K& k) { return k.qmax(); })
+        .def_prop_ro("mirrored", [](const K& k) { return k.mirrored(); },
+                     "Whether plane K-1-k magnifies the other image with plane k's tables (Stack.swapped works).");
 }
 
 nb::tuple hamming_match(const In<uint8_t, 2>& a, const In<uint8_t, 2>& b) {
@@ -465,9 +732,6 @@ std::string cpu_features() {
 NB_MODULE(_kernels, m) {
     m.doc() = "panonav private native kernels (Visual Compass / MinWarping), runtime ISA dispatch";
     m.def("cpu_features", &cpu_features, "Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar').");
-    m.def("set_isa", [](const std::string& name) { g_default_isa = name.empty() ? pn::best_isa() : pn::parse_isa(name.c_str()); },
-          "name"_a, "Default ISA for kernels built afterwards ('' = best available).");
-    m.def("get_isa", []() { return std::string(pn::isa_name(g_default_isa)); });
     m.def("hamming_match", &hamming_match, "a"_a.noconvert(), "b"_a.noconvert(),
           "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "
           "int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row "
@@ -475,6 +739,13 @@ NB_MODULE(_kernels, m) {
 
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")
+        .def("swapped", &Stack::swapped,
+             "The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), "
+             "built by transposing these planes.")
+        .def("estimate", &Stack::estimate, "keep_psi"_a, "symmetric"_a, "swap_index"_a.noconvert(),
+             "normals"_a.noconvert(), "fine_std"_a,
+             "(alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack "
+             "(WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).")
         .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
         .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
              "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")
@@ -487,7 +758,12 @@ NB_MODULE(_kernels, m) {
              "h"_a, "w"_a, "c"_a, "side"_a.noconvert(), "row0"_a.noconvert(), "frac"_a.noconvert(), "tmpl_offsets"_a.noconvert(), "tmpl_shift"_a.noconvert(), "tmpl_plane"_a.noconvert(),
              "n_alpha"_a, "n_psi"_a, "distance"_a, "isa"_a = "")
         .def("search_batch", &WarpKernel::search_batch, "query"_a.noconvert(), "maps"_a.noconvert(), "query_is_snapshot"_a, "keep_psi"_a = 0,
-             "threads"_a = 0, "int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.");
+             "threads"_a = 0, "int32 [N] alpha columns, int32 [N] psi columns, float32 [N] d_min of one query against N maps.")
+        .def("estimate_batch", &WarpKernel::estimate_batch, "query"_a.noconvert(), "maps"_a.noconvert(),
+             "query_is_snapshot"_a, "keep_psi"_a, "symmetric"_a, "swap_index"_a.noconvert(), "normals"_a.noconvert(),
+             "fine_std"_a, "threads"_a = 0,
+             "int32 [N] alpha columns, int32 [N] psi columns, float64 [N] scores of Stack.estimate for one query "
+             "against N maps on all threads (one or two scratch buffers per thread).");
     bind_common<WarpKernel>(warp);
 
     auto comp = nb::class_<CompassKernel>(m, "CompassKernel", "Visual Compass kernel: tables only.")

@@ -39,12 +39,20 @@ larger ones (the float reference's ``+1e-7`` in the denominator is not modelled)
 kernel's D sums the per-channel distances (``[0, c]``); this wrapper divides every value it returns
 by ``c`` (the mean, as :mod:`vpr.holistic.distances` and the other backends).
 
+Fine search (:meth:`NativeStack.scores`): hypotheses are grouped by psi and by alpha residue (alpha
+mod ``w / n_alpha``); each group's alpha lanes are scored in windows of 32 consecutive lanes of the
+vectorised search step, all windows of one psi in one pass over the template (exact: the same integer
+sums as the coarse search). 1024 samples around an optimum need about 50 passes.
+
 Search (exact on the quantised planes, integer arithmetic): the planes are stored sheared and
 decimated so that, for one psi step, the values of all ``n_alpha`` hypotheses of a template entry are
 contiguous bytes; the score is a uint8 vector min over the entries of each column offset, widened to
 uint16 and summed over the ``w`` columns. Runs of consecutive template shifts on one plane are covered
 by a precomputed level of minima over 4 consecutive rows (``ceil(L / 4)`` reads instead of ``L``;
-5782 instead of 17322 reads per psi step for pano288). Memory: about 3 MB of planes per live stack
+5782 instead of 17322 reads per psi step for pano288); the columns are taken in blocks of 8 for all
+psi steps (cache reuse) and two psi steps share each pass. The ISA-specific code is only
+the vector traits (``vpr/_native/src/simd_*.hpp``); every ISA gives the same bits (tested against the
+scalar build and against the previous kernel). Memory: about 3 MB of planes per live stack
 and per batch thread (a kernel keeps up to 4 freed buffers for reuse). Ties go to the smallest
 ``(alpha, psi)`` as in :mod:`vpr.holistic.reference`.
 """
@@ -61,6 +69,7 @@ from vpr.holistic.backends.base import (
     BackendSetup,
     BatchResult,
     ImageChecker,
+    SearchPlan,
     SearchResult,
     check_keep,
     check_pairs,
@@ -149,6 +158,21 @@ class NativeStack:
         """float64 ``[w]``: ``c(psi) = sum_i min_k D_k(i, (i - psi) mod w)`` for psi in columns."""
         return np.asarray(self._raw.compass_sums(), np.float64) / self._norm
 
+    @property
+    def swappable(self) -> bool:
+        """Whether :meth:`swapped` can transpose this stack (the kernel's planes are inversion-symmetric:
+        plane ``K-1-k`` magnifies the other image with plane k's tables, as the default scale sets)."""
+        return bool(self._owner._kernel.mirrored)
+
+    def swapped(self) -> NativeStack:
+        """The stack of the swapped pair ``(current, snapshot)``, bit-identical to building it from the
+        images: plane k of the swapped pair is plane ``K-1-k`` transposed (same quantisation, symmetric
+        SAD and denominators), so no second quantisation or SAD pass is needed (about a quarter of a
+        stack's time)."""
+        if not self.swappable:
+            raise ValueError("swapped: needs inversion-symmetric scale planes (see swappable)")
+        return NativeStack(self._raw.swapped(), self._owner)
+
     def search(self, keep_psi: int | None = None, return_grid: bool = False) -> SearchResult:
         """Coarse search (exact on the quantised planes; ties: lowest ``(alpha, psi)``).
 
@@ -163,6 +187,18 @@ class NativeStack:
         a, p, score, grid = self._raw.search(check_keep(keep_psi, o.n_psi), bool(return_grid))
         grid = None if grid is None else np.asarray(grid, np.float64) / self._norm
         return SearchResult(int(a), int(p), float(score) / self._norm, o.width, grid)
+
+    def estimate(self, plan: SearchPlan) -> tuple[int, int, float]:
+        """``(alpha_col, psi_col, score)`` of MinWarping's search of this stack in one native call:
+        the coarse search, with ``plan.symmetric`` the swapped stack's grid added (the swapped stack is
+        this one transposed), then the fine search; ``score`` is the sum of ``w`` column minima (of both
+        directions when symmetric). The same floating-point steps as
+        :meth:`vpr.holistic.minwarping.MinWarping.search_stacks`, so the same result."""
+        o = self._owner
+        if not isinstance(o, NativeWarp):
+            raise ValueError("estimate: needs a stack of a NativeWarp (a NativeCompass has no template)")
+        a, p, score = self._raw.estimate(*o._plan_args(plan))
+        return int(a), int(p), float(score)
 
     def scores(self, pairs: np.ndarray) -> np.ndarray:
         """float64 ``[n]`` scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
@@ -290,6 +326,38 @@ class NativeWarp(_KernelBase):
         return BatchResult(
             np.asarray(p, np.int64), np.asarray(d, np.float64) / self.channels, np.asarray(a, np.int64)
         )
+
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether the planes are inversion-symmetric (stacks are swappable; symmetric plans run natively)."""
+        return bool(self._kernel.mirrored)
+
+    def _plan_args(self, plan: SearchPlan) -> tuple:
+        if plan.symmetric and not self.mirrored:
+            raise ValueError("plan: the symmetric search needs inversion-symmetric scale planes")
+        cells = self.n_alpha * self.n_psi
+        swap = np.ascontiguousarray(plan.swap_index, dtype=np.int32).reshape(-1)
+        if plan.symmetric and (swap.size != cells or swap.min() < 0 or swap.max() >= cells):
+            raise ValueError(f"plan.swap_index: expected {cells} indices in [0, {cells}), got {swap.size}")
+        normals = np.ascontiguousarray(plan.normals, dtype=np.float64).reshape(-1)
+        if normals.size % 2 or not np.all(np.isfinite(normals)):
+            raise ValueError(f"plan.normals: expected 2 * n finite draws, got {normals.size}")
+        keep = check_keep(plan.keep_psi, self.n_psi)
+        return keep, bool(plan.symmetric), swap, normals, float(plan.fine_std)
+
+    def estimate_batch(
+        self, query: np.ndarray, maps: np.ndarray, query_is_snapshot: bool, plan: SearchPlan, threads: int = 0
+    ) -> BatchResult:
+        """:meth:`NativeStack.estimate` of one query against N maps (float32 ``[N, h, w(, c)]``) on
+        ``threads`` workers (0 = all cores). ``distance`` is ``score / w`` (``/ 2w`` when symmetric).
+        Memory: one scratch per thread (two with the symmetric search, about 3.5 MB each) and the
+        query's quantised variants, whatever N."""
+        q, m = self._batch_args(query, maps, threads)
+        args = self._plan_args(plan)
+        a, p, score = self._kernel.estimate_batch(q, m, bool(query_is_snapshot), *args, int(threads))
+        dist = np.asarray(score, np.float64) / (self.width * (2 if plan.symmetric else 1))
+        return BatchResult(np.asarray(p, np.int64), dist, np.asarray(a, np.int64))
 
 
 class NativeCompass(_KernelBase):
