@@ -5,32 +5,38 @@ stack[plane[e], i, (i + shift[e] - psi_col) mod w]`` (DESIGN.md "Holistic method
 
 How it is computed: the stack is sheared once, ``Q[b, k, i, delta] = stack[b, k, i, (i + delta) mod
 w]``, so that a template entry of column offset ``x`` reads ``Q[plane[e], (x + alpha_col) mod w,
-(shift[e] - psi_col) mod w]``. Column offsets are sorted by their number of entries and grouped
-into chunks of about 8M gathered values; a chunk gathers ``[B x X x E x hypotheses]`` values with
-small broadcast index tensors (``[X x E]`` planes, ``[X x 1 x n_alpha x 1]`` rows, ``[X x E x 1 x
-n_psi]`` columns), padded entries pointing at an extra all-``+inf`` plane, takes the min over
-entries and adds the partial sums. No index tensor of the full ``[w x E x n_alpha x n_psi]`` size
-exists at any time. Empty template columns contribute 0 (as in the numpy reference).
+(shift[e] - psi_col) mod w]``. The entries of a column offset form runs of consecutive shifts on one
+plane; for the hard min a run is the min of two power-of-two windows of sliding minima (a sparse
+table of ``Q`` along its last axis), so a column offset reads ~11 window entries instead of ~60
+(w = 288).
 
-Two accelerations, both exact:
-
-- Hard min: the entries of a column offset form runs of consecutive shifts on one plane; a run is
-  the min of two power-of-two windows of sliding minima (a sparse table of ``Q`` along its last
-  axis), so a column offset reads ~11 window entries instead of ~60 entries (w = 288).
-- Grid steps dividing ``w`` with psi shared by the batch: every entry's ``[n_alpha x n_psi]`` block
-  is a window of a rearranged, doubled copy of the bank (an ``unfold`` view), so the gather copies
-  blocks instead of computing four indices per element.
+- Grid steps dividing ``w`` with psi shared by the batch (the usual search; :func:`_grid_hard`,
+  :class:`_SoftGridMin`): the sliding minima are built in a grid layout (rows split by
+  ``alpha_col`` residue, columns by ``psi_col`` residue, twice round the circle), in which every
+  entry's ``[n_alpha x n_psi]`` block is one window of a flat bank. The entries are dealt into
+  slots (slot ``s`` = the ``s``-th entry of every column offset that has one, offsets sorted by
+  entry count, so a slot is a prefix); per slot one ``index_select`` copies the blocks of all its
+  offsets and one ``minimum`` folds them in (about 25 slots instead of ~3000 small operations).
+  The per-offset minima are then rotated back by their offset and summed along a strided
+  diagonal. The soft min runs the same slots over the raw entries: a hard-min pass for the
+  stabiliser, then ``sum exp``. Large buffers are reused between calls of a thread.
+- Other grids and arbitrary pairs (the fine search; :func:`_pairs_hard`): column offsets sorted by
+  their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
+  window entries per chunk (the indices computed once when the batch shares the pairs), padded
+  entries pointing at an extra all-``+inf`` plane. Empty template columns contribute 0 (as in the
+  numpy reference).
 
 Backward (custom autograd functions, memory ~ one chunk): the hard min recomputes each chunk's
 winning entry and scatters the gradient to it (the subgradient of the min; ties go to one entry);
-when only a few grid cells carry a gradient (the usual ``score`` of the best cell), only those
-cells are recomputed. The soft min recomputes each chunk's softmax weights and scatters
-``weights * grad``.
+when only a few hypotheses carry a gradient (the usual ``score`` of the best cell, the best
+fine-search pair), only those are recomputed. The soft min recomputes each slot's (chunk's)
+softmax weights and scatters ``weights * grad``.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,8 +154,15 @@ def _levels(q: Tensor, n_levels: int, with_arg: bool) -> tuple[list[Tensor], lis
     """Sliding minima along the last axis: ``m[j][..., d] = min_{s < 2^j} q[..., (d + s) mod w]``,
     and (``with_arg``) the int16 offsets ``s`` of the first minimum."""
     mins, args = [q], [torch.zeros(q.shape, dtype=torch.int16, device=q.device)] if with_arg else []
+    w = q.shape[-1]
     for j in range(n_levels - 1):
-        m = mins[-1]
+        m, s = mins[-1], (1 << j) % w
+        if not with_arg:  # two slices instead of a rolled copy
+            out = torch.empty_like(m)
+            torch.minimum(m[..., : w - s], m[..., s:], out=out[..., : w - s])
+            torch.minimum(m[..., w - s :], m[..., :s], out=out[..., w - s :])
+            mins.append(out)
+            continue
         right = m.roll(-(1 << j), -1)
         mins.append(torch.minimum(m, right))
         if with_arg:
@@ -159,14 +172,15 @@ def _levels(q: Tensor, n_levels: int, with_arg: bool) -> tuple[list[Tensor], lis
 
 
 class _Hyp:
-    """Hypotheses in columns: ``alpha`` int64 ``[Ha]``, ``psi`` int64 ``[Bp x Hp]`` (``Bp`` 1 or B);
-    a ``grid`` (``Ha x Hp``) or ``Ha = Hp`` pairs. ``fast``: grid steps divide ``w`` and psi is shared,
-    so every entry's ``[Ha x Hp]`` block is a window of a rearranged bank (see :func:`_blocks`)."""
+    """Hypotheses in columns: a ``grid`` of ``alpha`` int64 ``[Ha]`` x ``psi`` int64 ``[Bp x Hp]``
+    (``Bp`` 1 or B), or ``H`` pairs of ``alpha`` ``[Ba x H]`` and ``psi`` ``[Bp x H]`` (``Ba``, ``Bp``
+    1 or B). ``fast``: grid steps divide ``w`` and psi is shared, so every entry's ``[Ha x Hp]`` block
+    is a window of a rearranged bank (see :func:`_blocks`, :func:`_grid_bank`)."""
 
     def __init__(self, alpha: Tensor, psi: Tensor, grid: bool, w: int):
         self.alpha, self.psi, self.grid, self.w = alpha, psi, grid, w
-        self.shape = (alpha.numel(), psi.shape[1]) if grid else (alpha.numel(),)
-        na, npsi = alpha.numel(), psi.shape[1]
+        self.shape = (alpha.numel(), psi.shape[1]) if grid else (alpha.shape[-1],)
+        na, npsi = alpha.shape[-1], psi.shape[1]
         self.fast = grid and psi.shape[0] == 1 and w % na == 0 and w % npsi == 0
         if self.fast:
             sa, sp = w // na, w // npsi
@@ -183,9 +197,14 @@ class _Hyp:
         return t.index_select(-1, (-torch.arange(n, device=t.device)) % n)
 
     def rows(self, xs: Tensor) -> Tensor:
-        """Stack rows ``(x + alpha) mod w``: ``[X x Ha x 1]`` (grid) or ``[X x H]``."""
-        r = (xs[:, None] + self.alpha[None, :]) % self.w
-        return r[:, :, None] if self.grid else r
+        """Stack rows ``(x + alpha) mod w``: ``[X x Ha x 1]`` (grid) or ``[Ba x X x H]``."""
+        if self.grid:
+            return ((xs[:, None] + self.alpha[None, :]) % self.w)[:, :, None]
+        return (xs[None, :, None] + self.alpha[:, None, :]) % self.w
+
+    def entry_rows(self, xs: Tensor) -> Tensor:
+        """:meth:`rows` with an entry axis: ``[X x 1 x Ha x 1]`` (grid) or ``[Ba x X x 1 x H]``."""
+        return self.rows(xs)[:, None] if self.grid else self.rows(xs)[:, :, None]
 
     def cols(self, shift: Tensor) -> Tensor:
         """Sheared columns ``shift - psi`` (not yet mod ``w``) for shifts ``[B' x X x E']``:
@@ -215,7 +234,7 @@ def _gather(bank: Tensor, blocks: Tensor | None, ch: _Chunk, hyp: _Hyp) -> Tenso
     extra = [1] * len(hyp.shape)
     bidx = torch.arange(bank.shape[0], device=bank.device).view(-1, 1, 1, *extra)
     return bank[
-        bidx, ch.bank.view(*ch.bank.shape, *extra), hyp.rows(ch.xs)[:, None], hyp.cols(ch.shift[None]) % hyp.w
+        bidx, ch.bank.view(*ch.bank.shape, *extra), hyp.entry_rows(ch.xs), hyp.cols(ch.shift[None]) % hyp.w
     ]
 
 
@@ -229,47 +248,261 @@ def _window_bank(q: Tensor, win: _Windows, with_arg: bool) -> tuple[Tensor, Tens
     return torch.stack(planes, 1), (torch.stack(args) if with_arg else None)
 
 
-def _block_entries(template: Template, hyp: _Hyp) -> list[list[tuple[int, int, int, int, int]]]:
-    """Per column offset, the window entries as block coordinates ``(n, x % sa, y % sp, x // sa,
-    y // sp)`` of :func:`_blocks` (cached per template and grid)."""
-    w, (na, npsi) = hyp.w, hyp.shape
+@dataclass(frozen=True)
+class _GridPlan:
+    """Entries of every column offset laid out for the fast grid path (steps ``sa = w // n_alpha``,
+    ``sp = w // n_psi``; see :func:`_grid_bank`).
+
+    Attributes:
+        planes: int64 ``[P]``, the stack planes the entries read, highest level needed first.
+        per_level: ``per_level[j]``: how many of ``planes`` (a prefix) need sliding level ``j``;
+            the bank holds level ``j`` of those at channels ``sum(per_level[:j]) + [0, per_level[j])``.
+        u: int64 ``[X]``, ``x // sa`` of the column offsets with entries, most entries first.
+        perm: int64 ``[w]``: for each column offset ``x``, its row in that order (``X`` for an
+            offset without entries: a row of zeros appended to the per-offset minima).
+        slots: per slot ``s``: the number ``X_s`` of those offsets with more than ``s`` entries (a
+            prefix) and int64 ``[X_s]`` offsets of their ``s``-th entry's ``[n_alpha x n_psi]`` block
+            in the flattened bank of one pair.
+        width: bank columns ``V`` per row (``2 n_psi - 1``).
+    """
+
+    planes: np.ndarray
+    per_level: list[int]
+    u: Tensor
+    perm: Tensor
+    slots: list[tuple[int, Tensor]]
+    width: int
+
+
+def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: torch.device) -> _GridPlan:
+    """The plan of ``template``'s window entries (``windowed``) or raw entries on an ``na x npsi`` grid."""
+
+    def build() -> _GridPlan:
+        w = template.width
+        sa, sp = w // na, w // npsi
+        if windowed:
+            win = _windows(template)
+            keys, banks, shifts = win.levels.reshape(-1, 2), win.bank, win.shift
+        else:
+            used = np.unique(template.plane).astype(np.int64)
+            keys = np.stack([np.zeros_like(used), used], 1)
+            pos = np.zeros(int(used.max()) + 1 if used.size else 1, dtype=np.int64)
+            pos[used] = np.arange(used.size)
+            banks = [pos[np.asarray(template.entries(x)[1], dtype=np.int64)] for x in range(w)]
+            shifts = [np.asarray(template.entries(x)[0], dtype=np.int64) for x in range(w)]
+        top: dict[int, int] = {}  # highest level each plane needs
+        for j, k in keys.tolist():
+            top[k] = max(top.get(k, -1), j)
+        planes = np.array(sorted(top, key=lambda k: (-top[k], k)), dtype=np.int64)
+        n_levels = max(top.values()) + 1 if top else 0
+        per_level = [int(sum(t >= j for t in top.values())) for j in range(n_levels)]
+        first = np.cumsum([0, *per_level])
+        where = {int(k): i for i, k in enumerate(planes)}
+        rank = np.array([first[j] + where[k] for j, k in keys.tolist()], dtype=np.int64)
+        counts = np.array([bk.size for bk in banks])
+        order = np.argsort(-counts, kind="stable")
+        order = order[counts[order] > 0]  # an empty template column contributes 0
+        v_width = 2 * npsi - 1
+        block = na * v_width  # values per (channel, r_a, r_p) in the bank
+        slots = []
+        for i in range(int(counts.max()) if order.size else 0):
+            xs = order[counts[order] > i]
+            n = rank[np.array([banks[x][i] for x in xs], dtype=np.int64)]
+            y = np.array([shifts[x][i] for x in xs], dtype=np.int64) % w
+            chan = (n * sa + xs % sa) * sp + y % sp
+            slots.append((int(xs.size), torch.as_tensor(chan * block + y // sp, device=device)))
+        u = torch.as_tensor(order // sa, device=device)
+        perm = np.full(w, order.size, dtype=np.int64)
+        perm[order] = np.arange(order.size)
+        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width)
+
+    return cached(template, ("grid_plan", na, npsi, windowed, str(device)), build)
+
+
+_WORKSPACE = threading.local()
+
+
+def _workspace(name: str, shape: tuple[int, ...], like: Tensor) -> Tensor:
+    """An uninitialised buffer reused between calls of this thread (large fresh allocations are
+    page-faulted in on every call); never handed out twice under one ``name``."""
+    bufs = _WORKSPACE.__dict__.setdefault("bufs", {})
+    key = (name, shape, like.dtype, like.device)
+    buf = bufs.get(key)
+    if buf is None:
+        bufs.clear() if len(bufs) > 16 else None
+        buf = bufs[key] = like.new_empty(shape)
+    return buf
+
+
+def _grid_bank(q: Tensor, plan: _GridPlan, na: int, npsi: int, out: Tensor | None = None) -> Tensor:
+    """The bank ``[B x N x sa x sp x n_alpha x V]`` of ``plan``'s channels in grid layout.
+
+    ``bank[b, n, ra, rp, u, v] = m_j[b, k, sa u + ra, (sp v + rp) mod w]`` for channel ``n`` =
+    level ``j`` of plane ``k`` (see :class:`_GridPlan`), ``m_j`` the sliding minimum of the sheared
+    stack ``q`` over ``2^j`` columns (``m_0 = q``); ``v < V = 2 n_psi - 1`` runs twice round the
+    circle, so that every block of :func:`_blocks_view` is a window. The level recursion runs once
+    round, in place in the bank: a shift by ``s`` columns moves residue ``rp`` to ``(rp + s) mod sp``
+    and ``v`` by ``(rp + s) // sp`` (mod ``n_psi``). ``out``: a buffer of that shape to fill.
+    """
+    b, _, w, _ = q.shape
     sa, sp = w // na, w // npsi
+    n_chan = sum(plan.per_level)
+    shape = (b, n_chan, sa, sp, na, plan.width)
+    bank = q.new_empty(shape) if out is None else out
+    if not n_chan:
+        return bank
+    planes = torch.as_tensor(plan.planes, device=q.device)
+    p0 = plan.per_level[0]
+    src = q.index_select(1, planes).view(b, p0, na, sa, npsi, sp).permute(0, 1, 3, 5, 2, 4)
+    bank[:, :p0, ..., :npsi] = src
+    lo = 0
+    for j, n in enumerate(plan.per_level[1:], 1):
+        prev, cur = bank[:, lo : lo + n, ..., :npsi], bank[:, lo + plan.per_level[j - 1] :][:, :n, ..., :npsi]
+        shift = 1 << (j - 1)
+        for rp in range(sp):
+            r2, dv = (rp + shift) % sp, ((rp + shift) // sp) % npsi
+            a, c = prev[:, :, :, rp], prev[:, :, :, r2]
+            torch.minimum(a[..., : npsi - dv], c[..., dv:], out=cur[:, :, :, rp, :, : npsi - dv])
+            torch.minimum(a[..., npsi - dv :], c[..., :dv], out=cur[:, :, :, rp, :, npsi - dv :])
+        lo += plan.per_level[j - 1]
+    bank[..., npsi:] = bank[..., : npsi - 1]
+    return bank
 
-    def build():
-        win = _windows(template)
-        out = []
-        for x in range(w):
-            ys = win.shift[x] % w
-            out.append(
-                [
-                    (int(n), x % sa, int(y) % sp, x // sa, int(y) // sp)
-                    for n, y in zip(win.bank[x], ys, strict=True)
-                ]
-            )
-        return out
 
-    return cached(template, ("block_entries", na, npsi), build)
+def _blocks_view(bank_b: Tensor, na: int, npsi: int, v_width: int) -> Tensor:
+    """``[M x n_alpha x n_psi]`` view of one pair's flattened bank: element ``[o, u, t]`` is
+    ``flat[o + u V + t]``, so entry offset ``o`` of a plan slot selects its block."""
+    flat = bank_b.reshape(-1)
+    m = flat.numel() - (na - 1) * v_width - (npsi - 1)
+    return flat.as_strided((m, na, npsi), (1, v_width, 1))
 
 
-def _blocked_min_sum(
-    blocks: Tensor, entries: list[list[tuple[int, int, int, int, int]]], total: Tensor
-) -> None:
-    """``total += sum_x min_e block(e)``, one in-place ``minimum`` per window entry on ``[B x Ha x Hp]``
-    views (cheaper than a gather for ~10 entries per column offset)."""
-    best = torch.empty_like(total)
-    for ents in entries:
-        if not ents:
-            continue
-        n, r, r2, q0, t0 = ents[0]
-        if len(ents) == 1:
-            total += blocks[:, n, r, r2, q0, t0]
-            continue
-        n1, r1, r21, q1, t1 = ents[1]
-        torch.minimum(blocks[:, n, r, r2, q0, t0], blocks[:, n1, r1, r21, q1, t1], out=best)
-        for n, r, r2, q0, t0 in ents[2:]:
-            torch.minimum(best, blocks[:, n, r, r2, q0, t0], out=best)
-        total += best
+def _rotate_sum(h: Tensor, plan: _GridPlan, na: int) -> Tensor:
+    """``out[a, t] = sum_x h[x, (x // sa + a) mod na, t]`` for the per-offset minima ``h``
+    ``[(X + 1) x n_alpha x n_psi]`` in plan order (last row zeros): rows back in offset order
+    ``x = sa u + r``, doubled along ``u``'s block axis, summed along the diagonal (a strided view).
+    """
+    w, npsi = plan.perm.numel(), h.shape[-1]
+    hn = h.index_select(0, plan.perm).view(na, w // na, na, npsi)
+    hd = torch.cat([hn, hn[:, :, : na - 1]], 2)  # [na, sa, 2 na - 1, n_psi]
+    s0, s1, s2, s3 = hd.stride()
+    return hd.as_strided((na, w // na, na, npsi), (s0 + s2, s1, s2, s3)).sum((0, 1))
 
+
+def _grid_hard(q: Tensor, template: Template, na: int, npsi: int) -> Tensor:
+    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid:
+    per slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks and one ``minimum``."""
+    plan = _grid_plan(template, na, npsi, True, q.device)
+    total = q.new_zeros((q.shape[0], na, npsi))
+    if not plan.slots:
+        return total
+    x_max, w = plan.slots[0][0], q.shape[-1]
+    h, scratch = (_workspace(name, (x_max + 1, na, npsi), q) for name in ("h", "scratch"))
+    h[x_max] = 0.0
+    bank = _workspace("bank", (1, sum(plan.per_level), w // na, w // npsi, na, plan.width), q)
+    for b in range(q.shape[0]):  # one pair at a time: its bank (tens of MB) stays in cache
+        view = _blocks_view(_grid_bank(q[b : b + 1], plan, na, npsi, bank), na, npsi, plan.width)
+        _slot_min(view, plan, h[:x_max], scratch)
+        total[b] = _rotate_sum(h, plan, na)
+    return total
+
+
+def _slot_min(view: Tensor, plan: _GridPlan, out: Tensor, scratch: Tensor) -> None:
+    """``out[x] = min`` over the slots of offset ``x``'s blocks (``out``, ``scratch``: ``[X x n_alpha x
+    n_psi]``, reused between pairs so that no large buffer is allocated per slot)."""
+    torch.index_select(view, 0, plan.slots[0][1], out=out)
+    for n, off in plan.slots[1:]:
+        torch.index_select(view, 0, off, out=scratch[:n])
+        torch.minimum(out[:n], scratch[:n], out=out[:n])
+
+
+def _block_positions(off: Tensor, na: int, npsi: int, v_width: int) -> Tensor:
+    """int64 ``[X_s x n_alpha x n_psi]``: flat bank positions of the blocks at offsets ``off``."""
+    u = torch.arange(na, device=off.device) * v_width
+    return off[:, None, None] + u[None, :, None] + torch.arange(npsi, device=off.device)[None, None, :]
+
+
+class _SoftGridMin(torch.autograd.Function):
+    """Soft-min scores ``[B x n_alpha x n_psi~]`` of the fast grid over the raw template entries.
+
+    Input: the raw bank of :func:`_grid_bank` (level 0 only; autograd carries its gradient back to
+    the stack). Per column offset and hypothesis: the hard min ``m`` over the entries (one pass of
+    slot gathers), then ``m - T log sum exp(-(v - m) / T)`` (a second pass), so every exponent is
+    ``<= 0`` and one of them is 0. Backward recomputes each slot's blocks and adds
+    ``softmax * grad`` to their bank positions (``scatter_add_``); per pair only the per-offset soft
+    minima ``[X x n_alpha x n_psi]`` are kept from the forward.
+    """
+
+    @staticmethod
+    def forward(ctx, bank: Tensor, plan: _GridPlan, t: float) -> Tensor:
+        b, na, npsi = bank.shape[0], bank.shape[4], (plan.width + 1) // 2
+        total = bank.new_zeros((b, na, npsi))
+        softs = []
+        for i in range(b):
+            view = _blocks_view(bank[i], na, npsi, plan.width)
+            m, scratch = (bank.new_empty((plan.slots[0][0], na, npsi)) for _ in range(2))
+            _slot_min(view, plan, m, scratch)
+            acc = torch.zeros_like(m)
+            for n, off in plan.slots:
+                torch.index_select(view, 0, off, out=scratch[:n])
+                acc[:n] += torch.exp((m[:n] - scratch[:n]) / t)
+            soft = m - t * torch.log(acc)
+            softs.append(soft)
+            total[i] = _rotate_sum(torch.cat([soft, soft.new_zeros((1, na, npsi))]), plan, na)
+        ctx.save_for_backward(bank, torch.stack(softs))
+        ctx.plan, ctx.t = plan, t
+        return total
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        bank, softs = ctx.saved_tensors
+        plan, t = ctx.plan, ctx.t
+        b, na, npsi = bank.shape[0], bank.shape[4], grad.shape[-1]
+        rows = (torch.arange(na, device=grad.device)[None, :] - plan.u[:, None]) % na  # [X, na]
+        gbank = torch.zeros_like(bank)
+        for i in range(b):
+            view = _blocks_view(bank[i], na, npsi, plan.width)
+            gh = grad[i][rows]  # [X, na, npsi]: the grad of each offset's block cell
+            flat = gbank[i].view(-1)
+            for n, off in plan.slots:
+                wgt = torch.exp((softs[i, :n] - view.index_select(0, off)) / t) * gh[:n]
+                flat.scatter_add_(0, _block_positions(off, na, npsi, plan.width).view(-1), wgt.reshape(-1))
+        return gbank, None, None
+
+
+def _grid_soft(q: Tensor, template: Template, na: int, npsi: int, t: float) -> Tensor:
+    """Soft-min scores of the fast grid (psi axis as :meth:`_Hyp.unperm`), see :class:`_SoftGridMin`."""
+    plan = _grid_plan(template, na, npsi, False, q.device)
+    if not plan.slots:
+        return q.new_zeros((q.shape[0], na, npsi))
+    return _SoftGridMin.apply(_grid_bank(q, plan, na, npsi), plan, t)
+
+
+def _pairs_hard(q: Tensor, template: Template, hyp: _Hyp) -> Tensor:
+    """Hard-min scores ``[B x H]`` of ``H`` pairs (the fine search): per pair of images its window
+    bank (:func:`_window_bank`, ``[N + 1 x w x w]``) and, per chunk of column offsets, one flat
+    gather of ``[X x E x H]`` window entries, a min over entries and a sum over offsets. Pairs
+    shared by the batch compute their gather indices once."""
+    b, w = q.shape[0], hyp.w
+    win = _windows(template)
+    total = q.new_zeros((b, hyp.shape[0]))
+    chunks = _chunks(template, True, _chunk_size(1, hyp.shape[0]), q.device)
+    shared = hyp.alpha.shape[0] == 1 and hyp.psi.shape[0] == 1
+    indices: dict[int, Tensor] = {}
+    for i in range(b):
+        flat = _window_bank(q[i : i + 1], win, False)[0].reshape(-1)
+        alpha = hyp.alpha[min(i, hyp.alpha.shape[0] - 1)]
+        psi = hyp.psi[min(i, hyp.psi.shape[0] - 1)]
+        for c, ch in enumerate(chunks):
+            idx = indices.get(c)
+            if idx is None:
+                row = (ch.xs[:, None] + alpha[None, :]) % w  # [X, H]
+                col = (ch.shift[:, :, None] - psi[None, None, :]) % w  # [X, E, H]
+                idx = (ch.bank[:, :, None] * w + row[:, None, :]) * w + col
+                if shared:
+                    indices[c] = idx
+            total[i] += flat[idx].amin(1).sum(0)
+    return total
 
 class _HardTemplateMin(torch.autograd.Function):
     """Sum over column offsets of the min over template entries; gradient to the winning entries.
@@ -280,16 +513,15 @@ class _HardTemplateMin(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, q: Tensor, template: Template, hyp: _Hyp) -> Tensor:
-        win = _windows(template)
-        bank, _ = _window_bank(q, win, False)
-        blocks = _blocks(bank, hyp) if hyp.fast else None
-        chunks = _chunks(template, True, _chunk_size(q.shape[0], math.prod(hyp.shape)), q.device)
-        total = q.new_zeros((q.shape[0], *hyp.shape))
-        if blocks is not None:
-            _blocked_min_sum(blocks, _block_entries(template, hyp), total)
+        if hyp.fast:
+            total = _grid_hard(q, template, *hyp.shape)
+        elif not hyp.grid:
+            total = _pairs_hard(q, template, hyp)
         else:
-            for ch in chunks:
-                total += _gather(bank, blocks, ch, hyp).amin(2).sum(1)
+            bank, _ = _window_bank(q, _windows(template), False)
+            total = q.new_zeros((q.shape[0], *hyp.shape))
+            for ch in _chunks(template, True, _chunk_size(q.shape[0], math.prod(hyp.shape)), q.device):
+                total += _gather(bank, None, ch, hyp).amin(2).sum(1)
         ctx.save_for_backward(q)
         ctx.template, ctx.hyp = template, hyp
         return hyp.unperm(total)
@@ -301,10 +533,14 @@ class _HardTemplateMin(torch.autograd.Function):
         b = q.shape[0]
         flat_grad = grad.reshape(b, -1)
         cells = torch.nonzero(flat_grad.ne(0).any(0))[:, 0]
-        if hyp.grid and cells.numel() <= _SPARSE_CELLS:
-            # Typical training: only the best cells carry a gradient; redo just those as pairs.
-            a_idx, p_idx = cells // hyp.shape[1], cells % hyp.shape[1]
-            sub = _Hyp(hyp.alpha[a_idx], hyp.psi[:, p_idx], False, hyp.w)
+        if cells.numel() <= _SPARSE_CELLS and (hyp.grid or cells.numel() < hyp.shape[0]):
+            # Typical training: only the best cells (the best fine-search pairs) carry a gradient;
+            # redo just those as pairs.
+            if hyp.grid:
+                a_idx, p_idx = cells // hyp.shape[1], cells % hyp.shape[1]
+                sub = _Hyp(hyp.alpha[a_idx][None], hyp.psi[:, p_idx], False, hyp.w)
+            else:
+                sub = _Hyp(hyp.alpha[:, cells], hyp.psi[:, cells], False, hyp.w)
             return _winner_grad_raw(q, template, sub, flat_grad[:, cells]), None, None
         return _winner_grad(q, template, hyp, grad), None, None
 
@@ -323,7 +559,7 @@ def _winner_grad_raw(q: Tensor, template: Template, hyp: _Hyp, grad: Tensor) -> 
         arg = _gather(bank, None, ch, hyp).min(2).indices  # [B, X, *hyp]
         xr = torch.arange(ch.xs.numel(), device=q.device).view(1, -1, *extra)
         n_sel, y_sel = ch.bank[xr, arg], ch.shift[xr, arg]
-        row = hyp.rows(ch.xs)[None]
+        row = hyp.rows(ch.xs)  # [Ba, X, H]
         col = (y_sel - (hyp.psi[:, None, None, :] if hyp.grid else hyp.psi[:, None, :])) % w
         flat = (n_sel.clamp(max=k - 1) * w + row) * w + col
         src = torch.where(n_sel < n_pad, grad[:, None], 0.0).expand(flat.shape)
@@ -391,7 +627,7 @@ class _SoftTemplateMin(torch.autograd.Function):
             plane = ch.bank.clamp(max=k - 1).view(*ch.bank.shape, *extra)
             shift = ch.shift[None].view(1, *ch.shift.shape, *([1] * len(extra)))
             col = (shift - (psi[:, None, None, None, :] if hyp.grid else psi[:, None, None, :])) % w
-            flat = ((plane * w + hyp.rows(ch.xs)[:, None]) * w + col).expand(src.shape)
+            flat = ((plane * w + hyp.entry_rows(ch.xs)) * w + col).expand(src.shape)
             gq.scatter_add_(1, flat.reshape(b, -1), src.reshape(b, -1))
         return gq.view(b, k, w, w), None, None, None
 
@@ -415,6 +651,8 @@ def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: fl
     q = shear(stack)
     if t_entries is None:
         return _HardTemplateMin.apply(q, template, hyp)
+    if hyp.fast:
+        return hyp.unperm(_grid_soft(q, template, *hyp.shape, t_entries))
     return _SoftTemplateMin.apply(q, template, hyp, t_entries)
 
 
@@ -487,22 +725,30 @@ def scores_at(stack: Tensor, template: Template, pairs: Tensor, temperature: flo
     Args:
         stack: float ``[B x K x w x w]``.
         template: search template for width ``w``.
-        pairs: int ``[n x 2]`` of ``(alpha_col, psi_col)``, taken modulo ``w`` (any device).
+        pairs: int ``[n x 2]`` of ``(alpha_col, psi_col)`` for every batch item, or ``[B x n x 2]``
+            with each item's own ``n`` pairs (e.g. the fine search around each item's optimum);
+            taken modulo ``w`` (any device).
         temperature: ``None`` = hard min over template entries, else its soft-min temperature.
 
     Returns:
         ``[B x n]`` column sums (``d = score / w``), differentiable with respect to ``stack``.
     """
     check_stack(stack)
-    if not isinstance(pairs, Tensor) or pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.is_floating_point():
+    b = stack.shape[0]
+    ok = isinstance(pairs, Tensor) and not pairs.is_floating_point() and pairs.shape[-1:] == (2,)
+    if not ok or not (pairs.ndim == 2 or (pairs.ndim == 3 and pairs.shape[0] == b)):
         got = tuple(pairs.shape) if isinstance(pairs, Tensor) else type(pairs).__name__
-        raise ValueError(f"pairs: expected an integer tensor [n x 2] of (alpha_col, psi_col), got {got}")
+        raise ValueError(
+            f"pairs: expected an integer tensor [n x 2] or [B={b} x n x 2] of (alpha_col, psi_col), got {got}"
+        )
     w = stack.shape[-1]
     p = pairs.to(device=stack.device, dtype=torch.int64) % w
-    if p.shape[0] == 0:
-        return stack.new_zeros((stack.shape[0], 0))
+    if p.ndim == 2:
+        p = p[None]
+    if p.shape[1] == 0:
+        return stack.new_zeros((b, 0))
     t_entries, _ = temperatures(temperature)
-    return _template_scores(stack, template, _Hyp(p[:, 0], p[None, :, 1], False, w), t_entries)
+    return _template_scores(stack, template, _Hyp(p[..., 0], p[..., 1], False, w), t_entries)
 
 
 def soft_argmin_pose(grid: Tensor, temperature: float, width: int | None = None) -> tuple[Tensor, Tensor]:
