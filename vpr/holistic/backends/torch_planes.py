@@ -7,9 +7,12 @@ pair per batch item. Every function runs on the inputs' device and dtype (CPU or
 float64) and is differentiable with respect to both images:
 
 - :func:`scale_plane_stack`: the distances ``D_k(i, j)`` of all column pairs on every scale plane,
-  the numerator by ``torch.cdist(p=1)`` (exact in float32 to ~1e-6 of ``D``; its gradient is
-  ``sign(difference)``, i.e. the subgradient 0 at equal values), the separable denominator from
-  per-column sums.
+  the numerator by ``torch.cdist(p=1)`` or, on the CPU for images at least ``COMPILE_MIN_WIDTH``
+  wide, by a ``torch.compile``d kernel (:func:`l1_numerators`; ``PANONAV_TORCH_COMPILE=0`` switches
+  it off, a failed compilation falls back to ``cdist`` with one warning); exact in float32 to ~1e-6
+  of ``D``. The gradient is ``sign(difference)``, i.e. the subgradient 0 at equal values; when only
+  a few entries of the stack receive a gradient (hard minima: about one per column) it is computed
+  for those entries alone (:class:`_NSAD`). The separable denominator comes from per-column sums.
 - :func:`compass_sums`, :func:`compass`: the Visual Compass; hard minima by default (forward value
   and its subgradient), soft minima ``-T * logsumexp(-x / T)`` with a ``temperature``.
 - The MinWarping search (``search``, ``scores_at``, ``soft_argmin_pose``) is
@@ -28,6 +31,8 @@ and cached per object, device and dtype.
 
 from __future__ import annotations
 
+import os
+import warnings
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -165,12 +170,106 @@ def _planes(image: Tensor, spec) -> Tensor:
     return allp.permute(0, 2, 1, 4, 3).contiguous()
 
 
-def _nsad(a: Tensor, b: Tensor) -> Tensor:
-    """``[B x K x c x w x h]`` twice -> NSAD ``[B x K x w x w]`` averaged over channels."""
+def _nsad_dense(a: Tensor, b: Tensor, num: Tensor | None = None) -> Tensor:
+    """``[B x K x c x w x h]`` twice -> NSAD ``[B x K x w x w]`` averaged over channels (autograd ops;
+    ``num``: the numerators ``[B x K x c x w x w]`` if already computed)."""
     bs, k, c, w, h = a.shape
-    num = torch.cdist(a.reshape(-1, w, h), b.reshape(-1, w, h), p=1).view(bs, k, c, w, w)
+    if num is None:
+        num = torch.cdist(a.reshape(-1, w, h), b.reshape(-1, w, h), p=1).view(bs, k, c, w, w)
     den = a.abs().sum(-1).unsqueeze(-1) + b.abs().sum(-1).unsqueeze(-2) + EPS
     return (num / den).mean(2)
+
+
+# --------------------------------------------------------------------------- torch.compile (CPU)
+
+COMPILE_ENV = "PANONAV_TORCH_COMPILE"
+COMPILE_MIN_WIDTH = 64  # narrower images: eager cdist (compiling would cost more than it saves)
+_COMPILED: dict[str, Any] = {}
+
+
+def compile_enabled() -> bool:
+    """Whether the CPU kernels may use ``torch.compile`` (environment ``PANONAV_TORCH_COMPILE``:
+    ``0`` switches it off; on by default). A compilation that fails switches it off for the process,
+    with one warning, and the eager path computes the same values."""
+    return os.environ.get(COMPILE_ENV, "1").strip() != "0" and not _COMPILED.get("failed", False)
+
+
+def _l1_columns(at: Tensor, bt: Tensor) -> Tensor:
+    """``[N x h x w]`` twice -> ``[N x w x w]``: L1 distances between columns (the compiled kernel:
+    inductor fuses the broadcast difference and the sum over rows into one vectorised loop)."""
+    return (at[:, :, :, None] - bt[:, :, None, :]).abs().sum(1)
+
+
+def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
+    """``[N x w x h]`` twice -> ``[N x w x w]`` with ``out[n, i, j] = sum_r |a[n, i, r] - b[n, j, r]|``.
+
+    ``torch.cdist(p=1)``, or on the CPU for ``w >= COMPILE_MIN_WIDTH`` (when :func:`compile_enabled`)
+    the compiled :func:`_l1_columns`, about 6x faster at 288 x 47 (one compilation per process,
+    shapes dynamic; results equal to ~1e-6). No gradient: callers differentiate the eager form.
+    """
+    if a.device.type == "cpu" and a.shape[1] >= COMPILE_MIN_WIDTH and compile_enabled():
+        try:
+            fn = _COMPILED.get("l1")
+            if fn is None:
+                fn = _COMPILED["l1"] = torch.compile(_l1_columns, dynamic=True)
+            with torch.no_grad():
+                return fn(a.transpose(1, 2).contiguous(), b.transpose(1, 2).contiguous())
+        except Exception as err:  # no compiler, unsupported platform, ...: the eager path
+            _COMPILED["failed"] = True
+            warnings.warn(
+                f"torch.compile failed ({type(err).__name__}: {str(err)[:200]}); using eager torch.cdist "
+                f"(set {COMPILE_ENV}=0 to skip the attempt)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+    return torch.cdist(a, b, p=1)
+
+
+_SPARSE_GRAD = 1 / 64  # backward of the stack goes entry by entry below this fraction of nonzero grads
+
+
+class _NSAD(torch.autograd.Function):
+    """:func:`_nsad_dense` with a backward that skips the zeros of the incoming gradient.
+
+    Training through hard minima sends a gradient to about ``w`` of the ``K w^2`` stack entries per
+    pair (one winner per column); then the gradient is computed for just those entries, from
+    ``dD/da_r = (sign(a_r - b_r) - D sign(a_r)) / (c den)`` (and the same for ``b`` with
+    ``-sign(a_r - b_r)``), the subgradient 0 at equal values as ``cdist`` has. A denser gradient
+    (soft minima) is differentiated through :func:`_nsad_dense` again.
+    """
+
+    @staticmethod
+    def forward(ctx, a: Tensor, b: Tensor) -> Tensor:
+        ctx.save_for_backward(a, b)
+        bs, k, c, w, h = a.shape
+        num = l1_numerators(a.reshape(-1, w, h), b.reshape(-1, w, h)).view(bs, k, c, w, w)
+        return _nsad_dense(a, b, num)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        a, b = ctx.saved_tensors
+        nz = torch.nonzero(grad)
+        if nz.shape[0] > _SPARSE_GRAD * grad.numel():
+            with torch.enable_grad():
+                ad, bd = a.detach().requires_grad_(True), b.detach().requires_grad_(True)
+                return torch.autograd.grad(_nsad_dense(ad, bd), (ad, bd), grad)
+        bb, kk, ii, jj = nz.unbind(1)
+        g = grad[bb, kk, ii, jj]
+        ca, cb = a[bb, kk, :, ii], b[bb, kk, :, jj]  # [n x c x h]
+        den = ca.abs().sum(-1) + cb.abs().sum(-1) + EPS  # [n x c]
+        diff = torch.sign(ca - cb)
+        dist = ((ca - cb).abs().sum(-1) / den).unsqueeze(-1)
+        scale = (g[:, None] / (a.shape[2] * den)).unsqueeze(-1)
+        ga = torch.zeros_like(a).permute(0, 1, 3, 2, 4)  # [B, K, w, c, h] view
+        gb = torch.zeros_like(b).permute(0, 1, 3, 2, 4)
+        ga.index_put_((bb, kk, ii), scale * (diff - dist * torch.sign(ca)), accumulate=True)
+        gb.index_put_((bb, kk, jj), scale * (-diff - dist * torch.sign(cb)), accumulate=True)
+        return ga.permute(0, 1, 3, 2, 4), gb.permute(0, 1, 3, 2, 4)
+
+
+def _nsad(a: Tensor, b: Tensor) -> Tensor:
+    """``[B x K x c x w x h]`` twice -> NSAD ``[B x K x w x w]`` averaged over channels."""
+    return _NSAD.apply(a, b)
 
 
 def scale_plane_stack(
@@ -236,7 +335,7 @@ _SHEARS: dict[tuple, Tensor] = {}
 def shear(x: Tensor) -> Tensor:
     """``[... x w x w]`` -> ``[... x w x w]`` with ``out[..., i, delta] = x[..., i, (i + delta) mod w]``."""
     w = x.shape[-1]
-    return torch.take_along_dim(x, shear_index(w, x.device).expand(x.shape), dim=-1)
+    return torch.gather(x, -1, shear_index(w, x.device).expand(x.shape))  # in range: no wrapping
 
 
 def compass_sums(stack: Tensor, temperature: float | None = None) -> Tensor:
