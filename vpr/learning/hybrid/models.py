@@ -143,7 +143,8 @@ class HybridModel(nn.Module):
 
         MinWarping with ``fine_search`` adds ``fine_samples`` full-resolution hypotheses drawn from
         normals (std ``fine_std * w``) around the coarse optimum (one draw per call from
-        ``generator``, or the global torch RNG) and keeps the minimum.
+        ``generator``, or the global torch RNG; the rounded offsets are shared by the batch) and
+        keeps the minimum.
         """
         st = self.stack(snap_feat, curr_feat)
         w = st.shape[-1]
@@ -152,15 +153,13 @@ class HybridModel(nn.Module):
         c = self.conf
         a, p, score, _ = wts.search(st, self.template, c["n_alpha"], c["n_psi"])
         if c["fine_search"] and c["fine_samples"] > 0 and self.training:
-            ac = (a * w // c["n_alpha"]).double()
-            pc = (p * w // c["n_psi"]).double()
+            ac, pc = (a * w // c["n_alpha"]).tolist(), (p * w // c["n_psi"]).tolist()
             noise = torch.randn((2, c["fine_samples"]), generator=generator, dtype=torch.float64)
-            noise = noise.to(ac.device) * (c["fine_std"] * w)
-            scores = []
-            for b in range(st.shape[0]):
-                pairs = torch.stack([torch.round(ac[b] + noise[0]), torch.round(pc[b] + noise[1])], 1)
-                scores.append(wts.scores_at(st[b : b + 1], self.template, pairs.long() % w)[0].min())
-            score = torch.minimum(score, torch.stack(scores))
+            offsets = torch.round(noise.to(st.device) * (c["fine_std"] * w)).long().T  # [samples, 2]
+            # score(coarse + offset) of S is score(offset) of S rolled to the coarse optimum
+            # (rows by alpha, columns by alpha - psi), so the batch shares one set of pairs.
+            rolled = torch.stack([st[b].roll((-ac[b], pc[b] - ac[b]), (1, 2)) for b in range(st.shape[0])])
+            score = torch.minimum(score, wts.scores_at(rolled, self.template, offsets % w).amin(1))
         return score / w
 
     def forward(self, snapshot: Tensor, current: Tensor) -> Tensor:
