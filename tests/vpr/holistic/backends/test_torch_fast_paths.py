@@ -1,0 +1,130 @@
+"""Cross-checks of the torch backend's fast paths against its general paths (same definitions):
+the slot-gather grid search (hard and soft) against the chunked gathers, the stack's sparse
+backward against the dense one, per-item fine-search pairs against one call per item, and the
+compiled L1 numerators against ``torch.cdist``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from vpr.holistic.backends import torch_planes as wt
+from vpr.holistic.backends import torch_search as wts
+from vpr.holistic.scale_planes import magnification_tables, minwarping_scales
+from vpr.holistic.template import build_template
+
+
+def _stack(seed: int, b: int, w: int, dtype=torch.float64) -> torch.Tensor:
+    g = torch.Generator().manual_seed(seed)
+    return torch.rand(b, 9, w, w, generator=g, dtype=dtype)
+
+
+def _general(stack: torch.Tensor, template, n_alpha: int, n_psi: int, t: float | None) -> torch.Tensor:
+    """The grid through the general (chunked gather) path: the same hypotheses, not marked fast."""
+    w = stack.shape[-1]
+    alpha = wts.hypothesis_columns(n_alpha, w)
+    hyp = wts._Hyp(alpha, wts.hypothesis_columns(n_psi, w)[None], True, w)
+    hyp.fast = False
+    return wts._template_scores(stack, template, hyp, t)
+
+
+@pytest.mark.parametrize(("w", "n_alpha", "n_psi"), [(48, 24, 16), (48, 48, 48), (36, 12, 36)])
+@pytest.mark.parametrize("temperature", [None, 0.05])
+def test_fast_grid_equals_general_path_with_gradients(w, n_alpha, n_psi, temperature):
+    tpl = build_template(w, minwarping_scales())
+    stack = _stack(w + n_alpha, 2, w).requires_grad_(True)
+    g = torch.Generator().manual_seed(1)
+    wgt = torch.rand(2, n_alpha, n_psi, generator=g, dtype=torch.float64)
+    fast = wts.search(stack, tpl, n_alpha, n_psi, temperature=temperature)[3]
+    (g_fast,) = torch.autograd.grad((fast * wgt).sum(), stack)
+    slow = _general(stack, tpl, n_alpha, n_psi, temperature)
+    (g_slow,) = torch.autograd.grad((slow * wgt).sum(), stack)
+    torch.testing.assert_close(fast, slow, atol=1e-10, rtol=0)
+    torch.testing.assert_close(g_fast, g_slow, atol=1e-10, rtol=0)
+
+
+def test_fast_grid_float32_realistic_width():
+    """288 columns, 96 x 96, float32: the fast grid equals the general path to float rounding."""
+    tpl = build_template(288, minwarping_scales())
+    stack = _stack(3, 1, 288, torch.float32)
+    with torch.no_grad():
+        fast = wts.search(stack, tpl, 96, 96)[3]
+        slow = _general(stack, tpl, 96, 96, None)
+    torch.testing.assert_close(fast, slow, atol=2e-4, rtol=1e-6)  # column sums up to ~288
+
+
+def test_grid_plan_covers_every_window_entry_once():
+    tpl = build_template(48, minwarping_scales())
+    plan = wts._grid_plan(tpl, 24, 16, True, torch.device("cpu"))
+    win = wts._windows(tpl)
+    assert sum(n for n, _ in plan.slots) == sum(len(b) for b in win.bank)
+    sizes = [n for n, _ in plan.slots]
+    assert sizes == sorted(sizes, reverse=True)  # prefixes of the offsets, most entries first
+    assert sorted(plan.perm.tolist()) == list(range(48))  # every column offset has entries here
+
+
+def test_sparse_stack_backward_equals_dense(monkeypatch):
+    g = torch.Generator().manual_seed(4)
+    tab = magnification_tables(np.linspace(1.2, -0.05, 6), minwarping_scales())
+    s = torch.randn(2, 3, 6, 16, generator=g, dtype=torch.float64, requires_grad=True)
+    c = torch.randn(2, 3, 6, 16, generator=g, dtype=torch.float64, requires_grad=True)
+    c.data[0, :, :, 3] = s.data[0, :, :, 3]  # equal columns: the subgradient 0 on both paths
+    wgt = torch.zeros(2, 9, 16, 16, dtype=torch.float64)
+    wgt[0, 4, 3, 3], wgt[1, 0, 5, 9], wgt[1, 8, 15, 0], wgt[0, 2, 1, 1] = 1.0, -2.0, 0.5, 3.0
+    for distance in ("nsad", "nsada", "mean"):
+        sparse = torch.autograd.grad((wt.scale_plane_stack(s, c, tab, distance) * wgt).sum(), (s, c))
+        with monkeypatch.context() as m:
+            m.setattr(wt, "_SPARSE_GRAD", -1.0)  # force the dense backward
+            dense = torch.autograd.grad((wt.scale_plane_stack(s, c, tab, distance) * wgt).sum(), (s, c))
+        for x, y in zip(sparse, dense, strict=True):
+            torch.testing.assert_close(x, y, atol=1e-12, rtol=0)
+        assert float(sparse[0].abs().sum()) > 0
+
+
+def test_scores_at_per_item_pairs_equal_one_call_per_item(monkeypatch):
+    tpl = build_template(24, minwarping_scales())
+    stack = _stack(5, 3, 24).requires_grad_(True)
+    g = torch.Generator().manual_seed(6)
+    pairs = torch.randint(-30, 30, (3, 40, 2), generator=g)
+    got = wts.scores_at(stack, tpl, pairs)
+    (g_got,) = torch.autograd.grad(got.min(1).values.sum(), stack)
+    want = torch.cat([wts.scores_at(stack[b : b + 1], tpl, pairs[b]) for b in range(3)])
+    (g_want,) = torch.autograd.grad(want.min(1).values.sum(), stack)
+    torch.testing.assert_close(got, want, atol=1e-12, rtol=0)
+    torch.testing.assert_close(g_got, g_want, atol=1e-12, rtol=0)
+    with monkeypatch.context() as m:
+        m.setattr(wts, "_SPARSE_CELLS", -1)  # the backward over every pair, not just the best ones
+        (g_full,) = torch.autograd.grad(wts.scores_at(stack, tpl, pairs).min(1).values.sum(), stack)
+    torch.testing.assert_close(g_got, g_full, atol=1e-12, rtol=0)
+    with pytest.raises(ValueError, match=r"\[B=3 x n x 2\]"):
+        wts.scores_at(stack, tpl, pairs[:2])
+
+
+@pytest.mark.slow
+def test_compiled_l1_numerators_equal_cdist(monkeypatch):
+    """torch.compile's kernel (compiled once per process, dynamic shapes) against torch.cdist."""
+    monkeypatch.setenv(wt.COMPILE_ENV, "1")
+    g = torch.Generator().manual_seed(7)
+    for n, w, h in ((4, 96, 47), (3, 64, 5)):
+        a, b = torch.randn(n, w, h, generator=g), torch.randn(n, w, h, generator=g)
+        torch.testing.assert_close(wt.l1_numerators(a, b), torch.cdist(a, b, p=1), atol=1e-4, rtol=1e-6)
+
+
+def test_compile_can_be_switched_off_and_falls_back(monkeypatch):
+    g = torch.Generator().manual_seed(8)
+    a, b = torch.randn(2, 80, 7, generator=g), torch.randn(2, 80, 7, generator=g)
+    monkeypatch.setenv(wt.COMPILE_ENV, "0")
+    assert not wt.compile_enabled()
+    torch.testing.assert_close(wt.l1_numerators(a, b), torch.cdist(a, b, p=1))
+
+    def broken(*_args, **_kwargs):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setenv(wt.COMPILE_ENV, "1")
+    monkeypatch.setattr(wt, "_COMPILED", {})
+    monkeypatch.setattr(torch, "compile", broken)
+    with pytest.warns(RuntimeWarning, match="torch.compile failed"):
+        out = wt.l1_numerators(a, b)
+    torch.testing.assert_close(out, torch.cdist(a, b, p=1))
+    assert not wt.compile_enabled()  # off for the rest of the process (this test's monkeypatched state)
