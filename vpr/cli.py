@@ -138,7 +138,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def register_bench(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``minwarping`` to the ``subparsers`` of ``panonav bench``."""
+    """Add ``minwarping`` and (:mod:`vpr.learning.cli`) ``hybrid`` to the ``subparsers`` of
+    ``panonav bench``."""
     b = subparsers.add_parser("minwarping", help="MinWarping per-phase timings per backend")
     b.add_argument("--pairs", type=int_range(1, 100_000), default=10, help="image pairs timed per backend")
     b.add_argument("--maps", type=int_range(1, 10_000_000), default=1000,
@@ -147,3 +148,6 @@ def register_bench(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_minwarping)
+    from vpr.learning import cli as learning_cli
+
+    learning_cli.register_bench(subparsers)  # ``hybrid``

@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["preset_lines", "register", "train_hybrid_command", "train_retrieval_command"]
+__all__ = ["preset_lines", "register", "register_bench", "train_hybrid_command", "train_retrieval_command"]
 
 
 def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
@@ -135,3 +135,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        epilog=_epilog("retrieval"), formatter_class=raw)
     _common(r)
     r.set_defaults(func=train_retrieval_command)
+
+
+def bench_hybrid_command(args: argparse.Namespace) -> int:
+    """Handler of ``panonav bench hybrid``."""
+    from vpr.learning.hybrid.bench import format_report, run_benchmark
+
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    if not presets:
+        raise ValueError("--presets: expected a comma-separated list of hybrid presets, got an empty list")
+    fig = run_benchmark(presets, args.format, args.batches, args.threads, args.seed, progress=not args.json)
+    print(json.dumps(fig) if args.json else format_report(fig))
+    return 0
+
+
+def register_bench(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``hybrid`` (training throughput by phase) to the ``subparsers`` of ``panonav bench``."""
+    from vpr.data.cli_args import int_range
+
+    b = subparsers.add_parser("hybrid", help="hybrid training throughput (triplets/s) and time per phase")
+    b.add_argument("--presets", default="hybrid-mw,hybrid-vc", help="comma-separated presets or YAML paths")
+    b.add_argument("--format", default="pano384", choices=("pano288", "pano384"), help="image format")
+    b.add_argument("--batches", type=int_range(1, 1000), default=3, help="timed batches per preset")
+    b.add_argument(
+        "--threads", type=int_range(1, 256), default=None, help="torch threads (default: the preset's)"
+    )
+    b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.set_defaults(func=bench_hybrid_command)
