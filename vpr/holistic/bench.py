@@ -13,7 +13,8 @@ with a rotated, slightly perturbed partner), after the edge filter (not timed), 
   forward + backward of the score with respect to both images;
 - the numpy reference (:mod:`vpr.holistic.reference`): stack, search, total;
 
-plus native batch throughput (1 query against ``maps`` map images on ``threads`` threads, pairs/s)
+plus native batch throughput (1 query against ``maps`` map images on ``threads`` threads, pairs/s),
+torch on one thread in CPU time (hard and soft-min search, forward + backward; :func:`_torch_per_thread`)
 and the ratio of each figure to the numpy reference in the same run. Medians over the pairs.
 Figures depend on the machine; tests never assert on them (DESIGN.md "Performance").
 """
@@ -33,7 +34,7 @@ from vpr.holistic.scale_planes import minwarping_scales
 from vpr.holistic.synthetic import random_scene, render, smooth_noise_panorama
 from vpr.holistic.template import build_template
 
-__all__ = ["bench_pairs", "run_benchmark", "format_report"]
+__all__ = ["bench_pairs", "run_benchmark", "format_report", "format_torch_report"]
 
 N_ALPHA = N_PSI = 96
 KEEP_PSI = round(0.3 * N_PSI)
@@ -131,6 +132,69 @@ def _torch(pairs, setup: BackendSetup, out: dict) -> None:
         torch.set_num_threads(threads)
 
 
+SOFT_T = 0.05  # soft-min temperature of the torch per-thread figures (both levels)
+
+
+def _thread_ms(fn: Callable[[], object], repeat: int = 2) -> float:
+    """CPU milliseconds of this thread for the fastest of ``repeat`` calls (steadier than wall time
+    on a shared machine; torch runs on this thread with ``set_num_threads(1)``)."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.thread_time()
+        fn()
+        best = min(best, time.thread_time() - t0)
+    return best * 1e3
+
+
+def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
+    """Torch on one thread in CPU time: stack, hard search, forward + backward of the best score, and
+    the soft-min search (temperature :data:`SOFT_T`) with its forward + backward (issue 16)."""
+    import torch
+
+    from vpr.holistic.backends import torch_planes as tp
+    from vpr.holistic.backends import torch_search as ts
+
+    tables, template = setup.tables, setup.template
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        rows = []
+        for s, c in pairs:
+            sg = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
+            cg = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
+            with torch.no_grad():
+                st = tp.scale_plane_stack(sg, cg, tables)
+                row = [_thread_ms(lambda sg=sg, cg=cg: tp.scale_plane_stack(sg, cg, tables))]
+                row += [_thread_ms(lambda st=st, t=t: ts.search(st, template, N_ALPHA, N_PSI, None, t))
+                        for t in (None, SOFT_T)]  # fmt: skip
+
+            def both(t, sg=sg, cg=cg):
+                a, b = sg.clone().requires_grad_(True), cg.clone().requires_grad_(True)
+                score = ts.search(tp.scale_plane_stack(a, b, tables), template, N_ALPHA, N_PSI, None, t)[2]
+                score.sum().backward()
+
+            row += [_thread_ms(lambda: both(None)), _thread_ms(lambda: both(SOFT_T), 1)]
+            rows.append(row)
+        med = np.median(np.array(rows), 0)
+        keys = ("stack", "search", "soft_search", "forward_backward", "soft_forward_backward")
+        for key, v in zip(keys, med, strict=True):
+            out[f"torch_thread_{key}_ms"] = float(v)
+        out["torch_soft_vs_hard"] = (
+            out["torch_thread_soft_forward_backward_ms"] / out["torch_thread_forward_backward_ms"]
+        )
+    finally:
+        torch.set_num_threads(threads)
+
+
+def format_torch_report(fig: dict) -> str:
+    """The per-thread torch lines of :func:`run_benchmark` (CPU time, issue 16's targets)."""
+    return (f"torch, one thread, CPU ms per pair: stack {fig['torch_thread_stack_ms']:.1f}, search "
+            f"{fig['torch_thread_search_ms']:.1f}, forward+backward "
+            f"{fig['torch_thread_forward_backward_ms']:.1f} "
+            f"(target <= 10); soft min T={SOFT_T}: search {fig['torch_thread_soft_search_ms']:.1f}, "
+            f"forward+backward {fig['torch_thread_soft_forward_backward_ms']:.1f} "
+            f"({fig['torch_soft_vs_hard']:.1f}x the hard one)")  # fmt: skip
+
 def _numpy(pairs, setup: BackendSetup, out: dict) -> None:
     kern = make_backend("numpy", setup)
     stack, search = [], []
@@ -162,6 +226,7 @@ def run_benchmark(pairs: int = 10, maps: int = 1000, threads: int = 2, seed: int
     _native(pre, setup, out)
     _batch(pre, setup, maps, threads, out)
     _torch(pre, setup, out)
+    _torch_per_thread(pre, setup, out)
     _numpy(pre, setup, out)
     ref = out["numpy_total_ms"]
     for key in ("native_total_ms", "native_compass_total_ms", "torch_total_ms", "torch_forward_backward_ms"):
@@ -195,4 +260,5 @@ def format_report(fig: dict) -> str:
     lines.append(f"native batch: 1 query vs {fig['batch_maps']} maps on {fig['batch_threads']} threads: "
                  f"{fig['batch_pairs_per_s']:.0f} pairs/s full, {fig['batch_compass_pairs_per_s']:.0f} "
                  "pairs/s compass 0.3")
+    lines.append(format_torch_report(fig))
     return "\n".join(lines)

@@ -10,7 +10,8 @@ from agents.cli import main
 from vpr.holistic.bench import bench_pairs, format_report
 
 KEYS = ("native_stack_ms", "native_search_ms", "native_total_ms", "native_compass_total_ms",
-        "torch_total_ms", "torch_forward_backward_ms", "numpy_total_ms", "batch_pairs_per_s")
+        "torch_total_ms", "torch_forward_backward_ms", "numpy_total_ms", "batch_pairs_per_s",
+        "torch_thread_forward_backward_ms", "torch_thread_soft_forward_backward_ms", "torch_soft_vs_hard")
 
 
 def test_bench_json_smoke(capsys):
@@ -20,7 +21,7 @@ def test_bench_json_smoke(capsys):
         assert key in fig and np.isfinite(fig[key]) and fig[key] > 0
     assert fig["native_total_vs_numpy"] > 0
     text = format_report(fig)
-    assert "native stack" in text and "pairs/s" in text
+    assert "native stack" in text and "pairs/s" in text and "torch, one thread" in text
 
 
 def test_bench_pairs_are_seeded():
