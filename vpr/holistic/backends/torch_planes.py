@@ -31,6 +31,7 @@ and cached per object, device and dtype.
 
 from __future__ import annotations
 
+import logging
 import os
 import warnings
 import weakref
@@ -211,6 +212,8 @@ def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
         try:
             fn = _COMPILED.get("l1")
             if fn is None:
+                # inductor's CPU build logs "No CUDA runtime is found" on CPU-only machines: noise here
+                logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)
                 fn = _COMPILED["l1"] = torch.compile(_l1_columns, dynamic=True)
             with torch.no_grad():
                 return fn(a.transpose(1, 2).contiguous(), b.transpose(1, 2).contiguous())
