@@ -128,3 +128,18 @@ def test_compile_can_be_switched_off_and_falls_back(monkeypatch):
         out = wt.l1_numerators(a, b)
     torch.testing.assert_close(out, torch.cdist(a, b, p=1))
     assert not wt.compile_enabled()  # off for the rest of the process (this test's monkeypatched state)
+
+
+def test_rolled_stack_scores_offsets_around_a_centre():
+    """The identity the hybrid fine search uses: score(ac + da, pc + dp) of S equals score(da, dp) of
+    S rolled by -ac along rows and by pc - ac along columns."""
+    w = 24
+    tpl = build_template(w, minwarping_scales())
+    stack = _stack(9, 2, w)
+    g = torch.Generator().manual_seed(10)
+    offsets = torch.randint(-6, 7, (30, 2), generator=g)
+    centres = [(5, 17), (22, 3)]
+    for b, (ac, pc) in enumerate(centres):
+        rolled = stack[b : b + 1].roll((-ac, pc - ac), (2, 3))
+        want = wts.scores_at(stack[b : b + 1], tpl, offsets + torch.tensor([ac, pc]))
+        torch.testing.assert_close(wts.scores_at(rolled, tpl, offsets % w), want, atol=1e-12, rtol=0)
