@@ -115,6 +115,7 @@ OPTIONS: list[tuple[list[str], str, int]] = [
     (["scenes", "bake"], "--workers", 1),
     *[(["bench", "render"], o, 1) for o in ("--seconds", "--face-size")],
     *[(["bench", "minwarping"], o, 1) for o in ("--pairs", "--maps", "--threads", "--seed")],
+    *[(["bench", "hybrid"], o, 1) for o in ("--batches", "--threads", "--seed")],
     *[(["bench", "homing"], o, 1) for o in ("--steps", "--seed")],
     *[(["homing", "run"], o, 1) for o in ("--episodes", "--seed", "--max-steps", "--control-period")],
     (["homing", "run"], "--start-radius", 2),
