@@ -329,7 +329,8 @@ def _workspace(name: str, shape: tuple[int, ...], like: Tensor) -> Tensor:
     key = (name, shape, like.dtype, like.device)
     buf = bufs.get(key)
     if buf is None:
-        bufs.clear() if len(bufs) > 16 else None
+        if len(bufs) >= 16:  # shapes keep changing: drop the old buffers rather than accumulate them
+            bufs.clear()
         buf = bufs[key] = like.new_empty(shape)
     return buf
 
