@@ -11,7 +11,8 @@ from vpr.holistic.bench import WARPINGSIMD_YARDSTICKS, bench_pairs, format_repor
 
 KEYS = ("native_stack_ms", "native_search_ms", "native_total_ms", "native_compass_total_ms",
         "torch_total_ms", "torch_forward_backward_ms", "numpy_total_ms", "batch_pairs_per_s",
-        "yardstick_ms", "offermann_ms", "batch_pairs_per_cpu_s")
+        "yardstick_ms", "offermann_ms", "batch_pairs_per_cpu_s",
+        "torch_thread_forward_backward_ms", "torch_thread_soft_forward_backward_ms", "torch_soft_vs_hard")
 #: every figure of issue 16's "Must show" as a ratio to the in-run reference (the yardstick)
 RATIOS = ("native_total_yardsticks", "native_total_vs_warpingsimd", "native_compass_total_vs_warpingsimd",
           "offermann_yardsticks", "offermann_vs_warpingsimd", "batch_pairs_per_yardstick",
@@ -33,7 +34,8 @@ def test_bench_json_smoke(capsys):
     assert fig["native_total_vs_warpingsimd"] == fig["native_total_yardsticks"] / ws
     text = format_report(fig)
     assert "native stack" in text and "pairs/s" in text and "offermann" in text and "x WarpingSIMD" in text
-    assert "[1/7] yardstick" in cap.err
+    assert "torch, one thread" in text
+    assert "[1/8] yardstick" in cap.err
 
 
 def test_yardstick_is_positive_for_any_seed():
