@@ -208,17 +208,6 @@ def _torch(pairs, setup: BackendSetup, out: dict) -> None:
 SOFT_T = 0.05  # soft-min temperature of the torch per-thread figures (both levels)
 
 
-def _thread_ms(fn: Callable[[], object], repeat: int = 2) -> float:
-    """CPU milliseconds of this thread for the fastest of ``repeat`` calls (steadier than wall time
-    on a shared machine; torch runs on this thread with ``set_num_threads(1)``)."""
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.thread_time()
-        fn()
-        best = min(best, time.thread_time() - t0)
-    return best * 1e3
-
-
 def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
     """Torch on one thread in CPU time: stack, hard search, forward + backward of the best score, and
     the soft-min search (temperature :data:`SOFT_T`) with its forward + backward (issue 16)."""
@@ -237,8 +226,8 @@ def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
             cg = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
             with torch.no_grad():
                 st = tp.scale_plane_stack(sg, cg, tables)
-                row = [_thread_ms(lambda sg=sg, cg=cg: tp.scale_plane_stack(sg, cg, tables))]
-                row += [_thread_ms(lambda st=st, t=t: ts.search(st, template, N_ALPHA, N_PSI, None, t))
+                row = [_time(lambda sg=sg, cg=cg: tp.scale_plane_stack(sg, cg, tables), 2)]
+                row += [_time(lambda st=st, t=t: ts.search(st, template, N_ALPHA, N_PSI, None, t), 2)
                         for t in (None, SOFT_T)]  # fmt: skip
 
             def both(t, sg=sg, cg=cg):
@@ -246,7 +235,7 @@ def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
                 score = ts.search(tp.scale_plane_stack(a, b, tables), template, N_ALPHA, N_PSI, None, t)[2]
                 score.sum().backward()
 
-            row += [_thread_ms(lambda: both(None)), _thread_ms(lambda: both(SOFT_T), 1)]
+            row += [_time(lambda: both(None), 2), _time(lambda: both(SOFT_T), 1)]
             rows.append(row)
         med = np.median(np.array(rows), 0)
         keys = ("stack", "search", "soft_search", "forward_backward", "soft_forward_backward")
