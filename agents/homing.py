@@ -51,6 +51,7 @@ __all__ = [
     "steer",
     "HomingAgent",
     "PoseEstimator",
+    "DriveParams",
     "MinWarpingEstimator",
     "HYBRID_AGENTS",
     "MinWarpingHomingParams",
@@ -132,20 +133,45 @@ def _symmetric_minwarping() -> MinWarpingParams:
 
 
 @dataclass(frozen=True)
-class MinWarpingHomingParams:
+class DriveParams:
+    """The drive fields every homing controller here shares (speeds as fractions of ``v_max``,
+    angles in radians); :class:`MinWarpingHomingParams` and
+    :class:`agents.learned.CompassDescentParams` extend it.
+
+    Attributes:
+        approach: the slow forward speed: near home and on the way back to the lowest image
+            distance.
+        smooth: number of image distances averaged (``d_min`` along the path is noisy).
+        turn_gain, turn_in_place: steering (see :func:`steer`).
+        v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
+    """
+
+    approach: float = param(0.35, gt=0, le=1)
+    smooth: int = param(3, ge=1)
+    turn_gain: float = param(1.2, ge=0)
+    turn_in_place: float = param(math.radians(60.0), ge=0)
+    v_max: float = param(0.3, ge=0)
+    control_period: float = param(0.1, ge=0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True)
+class MinWarpingHomingParams(DriveParams):
     """Parameters of :class:`MinWarpingHomingAgent` (angles in radians, distances in metres,
     speeds as fractions of ``v_max``).
 
     Attributes:
+        (the drive fields of :class:`DriveParams`: ``approach`` is the speed once the estimates
+        scatter (near home) and while backing up)
         cruise: forward speed while the home-vector estimates agree (far from home).
-        approach: forward speed once they scatter (near home) and while backing up.
         gate: an estimate of the home direction (snapshot frame) further than this from the
             filtered one is an outlier and does not update it.
         gain: weight of a new estimate in the filtered home direction (0-1).
         near_scatter: the agent counts as near home once the running mean of the estimates'
             deviation from the filtered direction exceeds this (rad).
         scatter_gain: weight of a new deviation in that running mean (0-1).
-        smooth: number of image distances averaged (``d_min`` along the path is noisy).
         rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
             with ``overshoot_m`` driven past that minimum and the raw home vector pointing behind,
             counts as "passed home".
@@ -154,19 +180,15 @@ class MinWarpingHomingParams:
             ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
         max_back_m: the longest way it backs up to the minimum.
         give_up_steps: steps after "near" before it stops anyway.
-        turn_gain, turn_in_place: steering (see :func:`steer`).
-        v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search; unused with another ``estimator``).
     """
 
     cruise: float = param(0.8, gt=0, le=1)
-    approach: float = param(0.35, gt=0, le=1)
     gate: float = param(math.radians(35.0), gt=0)
     gain: float = param(0.2, gt=0, le=1)
     near_scatter: float = param(math.radians(7.0), gt=0)
     scatter_gain: float = param(0.3, gt=0, le=1)
-    smooth: int = param(3, ge=1)
     rise: float = param(0.03, ge=0)
     overshoot_m: float = param(0.04, ge=0)
     behind: float = param(math.radians(100.0), ge=0)
@@ -174,14 +196,10 @@ class MinWarpingHomingParams:
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
     give_up_steps: int = param(200, ge=1)
-    turn_gain: float = param(1.2, ge=0)
-    turn_in_place: float = param(math.radians(60.0), ge=0)
-    v_max: float = param(0.3, ge=0)
-    control_period: float = param(0.1, ge=0)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
-        check_fields(self)
+        super().__post_init__()
         if self.votes_of < self.behind_votes:
             msg = f"expected at least behind_votes = {self.behind_votes}, got {self.votes_of}"
             raise ConfigError(None, "votes_of", msg)

@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.homing import STOP, HomingAgent, MinWarpingHomingAgent, MinWarpingHomingParams, steer
+from agents.homing import STOP, DriveParams, HomingAgent, MinWarpingHomingAgent, MinWarpingHomingParams, steer
 from vpr.data.angles import wrap_angle
-from vpr.data.config import check_fields, from_dict, param
+from vpr.data.config import from_dict, param
 
 __all__ = ["LEARNED_KINDS", "load_learned_method", "HybridEstimator", "CompassDescentParams",
            "CompassDescentAgent", "make_hybrid_agent"]
@@ -109,48 +109,37 @@ class HybridEstimator:
 
 
 @dataclass(frozen=True)
-class CompassDescentParams:
+class CompassDescentParams(DriveParams):
     """Parameters of :class:`CompassDescentAgent` (angles rad, distances m, speeds as fractions of
     ``v_max``).
 
     Attributes:
+        (the drive fields of :class:`agents.homing.DriveParams`: ``approach`` is the speed on the
+        way back to the lowest distance)
         speed: forward speed while descending.
-        approach: forward speed on the way back to the lowest distance.
         window: (position, distance) samples of the plane fit.
         min_samples: samples before the first fit.
         spread_m: the fit is used only when the samples' positions spread at least this much (the
             square root of the smaller eigenvalue of their covariance) in both directions.
         gain: weight of a new descent direction in the filtered one (0-1).
         weave, weave_period: amplitude (rad) and period (steps) of the heading offset.
-        smooth: number of image distances averaged for the minimum.
         improve: relative decrease of the smoothed distance that counts as an improvement.
         patience: steps without an improvement before it returns to the lowest point.
         arrive_m: the return ends this near the lowest point.
         max_return_steps: the return ends after this many steps anyway.
-        turn_gain, turn_in_place: steering (:func:`agents.homing.steer`).
-        v_max, control_period: the robot's speed limit (m/s) and the env step (s), for odometry.
     """
 
     speed: float = param(0.6, gt=0, le=1)
-    approach: float = param(0.35, gt=0, le=1)
     window: int = param(20, ge=3)
     min_samples: int = param(8, ge=3)
     spread_m: float = param(0.006, ge=0)
     gain: float = param(0.5, gt=0, le=1)
     weave: float = param(math.radians(60.0), ge=0)
     weave_period: int = param(16, ge=2)
-    smooth: int = param(3, ge=1)
     improve: float = param(0.02, ge=0)
     patience: int = param(60, ge=1)
     arrive_m: float = param(0.03, gt=0)
     max_return_steps: int = param(80, ge=1)
-    turn_gain: float = param(1.2, ge=0)
-    turn_in_place: float = param(math.radians(60.0), ge=0)
-    v_max: float = param(0.3, ge=0)
-    control_period: float = param(0.1, ge=0)
-
-    def __post_init__(self) -> None:
-        check_fields(self)
 
 
 class CompassDescentAgent(HomingAgent):

@@ -25,7 +25,7 @@ def test_steer_turns_first_then_drives():
 def test_agent_parameters_are_checked():
     with pytest.raises(TypeError, match="unexpected keyword argument 'speed'"):
         MinWarpingHomingAgent(speed=1.0)
-    with pytest.raises(ValueError, match=r"agent params: speed: unknown key; valid keys: cruise, approach"):
+    with pytest.raises(ValueError, match=r"agent params: speed: unknown key; valid keys: approach, smooth"):
         make_agent("minwarping", params={"speed": 1.0})
     with pytest.raises(ValueError, match=r"approach: expected a number > 0 and <= 1, got 0\.0"):
         MinWarpingHomingParams(approach=0.0)
