@@ -256,13 +256,22 @@ def bench_homing(scene: str = "computer-lab", steps: int = 100, seed: int = 0) -
     ``steps_per_s`` of the loop, ``steps_per_cpu_s`` (per CPU second of this process, which other
     load disturbs less) and ``test_room_pano384full_per_s``, the render benchmark's in-run reference
     (:func:`sim.render.bench.test_room_rate`) measured in the same process, so that runs on busy
-    machines compare as ratios. Run it under ``taskset -c 0`` for a one-core figure.
+    machines compare as ratios. The loop and the reference both run on one thread
+    (:func:`sim.render.bench.one_core`: llvmpipe, OpenCV and torch pinned to one thread; llvmpipe
+    only if this process has no GL context yet, as in a fresh ``panonav bench homing``).
     """
-    from sim.envs.homing import HomingEnv
-    from sim.render.bench import test_room_rate
+    from sim.render.bench import one_core
 
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    with one_core():
+        return _bench_homing(scene, steps, seed)
+
+
+def _bench_homing(scene: str, steps: int, seed: int) -> dict[str, float]:
+    from sim.envs.homing import HomingEnv
+    from sim.render.bench import test_room_rate
+
     env = HomingEnv(scene=scene)
     try:
         agent = make_agent("minwarping", control_period=env.config.control_period)

@@ -10,9 +10,11 @@ scene spec) that the renderer's own tests use.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import time
+from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -20,7 +22,32 @@ import numpy as np
 from sim.render.cube_rig import add_cube_cameras, configure_visual
 from vpr.data.cli_args import finite_float, int_range
 
-__all__ = ["build_test_room", "test_room_rate", "run_render_benchmark", "add_bench_render_parser"]
+__all__ = ["build_test_room", "one_core", "test_room_rate", "run_render_benchmark", "add_bench_render_parser"]
+
+
+@contextlib.contextmanager
+def one_core() -> Iterator[None]:
+    """Run the body on one thread: ``LP_NUM_THREADS=1`` (Mesa llvmpipe's render threads; it only
+    takes effect if no GL context exists yet in this process, as in a fresh CLI process),
+    ``cv2.setNumThreads(1)`` and ``torch.set_num_threads(1)``; the previous settings are restored
+    afterwards (for library callers). Every benchmark here and its in-run reference run inside it,
+    so that their ratio compares one core with one core."""
+    import cv2
+    import torch
+
+    saved = (os.environ.get("LP_NUM_THREADS"), cv2.getNumThreads(), torch.get_num_threads())
+    os.environ["LP_NUM_THREADS"] = "1"
+    cv2.setNumThreads(1)
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        if saved[0] is None:
+            os.environ.pop("LP_NUM_THREADS", None)
+        else:
+            os.environ["LP_NUM_THREADS"] = saved[0]
+        cv2.setNumThreads(saved[1])
+        torch.set_num_threads(saved[2])
 
 
 def build_test_room(face_size: int = 128, seed: int = 0, n_boxes: int = 30,
@@ -115,24 +142,8 @@ def run_render_benchmark(seconds_per_case: float = 2.0, face_size: int = 128,
     ``cube_ms`` is the time to submit the five faces, ``read_ms`` includes waiting for the
     rasteriser, so their sum is the cube map's cost.
     """
-    import cv2
-    import torch
-
-    # One core. LP_NUM_THREADS only takes effect if no GL context exists yet in this process (the
-    # CLI runs in a fresh one); thread settings are restored afterwards for library callers.
-    saved = (os.environ.get("LP_NUM_THREADS"), cv2.getNumThreads(), torch.get_num_threads())
-    os.environ["LP_NUM_THREADS"] = "1"
-    cv2.setNumThreads(1)
-    torch.set_num_threads(1)
-    try:
+    with one_core():
         out = _measure(seconds_per_case, face_size, scene, batch_static, lighting)
-    finally:
-        if saved[0] is None:
-            os.environ.pop("LP_NUM_THREADS", None)
-        else:
-            os.environ["LP_NUM_THREADS"] = saved[0]
-        cv2.setNumThreads(saved[1])
-        torch.set_num_threads(saved[2])
     return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
 
 

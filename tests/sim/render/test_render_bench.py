@@ -29,3 +29,20 @@ def test_benchmark_keys_and_cli_json(capsys):
 def test_bench_unknown_scene_is_an_error():
     with pytest.raises(ValueError, match="unknown scene 'kitchen'"):
         run_render_benchmark(0.01, scene="kitchen")
+
+
+def test_one_core_pins_and_restores_the_thread_settings(monkeypatch):
+    import os
+
+    import cv2
+    import torch
+
+    from sim.render.bench import one_core
+
+    monkeypatch.setenv("LP_NUM_THREADS", "4")
+    before = (cv2.getNumThreads(), torch.get_num_threads())
+    with one_core():
+        assert os.environ["LP_NUM_THREADS"] == "1"
+        assert cv2.getNumThreads() == 1 and torch.get_num_threads() == 1
+    assert os.environ["LP_NUM_THREADS"] == "4"
+    assert (cv2.getNumThreads(), torch.get_num_threads()) == before
