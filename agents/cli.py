@@ -17,7 +17,7 @@ The ``agents`` commands: ``panonav homing run --scene S [--snapshot-variant A] [
 [--out DIR] [--json]`` runs closed-loop homing episodes (:func:`agents.homing_run.run_homing`) and
 prints success rate, final distance (mean, median), SPL and steps/s; ``--json`` prints the summary
 as one JSON object. The hybrid agents need ``--checkpoint`` (a ``panonav train hybrid`` run,
-:mod:`agents.learned`). ``panonav homing matrix [--settings all|S,S] [--illumination same,cross]
+:mod:`agents.learned`). ``panonav homing matrix [--settings all|S,S] [--illumination same,cross,...]
 [--ground none,ramp,...] [--agents minwarping,...] [--checkpoint [AGENT=]RUN_DIR ...] --episodes N
 --out DIR [--workers K] [--ray ADDRESS|local]`` runs the homing matrix (:mod:`agents.homing_matrix`,
 resumable per cell) and prints its table. ``panonav localization run --scene S [--agent
@@ -344,7 +344,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     mx = hsub.add_parser("matrix", help="homing over settings x illumination x ground x agents (resumable)")
     mx.add_argument("--settings", default="all", help="'all' or comma-separated scene names (default all)")
     mx.add_argument("--illumination", default="same",
-                    help="same and/or cross (day -> night), comma-separated")
+                    help="same, day-night (snapshot under the first variant, current views at "
+                         "night), night-day (the reverse) and/or cross (both directions), "
+                         "comma-separated")
     mx.add_argument("--ground", default="none",
                     help="none and/or ramp, threshold, carpet, bump (comma-separated; default none)")
     mx.add_argument("--agents", default="minwarping", help=f"comma-separated, of {', '.join(AGENTS)}")

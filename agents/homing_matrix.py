@@ -4,7 +4,10 @@ A *cell* is one setting (scene), one condition and one agent; :func:`run_cell` p
 with :func:`agents.homing_run.run_homing` (the code of ``panonav homing run``). Conditions:
 
 - ``same``: the scene's first (constant) lighting variant for the snapshot and the current views;
-- ``cross``: snapshot under the first variant, current views under ``night`` (day -> night);
+- ``day-night``: snapshot under the first variant ("day"), current views under ``night``;
+- ``night-day``: the other direction, snapshot under ``night``, current views under the first
+  variant (``--illumination cross`` asks for both directions; scenes without a ``night``
+  variant have neither cell);
 - a ground feature (``ramp``, ``threshold``, ``carpet``, ``bump``): the same light, the robot
   driving in the world with that feature built in (scenes without it have no such cell).
 
@@ -40,14 +43,17 @@ from vpr.data.atomic import atomic_write_bytes
 __all__ = ["ILLUMINATIONS", "GROUNDS", "MatrixCell", "plan_cells", "run_cell", "run_matrix",
            "matrix_table", "write_reports"]
 
-ILLUMINATIONS = ("same", "cross")
+#: ``--illumination`` choices: ``cross`` stands for both directions (:data:`CROSS_DIRECTIONS`)
+ILLUMINATIONS = ("same", "cross", "day-night", "night-day")
+CROSS_DIRECTIONS = ("day-night", "night-day")
 GROUNDS = ("none", "ramp", "threshold", "carpet", "bump")
 CROSS_VARIANT = "night"
 
 
 @dataclass(frozen=True)
 class MatrixCell:
-    """One cell: ``setting`` (scene name), ``condition`` (``same``, ``cross`` or a ground feature),
+    """One cell: ``setting`` (scene name), ``condition`` (``same``, ``day-night``, ``night-day`` or a
+    ground feature),
     ``agent``; ``snapshot_variant`` / ``current_variant`` as passed to the environment."""
 
     setting: str
@@ -78,7 +84,8 @@ def plan_cells(settings: list[str] | None = None, illumination: tuple[str, ...] 
 
     Args:
         settings: scene names (None = every shipped setting).
-        illumination: ``same`` and/or ``cross`` (cells on flat ground, i.e. with ground ``none``).
+        illumination: ``same``, ``day-night``, ``night-day`` and/or ``cross`` (both directions);
+            cells on flat ground, i.e. with ground ``none``.
         ground: ``none`` and/or ground features; a feature gives same-light cells in the scenes
             that have it.
         agents: agent names (:data:`agents.homing.AGENTS`).
@@ -92,6 +99,9 @@ def plan_cells(settings: list[str] | None = None, illumination: tuple[str, ...] 
     names = scene_names()
     settings = names if settings is None else _choices("settings", list(settings), tuple(names))
     illumination = _choices("illumination", list(illumination), ILLUMINATIONS)
+    if "cross" in illumination:
+        at = illumination.index("cross")
+        illumination = list(dict.fromkeys(illumination[:at] + list(CROSS_DIRECTIONS) + illumination[at + 1:]))
     ground = _choices("ground", list(ground), GROUNDS)
     agents = _choices("agents", list(agents), AGENTS)
     cells = []
@@ -102,8 +112,9 @@ def plan_cells(settings: list[str] | None = None, illumination: tuple[str, ...] 
         if "none" in ground:
             if "same" in illumination:
                 conditions.append(("same", None, None))
-            if "cross" in illumination and CROSS_VARIANT in variants:
-                conditions.append(("cross", first, CROSS_VARIANT))
+            if CROSS_VARIANT in variants:
+                directions = {"day-night": (first, CROSS_VARIANT), "night-day": (CROSS_VARIANT, first)}
+                conditions += [(c, *directions[c]) for c in illumination if c in directions]
         conditions += [(g, first, g) for g in ground if g != "none" and g in variants]
         cells += [MatrixCell(setting, c, a, s, v) for c, s, v in conditions for a in agents]
     return cells

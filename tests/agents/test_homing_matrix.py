@@ -39,11 +39,16 @@ def test_plan_cells_conditions_and_bad_names():
     cells = plan_cells(["lab", "home-office"], ["same", "cross"], ["none", "ramp", "threshold"], ["oracle"])
     keys = [c.key for c in cells]
     # lab has night and a threshold but no ramp; home-office has night and a threshold
-    assert keys == ["lab__same__oracle", "lab__cross__oracle", "lab__threshold__oracle",
-                    "home-office__same__oracle", "home-office__cross__oracle",
-                    "home-office__threshold__oracle"]
+    # cross = both directions
+    assert keys == ["lab__same__oracle", "lab__day-night__oracle", "lab__night-day__oracle",
+                    "lab__threshold__oracle", "home-office__same__oracle", "home-office__day-night__oracle",
+                    "home-office__night-day__oracle", "home-office__threshold__oracle"]
     assert cells[1].snapshot_variant == "day" and cells[1].current_variant == "night"
-    assert cells[0].snapshot_variant is None and cells[2].current_variant == "threshold"
+    assert cells[2].snapshot_variant == "night" and cells[2].current_variant == "day"
+    one = plan_cells(["lab"], ["night-day"], ["none"], ["oracle"])
+    assert [c.key for c in one] == ["lab__night-day__oracle"]
+    assert plan_cells(["lab"], ["cross", "night-day"]) == plan_cells(["lab"], ["cross"])
+    assert cells[0].snapshot_variant is None and cells[3].current_variant == "threshold"
     with pytest.raises(ValueError, match=r"ground: unknown 'stairs'; valid: none, ramp"):
         plan_cells(["lab"], ground=["stairs"])
     with pytest.raises(ValueError, match=r"settings: unknown 'moon'; valid: .*computer-lab"):
