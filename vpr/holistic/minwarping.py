@@ -44,7 +44,6 @@ Example:
 
 from __future__ import annotations
 
-import functools
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -232,21 +231,15 @@ class MinWarping:
         w = self.width
         return (ac + w // 2 - pc) % w, (-pc) % w
 
-    @functools.cached_property
-    def _swap_index(self) -> np.ndarray:
-        """int64 ``[n_alpha * n_psi]``: flat index into the swapped-role grid of each step of the
-        original grid (nearest step); the same for every pair, so computed once."""
+    def _symmetric_grid(self, g1: np.ndarray, g2: np.ndarray) -> np.ndarray:
+        """Add the swapped-role grid ``g2`` mapped onto the original grid ``g1`` (nearest step)."""
         prm, w = self.params, self.width
         a, p = np.meshgrid(np.arange(prm.n_alpha), np.arange(prm.n_psi), indexing="ij")
         ac, pc = self._grid_pose(a, p)
         ac2, pc2 = self._swap_cols(ac, pc)
         a2 = np.rint(ac2 * prm.n_alpha / w).astype(np.int64) % prm.n_alpha
         p2 = np.rint(pc2 * prm.n_psi / w).astype(np.int64) % prm.n_psi
-        return (a2 * prm.n_psi + p2).ravel()
-
-    def _symmetric_grid(self, g1: np.ndarray, g2: np.ndarray) -> np.ndarray:
-        """Add the swapped-role grid ``g2`` mapped onto the original grid ``g1`` (nearest step)."""
-        total = g1 + g2.ravel()[self._swap_index].reshape(g1.shape)
+        total = g1 + g2[a2, p2]
         return total if np.isfinite(total).any() else 2 * g1  # compass-pruned sets may not overlap
 
     def search_stacks(self, fwd: Stack, bwd: Stack | None, return_grid: bool = False) -> WarpResult:
