@@ -13,17 +13,30 @@ to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed 
 MinWarping (snapshot vs current view, symmetric search) every step. Far from home the estimates
 are accurate (a few degrees) but the image distance ``d_min`` is flat and noisy; within about 0.3 m
 it is the other way round: ``d_min`` falls steeply towards home while the home vector scatters by
-tens of degrees. So the agent
+tens of degrees (and is often biased by 20-30 deg, so a line towards it misses home sideways). In
+rooms with a near-symmetric layout the rotation estimate also flips by about pi for stretches of
+the way (a second minimum of the search), with a home vector to match. So the agent
 
-1. folds every estimate into a filtered home direction in the snapshot frame, ``beta = h + psi``
-   (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` (the compass keeps the
-   line as the robot turns) at ``cruise`` speed;
-2. once the estimates scatter (running mean deviation above ``near_scatter``) it is near home: it
+1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
+   takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
+   outside is an outlier and neither it nor its home vector is used; ``relock`` consecutive
+   outliers that agree with each other replace the tracked rotation (the first one was wrong);
+2. folds every accepted estimate into a filtered home direction in the snapshot frame,
+   ``beta = h + psi`` (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` at
+   ``cruise`` speed;
+3. once the estimates scatter (the median of the last ``scatter_window`` deviations from
+   ``beta`` above ``near_scatter``; a median, so one outlier does not count) it is near home: it
    freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home;
-3. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands); when
-   ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw home
-   vector points behind (``behind_votes`` of the last ``votes_of``), it has passed home: it backs
-   up to where ``d_min`` was lowest (at most ``max_back_m``) and stops ("I am home").
+4. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands; the
+   minimum's place is where the averaged distances were taken, not where the average is known);
+   when ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw
+   home vector points behind (``behind_votes`` of the last ``votes_of``), it has passed home: it
+   backs up to where ``d_min`` was lowest (at most ``max_back_m``);
+5. side search (``side_search``): a biased line passes home at its closest point, abeam. From
+   there it turns a quarter turn towards the side the home vectors pointed to when it passed and
+   searches that line for the minimum of ``d_min`` the same way (at most ``max_side_m``, no
+   behind votes), backs up to it, and if the minimum stayed where the search started it searches
+   the other side driving in reverse; then it stops ("I am home").
 
 A stop rule on ``d_min`` alone fires on its noise far from home (low-texture rooms), and a home
 vector followed step by step near home makes the robot circle; both were the failures of the
@@ -66,7 +79,7 @@ __all__ = [
 HYBRID_AGENTS = ("hybrid-mw", "hybrid-vc")
 AGENTS = ("minwarping", "oracle", "random", *HYBRID_AGENTS)
 STOP = np.zeros(2, dtype=np.float32)
-PHASES = ("approach", "back", "stop")
+PHASES = ("approach", "back", "side", "side_back", "stop")
 
 
 def steer(
@@ -164,21 +177,32 @@ class MinWarpingHomingParams(DriveParams):
 
     Attributes:
         (the drive fields of :class:`DriveParams`: ``approach`` is the speed once the estimates
-        scatter (near home) and while backing up)
+        scatter (near home), while backing up and on the side searches)
         cruise: forward speed while the home-vector estimates agree (far from home).
         gate: an estimate of the home direction (snapshot frame) further than this from the
             filtered one is an outlier and does not update it.
         gain: weight of a new estimate in the filtered home direction (0-1).
-        near_scatter: the agent counts as near home once the running mean of the estimates'
-            deviation from the filtered direction exceeds this (rad).
-        scatter_gain: weight of a new deviation in that running mean (0-1).
+        near_scatter: the agent counts as near home once the median of the last
+            ``scatter_window`` deviations of the estimates from the filtered direction exceeds
+            this (rad; a median, so one outlier does not count).
+        scatter_window: number of deviations in that median.
+        psi_gate: a rotation estimate further than this from the tracked rotation (the last one
+            plus the turn commanded since) is an outlier: neither it nor its home vector is used.
+        psi_gain: weight of an accepted rotation estimate in the tracked rotation (0-1).
+        relock: this many consecutive rotation outliers that agree with each other (within
+            ``psi_gate``) replace the tracked rotation.
+        omega_max: the robot's turn-rate limit (rad/s), for the rotation odometry.
         rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
-            with ``overshoot_m`` driven past that minimum and the raw home vector pointing behind,
-            counts as "passed home".
-        overshoot_m: path driven past the minimum before "passed home" can hold.
+            with ``overshoot_m`` driven past that minimum (and, on the line home, the raw home
+            vector pointing behind), counts as "passed the minimum".
+        overshoot_m: path driven past the minimum before "passed the minimum" can hold.
         behind, behind_votes, votes_of: a raw home vector beyond ``behind`` points behind;
             ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
-        max_back_m: the longest way it backs up to the minimum.
+        max_back_m: the longest way it backs up to the minimum of the line home.
+        side_search: after the line home, search the line across it through its minimum (first
+            towards the side the home vectors pointed to when passing, then the other side if
+            the minimum stays where the search started).
+        max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search; unused with another ``estimator``).
@@ -187,15 +211,21 @@ class MinWarpingHomingParams(DriveParams):
     cruise: float = param(0.8, gt=0, le=1)
     gate: float = param(math.radians(35.0), gt=0)
     gain: float = param(0.2, gt=0, le=1)
-    near_scatter: float = param(math.radians(7.0), gt=0)
-    scatter_gain: float = param(0.3, gt=0, le=1)
+    near_scatter: float = param(math.radians(10.0), gt=0)
+    scatter_window: int = param(7, ge=1)
+    psi_gate: float = param(math.radians(20.0), gt=0)
+    psi_gain: float = param(0.5, gt=0, le=1)
+    relock: int = param(25, ge=1)
+    omega_max: float = param(2.0, ge=0)
     rise: float = param(0.03, ge=0)
     overshoot_m: float = param(0.04, ge=0)
     behind: float = param(math.radians(100.0), ge=0)
     behind_votes: int = param(3, ge=1)
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
-    give_up_steps: int = param(200, ge=1)
+    side_search: bool = True
+    max_side_m: float = param(0.3, gt=0)
+    give_up_steps: int = param(250, ge=1)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
@@ -206,8 +236,8 @@ class MinWarpingHomingParams(DriveParams):
 
 
 class MinWarpingHomingAgent(HomingAgent):
-    """Visual homing with MinWarping: line approach, minimum search, back-up; see the module
-    docstring.
+    """Visual homing with MinWarping: rotation tracking, line approach, minimum search, back-up,
+    side search; see the module docstring.
 
     Args:
         params: controller parameters (default :class:`MinWarpingHomingParams`; from a mapping:
@@ -232,20 +262,48 @@ class MinWarpingHomingAgent(HomingAgent):
 
     def _reset_state(self) -> None:
         self._beta: float | None = None  # filtered home direction in the snapshot frame
+        self._psi: float | None = None  # tracked rotation yaw_C - yaw_S
+        self._psi_out: list[float] = []  # consecutive rotation outliers
+        self._devs: list[float] = []
         self._scatter = 0.0
         self._near = False
         self._near_steps = 0
         self._recent: list[float] = []
+        self._recent_s: list[float] = []
         self._votes: list[bool] = []
-        self._s = 0.0  # signed odometry along the path (m), from the commands
+        self._sides: list[float] = []
+        self._leg = 0  # 0: the line home; 1, 2: the side search (2 drives it in reverse)
+        self._line = 0.0  # the side search's line in the snapshot frame
+        self._side = 1.0
+        self._s = 0.0  # signed odometry along the current line (m), from the commands
         self._d_low = math.inf
         self._s_low = 0.0
+        self._s_back = 0.0
         self._phase = "approach"
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
         self.estimator.reset()
         self._reset_state()
+
+    def _track_psi(self, psi: float) -> bool:
+        """Fold the rotation estimate ``psi`` into the tracked rotation (which already holds the
+        turn commanded since the last step); False if it is an outlier."""
+        p = self.params
+        if self._psi is None:
+            self._psi = psi
+            return True
+        innovation = wrap_angle(psi - self._psi)
+        if abs(innovation) < p.psi_gate:
+            self._psi = wrap_angle(self._psi + p.psi_gain * innovation)
+            self._psi_out = []
+            return True
+        self._psi_out.append(psi)
+        if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
+                                                  for x in self._psi_out[-p.relock:]):
+            self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
+            return True
+        return False
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
@@ -258,39 +316,80 @@ class MinWarpingHomingAgent(HomingAgent):
         dev = wrap_angle(beta - self._beta)
         if abs(dev) < p.gate and not self._near:
             self._beta = wrap_angle(self._beta + p.gain * dev)
-        self._scatter += p.scatter_gain * (min(abs(dev), p.gate) - self._scatter)
+        self._devs.append(min(abs(dev), p.gate))
+        del self._devs[: -p.scatter_window]
+        if len(self._devs) == p.scatter_window:
+            self._scatter = float(np.median(self._devs))
         return dev
 
-    def _passed_home(self, d_smooth: float) -> bool:
+    def _passed_minimum(self, d_smooth: float) -> bool:
+        """On the current line: the minimum of ``d_min`` lies behind (see the module docstring)."""
         p = self.params
-        rising = d_smooth > self._d_low * (1.0 + p.rise) and self._s - self._s_low > p.overshoot_m
+        past = (self._s_low - self._s) if self._leg == 2 else (self._s - self._s_low)
+        rising = d_smooth > self._d_low * (1.0 + p.rise) and past > p.overshoot_m
+        if self._leg > 0:
+            return rising or abs(self._s) > p.max_side_m
         return rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes
+
+    def _start_side_leg(self) -> None:
+        """Begin a side search at the current place: leg 1 a quarter turn off the line home
+        towards the side the home vectors pointed to, leg 2 the same line in reverse."""
+        assert self._beta is not None
+        if self._leg == 0:
+            self._side = 1.0 if sum(self._sides) >= 0 else -1.0
+            self._line = wrap_angle(self._beta + self._side * math.pi / 2)
+        self._leg += 1
+        self._s = self._s_low = 0.0
+        self._recent, self._recent_s = self._recent[-1:], [0.0]
+        self._d_low = self._recent[0]
+        self._phase = "side"
+
+    def _after_back(self) -> None:
+        """At the minimum of the current line: the next leg or stop."""
+        p = self.params
+        if self._leg == 0 and p.side_search:
+            self._start_side_leg()
+        elif self._leg == 1 and abs(self._s_low) <= p.overshoot_m:
+            self._start_side_leg()  # the minimum stayed at the start: the other side
+        else:
+            self._phase = "stop"
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         p = self.params
         if self.stopped:
             return STOP.copy()
-        d, h, psi = self.estimator.estimate(obs["snapshot"], obs["current"])
-        dev = self._update_direction(h, psi)
+        d, h, psi_raw = self.estimator.estimate(obs["snapshot"], obs["current"])
+        accepted = self._track_psi(psi_raw)
+        assert self._psi is not None
+        psi = self._psi
+        dev = self._update_direction(h, psi) if accepted else math.nan
         self._near = self._near or self._scatter > p.near_scatter
         self._near_steps += int(self._near)
         self._recent.append(d)
-        del self._recent[: -p.smooth]
+        self._recent_s.append(self._s)
+        del self._recent[: -p.smooth], self._recent_s[: -p.smooth]
         d_smooth = float(np.mean(self._recent))
-        self._votes.append(abs(h) > p.behind)
-        del self._votes[: -p.votes_of]
-        if self._phase == "approach" and d_smooth < self._d_low:
-            self._d_low, self._s_low = d_smooth, self._s
-        if self._phase == "approach" and self._passed_home(d_smooth):
-            self._phase = "back"
-            self._s_back = max(self._s_low, self._s - p.max_back_m)
-        if self._phase == "back" and self._s <= self._s_back:
-            self._phase = "stop"
+        s_smooth = float(np.mean(self._recent_s))  # where the averaged distances were taken
+        if accepted:
+            self._votes.append(abs(h) > p.behind)
+            self._sides.append(math.sin(h))
+            del self._votes[: -p.votes_of], self._sides[: -p.votes_of]
+        reverse = self._leg == 2
+        if self._phase in ("approach", "side"):
+            if d_smooth < self._d_low:
+                self._d_low, self._s_low = d_smooth, s_smooth
+            if self._passed_minimum(d_smooth):
+                self._phase = "back" if self._phase == "approach" else "side_back"
+                self._s_back = max(self._s_low, self._s - p.max_back_m) if self._leg == 0 else self._s_low
+        if self._phase in ("back", "side_back") and (self._s >= self._s_back if reverse
+                                                     else self._s <= self._s_back):
+            self._after_back()
+            reverse = self._leg == 2
         if self._near_steps > p.give_up_steps:
             self._phase = "stop"
         assert self._beta is not None
-        target = wrap_angle(self._beta - psi)  # the filtered home direction in C's frame
-        speed = p.approach if self._near else p.cruise
+        line = self._beta if self._leg == 0 else self._line
+        target = wrap_angle(line - psi)  # the line's direction in C's frame
         self.diagnostics = {
             "d_min": d,
             "d_smooth": d_smooth,
@@ -299,18 +398,24 @@ class MinWarpingHomingAgent(HomingAgent):
             "target": target,
             "deviation": dev,
             "scatter": self._scatter,
+            "psi_raw": psi_raw,
             "psi": psi,
+            "psi_outlier": float(not accepted),
             "odometry_m": self._s,
             "near": float(self._near),
+            "leg": float(self._leg),
             "phase": float(PHASES.index(self._phase)),
         }
         if self._phase == "stop":
             self.stopped = True
             return STOP.copy()
+        speed = p.approach if self._near or self._leg > 0 else p.cruise
         action = steer(target, speed, p.turn_gain, p.turn_in_place)
-        if self._phase == "back":
+        backing = self._phase in ("back", "side_back")
+        if backing != reverse:  # drive backwards along the line, keeping its heading
             action[0] = -p.approach
         self._s += float(action[0]) * p.v_max * p.control_period
+        self._psi = wrap_angle(psi + float(action[1]) * p.omega_max * p.control_period)
         return action
 
 

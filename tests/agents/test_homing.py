@@ -9,6 +9,7 @@ import pytest
 
 from agents.homing import MinWarpingHomingAgent, MinWarpingHomingParams, RandomAgent, make_agent, steer
 from agents.homing_run import EpisodeRecord, run_homing, summarize
+from vpr.data.angles import wrap_angle
 from vpr.holistic.minwarping import MinWarpingParams
 
 
@@ -78,3 +79,61 @@ def test_minwarping_agent_homes_in_a_low_texture_room():
     res = run_homing(scene="blank-living-room", agent="minwarping", episodes=1, seed=3)
     assert res.summary["success_rate"] == 1.0, res.to_json()
     assert res.episodes[0].path_length_m > res.episodes[0].start_distance_m  # it went through home and back
+
+
+class _HomingField:
+    """A kinematic robot (unicycle, the env's limits) and a MinWarping-like estimator of it, with
+    the two faults seen in the rendered rooms: within 0.6 m of home the home vector is biased by
+    ``bias`` (rad), so the line home misses home sideways; between 0.6 and 0.9 m most rotation
+    estimates flip by pi (a symmetric room), with a home vector off by up to a radian. ``d_min``
+    grows with the distance from home; the home-vector noise grows near home. Seeded."""
+
+    def __init__(self, start: tuple[float, float, float], bias: float, flip: float, seed: int) -> None:
+        self.x, self.y, self.yaw = start
+        self.bias, self.flip, self.rng = bias, flip, np.random.default_rng(seed)
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        r = math.hypot(self.x, self.y)
+        h = math.atan2(-self.y, -self.x) - self.yaw + (self.bias if r < 0.6 else 0.0)
+        h += self.rng.normal(0.0, 0.02 + 0.03 / max(r, 0.02))
+        psi = self.yaw
+        if 0.6 < r < 0.9 and self.rng.random() < self.flip:
+            psi, h = psi + math.pi, h + self.rng.uniform(-1.0, 1.0)
+        d = min(1.0, 0.05 + 0.3 * r + 0.003 * float(self.rng.normal()))
+        return d, wrap_angle(h), wrap_angle(psi)
+
+    def reset(self) -> None:
+        pass
+
+    def move(self, action: np.ndarray, dt: float = 0.1) -> None:
+        self.yaw = wrap_angle(self.yaw + float(action[1]) * 2.0 * dt)
+        self.x += float(action[0]) * 0.3 * dt * math.cos(self.yaw)
+        self.y += float(action[0]) * 0.3 * dt * math.sin(self.yaw)
+
+
+def _field_episode(seed: int, **params) -> float:
+    """Final distance (m) of the MinWarping controller on a :class:`_HomingField` episode."""
+    rng = np.random.default_rng(seed)
+    a, r = rng.uniform(-math.pi, math.pi), rng.uniform(0.8, 1.8)
+    field = _HomingField((r * math.cos(a), r * math.sin(a), rng.uniform(-math.pi, math.pi)), 0.4, 0.6, seed)
+    agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {})
+    for _ in range(600):
+        action = agent.act(obs, {})
+        if agent.stopped:
+            break
+        field.move(action)
+    assert agent.stopped
+    return math.hypot(field.x, field.y)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_rotation_tracking_and_side_search_bring_the_controller_home(seed):
+    assert _field_episode(seed) < 0.08
+
+
+def test_without_rotation_tracking_or_side_search_the_controller_misses():
+    # the same episode: rotation flips turn it away (no gate), the biased line passes home sideways
+    assert _field_episode(0, psi_gate=4.0) > 0.3
+    assert _field_episode(0, side_search=False) > 0.09
