@@ -10,12 +10,13 @@ to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed 
 ``speed * cos(h)^2`` while ``|h|`` is below ``turn_in_place`` and zero otherwise (turn first).
 
 :class:`MinWarpingHomingAgent` estimates the home vector ``h`` and the rotation ``psi`` with
-MinWarping (snapshot vs current view, symmetric search) every step. Far from home the estimates
-are accurate (a few degrees) but the image distance ``d_min`` is flat and noisy; within about 0.3 m
-it is the other way round: ``d_min`` falls steeply towards home while the home vector scatters by
-tens of degrees (and is often biased by 20-30 deg, so a line towards it misses home sideways). In
-rooms with a near-symmetric layout the rotation estimate also flips by about pi for stretches of
-the way (a second minimum of the search), with a home vector to match. So the agent
+MinWarping (snapshot vs current view, symmetric search, paper 001's 7 x 7 prefilter) every step.
+Far from home the estimates are accurate (a few degrees) but the image distance ``d_min`` is flat
+and noisy; within about 0.3 m it is the other way round: ``d_min`` falls steeply towards home while
+the home vector scatters by tens of degrees (and is often biased by 20-30 deg, so a line towards it
+misses home sideways). In rooms with a near-symmetric layout the rotation estimate also flips by
+about pi for stretches of the way (a second minimum of the search), with a home vector to match. So
+the agent
 
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
@@ -141,8 +142,15 @@ class MinWarpingEstimator:
         """Nothing to forget between episodes."""
 
 
+#: the 7 x 7 prefilter of paper 001 (Table B.19) before the edge filter: without it a rotation of
+#: the robot by under a degree at home raises ``d_min`` from about 0.04 to 0.2-0.3 (the rendered
+#: pixels change with the pose; only the snapshot's own pose reproduces them), as much as 5-10 cm
+#: of travel, so the minimum of ``d_min`` along a line wanders with the heading
+HOMING_PREFILTER = 7
+
+
 def _symmetric_minwarping() -> MinWarpingParams:
-    return MinWarpingParams(symmetric=True)
+    return MinWarpingParams(symmetric=True, prefilter=HOMING_PREFILTER)
 
 
 @dataclass(frozen=True)
@@ -205,7 +213,8 @@ class MinWarpingHomingParams(DriveParams):
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
-            the defaults with the symmetric search; unused with another ``estimator``).
+            the defaults with the symmetric search and the 7 x 7 prefilter,
+            :data:`HOMING_PREFILTER`; unused with another ``estimator``).
     """
 
     cruise: float = param(0.8, gt=0, le=1)
