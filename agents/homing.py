@@ -10,13 +10,13 @@ to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed 
 ``speed * cos(h)^2`` while ``|h|`` is below ``turn_in_place`` and zero otherwise (turn first).
 
 :class:`MinWarpingHomingAgent` estimates the home vector ``h`` and the rotation ``psi`` with
-MinWarping (snapshot vs current view, symmetric search, paper 001's 7 x 7 prefilter) every step.
-Far from home the estimates are accurate (a few degrees) but the image distance ``d_min`` is flat
-and noisy; within about 0.3 m it is the other way round: ``d_min`` falls steeply towards home while
-the home vector scatters by tens of degrees (and is often biased by 20-30 deg, so a line towards it
-misses home sideways). In rooms with a near-symmetric layout the rotation estimate also flips by
-about pi for stretches of the way (a second minimum of the search), with a home vector to match. So
-the agent
+MinWarping (snapshot vs current view, symmetric search; no prefilter, see :data:`HOMING_PREFILTER`)
+every step. Far from home the estimates are accurate (a few degrees) but the image distance
+``d_min`` is flat and noisy; within about 0.3 m it is the other way round: ``d_min`` falls steeply
+towards home while the home vector scatters by tens of degrees (and is often biased by 20-30 deg,
+so a line towards it misses home sideways). In rooms with a near-symmetric layout the rotation
+estimate also flips by about pi for stretches of the way (a second minimum of the search), with a
+home vector to match. So the agent
 
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
@@ -142,11 +142,12 @@ class MinWarpingEstimator:
         """Nothing to forget between episodes."""
 
 
-#: the 7 x 7 prefilter of paper 001 (Table B.19) before the edge filter: without it a rotation of
-#: the robot by under a degree at home raises ``d_min`` from about 0.04 to 0.2-0.3 (the rendered
-#: pixels change with the pose; only the snapshot's own pose reproduces them), as much as 5-10 cm
-#: of travel, so the minimum of ``d_min`` along a line wanders with the heading
-HOMING_PREFILTER = 7
+#: prefilter of the agent's MinWarping (0 = none). Paper 001's 7 x 7 box (``minwarping:
+#: {prefilter: 7}``) makes ``d_min`` near home steadier under the same light (without it a turn
+#: of under a degree at home raises ``d_min`` from about 0.04 to 0.2-0.3: only the snapshot's own
+#: pose reproduces the rendered pixels) and took lab from 18 to 20 of 20 episodes, but day -> night
+#: lab fell from 9 of 10 to 1 of 20 with it (3 x 3: 20 of 20 and 7 of 10), so the default is none
+HOMING_PREFILTER = 0
 
 
 def _symmetric_minwarping() -> MinWarpingParams:
@@ -213,8 +214,8 @@ class MinWarpingHomingParams(DriveParams):
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
-            the defaults with the symmetric search and the 7 x 7 prefilter,
-            :data:`HOMING_PREFILTER`; unused with another ``estimator``).
+            the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
+            unused with another ``estimator``).
     """
 
     cruise: float = param(0.8, gt=0, le=1)
