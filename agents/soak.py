@@ -58,7 +58,9 @@ def _rss_mb() -> float:
 def _gl_contexts() -> int:
     from sim.render.gl_context import GLContext
 
-    return sum(1 for o in gc.get_objects() if isinstance(o, GLContext) and o._inner is not None)
+    # type(), not isinstance(): isinstance() on a weakref proxy whose referent died (left in the
+    # heap by other libraries) raises ReferenceError
+    return sum(1 for o in gc.get_objects() if issubclass(type(o), GLContext) and o._inner is not None)
 
 
 def process_sample() -> tuple[float, int, int]:
