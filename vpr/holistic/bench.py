@@ -174,10 +174,6 @@ def _batch(pairs, setup: BackendSetup, maps: int, threads: int, out: dict) -> No
 def _torch(pairs, setup: BackendSetup, out: dict) -> None:
     import torch
 
-    from vpr.holistic.backends import torch_planes as tp
-    from vpr.holistic.backends import torch_search as ts
-
-    tables, template = setup.tables, setup.template
     kern = make_backend("torch", setup)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
@@ -188,15 +184,9 @@ def _torch(pairs, setup: BackendSetup, out: dict) -> None:
             stk.append(_time(lambda s=s, c=c: kern.stack(s, c)))
             srch.append(_time(lambda st=st: st.search(None, False)))
             fwd.append(_time(lambda s=s, c=c: kern.stack(s, c).search(None, False)))
-            sg = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
-            cg = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
-
-            def backward(sg=sg, cg=cg):  # the protocol has no gradients: the torch functions directly
-                a, b = sg.clone().requires_grad_(True), cg.clone().requires_grad_(True)
-                score = ts.search(tp.scale_plane_stack(a, b, tables), template, N_ALPHA, N_PSI)[2]
-                score.sum().backward()
-
-            bwd.append(_time(backward))
+            sg, cg = _torch_image(s), _torch_image(c)
+            # the protocol has no gradients: the torch functions directly
+            bwd.append(_time(lambda sg=sg, cg=cg: _torch_forward_backward(sg, cg, setup)))
         out["torch_stack_ms"] = float(np.median(stk))
         out["torch_search_ms"] = float(np.median(srch))
         out["torch_total_ms"] = float(np.median(fwd))
@@ -206,6 +196,25 @@ def _torch(pairs, setup: BackendSetup, out: dict) -> None:
 
 
 SOFT_T = 0.05  # soft-min temperature of the torch per-thread figures (both levels)
+
+
+def _torch_image(image: np.ndarray):
+    """float32 ``[h, w, c]`` -> a contiguous torch tensor ``[1, c, h, w]`` (shares the memory)."""
+    import torch
+
+    return torch.from_numpy(image).permute(2, 0, 1)[None].contiguous()
+
+
+def _torch_forward_backward(sg, cg, setup: BackendSetup, temperature: float | None = None) -> None:
+    """Stack, search (hard, or soft min at ``temperature``) and the backward of the best score with
+    respect to both images ``[1, c, h, w]``."""
+    from vpr.holistic.backends import torch_planes as tp
+    from vpr.holistic.backends import torch_search as ts
+
+    a, b = sg.clone().requires_grad_(True), cg.clone().requires_grad_(True)
+    stack = tp.scale_plane_stack(a, b, setup.tables)
+    score = ts.search(stack, setup.template, N_ALPHA, N_PSI, None, temperature)[2]
+    score.sum().backward()
 
 
 def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
@@ -222,20 +231,14 @@ def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
     try:
         rows = []
         for s, c in pairs:
-            sg = torch.from_numpy(s).permute(2, 0, 1)[None].contiguous()
-            cg = torch.from_numpy(c).permute(2, 0, 1)[None].contiguous()
+            sg, cg = _torch_image(s), _torch_image(c)
             with torch.no_grad():
                 st = tp.scale_plane_stack(sg, cg, tables)
                 row = [_time(lambda sg=sg, cg=cg: tp.scale_plane_stack(sg, cg, tables), 2)]
                 row += [_time(lambda st=st, t=t: ts.search(st, template, N_ALPHA, N_PSI, None, t), 2)
                         for t in (None, SOFT_T)]  # fmt: skip
-
-            def both(t, sg=sg, cg=cg):
-                a, b = sg.clone().requires_grad_(True), cg.clone().requires_grad_(True)
-                score = ts.search(tp.scale_plane_stack(a, b, tables), template, N_ALPHA, N_PSI, None, t)[2]
-                score.sum().backward()
-
-            row += [_time(lambda: both(None), 2), _time(lambda: both(SOFT_T), 1)]
+            row += [_time(lambda sg=sg, cg=cg: _torch_forward_backward(sg, cg, setup), 2),
+                    _time(lambda sg=sg, cg=cg: _torch_forward_backward(sg, cg, setup, SOFT_T), 1)]
             rows.append(row)
         med = np.median(np.array(rows), 0)
         keys = ("stack", "search", "soft_search", "forward_backward", "soft_forward_backward")
