@@ -9,7 +9,10 @@ unsolicited limit hits and can arrive at any time, also glued in front of a repl
 How this driver stays correct on a real link:
 
 - **in step**: before each command it drops whatever already arrived (a late reply of an earlier
-  command, the power-up banner); a query only accepts ``* <number>`` and a plain command only a
+  command, the power-up banner). A command that was sent again after a timeout may still have
+  replies on the way (the unit was slow, not deaf); the driver counts them and, before the next
+  command, waits for them (at most ``timeout_s``) so that a late answer of ``PP`` is never taken
+  for the answer of ``TP``. A query only accepts ``* <number>`` and a plain command only a
   bare ``*``, so a stray reply of the other kind is skipped; init values (resolution, limits) are
   read twice and must agree;
 - **bounded**: every reply wait has a deadline (``timeout_s``; the await ``A`` gets one computed
@@ -96,6 +99,7 @@ class PanTilt:
         self.limit_hits: list[str] = []  # "P" / "T", every unsolicited limit message seen
         self.noise: deque[str] = deque(maxlen=200)  # latest lines that were no reply (banner, ...)
         self._buf = b""
+        self._owed = 0  # replies still on the way for earlier sends that timed out
         self._terse = False
         self.pan: AxisInfo | None = None
         self.tilt: AxisInfo | None = None
@@ -109,21 +113,53 @@ class PanTilt:
         for m in re.finditer(r"!([PT])(?! )", text):
             self.limit_hits.append(m.group(1))
 
-    def _flush(self) -> None:
+    @staticmethod
+    def _count_replies(text: str) -> int:
+        """Number of complete reply lines (``*...`` or ``! message``) in dropped input ``text``;
+        an echoed command in front and glued limit marks (``!P``) are skipped."""
+        n = 0
+        for line in re.split(r"[\r\n]", text)[:-1]:  # the last piece has no line end yet
+            line = re.sub(r"^(?:[A-Z]{1,2}[-+]?\d*\s+)?(?:![PT](?! ))*", "", line.strip())
+            n += line.startswith(("*", "! "))
+        return n
+
+    def _flush(self) -> int:
+        """Drop what already arrived; returns how many replies it held."""
         stale = self._buf + self.transport.discard_input()
         self._buf = b""
-        if stale:
-            self._note(stale.decode("ascii", "replace"))
+        if not stale:
+            return 0
+        text = stale.decode("ascii", "replace")
+        self._note(text)
+        return self._count_replies(text)
 
-    def _settle(self, max_s: float = 2.0) -> None:
-        """Read and drop input until the line is quiet for ``quiet_s`` (at most ``max_s``)."""
+    def _settle(self, max_s: float = 2.0) -> int:
+        """Read and drop input until the line is quiet for ``quiet_s`` (at most ``max_s``);
+        returns how many replies it dropped."""
         end = time.monotonic() + max_s
+        dropped = self._buf
         while time.monotonic() < end:
             chunk = self.transport.read(self.quiet_s)
             if not chunk:
                 break
-            self._note(chunk.decode("ascii", "replace"))
+            dropped += chunk
         self._buf = b""
+        text = dropped.decode("ascii", "replace")
+        self._note(text)
+        return self._count_replies(text + "\n")
+
+    def _drain_owed(self) -> None:
+        """Wait (at most ``timeout_s``) for the replies still owed to earlier retried sends and
+        drop them, so that none is taken for the reply of the next command."""
+        deadline = time.monotonic() + self.timeout_s
+        try:
+            while self._owed > 0:
+                line = self._line(deadline)
+                self._note(line)
+                self._owed -= self._count_replies(line + "\n")
+        except TimeoutError:
+            pass  # lost, not late (a dropped byte garbled it): nothing more will come
+        self._owed = 0
 
     def _line(self, deadline: float) -> str:
         while True:
@@ -163,19 +199,27 @@ class PanTilt:
 
     def _exchange(self, cmd: str, query: bool = False, timeout_s: float | None = None) -> str:
         """Send ``cmd`` and return its reply, with flush, deadline and bounded retries."""
+        if self._owed:
+            self._drain_owed()
         last = ""
+        unanswered = 0  # sends of this command whose reply has not been seen
         for attempt in range(self.retries + 1):
             try:
                 if attempt:
-                    self._settle()
-                self._flush()
+                    unanswered -= self._settle()
+                unanswered = max(0, unanswered - self._flush())
                 self.transport.write((cmd + " ").encode("ascii"))
-                return self._reply(cmd, query, time.monotonic() + (timeout_s or self.timeout_s))
+                value = self._reply(cmd, query, time.monotonic() + (timeout_s or self.timeout_s))
+                self._owed = unanswered  # the reply taken may be a late one of an earlier send
+                return value
             except TimeoutError:
                 last = f"no reply within {timeout_s or self.timeout_s:g} s"
+                unanswered += 1
             except ConnectionError as err:
                 last = str(err)
+                unanswered = 0  # a new link: replies on the old one are gone
                 self._reopen()
+        self._owed = unanswered
         raise PTUError(self.device, cmd, f"{last} (after {self.retries + 1} attempts)")
 
     def _reopen(self) -> None:

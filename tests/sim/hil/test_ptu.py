@@ -278,3 +278,63 @@ def test_emulator_command_line():
         if proc.poll() is None:
             proc.kill()
             proc.wait(timeout=5)
+
+
+class _ScriptedLink:
+    """A link whose replies arrive at scripted times: ``delays[cmd]`` lists, per send of ``cmd``,
+    how long its reply takes (seconds after the previous reply was out, like a busy unit)."""
+
+    name = "scripted"
+
+    def __init__(self, values: dict[str, int], delays: dict[str, list[float]]) -> None:
+        self.values, self.delays = values, {k: list(v) for k, v in delays.items()}
+        self.queue: list[tuple[float, bytes]] = []
+        self.sent: list[str] = []
+
+    def write(self, data: bytes) -> None:
+        cmd = data.decode("ascii").strip()
+        self.sent.append(cmd)
+        delay = self.delays.get(cmd, [0.0]).pop(0) if self.delays.get(cmd) else 0.0
+        start = max([time.monotonic()] + [t for t, _ in self.queue])
+        self.queue.append((start + delay, f"* {self.values[cmd]}\r\n".encode("ascii")))
+
+    def _ready(self) -> bytes:
+        now = time.monotonic()
+        out = b"".join(b for t, b in self.queue if t <= now)
+        self.queue = [(t, b) for t, b in self.queue if t > now]
+        return out
+
+    def read(self, timeout_s: float) -> bytes:
+        end = time.monotonic() + timeout_s
+        while True:
+            out = self._ready()
+            if out or time.monotonic() >= end:
+                return out
+            time.sleep(0.005)
+
+    def discard_input(self) -> bytes:
+        return self._ready()
+
+    def reconnect(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.timeout(20)
+def test_late_reply_of_a_retried_query_is_not_taken_for_the_next_one():
+    # PP times out (its reply comes after 0.5 s > timeout 0.4 s) and is sent again; the late first
+    # reply answers the retry, and the retry's own reply comes 0.3 s later, after TP was sent.
+    link = _ScriptedLink({"PP": 233, "TP": 58}, {"PP": [0.5, 0.3]})
+    ptu = PanTilt(link, timeout_s=0.4, quiet_s=0.05, initialize=False)
+    ptu._terse = True
+    assert ptu.command("PP", query=True) == "233"
+    assert ptu.command("TP", query=True) == "58"  # not the retried PP's second reply
+    assert link.sent == ["PP", "PP", "TP"]
+    assert ptu.command("TP", query=True) == "58"  # and the line is in step afterwards
+
+
+def test_count_replies_skips_echo_limits_and_noise():
+    count = PanTilt._count_replies
+    assert count("* 12\r\n!P\r\n#%@ x*y\r\nPP *3\r\n!T!P* 4\r\n! Illegal Command\r\n* 5") == 4
