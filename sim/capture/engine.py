@@ -88,7 +88,8 @@ def build_metadata(spec: DatasetSpec, origins: dict[str, tuple[float, float]]) -
     camera = _camera_info(spec.camera)
     sd = spec.to_dict()
     settings = {s["name"]: {"scene": s["scene"], "split": s["split"], "grid": s["grid"],
-                            "origin": list(origins[s["name"]]), "variants": s["variants"]}
+                            "origin": list(origins[s["name"]]), "variants": s["variants"],
+                            "lighting": resolved_lighting(spec, s["scene"])}
                 for s in sd["settings"]}
     meta = {"format": writer.FORMAT_NAME, "format_version": writer.FORMAT_VERSION,
             "panonav_version": panonav_version(), "name": spec.name, "seed": spec.seed,
@@ -207,16 +208,22 @@ def _run_local(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, flo
             bar.update(n)
 
 
+def resolved_lighting(spec: DatasetSpec, scene: str) -> str:
+    """The lighting mode (``classic`` / ``baked``) a setting of ``scene`` renders with: the dataset
+    spec's ``lighting``, else the scene spec's default."""
+    from sim.world.spec import load_spec
+
+    return str(spec.lighting or load_spec(scene).data["lighting"])
+
+
 def _prebake(spec: DatasetSpec, jobs: list, workers: int, progress: bool) -> None:
     """Bake once, in parallel, the (scene, variant) atlases the pending ``jobs`` of settings with
     baked lighting (the dataset spec's ``lighting``, else the scene spec's) need, so render
     workers find them cached."""
     from sim.light.prebake import prebake
-    from sim.world.spec import load_spec
 
     by_name = {s.name: s for s in spec.settings}
-    baked = {n for n, s in by_name.items()
-             if (spec.lighting or load_spec(s.scene).data["lighting"]) == "baked"}
+    baked = {n for n, s in by_name.items() if resolved_lighting(spec, s.scene) == "baked"}
     pairs = sorted({(by_name[j.setting].scene, j.scene_variant) for j in jobs if j.setting in baked})
     if pairs:
         prebake(pairs, workers=min(workers, len(pairs)), progress=progress, seed=spec.scene_seed)

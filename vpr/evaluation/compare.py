@@ -6,9 +6,10 @@ dataset into ``DIR/<label>/`` (the usual report each) and writes ``DIR/compariso
 papers' numbers (``configs/experiments/paper_reference.yaml``), the paper findings per dataset,
 and, for the pose protocol, the issue-11 targets (``targets`` in the reference file) per dataset.
 
-A dataset's label is its lighting mode from ``metadata.json`` (``spec.lighting``; ``default``
-when the spec left it to the scene) unless ``labels`` are given; repeated labels get the
-dataset name appended.
+A dataset's label is its lighting mode from ``metadata.json`` (``spec.lighting``, else the mode
+its settings were rendered with: ``settings.<name>.lighting``, ``mixed`` if they differ;
+``default`` for datasets written before that key existed) unless ``labels`` are given; repeated
+labels get the dataset name appended.
 """
 
 from __future__ import annotations
@@ -27,13 +28,20 @@ _STATS = ("median", "mean", "p95")
 
 
 def dataset_label(dataset: str | Path) -> str:
-    """``<lighting>`` of a dataset folder (from its metadata.json spec), ``default`` if unset."""
+    """``<lighting>`` of a dataset folder from its metadata.json: the spec's ``lighting``, else the
+    settings' resolved ``lighting`` (``mixed`` if they differ), else ``default`` (older datasets)."""
     path = Path(dataset) / "metadata.json"
     try:
         meta = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
         raise FileNotFoundError(f"{path}: cannot read dataset metadata: {err}") from None
-    return str((meta.get("spec") or {}).get("lighting") or "default")
+    lighting = (meta.get("spec") or {}).get("lighting")
+    if lighting:
+        return str(lighting)
+    modes = {s.get("lighting") for s in (meta.get("settings") or {}).values()}
+    if not modes or None in modes:
+        return "default"
+    return modes.pop() if len(modes) == 1 else "mixed"
 
 
 def _labels(datasets: list[Path], labels: list[str] | None) -> list[str]:

@@ -93,3 +93,23 @@ def test_vpr_comparison_layout():
     assert "| minwarping-ef | classic | 0.25 | – |" in md
     assert "| illumination_harder_than_rearranged: Illumination changes are more challenging" in md
     assert md.rstrip().endswith("| holds | undecided |")
+
+
+@pytest.mark.parametrize(("spec_lighting", "modes", "want"), [
+    ("classic", ["baked"], "classic"),          # the spec's mode wins
+    (None, ["baked", "baked"], "baked"),         # else the settings' resolved mode
+    (None, ["baked", "classic"], "mixed"),
+    (None, [None], "default"),                   # datasets written before the key existed
+])
+def test_dataset_label_resolves_the_scene_default(tmp_path, spec_lighting, modes, want):
+    settings = {f"s{i}": ({"lighting": m} if m else {}) for i, m in enumerate(modes)}
+    (tmp_path / "metadata.json").write_text(json.dumps(
+        {"spec": {"lighting": spec_lighting}, "settings": settings}))
+    assert dataset_label(tmp_path) == want
+
+
+def test_metadata_records_the_lighting_each_setting_rendered_with(two_datasets):
+    a, b = two_datasets
+    for path, mode in ((a, "baked"), (b, "classic")):
+        meta = json.loads((path / "metadata.json").read_text())
+        assert {s["lighting"] for s in meta["settings"].values()} == {mode}
