@@ -90,11 +90,17 @@ def pose_headline(results: PoseResults) -> dict[str, dict[str, float | None]]:
         for kind in KINDS:
             s = per[kind].summary_deg() if kind in per else None
             for q in ("bearing", "orientation"):
-                for stat in ("mean", "median", "p95"):
-                    row[f"{kind}_{q}_{stat}_deg"] = finite_or_none(s[q][stat]) if s else None
+                row |= _figures_deg(s, q, f"{kind}_")
                 row[f"{kind}_{q}_count"] = int(s[q]["count"]) if s else 0
         out[method] = row
     return out
+
+
+def _figures_deg(summary: dict[str, Any] | None, quantity: str, prefix: str = "") -> dict[str, float | None]:
+    """``{prefix}{quantity}_{mean,median,p95}_deg`` of a ``summary_deg()`` dict (None where the
+    figure is not finite or there is no summary)."""
+    return {f"{prefix}{quantity}_{stat}_deg": finite_or_none(summary[quantity][stat]) if summary else None
+            for stat in ("mean", "median", "p95")}
 
 
 def _paper_error_row(ref: dict[str, Any], kind: str, method: str) -> list[Any] | None:
@@ -216,10 +222,8 @@ def _database_section(results: PoseResults, out: Path) -> tuple[list[str], dict[
                 rows.append([method, db, o["median"], o["p95"], b["mean"], b["median"], b["p95"], o["count"]])
                 csv_rows += [[method, kind, db, q, s[q]["mean"], s[q]["median"], s[q]["p95"], s[q]["count"]]
                              for q in ("orientation", "bearing")]
-                doc.setdefault(method, {}).setdefault(kind, {})[db] = {
-                    f"{q}_{stat}_deg": finite_or_none(s[q][stat])
-                    for q in ("orientation", "bearing") for stat in ("mean", "median", "p95")
-                } | {"pairs": int(o["count"])}
+                doc.setdefault(method, {}).setdefault(kind, {})[db] = (
+                    _figures_deg(s, "orientation") | _figures_deg(s, "bearing") | {"pairs": int(o["count"])})
         if len({r[1] for r in rows}) > 1:
             md += [f"## Per database: {_KIND_TITLE[kind]}", "", markdown_table(header, rows), ""]
     write_csv(out / "pose_errors_by_database.csv", ["method", "kind", "database", "quantity", "mean_deg",
