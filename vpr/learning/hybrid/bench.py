@@ -15,8 +15,18 @@ memory, as training holds them after its first epoch) and times each phase per b
 - ``optimizer_s``: the Adam step; ``sample_s``: triplet sampling and image lookup.
 
 ``triplets_per_s`` = ``m`` / seconds per batch, the figure ``panonav train hybrid`` reports as
-``triplets_per_s`` (medians over the timed batches, after one warm-up batch). Figures depend on the
-machine and its load; tests never assert on them.
+``triplets_per_s`` (medians over the timed batches, after one warm-up batch).
+
+Every figure is also given as a ratio to an in-run reference (the machines are shared and noisy):
+:func:`reference_conv_s`, the forward + backward of one hidden layer of the paper CNN (40 -> 40
+filters, kernel 7 x 5) on a fixed input, timed on the same threads before and after each preset
+(the mean is used). ``*_refs`` = seconds / reference seconds, ``triplets_per_ref`` = triplets per
+reference time. The CNN's arithmetic is counted too (``cnn_gflop``: forward + backward of the
+batch's distinct images, 3 x the forward multiply-adds x 2), with the rate it reached and the rate
+of the reference, whose ratio says how far the CNN is from the speed of a plain large convolution;
+``cnn_bound_triplets_per_s`` is the throughput if the CNN ran at the reference's rate and nothing
+else took time (an upper bound of what CNN tuning alone can give). Figures depend on the machine and
+its load; tests never assert on them.
 """
 
 from __future__ import annotations
@@ -36,11 +46,68 @@ from vpr.learning.hybrid.train import resolve_config
 from vpr.learning.runs import load_config
 from vpr.learning.triplets import Batch, batch_distances, triplet_loss
 
-__all__ = ["PRESETS", "PHASES", "bench_training", "run_benchmark", "format_report"]
+__all__ = ["PRESETS", "PHASES", "bench_training", "run_benchmark", "format_report", "reference_conv_s",
+           "conv_gflop"]
 
 PRESETS = ("hybrid-mw", "hybrid-vc")  # the paper presets
 PHASES = ("sample_s", "cnn_forward_s", "distance_forward_s", "distance_backward_s", "cnn_backward_s",
           "optimizer_s")  # fmt: skip
+
+
+#: the in-run reference: one hidden layer of the paper CNN on a fixed input ``[1 x 40 x 32 x 128]``
+REFERENCE_SHAPE = (1, 40, 32, 128)
+REFERENCE_KERNEL = (7, 5)
+
+
+def conv_gflop(net: torch.nn.Module, height: int, width: int, images: int = 1) -> float:
+    """Forward + backward GFLOP of every ``nn.Conv2d`` in ``net`` on ``images`` inputs of ``height x
+    width`` whose outputs keep that size (stride 1, same-size padding, as the hybrid CNN's):
+    3 x the forward's 2 x multiply-adds (backward = input gradient + weight gradient)."""
+    flop = 0.0
+    for m in net.modules():
+        if isinstance(m, torch.nn.Conv2d):
+            kh, kw = m.kernel_size
+            flop += 2.0 * height * width * m.in_channels * m.out_channels * kh * kw / m.groups
+    return 3.0 * flop * images / 1e9
+
+
+def reference_conv_s(threads: int, repeat: int = 5, seed: int = 0) -> float:
+    """Wall-clock seconds of the in-run reference on ``threads`` torch threads: forward + backward
+    (input and weight gradients) of a 40 -> 40 convolution, kernel 7 x 5, same-size padding, on a
+    seeded channels-last input :data:`REFERENCE_SHAPE` (the fastest of ``repeat`` calls after one
+    warm-up; the caller's thread setting is restored)."""
+    if threads < 1 or repeat < 1:
+        raise ValueError(f"threads and repeat must be >= 1, got {threads} and {repeat}")
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        gen = torch.Generator().manual_seed(seed)
+        c = REFERENCE_SHAPE[1]
+        kh, kw = REFERENCE_KERNEL
+        conv = torch.nn.Conv2d(c, c, REFERENCE_KERNEL, padding=(kh // 2, kw // 2))
+        with torch.no_grad():
+            conv.weight.copy_(torch.rand(conv.weight.shape, generator=gen) - 0.5)
+        conv = conv.to(memory_format=torch.channels_last)
+        x = torch.rand(REFERENCE_SHAPE, generator=gen).contiguous(memory_format=torch.channels_last)
+        x.requires_grad_(True)
+        best = np.inf
+        for i in range(repeat + 1):
+            t0 = time.perf_counter()
+            conv(x).sum().backward()
+            if i:
+                best = min(best, time.perf_counter() - t0)
+            conv.zero_grad(set_to_none=True)
+            x.grad = None
+        return float(best)
+    finally:
+        torch.set_num_threads(old)
+
+
+def _reference_gflop() -> float:
+    """Forward + backward GFLOP of :func:`reference_conv_s`'s workload."""
+    c = REFERENCE_SHAPE[1]
+    conv = torch.nn.Conv2d(c, c, REFERENCE_KERNEL)
+    return conv_gflop(conv, REFERENCE_SHAPE[2], REFERENCE_SHAPE[3], REFERENCE_SHAPE[0])
 
 
 def _pool(fmt_name: str, n: int, seed: int) -> torch.Tensor:
@@ -78,8 +145,11 @@ def bench_training(
         pool: synthetic images to draw triplets from.
 
     Returns:
-        ``preset``, ``format``, ``threads``, ``triplets`` per batch, ``batch_s``, ``triplets_per_s``
-        and the seconds of every phase of :data:`PHASES`.
+        ``preset``, ``format``, ``threads``, ``triplets`` per batch, ``batch_s``, ``triplets_per_s``,
+        the seconds of every phase of :data:`PHASES`, and against the in-run reference
+        (:func:`reference_conv_s`, module docstring): ``reference_s``, ``batch_refs`` and
+        ``<phase>_refs``, ``triplets_per_ref``, ``cnn_gflop``, ``cnn_gflop_per_s``,
+        ``reference_gflop_per_s``, ``cnn_vs_reference_rate``, ``cnn_bound_triplets_per_s``.
     """
     cfg = resolve_config(load_config(preset, "hybrid"))
     if cfg["objective"] != "triplet":
@@ -93,9 +163,11 @@ def bench_training(
     old_threads = torch.get_num_threads()
     torch.set_num_threads(n_threads)
     try:
+        ref_before = reference_conv_s(n_threads, seed=seed)
         torch.manual_seed(seed)
         images = _pool(fmt, pool, seed)
         model = HybridModel(cfg["model"], get_format(fmt)).train()
+        down = int(model.conf["downsample"])  # the CNN sees the average-pooled images
         opt = torch.optim.Adam(model.parameters(), lr=float(cfg["training"]["lr"]))
         marks: dict[str, float] = {}
 
@@ -134,14 +206,26 @@ def bench_training(
                     "cnn_backward_s": marks["backward_done"] - grad_at,
                     "optimizer_s": marks["end"] - marks["backward_done"],
                     "batch_s": marks["end"] - marks["start"],
+                    "cnn_gflop": conv_gflop(model.cnn, imgs.shape[2] // down, imgs.shape[3] // down,
+                                            len(uniq)),
                 })  # fmt: skip
             marks.pop("grad_at_features", None)
+        ref = 0.5 * (ref_before + reference_conv_s(n_threads, seed=seed))
     finally:
         torch.set_num_threads(old_threads)
     med = {key: float(np.median([r[key] for r in rows])) for key in rows[0]}
     m = int(s["triplets"])
-    return {"preset": preset, "format": fmt, "threads": n_threads, "triplets": m, "batches": batches,
-            **med, "triplets_per_s": m / med["batch_s"]}  # fmt: skip
+    out = {"preset": preset, "format": fmt, "threads": n_threads, "triplets": m, "batches": batches,
+           **med, "triplets_per_s": m / med["batch_s"], "reference_s": ref}  # fmt: skip
+    for key in (*PHASES, "batch_s"):
+        out[key[:-2] + "_refs"] = med[key] / ref
+    out["triplets_per_ref"] = m * ref / med["batch_s"]
+    cnn_s = med["cnn_forward_s"] + med["cnn_backward_s"]
+    out["cnn_gflop_per_s"] = med["cnn_gflop"] / cnn_s if cnn_s > 0 else float("inf")
+    out["reference_gflop_per_s"] = _reference_gflop() / ref
+    out["cnn_vs_reference_rate"] = out["cnn_gflop_per_s"] / out["reference_gflop_per_s"]
+    out["cnn_bound_triplets_per_s"] = m * out["reference_gflop_per_s"] / med["cnn_gflop"]
+    return out
 
 
 def run_benchmark(
@@ -158,12 +242,25 @@ def run_benchmark(
 
 
 def format_report(fig: dict[str, Any]) -> str:
-    """Human-readable table of :func:`run_benchmark`'s figures."""
-    head = f"{'preset':<16}{'triplets/s':>11}{'s/batch':>9}" + "".join(f"{p[:-2]:>18}" for p in PHASES)
-    lines = ["hybrid training on the CPU (synthetic images in memory; seconds per batch by phase)", head]
+    """Human-readable table of :func:`run_benchmark`'s figures: each time in seconds and, in
+    brackets, in reference times (``x ref``)."""
+    head = (f"{'preset':<16}{'triplets/s':>11}{'per ref':>9}{'s/batch':>16}"
+            + "".join(f"{p[:-2]:>22}" for p in PHASES))  # fmt: skip
+    lines = ["hybrid training on the CPU (synthetic images in memory; seconds per batch by phase, "
+             "[x ref] = in reference times)", head]  # fmt: skip
+
+    def cell(r: dict[str, Any], key: str, width: int) -> str:
+        return f"{r[key]:.3f} [{r[key[:-2] + '_refs']:.1f}]".rjust(width)
+
     for r in fig["presets"]:
-        lines.append(f"{r['preset']:<16}{r['triplets_per_s']:>11.3f}{r['batch_s']:>9.2f}"
-                     + "".join(f"{r[p]:>18.3f}" for p in PHASES))  # fmt: skip
+        lines.append(f"{r['preset']:<16}{r['triplets_per_s']:>11.3f}{r['triplets_per_ref']:>9.4f}"
+                     + cell(r, "batch_s", 16) + "".join(cell(r, p, 22) for p in PHASES))  # fmt: skip
+    for r in fig["presets"]:
+        lines.append(f"{r['preset']}: reference {r['reference_s'] * 1e3:.1f} ms "
+                     f"({r['reference_gflop_per_s']:.1f} GFLOP/s); CNN {r['cnn_gflop']:.0f} GFLOP per batch "
+                     f"at {r['cnn_gflop_per_s']:.1f} GFLOP/s = {r['cnn_vs_reference_rate']:.2f}x the "
+                     f"reference's rate; at the reference's rate with all else free: "
+                     f"{r['cnn_bound_triplets_per_s']:.3f} triplets/s")  # fmt: skip
     r0 = fig["presets"][0] if fig["presets"] else None
     if r0:
         lines.append(f"format {r0['format']}, {r0['threads']} torch threads, {r0['triplets']} triplets per "

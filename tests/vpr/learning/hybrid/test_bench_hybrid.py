@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from agents.cli import main
-from vpr.learning.hybrid.bench import PHASES, format_report
+from vpr.learning.hybrid.bench import PHASES, conv_gflop, format_report, reference_conv_s
+from vpr.learning.hybrid.cnn import PreprocessingCNN
 
 
 def test_bench_hybrid_json_smoke(capsys):
@@ -22,8 +24,41 @@ def test_bench_hybrid_json_smoke(capsys):
         assert all(r[p] >= 0 for p in PHASES)
         # the phases partition the batch: their sum is its time (up to the stamps' overhead)
         assert sum(r[p] for p in PHASES) <= r["batch_s"] + 1e-6
+        # every figure also as a ratio to the in-run reference
+        assert r["reference_s"] > 0
+        for p in (*PHASES, "batch_s"):
+            assert r[p[:-2] + "_refs"] == r[p] / r["reference_s"]
+        assert np.isclose(r["triplets_per_ref"], r["triplets_per_s"] * r["reference_s"])
+        assert r["cnn_bound_triplets_per_s"] > 0
+        # the tiny presets. CNN (3 layers of 16 filters, 7 x K) on 4x4-pooled grey pano288 (12 x 72): the
+        # batch's distinct images (4 to 16) times one image's flop
+        k = 5 if r["preset"] == "hybrid-mw-tiny" else 3
+        one = 3 * 2 * 12 * 72 * (1 * 16 * 7 * k + 2 * 16 * 16 * 7 * k + 16 * 3) / 1e9
+        n_images = r["cnn_gflop"] / one
+        assert 4 <= round(n_images) <= 16 and np.isclose(n_images, round(n_images)), n_images
+        assert np.isclose(r["cnn_vs_reference_rate"], r["cnn_gflop_per_s"] / r["reference_gflop_per_s"])
     text = format_report(fig)
-    assert "triplets/s" in text and "hybrid-vc-tiny" in text
+    assert "triplets/s" in text and "hybrid-vc-tiny" in text and "[x ref]" in text and "GFLOP/s" in text
+
+
+def test_conv_gflop_counts_the_paper_cnn():
+    # 6 hidden 7x5 layers (3 -> 40, then 40 -> 40) and the 1x1 head (40 -> 3), 2 flop per
+    # multiply-add, forward + backward = 3 x forward
+    net = PreprocessingCNN.from_preset("mw")
+    fwd = 2 * 64 * 384 * (3 * 40 * 35 + 5 * 40 * 40 * 35 + 40 * 3)
+    assert np.isclose(conv_gflop(net, 64, 384, images=2), 3 * fwd * 2 / 1e9)
+    narrow = PreprocessingCNN.from_preset("vc")  # kernel 7 x 3: fewer flop
+    assert conv_gflop(narrow, 64, 384) < conv_gflop(net, 64, 384)
+
+
+def test_reference_conv_restores_threads_and_rejects_bad_input():
+    import torch
+
+    before = torch.get_num_threads()
+    assert reference_conv_s(1, repeat=1) > 0
+    assert torch.get_num_threads() == before
+    with pytest.raises(ValueError, match="threads and repeat"):
+        reference_conv_s(0)
 
 
 def test_bench_hybrid_rejects_bad_input(capsys):
