@@ -252,12 +252,15 @@ def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
 
 
 def format_torch_report(fig: dict) -> str:
-    """The per-thread torch lines of :func:`run_benchmark` (CPU time, issue 16's targets)."""
-    return (f"torch, one thread, CPU ms per pair: stack {fig['torch_thread_stack_ms']:.1f}, search "
-            f"{fig['torch_thread_search_ms']:.1f}, forward+backward "
-            f"{fig['torch_thread_forward_backward_ms']:.1f} "
-            f"(target <= 10); soft min T={SOFT_T}: search {fig['torch_thread_soft_search_ms']:.1f}, "
-            f"forward+backward {fig['torch_thread_soft_forward_backward_ms']:.1f} "
+    """The per-thread torch lines of :func:`run_benchmark` (CPU time, issue 16's targets); each
+    figure in ms and, in brackets, in yardsticks (the keys ``*_yardsticks`` of ``fig``)."""
+
+    def ms(name: str) -> str:
+        return f"{fig[f'torch_thread_{name}_ms']:.1f} [{fig[f'torch_thread_{name}_yardsticks']:.1f}]"
+
+    return (f"torch, one thread, CPU ms per pair [yardsticks]: stack {ms('stack')}, search {ms('search')}, "
+            f"forward+backward {ms('forward_backward')} (target <= 10 ms); soft min T={SOFT_T}: search "
+            f"{ms('soft_search')}, forward+backward {ms('soft_forward_backward')} "
             f"({fig['torch_soft_vs_hard']:.1f}x the hard one)")  # fmt: skip
 
 def _numpy(pairs, setup: BackendSetup, out: dict) -> None:
@@ -323,6 +326,7 @@ def run_benchmark(
     out["offermann_vs_warpingsimd"] = out["offermann_yardsticks"] / ws["double_fine"]
     out["batch_pairs_per_yardstick"] = out["batch_pairs_per_s"] * yard / 1e3
     out["batch_cpu_pairs_per_yardstick"] = out["batch_pairs_per_cpu_s"] * yard / 1e3
+    out["batch_compass_pairs_per_yardstick"] = out["batch_compass_pairs_per_s"] * yard / 1e3
     return out
 
 
@@ -357,6 +361,7 @@ def format_report(fig: dict) -> str:
     lines.append(f"native batch: 1 query vs {fig['batch_maps']} maps on {fig['batch_threads']} threads: "
                  f"{fig['batch_pairs_per_s']:.0f} pairs/s full ({fig['batch_pairs_per_yardstick']:.3f} pairs "
                  f"per yardstick; {fig['batch_pairs_per_cpu_s']:.0f} pairs per CPU second), "
-                 f"{fig['batch_compass_pairs_per_s']:.0f} pairs/s compass 0.3")
+                 f"{fig['batch_compass_pairs_per_s']:.0f} pairs/s compass 0.3 "
+                 f"({fig['batch_compass_pairs_per_yardstick']:.3f} pairs per yardstick)")
     lines.append(format_torch_report(fig))
     return "\n".join(lines)

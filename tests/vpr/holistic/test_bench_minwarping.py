@@ -16,7 +16,9 @@ KEYS = ("native_stack_ms", "native_search_ms", "native_total_ms", "native_compas
 #: every figure of issue 16's "Must show" as a ratio to the in-run reference (the yardstick)
 RATIOS = ("native_total_yardsticks", "native_total_vs_warpingsimd", "native_compass_total_vs_warpingsimd",
           "offermann_yardsticks", "offermann_vs_warpingsimd", "batch_pairs_per_yardstick",
-          "torch_forward_backward_yardsticks")
+          "torch_forward_backward_yardsticks", "batch_compass_pairs_per_yardstick",
+          "batch_cpu_pairs_per_yardstick",
+          "torch_thread_forward_backward_yardsticks", "torch_thread_soft_forward_backward_yardsticks")
 
 
 def test_bench_json_smoke(capsys):
@@ -35,6 +37,9 @@ def test_bench_json_smoke(capsys):
     text = format_report(fig)
     assert "native stack" in text and "pairs/s" in text and "offermann" in text and "x WarpingSIMD" in text
     assert "torch, one thread" in text
+    # every printed figure comes with its ratio to the yardstick
+    assert f"[{fig['torch_thread_forward_backward_yardsticks']:.1f}]" in text
+    assert f"{fig['batch_compass_pairs_per_yardstick']:.3f} pairs per yardstick" in text
     assert "[1/8] yardstick" in cap.err
 
 
