@@ -201,6 +201,32 @@ def _l1_columns(at: Tensor, bt: Tensor) -> Tensor:
     return (at[:, :, :, None] - bt[:, :, None, :]).abs().sum(1)
 
 
+def run_compiled(name: str, fn: Callable[..., Tensor], args: tuple[Tensor, ...], eager: Callable[[], Tensor],
+                 eager_name: str = "eager torch") -> Tensor:  # fmt: skip
+    """``fn(*args)`` without gradient through ``torch.compile`` (compiled once per ``name`` and
+    process, shapes dynamic) when :func:`compile_enabled`, else ``eager()``. A compilation or run
+    that fails switches compilation off for the process with one ``RuntimeWarning`` (naming
+    ``eager_name``, what runs instead) and returns ``eager()``."""
+    if compile_enabled():
+        try:
+            compiled = _COMPILED.get(name)
+            if compiled is None:
+                # inductor's CPU build logs "No CUDA runtime is found" on CPU-only machines: noise here
+                logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)
+                compiled = _COMPILED[name] = torch.compile(fn, dynamic=True)
+            with torch.no_grad():
+                return compiled(*args)
+        except Exception as err:  # no compiler, unsupported platform, ...: the eager path
+            _COMPILED["failed"] = True
+            warnings.warn(
+                f"torch.compile failed ({type(err).__name__}: {str(err)[:200]}); using {eager_name} "
+                f"(set {COMPILE_ENV}=0 to skip the attempt)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+    return eager()
+
+
 def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
     """``[N x w x h]`` twice -> ``[N x w x w]`` with ``out[n, i, j] = sum_r |a[n, i, r] - b[n, j, r]|``.
 
@@ -209,22 +235,8 @@ def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
     shapes dynamic; results equal to ~1e-6). No gradient: callers differentiate the eager form.
     """
     if a.device.type == "cpu" and a.shape[1] >= COMPILE_MIN_WIDTH and compile_enabled():
-        try:
-            fn = _COMPILED.get("l1")
-            if fn is None:
-                # inductor's CPU build logs "No CUDA runtime is found" on CPU-only machines: noise here
-                logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)
-                fn = _COMPILED["l1"] = torch.compile(_l1_columns, dynamic=True)
-            with torch.no_grad():
-                return fn(a.transpose(1, 2).contiguous(), b.transpose(1, 2).contiguous())
-        except Exception as err:  # no compiler, unsupported platform, ...: the eager path
-            _COMPILED["failed"] = True
-            warnings.warn(
-                f"torch.compile failed ({type(err).__name__}: {str(err)[:200]}); using eager torch.cdist "
-                f"(set {COMPILE_ENV}=0 to skip the attempt)",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+        args = (a.transpose(1, 2).contiguous(), b.transpose(1, 2).contiguous())
+        return run_compiled("l1", _l1_columns, args, lambda: torch.cdist(a, b, p=1), "eager torch.cdist")
     return torch.cdist(a, b, p=1)
 
 

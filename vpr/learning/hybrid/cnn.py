@@ -27,7 +27,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-__all__ = ["DEFAULT_CONF", "PRESETS", "resolve_conf", "PanoramaConv2d", "PreprocessingCNN"]
+from vpr.holistic.backends.torch_planes import compile_enabled, run_compiled
+
+__all__ = ["DEFAULT_CONF", "PRESETS", "resolve_conf", "PanoramaConv2d", "ExpELU", "PreprocessingCNN"]
 
 #: every configuration key of :class:`PreprocessingCNN` with its default
 DEFAULT_CONF: dict[str, Any] = {
@@ -112,6 +114,59 @@ class PanoramaConv2d(nn.Conv2d):
         return super().forward(pad_panorama(x, kh // 2, kw // 2, self.height_padding))
 
 
+def _elu_forward(x: Tensor) -> Tensor:
+    """ELU (alpha 1) as ``exp(x) - 1`` below zero (the compiled kernel of :class:`ExpELU`)."""
+    return torch.where(x > 0, x, torch.exp(x) - 1)
+
+
+def _elu_backward(y: Tensor, grad: Tensor) -> Tensor:
+    """Gradient of ELU from its output ``y``: 1 above zero, ``exp(x) = y + 1`` below."""
+    return torch.where(y > 0, grad, grad * (y + 1))
+
+
+class _ExpELUFunction(torch.autograd.Function):
+    """ELU whose forward and backward run as one compiled loop each on the CPU."""
+
+    @staticmethod
+    def forward(ctx: Any, x: Tensor) -> Tensor:
+        y = run_compiled("elu", _elu_forward, (x,), lambda: F.elu(x), "eager F.elu")
+        ctx.save_for_backward(y)
+        return y
+
+    @staticmethod
+    def backward(ctx: Any, grad: Tensor) -> Tensor:
+        (y,) = ctx.saved_tensors
+        return run_compiled("elu_backward", _elu_backward, (y, grad.contiguous(memory_format=_layout(y))),
+                            lambda: _elu_backward(y, grad), "eager torch")  # fmt: skip
+
+
+def _layout(t: Tensor) -> torch.memory_format:
+    """channels-last if ``t`` (4-d) is stored that way, else contiguous."""
+    cl = t.ndim == 4 and t.is_contiguous(memory_format=torch.channels_last)
+    return torch.channels_last if cl else torch.contiguous_format
+
+
+class ExpELU(nn.ELU):
+    """``nn.ELU`` (alpha 1) computed as ``exp(x) - 1`` below zero, fused by ``torch.compile`` on the CPU.
+
+    torch's CPU ELU evaluates ``expm1`` about 5x slower than ``exp``; a fused ``exp(x) - 1`` loop is
+    5x faster (16 x 40 x 64 x 384 floats on one thread: 0.24 -> 0.05 s) and differs from ``expm1``
+    by at most 2^-24 (absolute; the rounding of ``exp`` near 1). With compilation off
+    (``PANONAV_TORCH_COMPILE=0``), after a failed compilation (one warning) and on other devices it is
+    ``F.elu``. No parameters: state dicts are those of ``nn.ELU``.
+
+    Shape: any; output like the input.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(alpha=1.0)
+
+    def forward(self, x: Tensor) -> Tensor:
+        if x.device.type != "cpu" or not compile_enabled():
+            return F.elu(x)
+        return _ExpELUFunction.apply(x)
+
+
 class PreprocessingCNN(nn.Module):
     """Hybrid preprocessing network: raw panoramas -> ``out_channels`` maps in ``[0, 1]``.
 
@@ -135,7 +190,7 @@ class PreprocessingCNN(nn.Module):
                 PanoramaConv2d(
                     ch, c["filters"], (c["kernel_height"], c["kernel_width"]), c["height_padding"]
                 ),
-                nn.ELU(),
+                ExpELU(),
                 nn.BatchNorm2d(c["filters"], eps=c["bn_eps"], momentum=c["bn_momentum"]),
             ]
             ch = c["filters"]

@@ -5,9 +5,11 @@ from __future__ import annotations
 import pytest
 import torch
 
+from vpr.holistic.backends import torch_planes as wt
 from vpr.learning.hybrid.cnn import (
     DEFAULT_CONF,
     PRESETS,
+    ExpELU,
     PanoramaConv2d,
     PreprocessingCNN,
     pad_panorama,
@@ -91,3 +93,43 @@ def test_gradcheck_float64():
     net = PreprocessingCNN.from_preset("vc", filters=2, layers=1).double().eval()
     x = torch.rand(1, 3, 5, 6, dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradcheck(net, (x,), eps=1e-6, atol=1e-5)
+
+
+def test_exp_elu_equals_elu_to_rounding(monkeypatch):
+    """The compiled ``exp(x) - 1`` ELU against torch's (``expm1``): values within 2^-24, gradients
+    within float rounding, the channels-last layout kept."""
+    monkeypatch.setenv(wt.COMPILE_ENV, "1")
+    g = torch.Generator().manual_seed(3)
+    x = (3 * torch.randn(2, 5, 7, 12, generator=g)).contiguous(memory_format=torch.channels_last)
+    x[0, 0, 0, :3] = torch.tensor([0.0, -1e-9, 1e-9])  # at and around the kink
+    a, b = x.clone().requires_grad_(True), x.clone().requires_grad_(True)
+    ya, yb = ExpELU()(a), torch.nn.functional.elu(b)
+    assert ya.is_contiguous(memory_format=torch.channels_last)
+    assert (ya - yb).abs().max().item() <= 2.0**-24
+    assert torch.equal(ya[x > 0], x[x > 0])  # the identity branch is exact
+    grad = torch.randn(x.shape, generator=g)
+    ya.backward(grad)
+    yb.backward(grad)
+    torch.testing.assert_close(a.grad, b.grad, atol=1e-6, rtol=1e-6)
+    assert "elu" in wt._COMPILED and "elu_backward" in wt._COMPILED  # the compiled path ran
+    assert not wt._COMPILED.get("failed", False)
+
+
+def test_exp_elu_falls_back_to_elu(monkeypatch):
+    x = torch.randn(3, 4, 5, 6, generator=torch.Generator().manual_seed(4))
+    monkeypatch.setenv(wt.COMPILE_ENV, "0")
+    assert torch.equal(ExpELU()(x), torch.nn.functional.elu(x))
+
+    def broken(*_args, **_kwargs):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setenv(wt.COMPILE_ENV, "1")
+    monkeypatch.setattr(wt, "_COMPILED", {})
+    monkeypatch.setattr(torch, "compile", broken)
+    a = x.clone().requires_grad_(True)
+    with pytest.warns(RuntimeWarning, match="torch.compile failed.*F.elu"):
+        y = ExpELU()(a)
+    assert torch.equal(y, torch.nn.functional.elu(x))
+    y.sum().backward()  # compilation is off now: the eager backward
+    assert torch.equal(a.grad, torch.where(x > 0, 1.0, y.detach() + 1))  # d elu / dx = elu(x) + 1 below 0
+    torch.testing.assert_close(a.grad, torch.where(x > 0, 1.0, torch.exp(x)))
