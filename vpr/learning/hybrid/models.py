@@ -159,7 +159,10 @@ class HybridModel(nn.Module):
             # score(coarse + offset) of S is score(offset) of S rolled to the coarse optimum
             # (rows by alpha, columns by alpha - psi), so the batch shares one set of pairs.
             rolled = torch.stack([st[b].roll((-ac[b], pc[b] - ac[b]), (1, 2)) for b in range(st.shape[0])])
-            score = torch.minimum(score, wts.scores_at(rolled, self.template, offsets % w).amin(1))
+            # rounded normal draws repeat (about 780 distinct of 1024 at w = 384): score each once
+            # (the min is the same; so is its gradient, which amin splits among equal copies)
+            pairs = torch.unique(offsets % w, dim=0)
+            score = torch.minimum(score, wts.scores_at(rolled, self.template, pairs).amin(1))
         return score / w
 
     def forward(self, snapshot: Tensor, current: Tensor) -> Tensor:

@@ -78,3 +78,44 @@ def test_cnn_outputs_feed_the_native_backend():
     assert feats.shape == (3, 12, 72, 3) and feats.dtype == np.float32
     d = model.native_method().distances(feats[0], feats[1:])
     assert d.shape == (2,) and np.all((d >= 0) & (d <= 1))
+
+
+def test_fine_search_scores_repeated_draws_once_with_the_same_value_and_gradient(monkeypatch):
+    """The fine search scores each distinct rounded draw once: the distance and its gradient equal
+    scoring all draws (repeats included) as the search did before."""
+    from vpr.holistic.backends import torch_search as wts
+
+    scored = []
+    real = wts.scores_at
+
+    def spy(stack, template, pairs):
+        scored.append(len(pairs))
+        return real(stack, template, pairs)
+
+    torch.manual_seed(1)
+    model = HybridModel({"method": "minwarping", **SMALL, "fine_samples": 200}, FMT).train()
+    h, w = model.feat_fmt.height, model.feat_fmt.width
+    g = torch.Generator().manual_seed(2)
+    a0, b0 = torch.rand(2, 3, h, w, generator=g), torch.rand(2, 3, h, w, generator=g)
+    a, b = a0.clone().requires_grad_(True), b0.clone().requires_grad_(True)
+    monkeypatch.setattr(wts, "scores_at", spy)
+    d = model.feature_distance(a, b, torch.Generator().manual_seed(5))
+    monkeypatch.setattr(wts, "scores_at", real)
+    d.sum().backward()
+    # all draws, repeats included (std 0.03 w = 2.2 columns: 200 draws hold many repeats)
+    c = model.conf
+    ra, rb = a0.clone().requires_grad_(True), b0.clone().requires_grad_(True)
+    st = model.stack(ra, rb)
+    al, ps, score, _ = wts.search(st, model.template, c["n_alpha"], c["n_psi"])
+    ac, pc = (al * w // c["n_alpha"]).tolist(), (ps * w // c["n_psi"]).tolist()
+    gen = torch.Generator().manual_seed(5)
+    noise = torch.randn((2, c["fine_samples"]), generator=gen, dtype=torch.float64)
+    offsets = torch.round(noise * (c["fine_std"] * w)).long().T % w
+    assert scored == [len(torch.unique(offsets, dim=0))] and scored[0] < len(offsets) - 50
+    rolled = torch.stack([st[i].roll((-ac[i], pc[i] - ac[i]), (1, 2)) for i in range(2)])
+    ref = torch.minimum(score, wts.scores_at(rolled, model.template, offsets).amin(1)) / w
+    ref.sum().backward()
+    torch.testing.assert_close(d, ref, rtol=0, atol=0)
+    torch.testing.assert_close(a.grad, ra.grad, rtol=1e-6, atol=1e-7)
+    torch.testing.assert_close(b.grad, rb.grad, rtol=1e-6, atol=1e-7)
+    assert float(a.grad.abs().sum()) > 0
