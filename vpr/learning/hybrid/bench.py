@@ -19,14 +19,14 @@ memory, as training holds them after its first epoch) and times each phase per b
 
 Every figure is also given as a ratio to an in-run reference (the machines are shared and noisy):
 :func:`reference_conv_s`, the forward + backward of one hidden layer of the paper CNN (40 -> 40
-filters, kernel 7 x 5) on a fixed input, timed on the same threads before and after each preset
-(the mean is used). ``*_refs`` = seconds / reference seconds, ``triplets_per_ref`` = triplets per
+filters, kernel 7 x 5) on a fixed 384 x 64 input, timed on the same threads before and after each
+preset (the mean is used). ``*_refs`` = seconds / reference seconds, ``triplets_per_ref`` = triplets per
 reference time. The CNN's arithmetic is counted too (``cnn_gflop``: forward + backward of the
 batch's distinct images, 3 x the forward multiply-adds x 2), with the rate it reached and the rate
 of the reference, whose ratio says how far the CNN is from the speed of a plain large convolution;
 ``cnn_bound_triplets_per_s`` is the throughput if the CNN ran at the reference's rate and nothing
-else took time (an upper bound of what CNN tuning alone can give). Figures depend on the machine and
-its load; tests never assert on them.
+else took time (what the arithmetic allows at that rate). Figures depend on the machine and its
+load; tests never assert on them.
 """
 
 from __future__ import annotations
@@ -54,8 +54,10 @@ PHASES = ("sample_s", "cnn_forward_s", "distance_forward_s", "distance_backward_
           "optimizer_s")  # fmt: skip
 
 
-#: the in-run reference: one hidden layer of the paper CNN on a fixed input ``[1 x 40 x 32 x 128]``
-REFERENCE_SHAPE = (1, 40, 32, 128)
+#: the in-run reference: one hidden layer of the paper CNN on one pano384-sized input ``[1 x 40 x 64 x
+#: 384]`` (large enough that two threads on a loaded machine see the load as the CNN's layers do; a
+#: quarter of that size ran up to 9x slower on 2 threads than on one)
+REFERENCE_SHAPE = (1, 40, 64, 384)
 REFERENCE_KERNEL = (7, 5)
 
 
@@ -71,7 +73,7 @@ def conv_gflop(net: torch.nn.Module, height: int, width: int, images: int = 1) -
     return 3.0 * flop * images / 1e9
 
 
-def reference_conv_s(threads: int, repeat: int = 5, seed: int = 0) -> float:
+def reference_conv_s(threads: int, repeat: int = 3, seed: int = 0) -> float:
     """Wall-clock seconds of the in-run reference on ``threads`` torch threads: forward + backward
     (input and weight gradients) of a 40 -> 40 convolution, kernel 7 x 5, same-size padding, on a
     seeded channels-last input :data:`REFERENCE_SHAPE` (the fastest of ``repeat`` calls after one
