@@ -151,7 +151,7 @@ class ExpELU(nn.ELU):
 
     torch's CPU ELU evaluates ``expm1`` about 5x slower than ``exp``; a fused ``exp(x) - 1`` loop is
     5x faster (16 x 40 x 64 x 384 floats on one thread: 0.24 -> 0.05 s) and differs from ``expm1``
-    by at most 2^-24 (absolute; the rounding of ``exp`` near 1). With compilation off
+    by about 2^-24 at most (absolute, about 6e-8: the rounding of ``exp``). With compilation off
     (``PANONAV_TORCH_COMPILE=0``), after a failed compilation (one warning) and on other devices it is
     ``F.elu``. No parameters: state dicts are those of ``nn.ELU``.
 

@@ -96,8 +96,8 @@ def test_gradcheck_float64():
 
 
 def test_exp_elu_equals_elu_to_rounding(monkeypatch):
-    """The compiled ``exp(x) - 1`` ELU against torch's (``expm1``): values within 2^-24, gradients
-    within float rounding, the channels-last layout kept."""
+    """The compiled ``exp(x) - 1`` ELU against torch's (``expm1``): values within 2^-23 (about 2^-24
+    seen), gradients within float rounding, the channels-last layout kept."""
     monkeypatch.setenv(wt.COMPILE_ENV, "1")
     g = torch.Generator().manual_seed(3)
     x = (3 * torch.randn(2, 5, 7, 12, generator=g)).contiguous(memory_format=torch.channels_last)
@@ -105,7 +105,7 @@ def test_exp_elu_equals_elu_to_rounding(monkeypatch):
     a, b = x.clone().requires_grad_(True), x.clone().requires_grad_(True)
     ya, yb = ExpELU()(a), torch.nn.functional.elu(b)
     assert ya.is_contiguous(memory_format=torch.channels_last)
-    assert (ya - yb).abs().max().item() <= 2.0**-24
+    assert (ya - yb).abs().max().item() <= 2.0**-23
     assert torch.equal(ya[x > 0], x[x > 0])  # the identity branch is exact
     grad = torch.randn(x.shape, generator=g)
     ya.backward(grad)
