@@ -7,12 +7,24 @@ Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
 - ``hamming_match(a, b)``: exact Hamming nearest neighbours of binary descriptors (used by
   :mod:`vpr.features.matching`);
+- ``opengv_errors``, ``planar_two_point``, ``ransac_two_point``: OpenGV's reprojection error, the
+  planar two-point solver and the two-point RANSAC loop on bearing vectors (the native path of
+  :mod:`vpr.features.ransac`);
 - ``cpu_features()``: kernel ISAs this CPU supports, best first (``"avx512 avx2 scalar"``).
 
 Each kernel object chooses its ISA when it is built (argument ``isa``, ``""`` = the best this CPU
 supports); there is no process-wide setting.
 """
 
-from vpr._native._kernels import CompassKernel, WarpKernel, cpu_features, hamming_match
+from vpr._native._kernels import (
+    CompassKernel,
+    WarpKernel,
+    cpu_features,
+    hamming_match,
+    opengv_errors,
+    planar_two_point,
+    ransac_two_point,
+)
 
-__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "hamming_match"]
+__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "hamming_match", "opengv_errors",
+           "planar_two_point", "ransac_two_point"]

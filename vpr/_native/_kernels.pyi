@@ -11,6 +11,21 @@ from numpy.typing import NDArray
 def cpu_features() -> str:
     """Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar')."""
 
+def opengv_errors(R: Annotated[NDArray[numpy.float64], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], t: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x1: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x2: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> NDArray[numpy.float64]:
+    """
+    float64 [k, n] OpenGV reprojection errors (1 - f1.r1) + (1 - f2.r2) of n unit bearing pairs x1, x2 (float64 [n, 3]) under k poses x2 = R x1 + t (R float64 [k, 3, 3], t float64 [k, 3]); inf where the rays do not triangulate.
+    """
+
+def planar_two_point(x1: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x2: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> tuple:
+    """
+    (R float64 [k, 3, 3], t float64 [k, 3]), k <= 2: planar poses (rotation about z, |t| = 1, t_z = 0) of 2 bearing pairs float64 [2, 3], each with both points in front of both cameras.
+    """
+
+def ransac_two_point(x1: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x2: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], samples: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)], epsilon: float, log_fail: float) -> tuple:
+    """
+    Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by log_fail = log(1 - confidence): (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, inlier count, summed inlier error).
+    """
+
 def hamming_match(a: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)], b: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> tuple:
     """
     Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row of every column (ties: lowest index).

@@ -131,7 +131,9 @@ class Extractor:
                 raise ValueError(f"mask must be uint8 of the image's shape {grey.shape}, got "
                                  f"{mask.dtype} {mask.shape}")
         kps, desc = self._impl.detectAndCompute(grey, mask)
-        kp = np.array([k.pt for k in kps], dtype=np.float64).reshape(-1, 2)
+        # KeyPoint.pt is float32 in OpenCV: one conversion call instead of a Python loop, same values
+        kp = (cv2.KeyPoint_convert(kps).astype(np.float64).reshape(-1, 2) if len(kps)
+              else np.zeros((0, 2)))
         if desc is None or kp.shape[0] == 0:
             width = self._impl.descriptorSize() if hasattr(self._impl, "descriptorSize") else 0
             desc = np.zeros((0, width), np.uint8 if self.binary else np.float32)

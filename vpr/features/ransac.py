@@ -10,8 +10,19 @@ sample reaches ``confidence`` or after ``max_iterations`` samples (paper 001: 10
 inliers in front of both cameras, and an optional Levenberg-Marquardt refinement refits the pose on
 the inliers. Same seed -> same result.
 
-Samples are drawn and scored ``batch`` at a time, so at least ``batch`` samples are drawn (more
-than OpenGV, which can stop after a handful at high inlier rates; RANSAC is not the slow stage).
+All ``max_iterations`` samples are drawn up front (one numpy generator, so the same seed gives the
+same samples on both paths) and processed in order, stopping after the sample at which the number
+drawn reaches the number needed for ``confidence`` at the best inlier ratio so far (OpenGV's rule,
+checked after every sample). Two paths, ``RansacParams.backend``:
+
+- ``native`` (default): the two-point loop runs entirely in the extension
+  (``vpr._native.ransac_two_point``: its own planar solver, the same OpenGV error, the same order,
+  tie-break and stopping rule); the five-point loop calls poselib from Python and scores the
+  hypotheses with ``vpr._native.opengv_errors``;
+- ``numpy``: poselib's solvers and :func:`~vpr.features.geometry.reprojection_errors`, the
+  reference the tests compare the native path with (on noise-free inliers both give the same
+  samples drawn, inliers and pose; the planar solvers differ only for samples whose constraint has no
+  exact solution, where each returns its own closest pose).
 """
 
 from __future__ import annotations
@@ -20,13 +31,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vpr._native import opengv_errors, ransac_two_point
 from vpr.features.geometry import planar_pose, reprojection_errors, threshold_from_opengv
 from vpr.features.solvers import SOLVERS, cheirality, refine
 
-__all__ = ["RansacParams", "RelativePose", "estimate_relative_pose", "NO_ESTIMATE_REASONS"]
+__all__ = ["RansacParams", "RelativePose", "estimate_relative_pose", "NO_ESTIMATE_REASONS", "BACKENDS"]
 
 #: why a pair has no estimate (``RelativePose.reason``)
 NO_ESTIMATE_REASONS = ("too few matches", "no hypothesis")
+#: RANSAC implementations (see the module docstring)
+BACKENDS = ("native", "numpy")
 
 
 @dataclass(frozen=True)
@@ -40,7 +54,9 @@ class RansacParams:
         epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
             (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
-        batch: samples scored together (at least this many are drawn).
+        batch: hypotheses of up to this many samples scored in one call (Python loops only; the
+            stopping rule is still checked after every sample).
+        backend: ``native`` or ``numpy`` (module docstring).
     """
 
     solver: str = "2pt"
@@ -49,6 +65,7 @@ class RansacParams:
     epsilon: float = 3e-5
     refine: bool = False
     batch: int = 16
+    backend: str = "native"
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
@@ -60,6 +77,8 @@ class RansacParams:
         threshold_from_opengv(self.epsilon)  # validates
         if self.batch < 1:
             raise ValueError(f"batch must be >= 1, got {self.batch}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {list(BACKENDS)}, got {self.backend!r}")
 
 
 @dataclass(frozen=True)
@@ -98,14 +117,15 @@ def _none(n: int, iterations: int, reason: str) -> RelativePose:
 
 
 def _samples(rng: np.random.Generator, n: int, k: int, count: int) -> np.ndarray:
-    """int ``[count, k]`` samples of ``k`` distinct indices of ``[0, n)``."""
-    out = np.empty((0, k), dtype=np.int64)
-    while out.shape[0] < count:
-        s = rng.integers(0, n, size=(2 * count, k))
-        srt = np.sort(s, axis=1)
-        s = s[np.all(srt[:, 1:] != srt[:, :-1], axis=1)]
-        out = np.concatenate([out, s])
-    return out[:count]
+    """int ``[count, k]`` samples of ``k`` distinct indices of ``[0, n)``, uniform over ordered
+    k-tuples: index ``j`` is drawn from the ``n - j`` values left and shifted past the ones taken."""
+    out = np.empty((count, k), dtype=np.int64)
+    for j in range(k):
+        r = rng.integers(0, n - j, size=count)
+        for c in np.sort(out[:, :j], axis=1).T:   # ascending: each shift may enable the next
+            r += r >= c
+        out[:, j] = r
+    return out
 
 
 def _needed(inlier_ratio: float, k: int, confidence: float, cap: int) -> int:
@@ -115,6 +135,43 @@ def _needed(inlier_ratio: float, k: int, confidence: float, cap: int) -> int:
     if good <= 0.0:
         return cap
     return int(min(cap, np.ceil(np.log(1.0 - confidence) / np.log1p(-good))))
+
+
+def _loop(x1: np.ndarray, x2: np.ndarray, samples: np.ndarray, solve, errors, params: RansacParams
+          ) -> tuple[int, tuple[np.ndarray, np.ndarray, np.ndarray] | None, int]:
+    """The RANSAC loop in Python over int ``[m, k]`` samples: ``(best inlier count, (R, t, inlier
+    mask) or None, samples processed)``. Hypotheses are scored ``params.batch`` samples at a time;
+    the best is updated and the stopping rule checked sample by sample, in order."""
+    n, k = x1.shape[0], samples.shape[1]
+    eps = params.epsilon
+    best_count, best_cost, best = -1, np.inf, None
+    needed, drawn = samples.shape[0], 0
+    while drawn < needed:
+        chunk = samples[drawn:drawn + params.batch]
+        hyp, owner = [], []
+        for j, s in enumerate(chunk):
+            for h in solve(x1[s], x2[s]):
+                hyp.append(h)
+                owner.append(j)
+        if hyp:
+            R = np.ascontiguousarray(np.stack([h[0] for h in hyp]))
+            t = np.ascontiguousarray(np.stack([h[1] for h in hyp]))
+            err = errors(R, t, x1, x2)
+            inl = err < eps
+            count = inl.sum(axis=1)
+            cost = np.where(inl, err, 0.0).sum(axis=1)
+        h, stop = 0, len(chunk)
+        for j in range(len(chunk)):
+            while h < len(owner) and owner[h] == j:
+                if count[h] > best_count or (count[h] == best_count and cost[h] < best_cost):
+                    best_count, best_cost, best = int(count[h]), float(cost[h]), (R[h], t[h], inl[h])
+                    needed = _needed(best_count / n, k, params.confidence, samples.shape[0])
+                h += 1
+            if drawn + j + 1 >= needed:
+                stop = j + 1
+                break
+        drawn += stop
+    return best_count, best, drawn
 
 
 def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams = RansacParams(),
@@ -133,7 +190,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     Raises:
         ValueError: ``x1``/``x2`` not ``[n, 3]`` arrays of the same shape.
     """
-    x1, x2 = np.asarray(x1, dtype=np.float64), np.asarray(x2, dtype=np.float64)
+    x1 = np.ascontiguousarray(x1, dtype=np.float64)
+    x2 = np.ascontiguousarray(x2, dtype=np.float64)
     if x1.ndim != 2 or x1.shape[1:] != (3,) or x1.shape != x2.shape:
         raise ValueError(f"x1 and x2 must be float [n, 3] arrays of the same shape, got {x1.shape} "
                          f"and {x2.shape}")
@@ -143,27 +201,15 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
         return _none(n, 0, NO_ESTIMATE_REASONS[0])
     eps = params.epsilon
     thr = threshold_from_opengv(eps)   # the angle of one view's error at the threshold (refinement)
-    rng = np.random.default_rng(seed)
-    best_count, best_err, best = -1, np.inf, None
-    needed, drawn = params.max_iterations, 0
-    while drawn < min(needed, params.max_iterations):
-        m = min(params.batch, params.max_iterations - drawn)
-        hyp = []
-        for s in _samples(rng, n, k, m):
-            hyp.extend(solve(x1[s], x2[s]))
-        drawn += m
-        if not hyp:
-            continue
-        R = np.stack([h[0] for h in hyp])
-        t = np.stack([h[1] for h in hyp])
-        err = reprojection_errors(R, t, x1, x2)
-        inl = err < eps
-        count = inl.sum(axis=1)
-        cost = np.where(inl, err, 0.0).sum(axis=1)
-        j = int(np.lexsort((cost, -count))[0])
-        if count[j] > best_count or (count[j] == best_count and cost[j] < best_err):
-            best_count, best_err, best = int(count[j]), float(cost[j]), (R[j], t[j], inl[j])
-            needed = _needed(best_count / n, k, params.confidence, params.max_iterations)
+    samples = _samples(np.random.default_rng(seed), n, k, params.max_iterations)
+    native = params.backend == "native"
+    errors = opengv_errors if native else reprojection_errors
+    if native and params.solver == "2pt":
+        found, R, t, inl, drawn, best_count, _ = ransac_two_point(
+            x1, x2, samples.astype(np.int32), eps, float(np.log(1.0 - params.confidence)))
+        best = (R, t, inl) if found else None
+    else:
+        best_count, best, drawn = _loop(x1, x2, samples, solve, errors, params)
     if best is None or best_count < k:
         return _none(n, drawn, NO_ESTIMATE_REASONS[1])
     R, t, inl = best
@@ -172,8 +218,9 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
         t = -t
     if params.refine:  # refit on the pairs near the threshold, then reselect; a few rounds
         for _ in range(3):
-            near = reprojection_errors(R[None], t[None], x1, x2)[0] < 9.0 * eps  # 3x the angle
+            near = errors(R[None], t[None], x1, x2)[0] < 9.0 * eps  # 3x the angle
             R, t = refine(R, t, x1[near], x2[near], params.solver == "2pt", thr)
-        inl = reprojection_errors(R[None], t[None], x1, x2)[0] < eps
+            R, t = np.ascontiguousarray(R), np.ascontiguousarray(t)
+        inl = errors(R[None], t[None], x1, x2)[0] < eps
     alpha, psi = planar_pose(R, t)
     return RelativePose(True, alpha, psi, R, t, inl, drawn)

@@ -23,6 +23,7 @@
 
 #include "hamming.hpp"
 #include "kernels.hpp"
+#include "relpose.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -720,6 +721,70 @@ nb::tuple hamming_match(const In<uint8_t, 2>& a, const In<uint8_t, 2>& b) {
     return nb::make_tuple(out(r.j1), out(r.d1), out(r.d2), out(r.col_arg));
 }
 
+void check_bearings(const In<double, 2>& x1, const In<double, 2>& x2, const char* what) {
+    if (x1.shape(1) != 3 || x2.shape(1) != 3 || x1.shape(0) != x2.shape(0))
+        throw std::invalid_argument(std::string(what) + ": x1 and x2 must be float64 [n, 3] of the same shape");
+    if (x1.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument(std::string(what) + ": too many bearing pairs");
+}
+
+Out<double> opengv_errors(const In<double, 3>& R, const In<double, 2>& t, const In<double, 2>& x1,
+                          const In<double, 2>& x2) {
+    check_bearings(x1, x2, "opengv_errors");
+    if (R.shape(1) != 3 || R.shape(2) != 3 || t.shape(1) != 3 || R.shape(0) != t.shape(0) ||
+        R.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument("opengv_errors: R must be float64 [k, 3, 3] and t float64 [k, 3]");
+    const int k = static_cast<int>(R.shape(0)), n = static_cast<int>(x1.shape(0));
+    double* d = nullptr;
+    auto out = new_array<double>({R.shape(0), x1.shape(0)}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::opengv_errors(R.data(), t.data(), k, x1.data(), x2.data(), n, d);
+    }
+    return out;
+}
+
+nb::tuple planar_two_point(const In<double, 2>& x1, const In<double, 2>& x2) {
+    check_bearings(x1, x2, "planar_two_point");
+    if (x1.shape(0) != 2) throw std::invalid_argument("planar_two_point: needs exactly 2 bearing pairs");
+    double R[18], t[6];
+    const int k = pn::planar_two_point(x1.data(), x2.data(), R, t);
+    double *rd = nullptr, *td = nullptr;
+    auto Ro = new_array<double>({static_cast<std::size_t>(k), 3, 3}, &rd);
+    auto to = new_array<double>({static_cast<std::size_t>(k), 3}, &td);
+    std::copy(R, R + 9 * k, rd);
+    std::copy(t, t + 3 * k, td);
+    return nb::make_tuple(Ro, to);
+}
+
+nb::tuple ransac_two_point(const In<double, 2>& x1, const In<double, 2>& x2, const In<int32_t, 2>& samples,
+                           double epsilon, double log_fail) {
+    check_bearings(x1, x2, "ransac_two_point");
+    const int n = static_cast<int>(x1.shape(0));
+    if (samples.shape(1) != 2 || samples.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument("ransac_two_point: samples must be int32 [m, 2]");
+    const int m = static_cast<int>(samples.shape(0));
+    for (std::size_t i = 0; i < 2 * samples.shape(0); ++i)
+        if (samples.data()[i] < 0 || samples.data()[i] >= n)
+            throw std::invalid_argument("ransac_two_point: sample index out of range [0, " + std::to_string(n) + ")");
+    if (!(epsilon > 0.0) || !(log_fail < 0.0))
+        throw std::invalid_argument("ransac_two_point: epsilon must be > 0 and log_fail < 0");
+    pn::RansacResult r;
+    {
+        nb::gil_scoped_release rel;
+        r = pn::ransac_two_point(x1.data(), x2.data(), n, samples.data(), m, epsilon, log_fail);
+    }
+    double *rd = nullptr, *td = nullptr;
+    bool* id = nullptr;
+    auto Ro = new_array<double>({3, 3}, &rd);
+    auto to = new_array<double>({3}, &td);
+    auto io = new_array<bool>({static_cast<std::size_t>(n)}, &id);
+    std::copy(r.R, r.R + 9, rd);
+    std::copy(r.t, r.t + 3, td);
+    for (int i = 0; i < n; ++i) id[i] = r.inliers[static_cast<std::size_t>(i)] != 0;
+    return nb::make_tuple(r.found, Ro, to, io, r.iterations, r.count, r.cost);
+}
+
 std::string cpu_features() {
     std::string s;
     for (Isa i : {Isa::avx512, Isa::avx2, Isa::scalar})
@@ -732,6 +797,18 @@ std::string cpu_features() {
 NB_MODULE(_kernels, m) {
     m.doc() = "panonav private native kernels (Visual Compass / MinWarping), runtime ISA dispatch";
     m.def("cpu_features", &cpu_features, "Kernel ISAs this CPU supports, best first (e.g. 'avx512 avx2 scalar').");
+    m.def("opengv_errors", &opengv_errors, "R"_a.noconvert(), "t"_a.noconvert(), "x1"_a.noconvert(), "x2"_a.noconvert(),
+          "float64 [k, n] OpenGV reprojection errors (1 - f1.r1) + (1 - f2.r2) of n unit bearing pairs x1, x2 "
+          "(float64 [n, 3]) under k poses x2 = R x1 + t (R float64 [k, 3, 3], t float64 [k, 3]); inf where the rays "
+          "do not triangulate.");
+    m.def("planar_two_point", &planar_two_point, "x1"_a.noconvert(), "x2"_a.noconvert(),
+          "(R float64 [k, 3, 3], t float64 [k, 3]), k <= 2: planar poses (rotation about z, |t| = 1, t_z = 0) of "
+          "2 bearing pairs float64 [2, 3], each with both points in front of both cameras.");
+    m.def("ransac_two_point", &ransac_two_point, "x1"_a.noconvert(), "x2"_a.noconvert(), "samples"_a.noconvert(),
+          "epsilon"_a, "log_fail"_a,
+          "Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by "
+          "log_fail = log(1 - confidence): (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, "
+          "inlier count, summed inlier error).");
     m.def("hamming_match", &hamming_match, "a"_a.noconvert(), "b"_a.noconvert(),
           "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "
           "int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row "
