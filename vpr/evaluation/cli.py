@@ -62,6 +62,25 @@ def _pose_table(doc: dict):
     return [table]
 
 
+def _runtime_table(doc: dict):
+    """Per-pair runtimes with their ratio to the in-run reference (empty without timings)."""
+    from rich.table import Table
+
+    rt = doc.get("runtimes") or {}
+    if not rt.get("methods"):
+        return []
+    ref = rt.get("reference")
+    title = (f"runtime per pair, ms (x = ratio to the in-run reference {ref}, "
+             f"{rt['reference_ms']:.2f} ms)" if ref else "runtime per pair, ms (no in-run reference)")
+    table = Table(title=title)
+    for col in ("method", "median", "95%", "x reference"):
+        table.add_column(col, justify="left" if col == "method" else "right", no_wrap=col == "method")
+    for name, r in rt["methods"].items():
+        x = r.get("x_reference")
+        table.add_row(name, f"{r['median_ms']:.2f}", f"{r['p95_ms']:.2f}", "–" if x is None else f"{x:.2f}")
+    return [table]
+
+
 def _vpr_tables(doc: dict):
     from rich.table import Table
 
@@ -101,7 +120,7 @@ _PIPE_WIDTH = 400  # columns of the summary when stdout is not a terminal
 def _print_summary(doc: dict, out: str) -> None:
     console = summary_console()
     vpr = any("pr_auc" in r for r in doc["methods"].values())
-    for table in _vpr_tables(doc) if vpr else _pose_table(doc):
+    for table in _vpr_tables(doc) if vpr else _pose_table(doc) + _runtime_table(doc):
         console.print(table)
     if doc.get("warnings"):
         console.print(f"{len(doc['warnings'])} warning(s) about degenerate subsets or databases: on "

@@ -23,10 +23,11 @@ from vpr.evaluation.config import REFERENCE_FILE, ExperimentConfig
 from vpr.evaluation.findings import Finding, pose_findings
 from vpr.evaluation.plots import plot_error_vs_distance, plot_vector_field
 from vpr.evaluation.pose import KINDS, PoseResults
-from vpr.metrics.pose import bin_by_distance, runtime_stats
+from vpr.metrics.pose import bin_by_distance, call_totals, runtime_stats
 
 __all__ = ["load_reference", "markdown_table", "write_csv", "pose_headline", "write_pose_report",
-           "finite_or_none", "findings_markdown", "warnings_markdown"]
+           "finite_or_none", "findings_markdown", "warnings_markdown", "runtime_reference",
+           "runtime_headline"]
 
 DEG = 180.0 / math.pi
 _KIND_TITLE = {"same": "same database (constant illumination)", "cross": "day/night across databases"}
@@ -186,12 +187,40 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
     headline = pose_headline(results)
     doc = {"experiment": cfg.name, "dataset": str(dataset), "methods": headline,
-           "databases": by_database,
+           "runtimes": runtime_headline(cfg, results), "databases": by_database,
            "findings": {f.id: f.holds for f in found}, "warnings": list(results.warnings),
            "wall_s": round(wall_s, 1)}
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc
+
+
+def runtime_reference(cfg: ExperimentConfig, results: PoseResults) -> str | None:
+    """The in-run reference of the runtime ratios: the MinWarping method in paper 001's
+    configuration (``preset: fleer``, compass acceleration 0.3: its 7.8 ms homing step) if the
+    experiment has one, else its first MinWarping method; None without timed MinWarping."""
+    timed = [m for m in cfg.methods if m.method == "minwarping" and results.runtimes.get(m.name)]
+    fleer = [m for m in timed if m.params.get("preset") == "fleer"]
+    return (fleer or timed)[0].name if timed else None
+
+
+def runtime_headline(cfg: ExperimentConfig, results: PoseResults) -> dict[str, Any]:
+    """Per-call runtimes for ``results.json`` and the console: ``reference`` (see
+    :func:`runtime_reference`), ``reference_ms`` and per method ``median_ms``, ``p95_ms`` (the
+    stages summed call by call) and ``x_reference`` (median over the reference's median; None
+    without a reference)."""
+    ref = runtime_reference(cfg, results)
+    ref_ms = float(np.median(call_totals(results.runtimes[ref]))) if ref else None
+    methods = {}
+    for name, times in results.runtimes.items():
+        tot = call_totals(times)
+        if tot.size == 0:
+            continue
+        med = float(np.median(tot))
+        methods[name] = {"median_ms": round(med, 4), "p95_ms": round(float(np.percentile(tot, 95)), 4),
+                         "x_reference": round(med / ref_ms, 4) if ref_ms else None}
+    return {"reference": ref, "reference_ms": None if ref_ms is None else round(ref_ms, 4),
+            "methods": methods}
 
 
 def _database_section(results: PoseResults, out: Path) -> tuple[list[str], dict[str, Any]]:

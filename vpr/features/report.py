@@ -19,8 +19,8 @@ import numpy as np
 
 from vpr.data.config import load_yaml
 from vpr.evaluation.config import REFERENCE_FILE
-from vpr.evaluation.report import markdown_table
-from vpr.metrics.pose import summarize
+from vpr.evaluation.report import markdown_table, runtime_reference
+from vpr.metrics.pose import call_totals, summarize
 
 __all__ = ["report_sections", "pose_sections", "vpr_sections", "load_feature_reference",
            "FEATURE_REFERENCE"]
@@ -151,21 +151,14 @@ def _tilt_section(results, tilted: dict[str, tuple[bool, str, bool]]
     return md, med
 
 
-def _homing_ms(times: dict[str, list[float]]) -> np.ndarray:
-    parts = [np.asarray(v, dtype=np.float64) for v in times.values() if len(v)]
-    n = min((p.size for p in parts), default=0)
-    return np.sum([p[:n] for p in parts], axis=0) if n else np.zeros(0)
-
-
 def _runtime_section(items, results, cfg, ref) -> tuple[list[str], dict[str, float]]:
-    kinds = {m.name: m.method for m in cfg.methods}
-    mw = next((m for m, k in kinds.items() if k == "minwarping" and results.runtimes.get(m)), None)
-    mw_ms = float(np.median(_homing_ms(results.runtimes[mw]))) if mw else float("nan")
+    mw = runtime_reference(cfg, results)
+    mw_ms = float(np.median(call_totals(results.runtimes[mw]))) if mw else float("nan")
     scale = mw_ms / _PAPER_MW_HOMING_MS
     rows, ratio = [], {}
     for it in items:
         t = results.runtimes.get(it["name"], {})
-        tot = _homing_ms(t)
+        tot = call_totals(t)
         if tot.size == 0:
             continue
         st = {s: (float(np.median(v)), float(np.percentile(v, 95))) for s, v in t.items()}
@@ -186,7 +179,7 @@ def _runtime_section(items, results, cfg, ref) -> tuple[list[str], dict[str, flo
           f"its desktop: scale {scale:.3f}; 'paper scaled' = paper x scale. Homing = extraction of "
           f"the current image + matching + RANSAC (the snapshot's features stored), paper 001 Table "
           f"10. Figures depend on the load of this machine; the ratios come from one run.", ""]
-    return md, {"mw_ms": mw_ms, "scale": scale, **{f"ms:{k}": float(np.median(_homing_ms(
+    return md, {"mw_ms": mw_ms, "scale": scale, **{f"ms:{k}": float(np.median(call_totals(
         results.runtimes.get(k, {})))) for k in ratio}}
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "bin_by_distance",
     "RuntimeStats",
     "runtime_stats",
+    "call_totals",
 ]
 
 MIN_BEARING_DISTANCE = 0.05  # metres
@@ -192,3 +193,19 @@ def runtime_stats(samples: Mapping[str, Sequence[float] | np.ndarray]) -> list[R
             raise ValueError(f"stage {stage!r}: runtimes must be finite and >= 0")
         rows.append(RuntimeStats(stage, float(np.median(t)), float(np.percentile(t, 95.0)), int(t.size)))
     return rows
+
+
+def call_totals(samples: Mapping[str, Sequence[float] | np.ndarray]) -> np.ndarray:
+    """float64 ``[n]`` milliseconds per call: the stages' times summed call by call.
+
+    Args:
+        samples: stage name -> wall-clock times in milliseconds, one per call and in call order
+            (stages without samples are left out).
+
+    Returns:
+        The totals of the first ``n`` calls, ``n`` = the fewest samples of a stage that has any;
+        empty when no stage has samples.
+    """
+    parts = [np.asarray(v, dtype=np.float64).ravel() for v in samples.values() if len(v)]
+    n = min((p.size for p in parts), default=0)
+    return np.sum([p[:n] for p in parts], axis=0) if n else np.zeros(0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 from pathlib import Path
 
@@ -110,6 +111,22 @@ def test_fleer_pose_end_to_end(pose_ds, tmp_path, capsys):
     assert all(0.0 <= m <= 180.0 for m in medians)
     results = json.loads((out / "results.json").read_text())
     assert set(results["findings"]) >= {"errors_grow_with_distance", "daynight_mean_far_above_median"}
+    # runtime ratios against the in-run reference: paper 001's configuration (preset fleer), not
+    # the first MinWarping entry of the experiment
+    rt = results["runtimes"]
+    assert rt["reference"] == "minwarping-compass" and rt["reference_ms"] > 0
+    assert set(rt["methods"]) == set(doc)
+    assert rt["methods"]["minwarping-compass"]["x_reference"] == pytest.approx(1.0, abs=1e-3)
+    assert all(r["median_ms"] > 0 and r["p95_ms"] >= r["median_ms"] for r in rt["methods"].values())
+    from rich.console import Console
+
+    console = Console(file=io.StringIO(), width=200)
+    for table in evaluation_cli._runtime_table(results):
+        console.print(table)
+    printed = console.file.getvalue()
+    assert "in-run" in printed and "x reference" in printed
+    row = next(line for line in printed.splitlines() if line.startswith("│ minwarping-compass "))
+    assert "1.00" in row
 
 
 class _MeanGrey(EvalMethod):

@@ -12,6 +12,7 @@ from vpr.metrics.pose import (
     angular_error,
     bearing_errors,
     bin_by_distance,
+    call_totals,
     orientation_errors,
     runtime_stats,
     summarize,
@@ -74,6 +75,13 @@ def test_runtime_stats_hand():
     assert (rows[0].median_ms, rows[0].p95_ms, rows[0].count) == pytest.approx((3.0, 80.8, 5))
     with pytest.raises(ValueError, match="no runtime samples"):
         runtime_stats({"x": []})
+
+
+def test_call_totals_sum_stages_call_by_call():
+    tot = call_totals({"extraction": [1.0, 2.0, 3.0], "matching": [0.5, 0.25, 0.125], "none": []})
+    np.testing.assert_allclose(tot, [1.5, 2.25, 3.125])
+    np.testing.assert_allclose(call_totals({"a": [1.0, 2.0, 3.0], "b": [1.0]}), [2.0])  # first n calls
+    assert call_totals({}).size == 0 and call_totals({"a": []}).size == 0
 
 
 def test_validation():
