@@ -13,7 +13,11 @@ the inliers. Same seed -> same result.
 All ``max_iterations`` samples are drawn up front (one numpy generator, so the same seed gives the
 same samples on both paths) and processed in order, stopping after the sample at which the number
 drawn reaches the number needed for ``confidence`` at the best inlier ratio so far (OpenGV's rule,
-checked after every sample). Two paths, ``RansacParams.backend``:
+checked after every sample), but not before ``min_iterations`` samples: the best of a handful of
+samples is a noticeably less accurate pose (stopping at the confidence alone, often after 8-10
+samples, raised SIFT two-point's bearing median from 0.73 to 0.86 deg on the 880 px upright pairs
+of ``fleer-features-hires``; the default 16 keeps the number of samples the batched loop before
+this one drew). Two paths, ``RansacParams.backend``:
 
 - ``native`` (default): the two-point loop runs entirely in the extension
   (``vpr._native.ransac_two_point``: its own planar solver, the same OpenGV error, the same order,
@@ -51,6 +55,8 @@ class RansacParams:
         solver: ``"2pt"`` (planar) or ``"5pt"`` (general).
         max_iterations: sample limit (paper 001: 1000).
         confidence: stop once an outlier-free sample was drawn with this probability (OpenGV's 0.99).
+        min_iterations: ... but not before this many samples (module docstring; at most
+            ``max_iterations`` are drawn).
         epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
             (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
@@ -62,6 +68,7 @@ class RansacParams:
     solver: str = "2pt"
     max_iterations: int = 1000
     confidence: float = 0.99
+    min_iterations: int = 16
     epsilon: float = 3e-5
     refine: bool = False
     batch: int = 16
@@ -72,6 +79,8 @@ class RansacParams:
             raise ValueError(f"solver must be one of {sorted(SOLVERS)}, got {self.solver!r}")
         if self.max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if self.min_iterations < 1:
+            raise ValueError(f"min_iterations must be >= 1, got {self.min_iterations}")
         if not 0.0 < self.confidence < 1.0:
             raise ValueError(f"confidence must lie in (0, 1), got {self.confidence}")
         threshold_from_opengv(self.epsilon)  # validates
@@ -146,7 +155,8 @@ def _loop(x1: np.ndarray, x2: np.ndarray, samples: np.ndarray, solve, errors, pa
     eps = params.epsilon
     best_count, best_cost, best = -1, np.inf, None
     needed, drawn = samples.shape[0], 0
-    while drawn < needed:
+    least = min(params.min_iterations, samples.shape[0])
+    while drawn < max(needed, least):
         chunk = samples[drawn:drawn + params.batch]
         hyp, owner = [], []
         for j, s in enumerate(chunk):
@@ -167,7 +177,7 @@ def _loop(x1: np.ndarray, x2: np.ndarray, samples: np.ndarray, solve, errors, pa
                     best_count, best_cost, best = int(count[h]), float(cost[h]), (R[h], t[h], inl[h])
                     needed = _needed(best_count / n, k, params.confidence, samples.shape[0])
                 h += 1
-            if drawn + j + 1 >= needed:
+            if drawn + j + 1 >= max(needed, least):
                 stop = j + 1
                 break
         drawn += stop
@@ -206,7 +216,8 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     errors = opengv_errors if native else reprojection_errors
     if native and params.solver == "2pt":
         found, R, t, inl, drawn, best_count, _ = ransac_two_point(
-            x1, x2, samples.astype(np.int32), eps, float(np.log(1.0 - params.confidence)))
+            x1, x2, samples.astype(np.int32), eps, float(np.log(1.0 - params.confidence)),
+            min(params.min_iterations, params.max_iterations))
         best = (R, t, inl) if found else None
     else:
         best_count, best, drawn = _loop(x1, x2, samples, solve, errors, params)

@@ -87,17 +87,24 @@ def test_native_two_point_ransac_matches_numpy(noise_px: float) -> None:
 
 def test_stopping_rule_and_batch_independence() -> None:
     """The numpy loop stops at the same sample whatever its batch size; the count of samples drawn
-    follows log(1 - 0.99) / log(1 - w^2) of the best inlier ratio w (far fewer than 1000 here)."""
+    follows log(1 - 0.99) / log(1 - w^2) of the best inlier ratio w (far fewer than 1000 here), and
+    is at least min_iterations."""
     pair = synthetic_pair(CAMERA, n=300, noise_px=0.0, outliers=0.3, seed=2)
-    runs = [estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="numpy", batch=b), seed=1)
+    runs = [estimate_relative_pose(pair.x1, pair.x2,
+                                   RansacParams(backend="numpy", batch=b, min_iterations=1), seed=1)
             for b in (1, 4, 16, 1000)]
     assert len({r.iterations for r in runs}) == 1
     assert all(np.array_equal(r.inliers, runs[0].inliers) for r in runs)
     w = runs[0].n_inliers / 300
     assert runs[0].iterations <= int(np.ceil(np.log(0.01) / np.log1p(-w * w)))
-    assert runs[0].iterations < 30
-    nat = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="native"), seed=1)
-    assert nat.iterations == runs[0].iterations
+    assert runs[0].iterations < 16
+    for backend in ("native", "numpy"):
+        assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, min_iterations=1),
+                                      seed=1).iterations == runs[0].iterations
+        default = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend), seed=1)
+        assert default.iterations == 16
+        assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, max_iterations=5),
+                                      seed=1).iterations == 5
 
 
 def test_five_point_native_scoring_matches_numpy() -> None:
@@ -111,11 +118,13 @@ def test_five_point_native_scoring_matches_numpy() -> None:
 def test_native_input_checks() -> None:
     x = np.zeros((4, 3))
     with pytest.raises(ValueError, match="out of range"):
-        ransac_two_point(x, x, np.array([[0, 4]], dtype=np.int32), 3e-5, np.log(0.01))
+        ransac_two_point(x, x, np.array([[0, 4]], dtype=np.int32), 3e-5, np.log(0.01), 16)
     with pytest.raises(ValueError, match="same shape"):
         opengv_errors(np.eye(3)[None], np.zeros((1, 3)), x, np.zeros((3, 3)))
     with pytest.raises(ValueError, match="backend"):
         RansacParams(backend="cuda")
+    with pytest.raises(ValueError, match="min_iterations"):
+        RansacParams(min_iterations=0)
 
 
 def test_samples_are_distinct_and_uniform() -> None:

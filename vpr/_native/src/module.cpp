@@ -758,7 +758,7 @@ nb::tuple planar_two_point(const In<double, 2>& x1, const In<double, 2>& x2) {
 }
 
 nb::tuple ransac_two_point(const In<double, 2>& x1, const In<double, 2>& x2, const In<int32_t, 2>& samples,
-                           double epsilon, double log_fail) {
+                           double epsilon, double log_fail, int min_samples) {
     check_bearings(x1, x2, "ransac_two_point");
     const int n = static_cast<int>(x1.shape(0));
     if (samples.shape(1) != 2 || samples.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
@@ -772,7 +772,7 @@ nb::tuple ransac_two_point(const In<double, 2>& x1, const In<double, 2>& x2, con
     pn::RansacResult r;
     {
         nb::gil_scoped_release rel;
-        r = pn::ransac_two_point(x1.data(), x2.data(), n, samples.data(), m, epsilon, log_fail);
+        r = pn::ransac_two_point(x1.data(), x2.data(), n, samples.data(), m, epsilon, log_fail, min_samples);
     }
     double *rd = nullptr, *td = nullptr;
     bool* id = nullptr;
@@ -805,9 +805,9 @@ NB_MODULE(_kernels, m) {
           "(R float64 [k, 3, 3], t float64 [k, 3]), k <= 2: planar poses (rotation about z, |t| = 1, t_z = 0) of "
           "2 bearing pairs float64 [2, 3], each with both points in front of both cameras.");
     m.def("ransac_two_point", &ransac_two_point, "x1"_a.noconvert(), "x2"_a.noconvert(), "samples"_a.noconvert(),
-          "epsilon"_a, "log_fail"_a,
+          "epsilon"_a, "log_fail"_a, "min_samples"_a,
           "Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by "
-          "log_fail = log(1 - confidence): (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, "
+          "log_fail = log(1 - confidence), not before min_samples samples: (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, "
           "inlier count, summed inlier error).");
     m.def("hamming_match", &hamming_match, "a"_a.noconvert(), "b"_a.noconvert(),
           "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "
