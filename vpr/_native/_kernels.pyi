@@ -21,9 +21,9 @@ def planar_two_point(x1: Annotated[NDArray[numpy.float64], dict(shape=(None, Non
     (R float64 [k, 3, 3], t float64 [k, 3]), k <= 2: planar poses (rotation about z, |t| = 1, t_z = 0) of 2 bearing pairs float64 [2, 3], each with both points in front of both cameras.
     """
 
-def ransac_two_point(x1: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x2: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], samples: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)], epsilon: float, log_fail: float, min_samples: int) -> tuple:
+def ransac_two_point(x1: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], x2: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], samples: Annotated[NDArray[numpy.int32], dict(shape=(None, None), order='C', device='cpu', writable=False)], epsilon: float, log_fail: float, every: int) -> tuple:
     """
-    Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by log_fail = log(1 - confidence), not before min_samples samples: (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, inlier count, summed inlier error).
+    Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by log_fail = log(1 - confidence), checked after every `every`-th sample: (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, inlier count, summed inlier error).
     """
 
 def hamming_match(a: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)], b: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> tuple:

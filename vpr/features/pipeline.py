@@ -39,8 +39,7 @@ class FeatureParams:
         matcher: ``cross`` (mutual nearest neighbours, paper 001), ``ratio`` (Lowe) or
             ``lightglue`` (learned extractors only).
         ratio: Lowe ratio for ``matcher="ratio"``.
-        solver, max_iterations, min_iterations, confidence, epsilon, refine: RANSAC
-            (:class:`RansacParams`).
+        solver, max_iterations, confidence, epsilon, refine: RANSAC (:class:`RansacParams`).
         min_elevation_deg: fisheye detection mask: pixels seeing below this elevation are left out
             (0 = the horizon, paper 001).
         max_keypoints: limit of the learned extractors.
@@ -52,7 +51,6 @@ class FeatureParams:
     ratio: float = 0.8
     solver: str = "2pt"
     max_iterations: int = 1000
-    min_iterations: int = 16
     confidence: float = 0.99
     epsilon: float = 3e-5
     refine: bool = False
@@ -78,8 +76,7 @@ class FeatureParams:
     def ransac(self) -> RansacParams:
         """The RANSAC part of the settings."""
         return RansacParams(solver=self.solver, max_iterations=self.max_iterations,
-                            min_iterations=self.min_iterations, confidence=self.confidence,
-                            epsilon=self.epsilon, refine=self.refine)
+                            confidence=self.confidence, epsilon=self.epsilon, refine=self.refine)
 
     @classmethod
     def from_dict(cls, params: dict, what: str = "feature params") -> FeatureParams:

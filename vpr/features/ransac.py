@@ -11,13 +11,13 @@ inliers in front of both cameras, and an optional Levenberg-Marquardt refinement
 the inliers. Same seed -> same result.
 
 All ``max_iterations`` samples are drawn up front (one numpy generator, so the same seed gives the
-same samples on both paths) and processed in order, stopping after the sample at which the number
-drawn reaches the number needed for ``confidence`` at the best inlier ratio so far (OpenGV's rule,
-checked after every sample), but not before ``min_iterations`` samples: the best of a handful of
-samples is a noticeably less accurate pose (stopping at the confidence alone, often after 8-10
-samples, raised SIFT two-point's bearing median from 0.73 to 0.86 deg on the 880 px upright pairs
-of ``fleer-features-hires``; the default 16 keeps the number of samples the batched loop before
-this one drew). Two paths, ``RansacParams.backend``:
+same samples on both paths) and processed in order; after every ``batch``-th sample the loop stops
+once the number drawn reaches the number needed for ``confidence`` at the best inlier ratio so far.
+``batch = 1`` is OpenGV's rule (checked after each sample); the default 16 is the granularity of
+the batched loop this replaced, so the number of samples drawn is as before: checking after each
+sample stops after 8-10 samples on typical pairs, and the best of so few is a less accurate pose
+(measured on the 880 px pairs of ``fleer-features-hires``: SIFT two-point bearing median 0.73 ->
+0.86 deg upright, BRISK 0.65 -> 0.84, AKAZE 0.42 -> 0.74). Two paths, ``RansacParams.backend``:
 
 - ``native`` (default): the two-point loop runs entirely in the extension
   (``vpr._native.ransac_two_point``: its own planar solver, the same OpenGV error, the same order,
@@ -55,20 +55,17 @@ class RansacParams:
         solver: ``"2pt"`` (planar) or ``"5pt"`` (general).
         max_iterations: sample limit (paper 001: 1000).
         confidence: stop once an outlier-free sample was drawn with this probability (OpenGV's 0.99).
-        min_iterations: ... but not before this many samples (module docstring; at most
-            ``max_iterations`` are drawn).
         epsilon: OpenGV's threshold on the summed ``1 - cos`` reprojection errors of both views
             (paper 001: 3e-5, paper 000: 3e-4).
         refine: Levenberg-Marquardt refinement on the inliers (paper 001 Table 4).
-        batch: hypotheses of up to this many samples scored in one call (Python loops only; the
-            stopping rule is still checked after every sample).
+        batch: the stopping rule is checked after every ``batch``-th sample (module docstring);
+            the Python loop scores the hypotheses of that many samples in one call.
         backend: ``native`` or ``numpy`` (module docstring).
     """
 
     solver: str = "2pt"
     max_iterations: int = 1000
     confidence: float = 0.99
-    min_iterations: int = 16
     epsilon: float = 3e-5
     refine: bool = False
     batch: int = 16
@@ -79,8 +76,6 @@ class RansacParams:
             raise ValueError(f"solver must be one of {sorted(SOLVERS)}, got {self.solver!r}")
         if self.max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
-        if self.min_iterations < 1:
-            raise ValueError(f"min_iterations must be >= 1, got {self.min_iterations}")
         if not 0.0 < self.confidence < 1.0:
             raise ValueError(f"confidence must lie in (0, 1), got {self.confidence}")
         threshold_from_opengv(self.epsilon)  # validates
@@ -148,39 +143,29 @@ def _needed(inlier_ratio: float, k: int, confidence: float, cap: int) -> int:
 
 def _loop(x1: np.ndarray, x2: np.ndarray, samples: np.ndarray, solve, errors, params: RansacParams
           ) -> tuple[int, tuple[np.ndarray, np.ndarray, np.ndarray] | None, int]:
-    """The RANSAC loop in Python over int ``[m, k]`` samples: ``(best inlier count, (R, t, inlier
-    mask) or None, samples processed)``. Hypotheses are scored ``params.batch`` samples at a time;
-    the best is updated and the stopping rule checked sample by sample, in order."""
+    """The RANSAC loop in Python over int ``[m, k]`` samples, ``params.batch`` at a time: ``(best
+    inlier count, (R, t, inlier mask) or None, samples processed)``. Within a batch the best is
+    updated hypothesis by hypothesis in sample order (as the native loop does)."""
     n, k = x1.shape[0], samples.shape[1]
     eps = params.epsilon
     best_count, best_cost, best = -1, np.inf, None
     needed, drawn = samples.shape[0], 0
-    least = min(params.min_iterations, samples.shape[0])
-    while drawn < max(needed, least):
+    while drawn < needed:
         chunk = samples[drawn:drawn + params.batch]
-        hyp, owner = [], []
-        for j, s in enumerate(chunk):
-            for h in solve(x1[s], x2[s]):
-                hyp.append(h)
-                owner.append(j)
-        if hyp:
-            R = np.ascontiguousarray(np.stack([h[0] for h in hyp]))
-            t = np.ascontiguousarray(np.stack([h[1] for h in hyp]))
-            err = errors(R, t, x1, x2)
-            inl = err < eps
-            count = inl.sum(axis=1)
-            cost = np.where(inl, err, 0.0).sum(axis=1)
-        h, stop = 0, len(chunk)
-        for j in range(len(chunk)):
-            while h < len(owner) and owner[h] == j:
-                if count[h] > best_count or (count[h] == best_count and cost[h] < best_cost):
-                    best_count, best_cost, best = int(count[h]), float(cost[h]), (R[h], t[h], inl[h])
-                    needed = _needed(best_count / n, k, params.confidence, samples.shape[0])
-                h += 1
-            if drawn + j + 1 >= max(needed, least):
-                stop = j + 1
-                break
-        drawn += stop
+        drawn += len(chunk)
+        hyp = [h for s in chunk for h in solve(x1[s], x2[s])]
+        if not hyp:
+            continue
+        R = np.ascontiguousarray(np.stack([h[0] for h in hyp]))
+        t = np.ascontiguousarray(np.stack([h[1] for h in hyp]))
+        err = errors(R, t, x1, x2)
+        inl = err < eps
+        count = inl.sum(axis=1)
+        cost = np.where(inl, err, 0.0).sum(axis=1)
+        for h in range(len(hyp)):
+            if count[h] > best_count or (count[h] == best_count and cost[h] < best_cost):
+                best_count, best_cost, best = int(count[h]), float(cost[h]), (R[h], t[h], inl[h])
+                needed = _needed(best_count / n, k, params.confidence, samples.shape[0])
     return best_count, best, drawn
 
 
@@ -217,7 +202,7 @@ def estimate_relative_pose(x1: np.ndarray, x2: np.ndarray, params: RansacParams 
     if native and params.solver == "2pt":
         found, R, t, inl, drawn, best_count, _ = ransac_two_point(
             x1, x2, samples.astype(np.int32), eps, float(np.log(1.0 - params.confidence)),
-            min(params.min_iterations, params.max_iterations))
+            params.batch)
         best = (R, t, inl) if found else None
     else:
         best_count, best, drawn = _loop(x1, x2, samples, solve, errors, params)

@@ -71,7 +71,7 @@ def test_native_two_point_ransac_matches_numpy(noise_px: float) -> None:
     for seed in range(4):
         pair = synthetic_pair(CAMERA, n=300, alpha=-2.3 + 1.1 * seed, psi=1.5 - seed, distance=0.4,
                               noise_px=noise_px, outliers=0.3, seed=seed)
-        nat = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="native"), seed=seed)
+        nat = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="native", batch=7), seed=seed)
         ref = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="numpy", batch=7), seed=seed)
         assert nat.ok and ref.ok
         if noise_px == 0.0:
@@ -85,24 +85,21 @@ def test_native_two_point_ransac_matches_numpy(noise_px: float) -> None:
             assert abs(nat.n_inliers - ref.n_inliers) <= 0.05 * ref.n_inliers
 
 
-def test_stopping_rule_and_batch_independence() -> None:
-    """The numpy loop stops at the same sample whatever its batch size; the count of samples drawn
-    follows log(1 - 0.99) / log(1 - w^2) of the best inlier ratio w (far fewer than 1000 here), and
-    is at least min_iterations."""
+def test_stopping_rule() -> None:
+    """batch = 1 (OpenGV's rule): the loop stops at the first sample where the count drawn reaches
+    log(1 - 0.99) / log(1 - w^2) of the best inlier ratio w (far fewer than 1000 here); otherwise
+    the rule is checked after every batch-th sample. Native and numpy agree on both."""
     pair = synthetic_pair(CAMERA, n=300, noise_px=0.0, outliers=0.3, seed=2)
-    runs = [estimate_relative_pose(pair.x1, pair.x2,
-                                   RansacParams(backend="numpy", batch=b, min_iterations=1), seed=1)
-            for b in (1, 4, 16, 1000)]
-    assert len({r.iterations for r in runs}) == 1
-    assert all(np.array_equal(r.inliers, runs[0].inliers) for r in runs)
-    w = runs[0].n_inliers / 300
-    assert runs[0].iterations <= int(np.ceil(np.log(0.01) / np.log1p(-w * w)))
-    assert runs[0].iterations < 16
+    one = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend="numpy", batch=1), seed=1)
+    w = one.n_inliers / 300
+    assert one.iterations <= int(np.ceil(np.log(0.01) / np.log1p(-w * w))) and one.iterations < 16
     for backend in ("native", "numpy"):
-        assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, min_iterations=1),
-                                      seed=1).iterations == runs[0].iterations
+        assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, batch=1),
+                                      seed=1).iterations == one.iterations
         default = estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend), seed=1)
         assert default.iterations == 16
+        assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, batch=5),
+                                      seed=1).iterations == 5 * int(np.ceil(one.iterations / 5))
         assert estimate_relative_pose(pair.x1, pair.x2, RansacParams(backend=backend, max_iterations=5),
                                       seed=1).iterations == 5
 
@@ -123,8 +120,8 @@ def test_native_input_checks() -> None:
         opengv_errors(np.eye(3)[None], np.zeros((1, 3)), x, np.zeros((3, 3)))
     with pytest.raises(ValueError, match="backend"):
         RansacParams(backend="cuda")
-    with pytest.raises(ValueError, match="min_iterations"):
-        RansacParams(min_iterations=0)
+    with pytest.raises(ValueError, match="every"):
+        ransac_two_point(x, x, np.array([[0, 1]], dtype=np.int32), 3e-5, np.log(0.01), 0)
 
 
 def test_samples_are_distinct_and_uniform() -> None:

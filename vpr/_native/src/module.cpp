@@ -758,7 +758,7 @@ nb::tuple planar_two_point(const In<double, 2>& x1, const In<double, 2>& x2) {
 }
 
 nb::tuple ransac_two_point(const In<double, 2>& x1, const In<double, 2>& x2, const In<int32_t, 2>& samples,
-                           double epsilon, double log_fail, int min_samples) {
+                           double epsilon, double log_fail, int every) {
     check_bearings(x1, x2, "ransac_two_point");
     const int n = static_cast<int>(x1.shape(0));
     if (samples.shape(1) != 2 || samples.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
@@ -767,12 +767,12 @@ nb::tuple ransac_two_point(const In<double, 2>& x1, const In<double, 2>& x2, con
     for (std::size_t i = 0; i < 2 * samples.shape(0); ++i)
         if (samples.data()[i] < 0 || samples.data()[i] >= n)
             throw std::invalid_argument("ransac_two_point: sample index out of range [0, " + std::to_string(n) + ")");
-    if (!(epsilon > 0.0) || !(log_fail < 0.0))
-        throw std::invalid_argument("ransac_two_point: epsilon must be > 0 and log_fail < 0");
+    if (!(epsilon > 0.0) || !(log_fail < 0.0) || every < 1)
+        throw std::invalid_argument("ransac_two_point: epsilon must be > 0, log_fail < 0 and every >= 1");
     pn::RansacResult r;
     {
         nb::gil_scoped_release rel;
-        r = pn::ransac_two_point(x1.data(), x2.data(), n, samples.data(), m, epsilon, log_fail, min_samples);
+        r = pn::ransac_two_point(x1.data(), x2.data(), n, samples.data(), m, epsilon, log_fail, every);
     }
     double *rd = nullptr, *td = nullptr;
     bool* id = nullptr;
@@ -805,9 +805,9 @@ NB_MODULE(_kernels, m) {
           "(R float64 [k, 3, 3], t float64 [k, 3]), k <= 2: planar poses (rotation about z, |t| = 1, t_z = 0) of "
           "2 bearing pairs float64 [2, 3], each with both points in front of both cameras.");
     m.def("ransac_two_point", &ransac_two_point, "x1"_a.noconvert(), "x2"_a.noconvert(), "samples"_a.noconvert(),
-          "epsilon"_a, "log_fail"_a, "min_samples"_a,
+          "epsilon"_a, "log_fail"_a, "every"_a,
           "Planar two-point RANSAC over int32 [m, 2] samples in order, stopping at the confidence given by "
-          "log_fail = log(1 - confidence), not before min_samples samples: (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, "
+          "log_fail = log(1 - confidence), checked after every `every`-th sample: (found, R float64 [3, 3], t float64 [3], inliers bool [n], iterations, "
           "inlier count, summed inlier error).");
     m.def("hamming_match", &hamming_match, "a"_a.noconvert(), "b"_a.noconvert(),
           "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "

@@ -136,7 +136,7 @@ int planar_two_point(const double* x1, const double* x2, double* R, double* t) {
 }
 
 RansacResult ransac_two_point(const double* x1, const double* x2, int n, const int32_t* samples, int m,
-                              double epsilon, double log_fail, int min_samples) {
+                              double epsilon, double log_fail, int every) {
     RansacResult res;
     res.inliers.assign(static_cast<std::size_t>(n), 0);
     std::vector<double> err(static_cast<std::size_t>(n)), best_err(static_cast<std::size_t>(n));
@@ -169,7 +169,7 @@ RansacResult ransac_two_point(const double* x1, const double* x2, int n, const i
             }
         }
         res.iterations = s + 1;
-        if (res.iterations >= need && res.iterations >= min_samples) break;
+        if (res.iterations >= need && res.iterations % every == 0) break;
     }
     if (res.found)
         for (int i = 0; i < n; ++i) res.inliers[static_cast<std::size_t>(i)] = best_err[static_cast<std::size_t>(i)] < epsilon;

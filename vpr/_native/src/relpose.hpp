@@ -31,9 +31,9 @@ struct RansacResult {
 // The planar two-point RANSAC loop over the given samples (int32 [m, 2] indices into the n pairs),
 // in order: solve, score every pose (inliers: error < epsilon), keep the best (more inliers, then
 // lower summed inlier error), stop after the sample at which the number of samples drawn reaches
-// the number needed for `confidence` (given log(1 - confidence)) at the best inlier ratio, but not
-// before min_samples samples.
+// the number needed for `confidence` (given log(1 - confidence)) at the best inlier ratio; the rule
+// is checked after every `every`-th sample (1: after each one, as OpenGV).
 RansacResult ransac_two_point(const double* x1, const double* x2, int n, const int32_t* samples, int m,
-                              double epsilon, double log_fail, int min_samples);
+                              double epsilon, double log_fail, int every);
 
 }  // namespace pn
