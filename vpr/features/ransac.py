@@ -25,8 +25,9 @@ sample stops after 8-10 samples on typical pairs, and the best of so few is a le
   hypotheses with ``vpr._native.opengv_errors``;
 - ``numpy``: poselib's solvers and :func:`~vpr.features.geometry.reprojection_errors`, the
   reference the tests compare the native path with (on noise-free inliers both give the same
-  samples drawn, inliers and pose; the planar solvers differ only for samples whose constraint has no
-  exact solution, where each returns its own closest pose).
+  samples drawn, inliers and pose; the planar solvers differ for samples whose constraint has no
+  exact solution, where each returns its own closest pose, and for a translation along the robot's
+  x axis, where poselib's solver inverts a singular matrix and returns inexact poses).
 """
 
 from __future__ import annotations
