@@ -36,9 +36,11 @@ __all__ = [
     "top_k",
     "recall_at_k",
     "recall_at_ks",
+    "query_hits",
     "macro_average",
     "subset_thresholds",
     "precision_recall",
+    "weighted_precision_recall",
     "pr_curve",
     "pr_auc",
 ]
@@ -64,6 +66,9 @@ class VariantPairScores:
         n_positives: ``|P|``, the number of positives of the variant pair, including positives that the
             retrieval stage did not return (so ``n_positives >= labels.sum()``).
         name: optional label of the variant pair (e.g. ``"lights->no_lights"``).
+        query: int64 ``[n]``, the query (row of the similarity matrix) of every candidate, or None;
+            with ``query_positives`` it lets :mod:`vpr.metrics.bootstrap` resample queries.
+        query_positives: int64 ``[n_query]``, ``|P|`` of every query (retrieved or not), or None.
     """
 
     setting: str
@@ -71,6 +76,8 @@ class VariantPairScores:
     labels: np.ndarray
     n_positives: int
     name: str = ""
+    query: np.ndarray | None = None
+    query_positives: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         scores = np.asarray(self.scores, dtype=np.float64).ravel()
@@ -83,9 +90,29 @@ class VariantPairScores:
         if int(self.n_positives) < int(labels.sum()):
             raise ValueError(f"variant pair {self.name!r}: n_positives={self.n_positives} is below the "
                              f"{int(labels.sum())} labelled positives among the candidates")
+        if (self.query is None) != (self.query_positives is None):
+            raise ValueError(f"variant pair {self.name!r}: give both query and query_positives or neither")
+        if self.query is not None:
+            query = np.asarray(self.query, dtype=np.int64).ravel()
+            qpos = np.asarray(self.query_positives, dtype=np.int64).ravel()
+            if query.shape != scores.shape or (query.size and (query.min() < 0 or query.max() >= qpos.size)):
+                raise ValueError(f"variant pair {self.name!r}: query must hold {scores.shape[0]} indices "
+                                 f"into the {qpos.size} queries, got shape {query.shape}")
+            if int(qpos.sum()) != int(self.n_positives) or (qpos.size and qpos.min() < 0):
+                raise ValueError(f"variant pair {self.name!r}: query_positives must be >= 0 and sum to "
+                                 f"n_positives={self.n_positives}, got sum {int(qpos.sum())}")
+            object.__setattr__(self, "query", query)
+            object.__setattr__(self, "query_positives", qpos)
         object.__setattr__(self, "scores", scores)
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "n_positives", int(self.n_positives))
+
+    @property
+    def n_queries(self) -> int:
+        """Number of queries (needs the per-query data ``query_positives``)."""
+        if self.query_positives is None:
+            raise ValueError(f"variant pair {self.name!r} was built without per-query data")
+        return int(self.query_positives.size)
 
     @classmethod
     def from_matrix(cls, setting: str, similarity: np.ndarray, positives: np.ndarray,
@@ -109,7 +136,8 @@ class VariantPairScores:
         if cand.shape != sim.shape:
             raise ValueError(f"candidates must have the shape of similarity {sim.shape}, "
                              f"got {cand.shape}")
-        return cls(setting, sim[cand], pos[cand], int(pos.sum()), name)
+        rows = np.broadcast_to(np.arange(sim.shape[0])[:, None], sim.shape)
+        return cls(setting, sim[cand], pos[cand], int(pos.sum()), name, rows[cand], pos.sum(axis=1))
 
 
 @dataclass(frozen=True)
@@ -159,20 +187,40 @@ def recall_at_ks(similarity: np.ndarray, positives: np.ndarray, ks: Sequence[int
     Returns:
         float64 ``[len(ks)]`` in [0, 1]; NaN where the pair has no positives at all.
     """
+    hits, n_pos = query_hits(similarity, positives, ks)
+    if hits.shape[1] == 0:
+        return np.zeros(0)
+    if int(n_pos.sum()) == 0:
+        return np.full(hits.shape[1], np.nan)
+    return hits.sum(axis=0) / int(n_pos.sum())
+
+
+def query_hits(similarity: np.ndarray, positives: np.ndarray, ks: Sequence[int]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Per query: its positives among its top K (for every K) and its number of positives.
+
+    Recall@K of the variant pair is ``hits[:, k].sum() / n_pos.sum()`` (:func:`recall_at_ks`); a
+    bootstrap over queries weights the rows (:mod:`vpr.metrics.bootstrap`).
+
+    Args:
+        similarity: float ``[n_query, n_map]``, larger = more similar.
+        positives: bool ``[n_query, n_map]``, True where query and map image share a grid node.
+        ks: the values of K (each >= 1).
+
+    Returns:
+        ``(hits, n_pos)``: int64 ``[n_query, len(ks)]`` and int64 ``[n_query]``.
+    """
     sim = _as_matrix("similarity", similarity, np.float64)
     pos = _as_matrix("positives", positives, bool)
     if pos.shape != sim.shape:
         raise ValueError(f"positives must have the shape of similarity {sim.shape}, got {pos.shape}")
     ks = [int(k) for k in ks]
-    n_pos = int(pos.sum())
-    if not ks:
-        return np.zeros(0)
+    n_pos = pos.sum(axis=1).astype(np.int64)
+    if not ks or sim.shape[1] == 0:
+        return np.zeros((sim.shape[0], len(ks)), dtype=np.int64), n_pos
     order = top_k(sim, max(ks))
-    hits = np.take_along_axis(pos, order, axis=1)  # [n_query, K_max], bool
-    cum = np.cumsum(hits.sum(axis=0))  # positives within the top k, k = 1..K_max
-    if n_pos == 0:
-        return np.full(len(ks), np.nan)
-    return np.array([cum[min(k, cum.size) - 1] / n_pos for k in ks], dtype=np.float64)
+    cum = np.cumsum(np.take_along_axis(pos, order, axis=1), axis=1)  # [n_query, K_max]
+    return cum[:, [min(k, cum.shape[1]) - 1 for k in ks]].astype(np.int64), n_pos
 
 
 def recall_at_k(similarity: np.ndarray, positives: np.ndarray, k: int) -> float:
@@ -230,16 +278,46 @@ def precision_recall(pair: VariantPairScores, thresholds: np.ndarray) -> tuple[n
         recall is 0 at every threshold when the pair has no positives.
     """
     thr = np.asarray(thresholds, dtype=np.float64).ravel()
-    order = np.sort(pair.scores)
-    pos_sorted = np.sort(pair.scores[pair.labels])
-    # number of candidates (and of positives) with score >= t
-    n_pred = order.size - np.searchsorted(order, thr, side="left")
-    tp = pos_sorted.size - np.searchsorted(pos_sorted, thr, side="left")
-    recall = tp / pair.n_positives if pair.n_positives else np.zeros_like(thr)
+    prec, rec = weighted_precision_recall(pair, np.ones((1, pair.scores.size)), thr[None],
+                                          np.array([pair.n_positives]))
+    return prec[0], rec[0]
+
+
+def weighted_precision_recall(pair: VariantPairScores, weights: np.ndarray, thresholds: np.ndarray,
+                              n_positives: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`precision_recall` for ``B`` weightings of the candidates at once (bootstrap resamples).
+
+    Args:
+        pair: the candidates of one variant pair.
+        weights: float ``[B, n]`` >= 0, how many times every candidate counts in each weighting.
+        thresholds: float ``[B, T]``, the thresholds of each weighting.
+        n_positives: ``[B]``, ``|P|`` of each weighting (positives counted with their multiplicity).
+
+    Returns:
+        ``(precision, recall)``, float64 ``[B, T]`` each, with the conventions of
+        :func:`precision_recall` (a candidate of weight 0 is absent).
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    thr = np.asarray(thresholds, dtype=np.float64)
+    npos = np.asarray(n_positives, dtype=np.float64).ravel()
+    if w.ndim != 2 or w.shape[1] != pair.scores.size or thr.ndim != 2 or thr.shape[0] != w.shape[0] \
+            or npos.shape != (w.shape[0],):
+        raise ValueError(f"weights [B, {pair.scores.size}], thresholds [B, T] and n_positives [B] "
+                         f"expected, got {w.shape}, {thr.shape} and {npos.shape}")
+    order = np.argsort(pair.scores, kind="stable")
+    s, lab, w = pair.scores[order], pair.labels[order], w[:, order]
+    zero = np.zeros((w.shape[0], 1))
+    cum_all = np.concatenate([zero, np.cumsum(w, axis=1)], axis=1)  # [B, n + 1]
+    cum_pos = np.concatenate([zero, np.cumsum(w * lab, axis=1)], axis=1)
+    # (weighted) number of candidates and of positives with score >= t
+    first = np.searchsorted(s, thr.ravel(), side="left").reshape(thr.shape)
+    n_pred = cum_all[:, -1:] - np.take_along_axis(cum_all, first, axis=1)
+    tp = cum_pos[:, -1:] - np.take_along_axis(cum_pos, first, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        precision = np.where(n_pred > 0, tp / np.maximum(n_pred, 1), 1.0)
+        recall = np.where(npos[:, None] > 0, tp / np.maximum(npos[:, None], 1e-300), 0.0)
+        precision = np.where(n_pred > 0, tp / np.maximum(n_pred, 1e-300), 1.0)
     precision = np.where(recall == 0, 1.0, precision)
-    return precision.astype(np.float64), np.asarray(recall, dtype=np.float64)
+    return precision.astype(np.float64), recall.astype(np.float64)
 
 
 def pr_curve(pairs: Sequence[VariantPairScores], thresholds: int | np.ndarray = N_THRESHOLDS) -> PRCurve:
