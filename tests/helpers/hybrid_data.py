@@ -50,7 +50,9 @@ def _appearance(img: np.ndarray, variant: str) -> np.ndarray:
 def write_training_dataset(
     root: Path, variants: tuple[str, ...] = ("day", "night"), nx: int = 4, ny: int = 4, spacing: float = 0.2
 ) -> Path:
-    """Write the dataset into ``root`` (created); returns ``root``."""
+    """Write the dataset into ``root`` (created); returns ``root``. A variant named ``tilt...`` is
+    recorded as tilted about x by 5 deg under the ``day`` illumination (its pixels are the day
+    image's: only the labels matter to the sampler)."""
     root = Path(root)
     pf = get_format("pano288")
     rows, settings = [], {}
@@ -60,7 +62,8 @@ def write_training_dataset(
         settings[setting] = {
             "scene": setting, "split": split, "origin": [0.0, 0.0],
             "grid": {"layout": "square", "spacing": spacing, "nx": nx, "ny": ny},
-            "variants": [{"name": v, "illumination": v, "arrangement": "default", "tilt_x_deg": 0.0,
+            "variants": [{"name": v, "illumination": "day" if v.startswith("tilt") else v,
+                          "arrangement": "default", "tilt_x_deg": 5.0 if v.startswith("tilt") else 0.0,
                           "tilt_y_deg": 0.0} for v in variants],
         }  # fmt: skip
         for variant in variants:

@@ -49,7 +49,9 @@ class MethodConfig:
 
     ``method`` is a kind registered in :mod:`vpr.evaluation.methods` or ``"package.module:factory"``
     (imported on use: a plug-in needs no registration). ``params`` are passed to the factory
-    (checked there: unknown keys list the valid ones).
+    (checked there: unknown keys list the valid ones). Methods with the same ``group`` are runs of
+    one model (e.g. training seeds): the VPR report gives their mean with the bootstrap interval
+    of the mean (:mod:`vpr.evaluation.intervals`); empty = a group of its own.
     """
 
     name: str = param(pattern=KEBAB, pattern_doc=KEBAB_DOC)
@@ -57,6 +59,7 @@ class MethodConfig:
                         pattern_doc="a registered kind (kebab-case) or 'package.module:factory'")
     params: dict[str, Any] = param(default_factory=dict)
     description: str = ""
+    group: str = param("", pattern=f"(?:{KEBAB})?", pattern_doc="empty or " + KEBAB_DOC)
 
 
 @dataclass(frozen=True)
@@ -103,6 +106,10 @@ class VprProtocol:
         similarity_bin: capture-distance bin width of the similarity plots (paper: 0.05 m).
         max_pairs_per_setting: cap on the variant pairs per (subset, setting) (null = all, the
             paper), evenly spread over the dataset reader's pair order.
+        bootstrap: replicates of the bootstrap over queries behind the confidence intervals of PR
+            AUC and Recall@K (:mod:`vpr.metrics.bootstrap`; 0 = no intervals), seeded by the
+            experiment's ``seed``.
+        confidence: the intervals' confidence level.
     """
 
     split: str | None = "test"
@@ -114,6 +121,8 @@ class VprProtocol:
     recall_ks: tuple[int, ...] = param((1, 5, 10), nonempty=True, ge=1)
     similarity_bin: float = param(0.05, gt=0)
     max_pairs_per_setting: int | None = param(None, ge=1)
+    bootstrap: int = param(1000, ge=0)
+    confidence: float = param(0.95, gt=0, lt=1)
 
 
 @dataclass(frozen=True)

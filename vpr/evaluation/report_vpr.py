@@ -15,6 +15,7 @@ import numpy as np
 
 from vpr.evaluation.config import ExperimentConfig
 from vpr.evaluation.findings import vpr_findings
+from vpr.evaluation.intervals import interval_rows, intervals_markdown, method_groups
 from vpr.evaluation.plots import plot_auc_heatmap, plot_pr_curves, plot_similarity_vs_distance
 from vpr.evaluation.report import (
     findings_markdown,
@@ -114,6 +115,13 @@ def write_vpr_report(cfg: ExperimentConfig, results: VprResults, out: Path, data
         rows = [[m] + [float(results.recall[m].get(s, {}).get(f, [np.nan])[0]) for s in subsets]
                 for m in methods]
         md += [f"Recall@1, {labels[g]}:", "", markdown_table(["Method"] + subsets, rows), ""]
+    if results.bootstrap:
+        groups = method_groups(cfg, methods)
+        spacing = {f: _spacing_label(results.spacing_cm[f]) for f in factors}
+        write_csv(out / "intervals.csv", ["group", "members", "subset", "spacing", "metric", "value",
+                                          "low", "high", "member_min", "member_max", "replicates"],
+                  interval_rows(results, groups, spacing))
+        md += intervals_markdown(results, groups, spacing)
     if results.retrieval_recall and any(results.retrieval_recall.values()):
         rows = [[s] + [results.retrieval_recall.get(s, {}).get(f) for f in factors] for s in subsets]
         md += [f"## Recall@{p.retrieval_k} of the retrieval stage (`{p.retrieval.method}`)", "",

@@ -52,7 +52,7 @@ def evaluate(experiment: str | Path | ExperimentConfig, dataset: str | Path, out
         from vpr.evaluation.report_vpr import write_vpr_report
         from vpr.evaluation.vpr import evaluate_vpr
 
-        vpr = evaluate_vpr(images, methods, cfg.vpr, progress)
+        vpr = evaluate_vpr(images, methods, cfg.vpr, progress, seed=cfg.seed)
         doc = write_vpr_report(cfg, vpr, out, dataset, images.fmt.name, time.perf_counter() - t0)
     for warning in doc["warnings"]:  # also in report.md and results.json
         print(f"panonav evaluate: warning: {warning}", file=sys.stderr)

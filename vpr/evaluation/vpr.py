@@ -9,7 +9,9 @@ subsampling factor (applied to map and query alike):
    map image; similarity = ``-distance``;
 3. positives are map images at the query's grid node (same ``ix, iy``); PR curves with 100
    thresholds per appearance subset, macro-averaged over variant pairs within a setting, then over
-   settings (:mod:`vpr.metrics.retrieval`); Recall@K of each method's ranking of the whole map.
+   settings (:mod:`vpr.metrics.retrieval`); Recall@K of each method's ranking of the whole map;
+4. with ``bootstrap`` replicates: PR AUC and Recall@K of every (method, subset, spacing) on
+   resampled queries (:mod:`vpr.metrics.bootstrap`), paired across methods, for the intervals.
 
 Distances are computed once per variant pair and method on the union of the subsampled node sets,
 and every spacing selects its rows and columns from that matrix.
@@ -22,6 +24,7 @@ module selects settings and subsets for an experiment and orders the pairs.
 from __future__ import annotations
 
 import time
+import zlib
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -34,7 +37,16 @@ from vpr.data.dataset import subsample_mask as _grid_mask
 from vpr.evaluation.config import VprProtocol
 from vpr.evaluation.data import ImageTable
 from vpr.evaluation.methods import EvalMethod, Retrieval, build_retrieval
-from vpr.metrics.retrieval import PRCurve, VariantPairScores, macro_average, pr_curve, recall_at_ks, top_k
+from vpr.metrics.bootstrap import QueryRecall, draw_counts, pr_auc_replicates, recall_replicates
+from vpr.metrics.retrieval import (
+    PRCurve,
+    VariantPairScores,
+    macro_average,
+    pr_curve,
+    query_hits,
+    recall_at_ks,
+    top_k,
+)
 
 __all__ = ["VprResults", "evaluate_vpr", "similarity_by_distance", "variant_pairs", "subsample_mask",
            "subset_kind", "SUBSET_ORDER"]
@@ -131,6 +143,10 @@ class VprResults:
             (subset, factor) cells where no query of any variant pair had a wrong candidate (e.g.
             a map of a single node): their PR AUC and Recall@K are 1 by construction.
         warnings: one sentence per degenerate cell (the report and the console show them).
+        bootstrap: method -> subset -> factor -> ``{"pr_auc": float64 [B], "recall": float64
+            [B, len(recall_ks)]}``, the replicates of the bootstrap over queries (paired: replicate
+            ``b`` of every method resamples the same queries); empty without bootstrap.
+        confidence: the confidence level of the intervals drawn from :attr:`bootstrap`.
     """
 
     auc: dict[str, dict[str, dict[int, float]]]
@@ -146,6 +162,8 @@ class VprResults:
     extras: list[dict] = field(default_factory=list)
     degenerate: dict[str, dict[int, int]] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    bootstrap: dict[str, dict[str, dict[int, dict[str, np.ndarray]]]] = field(default_factory=dict)
+    confidence: float = 0.95
 
 
 def similarity_by_distance(distance: np.ndarray, similarity: np.ndarray, bin_width: float
@@ -205,8 +223,9 @@ def _evaluate_pair(images: ImageTable, pair: VariantPair, methods: Sequence[Eval
 
 
 def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: VprProtocol,
-                 progress: bool = True) -> VprResults:
-    """Run the paper 000 protocol for every method (see the module docstring)."""
+                 progress: bool = True, seed: int = 0) -> VprResults:
+    """Run the paper 000 protocol for every method (see the module docstring); ``seed`` drives the
+    bootstrap (the same seed gives the same intervals)."""
     for m in methods:
         if not m.gives_distances:
             raise ValueError(f"method {m.name!r} computes no image distances (needed by the VPR protocol)")
@@ -218,7 +237,7 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
     factors = list(protocol.subsampling)
     k_ret = protocol.retrieval_k
     scores: dict = defaultdict(list)       # (method, subset, factor) -> [VariantPairScores]
-    recalls: dict = defaultdict(list)      # (method, subset, factor) -> [(setting, recall [K])]
+    recalls: dict = defaultdict(list)      # (method, subset, factor) -> [QueryRecall]
     r_recalls: dict = defaultdict(list)    # (subset, factor) -> [(setting, recall)]
     simdist: dict = defaultdict(list)      # (subset, method) -> [(distance, similarity)]
     timing: dict[str, list[float]] = {m.name: [] for m in methods}
@@ -246,8 +265,8 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
                 s = sim[np.ix_(qs, ms)]
                 scores[(name, pair.subset, f)].append(VariantPairScores.from_matrix(
                     pair.setting, s, pos, cand, name=f"{pair.map}->{pair.query}"))
-                rk = recall_at_ks(s, pos, protocol.recall_ks)
-                recalls[(name, pair.subset, f)].append((pair.setting, rk))
+                recalls[(name, pair.subset, f)].append(
+                    QueryRecall(pair.setting, *query_hits(s, pos, protocol.recall_ks)))
         f0 = factors[int(np.argmin(factors))]
         sel = np.ix_(r["q_sel"][f0], r["m_sel"][f0])
         for name, sim in r["sims"].items():
@@ -260,7 +279,8 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
         curves[f][subset][name] = c
         auc[name][subset][f] = c.auc()
         rec = recalls[(name, subset, f)]
-        recall[name][subset][f] = macro_average(np.stack([v for _, v in rec]), [s for s, _ in rec])
+        per_pair = np.stack([r.hits.sum(axis=0) / max(int(r.n_pos.sum()), 1) for r in rec])
+        recall[name][subset][f] = macro_average(per_pair, [r.setting for r in rec])
     r_rec = {s: {f: float(macro_average([v for _, v in lst], [st for st, _ in lst]))
                  for (s2, f), lst in r_recalls.items() if s2 == s} for s in kinds}
     similarity: dict = defaultdict(dict)
@@ -292,7 +312,29 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
         spacing_cm=spacing_cm,
         ms_per_distance={k: float(np.mean(v)) if v else float("nan") for k, v in timing.items()},
         recall_ks=tuple(protocol.recall_ks), extras=_extras(methods, retrieval, protocol.retrieval.name),
-        degenerate=_plain(degenerate), warnings=warnings)
+        degenerate=_plain(degenerate), warnings=warnings,
+        bootstrap=_bootstrap(scores, recalls, protocol, seed), confidence=protocol.confidence)
+
+
+def _bootstrap(scores: dict, recalls: dict, protocol: VprProtocol, seed: int) -> dict:
+    """Bootstrap replicates of every (method, subset, factor) cell (see :attr:`VprResults.bootstrap`).
+
+    The counts of a (subset, factor) cell depend on ``seed``, the cell's name and its pairs' query
+    numbers only, so every method of the cell is resampled alike (paired replicates).
+    """
+    out: dict = defaultdict(lambda: defaultdict(dict))
+    if protocol.bootstrap == 0:
+        return {}
+    cells: dict[tuple[str, int], np.ndarray] = {}
+    for (name, subset, f), pairs in scores.items():
+        key = (subset, f)
+        if key not in cells:
+            cell_seed = (int(seed) * 1_000_003 + zlib.crc32(f"{subset}|{f}".encode())) % 2**63
+            cells[key] = draw_counts([p.n_queries for p in pairs], protocol.bootstrap, cell_seed)
+        counts = cells[key]
+        out[name][subset][f] = {"pr_auc": pr_auc_replicates(pairs, counts, protocol.n_thresholds),
+                                "recall": recall_replicates(recalls[(name, subset, f)], counts)}
+    return _plain(out)
 
 
 def _extras(methods: Sequence[EvalMethod], retrieval: Retrieval, retrieval_name: str) -> list[dict]:

@@ -12,6 +12,9 @@ loss of one batch, the validation after an epoch, the extra checkpoint entries a
    checkpoint ``checkpoints/epoch_NNN.pt``, ``best.pt`` (when the task names a ``best_key`` and the
    epoch improved it), ``last.pt``, ``metrics.csv``, ``losses.csv`` and ``curves.png``
    (layout: :mod:`vpr.learning.runs`);
+   early stopping: with ``training.patience`` set and a ``best_key``, the training ends before an
+   epoch once the best epoch is ``patience`` epochs back (``best.pt`` holds it; a resumed run
+   that had stopped trains nothing more);
 4. :meth:`FitTask.summary` -> ``summary.json`` (and the return value).
 
 Exact resume: everything random comes from the numpy ``Generator`` that drives the task's
@@ -35,7 +38,7 @@ from vpr.data.config import as_plain
 from vpr.learning import runs
 from vpr.learning.images import SplitImages, load_split
 
-__all__ = ["FitTask", "fit", "epoch_batches", "optimizer_step"]
+__all__ = ["FitTask", "fit", "epoch_batches", "optimizer_step", "epochs_since_best"]
 
 
 class FitTask(Protocol):
@@ -104,6 +107,19 @@ def optimizer_step(opt: torch.optim.Optimizer, loss: torch.Tensor) -> float:
     return float(loss.detach())
 
 
+def epochs_since_best(history: list[Mapping[str, Any]], key: str) -> int:
+    """Epochs after the best one (the first epoch with the largest ``key``; 0 when the last is best).
+
+    Args:
+        history: ``metrics.csv`` rows in epoch order (each with ``key``).
+    """
+    if not history:
+        return 0
+    values = np.array([float(h[key]) for h in history])
+    values = np.where(np.isnan(values), -np.inf, values)
+    return len(history) - 1 - int(np.argmax(values))
+
+
 BuildTask = Callable[[Mapping[str, Any], SplitImages, SplitImages, torch.device], FitTask]
 
 
@@ -153,7 +169,17 @@ def fit(
     out.mkdir(parents=True, exist_ok=True)
     runs.atomic_write_bytes(out / "config.yaml", yaml.safe_dump(dict(cfg), sort_keys=False).encode("utf-8"))
     task.prepare()
+    patience = t_cfg.get("patience")
     for epoch in range(start, t_cfg["epochs"] + 1):
+        if patience is not None and task.best_key is not None and history \
+                and epochs_since_best(history, task.best_key) >= patience:
+            if progress:
+                from tqdm import tqdm
+
+                best_epoch = len(history) - epochs_since_best(history, task.best_key)
+                tqdm.write(f"early stop before epoch {epoch}: {task.best_key} has not improved for "
+                           f"{patience} epochs (best: epoch {best_epoch})")
+            break
         row = _epoch(task, epoch, t_cfg, rng, losses, progress)
         history.append(row)
         ckpt = {"kind": task.kind, "epoch": epoch, "config": cfg, **task.checkpoint_entries()}

@@ -7,7 +7,8 @@ Layout of ``RUN_DIR``::
     config.yaml            the resolved training config (written at the start)
     checkpoints/epoch_NNN.pt   one per epoch: state_dicts, config, metrics, RNG states
     last.pt                the latest checkpoint (what ``--resume`` and the evaluation read)
-    best.pt                retrieval only: the epoch with the best validation recall@10
+    best.pt                the epoch with the best validation figure (retrieval: recall@10;
+                           hybrid: PR AUC, with early stopping only); what the evaluation loads
     metrics.csv            one row per epoch; losses.csv: one row per batch
     curves.png             metrics over epochs
     summary.json           the final figures (what ``--json`` prints)
@@ -48,6 +49,7 @@ __all__ = [
     "write_csv",
     "plot_curves",
     "read_checkpoint",
+    "kept_checkpoint",
     "check_device",
 ]
 
@@ -203,6 +205,22 @@ def read_checkpoint(path: str | Path, kind: str) -> dict[str, Any]:
     if ckpt["kind"] != kind:
         raise ValueError(f"{p}: a {ckpt['kind']!r} checkpoint, expected a {kind!r} one")
     return ckpt
+
+
+def check_patience(value: Any) -> None:
+    """``training.patience`` must be None (no early stopping) or a positive integer (``ValueError``)."""
+    if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+        raise ValueError(f"training config training.patience: expected null (no early stopping) or a "
+                         f"positive integer (epochs without improvement), got {value!r}")
+
+
+def kept_checkpoint(path: str | Path) -> Path:
+    """The checkpoint a run folder's result is: ``best.pt`` where the training kept one, else
+    ``last.pt``; a file path is returned as it is."""
+    p = Path(path)
+    if p.is_dir():
+        return p / "best.pt" if (p / "best.pt").is_file() else p / "last.pt"
+    return p
 
 
 def start_run(out: Path, resume: bool, training: Mapping[str, Any]) -> np.random.Generator:

@@ -7,7 +7,10 @@ dataset metadata) with the default arrangement, upright; each negative ``N`` com
 setting, any variant, at a node "at least 2 nodes away": farther than ``negative_min_spacings = 1.5``
 grid spacings (Euclidean), the definition of :mod:`vpr.data.torch_adapters` (beyond the 8-neighbourhood
 of a square grid, the 6-neighbourhood of a triangle grid). Queries are upright images with the
-default arrangement. Everything else is uniform at random from a seeded numpy ``Generator``.
+default arrangement. With ``tilted_positives`` (not in the paper, which trains on upright images
+only) a positive may also be a *tilted* image of the same node with the default arrangement, under
+any illumination, so a training split with tilted variants teaches tilt tolerance as well.
+Everything else is uniform at random from a seeded numpy ``Generator``.
 
 Loss: ``L = sum_i sum_j max(0, d(Q_i, P_i) + delta - d(Q_i, N_ij))`` with ``delta = 0.2`` by default,
 ``d`` the hybrid model's ``d_min`` in ``[0, 1]`` (the paper's "distance image / 3w").
@@ -53,6 +56,7 @@ class TripletSampler:
         images: the training split.
         triplets: ``m`` per batch; negatives: ``n`` per triplet; negative_min_spacings: negatives lie
             farther than this many grid spacings from the query's node.
+        tilted_positives: tilted images of the query's node (any illumination) are positives too.
 
     Raises:
         ValueError: no image has a positive (no setting has two illuminations at one node), or no
@@ -65,6 +69,7 @@ class TripletSampler:
         triplets: int = 4,
         negatives: int = 2,
         negative_min_spacings: float = NEGATIVE_MIN_SPACINGS,
+        tilted_positives: bool = False,
     ) -> None:
         if triplets < 1 or negatives < 1:
             raise ValueError(f"triplets and negatives must be >= 1, got {triplets} and {negatives}")
@@ -75,8 +80,10 @@ class TripletSampler:
             [f"{s}|{a:.6f}|{b:.6f}" for s, (a, b) in zip(images.setting, images.node, strict=True)]
         )
         plain = images.upright & images.default_arrangement
+        tilted = ~images.upright & images.default_arrangement if tilted_positives else np.zeros_like(plain)
         for i in range(len(images)):
-            same = (keys == keys[i]) & (images.illumination != images.illumination[i]) & plain
+            other = ((images.illumination != images.illumination[i]) & plain) | tilted
+            same = (keys == keys[i]) & other
             self.positives.append(np.flatnonzero(same))
             in_setting = images.setting == images.setting[i]
             far = np.linalg.norm(images.node - images.node[i], axis=1) > negative_min_spacings

@@ -279,3 +279,51 @@ def test_pr_auc_heatmap_title_is_not_clipped(tmp_path):
     dark = np.flatnonzero((band < 128).any(axis=0))
     assert dark.size > 50  # the title is drawn
     assert dark.min() >= 4 and dark.max() <= img.shape[1] - 5  # and ends inside the image
+
+
+def _intervals(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_vpr_bootstrap_intervals_groups_and_determinism(vpr_ds, tmp_path):
+    from vpr.evaluation.runner import evaluate
+
+    ef = {"method": "compass", "params": {"edge_filter": True}, "group": "compass-ef"}
+    methods = [{"name": "compass-ef-a", **ef}, {"name": "compass-ef-b", **ef},
+               {"name": "mean-grey", "method": "test-mean-grey"}]
+    exp = _experiment(tmp_path, "offermann-vpr", "vpr", subsampling=[1], max_pairs_per_setting=1,
+                      methods=methods, bootstrap=40)
+    evaluate(exp, vpr_ds, tmp_path / "a", progress=False)
+    evaluate(exp, vpr_ds, tmp_path / "b", progress=False)
+    rows = _intervals(tmp_path / "a" / "intervals.csv")
+    assert (tmp_path / "a" / "intervals.csv").read_bytes() == (tmp_path / "b" / "intervals.csv").read_bytes()
+    groups = {r["group"] for r in rows}
+    assert groups == {"compass-ef", "mean-grey"}
+    by = {(r["group"], r["subset"], r["metric"]): r for r in rows}
+    with open(tmp_path / "a" / "pr_auc.csv", newline="") as fh:
+        auc = {(r["method"], r["subset"]): float(r["pr_auc"]) for r in csv.DictReader(fh)}
+    for (group, subset, metric), r in by.items():
+        assert int(r["replicates"]) == 40
+        assert float(r["low"]) <= float(r["high"])
+        if group == "compass-ef":
+            assert r["members"] == "compass-ef-a compass-ef-b"
+            # two runs of the same method: the mean is the method's value, no spread
+            assert float(r["member_min"]) == float(r["member_max"]) == float(r["value"])
+        if metric == "pr_auc":
+            member = "compass-ef-a" if group == "compass-ef" else group
+            assert float(r["value"]) == pytest.approx(auc[(member, subset)])
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "Confidence intervals (bootstrap over queries, 95 %)" in report
+    assert "compass-ef (2 runs)" in report
+
+
+def test_vpr_without_bootstrap_writes_no_intervals(vpr_ds, tmp_path):
+    from vpr.evaluation.runner import evaluate
+
+    exp = _experiment(tmp_path, "offermann-vpr", "vpr", subsampling=[1], subsets=["illumination"],
+                      max_pairs_per_setting=1, bootstrap=0,
+                      methods=[{"name": "mean-grey", "method": "test-mean-grey"}])
+    evaluate(exp, vpr_ds, tmp_path / "r", progress=False)
+    assert not (tmp_path / "r" / "intervals.csv").exists()
+    assert "Confidence intervals" not in (tmp_path / "r" / "report.md").read_text()

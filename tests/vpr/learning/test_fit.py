@@ -141,3 +141,38 @@ def test_resume_refuses_an_empty_folder_and_another_config(dataset, tmp_path):
     with pytest.raises(ValueError, match=r"--resume: the config differs .* at training\.lr"):
         fit(_Regression, other, dataset, run, resume=True, progress=False)
     assert fit(_Regression, _cfg(2), dataset, run, resume=True, progress=False)["epochs"] == 2
+
+
+class _Scripted(_Regression):
+    """Validation scores scripted per epoch: best at epoch 2, worse afterwards."""
+
+    SCORES = (0.1, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0, -0.1)
+
+    def validate(self) -> dict[str, float]:
+        self.calls = getattr(self, "calls", 0) + 1
+        return {"val_score": self.SCORES[self.calls - 1]}
+
+    def restore(self, ckpt: Mapping[str, Any], where: Path) -> None:
+        super().restore(ckpt, where)
+        self.calls = int(ckpt["epoch"])
+
+
+def test_early_stopping_keeps_the_best_epoch_and_resumes_to_nothing(dataset, tmp_path, capsys):
+    from vpr.learning.fit import epochs_since_best
+
+    cfg = _cfg(8)
+    cfg["training"]["patience"] = 2
+    run = tmp_path / "es"
+    out = fit(_Scripted, cfg, dataset, run, progress=True)
+    assert out["epochs"] == 4  # epochs 3 and 4 did not beat epoch 2: stop before epoch 5
+    assert "early stop before epoch 5: val_score has not improved for 2 epochs (best: epoch 2)" in \
+        capsys.readouterr().out
+    assert read_checkpoint(run / "best.pt", "retrieval")["epoch"] == 2
+    assert read_checkpoint(run, "retrieval")["epoch"] == 4
+    again = fit(_Scripted, cfg, dataset, run, resume=True, progress=False)
+    assert again["epochs"] == 4 and len(_rows(run / "metrics.csv")) == 4
+    cfg["training"]["patience"] = None
+    assert fit(_Scripted, cfg, dataset, tmp_path / "all", progress=False)["epochs"] == 8
+    rows = [{"s": v} for v in (0.1, 0.3, 0.3, float("nan"), 0.2)]
+    assert epochs_since_best(rows, "s") == 3 and epochs_since_best(rows[:2], "s") == 0
+    assert epochs_since_best([], "s") == 0

@@ -229,29 +229,43 @@ def _retrieval_section(items: Sequence[Mapping[str, Any]], out: Path, dataset: P
 
 
 def _baseline_section(hybrids: Sequence[Mapping[str, Any]], cfg: Any, results: Any) -> list[str]:
+    from vpr.evaluation.intervals import difference_interval, method_groups
     from vpr.evaluation.report import markdown_table
 
     subsets = list(results.subset_kinds)
     factors = sorted(results.spacing_cm)
     md = ["## Hybrids against their edge-filtering baselines (PR AUC, Fig. 17 layout)", ""]
     rows = []
-    for h in hybrids:
+    names = {h["name"]: h for h in hybrids}
+    # one row block per group of hybrid runs (training seeds of one model share a group)
+    for g in method_groups(cfg, list(results.auc)):
+        if g.members[0] not in names:
+            continue
+        h = names[g.members[0]]
+        label = g.label if len(g.members) == 1 else f"{g.label} (mean of {len(g.members)} runs)"
         base = next((m.name for m in cfg.methods if m.method == h["baseline"]
                      and bool(m.params.get("edge_filter", True))), None)  # fmt: skip
         for f in factors:
             spacing = f"{results.spacing_cm[f]:g}cm"
-            hv = [results.auc.get(h["name"], {}).get(s, {}).get(f, float("nan")) for s in subsets]
-            rows.append([h["name"], spacing, *hv])
+            hv = [float(np.mean([results.auc.get(m, {}).get(s, {}).get(f, float("nan")) for m in g.members]))
+                  for s in subsets]  # fmt: skip
+            rows.append([label, spacing, *hv])
             if base is None:
                 continue
             bv = [results.auc.get(base, {}).get(s, {}).get(f, float("nan")) for s in subsets]
             rows.append([base, spacing, *bv])
-            rows.append([f"difference ({h['name']} - {base})", spacing, *np.subtract(hv, bv).tolist()])
+            diff = [difference_interval(results, g.members, [base], s, f) for s in subsets]
+            rows.append([f"difference ({g.label} - {base})", spacing,
+                         *[d.format() if d is not None else v for d, v in
+                           zip(diff, np.subtract(hv, bv).tolist(), strict=True)]])  # fmt: skip
     with_ef = {m.method for m in cfg.methods if bool(m.params.get("edge_filter", True))}
     missing = sorted({h["baseline"] for h in hybrids} - with_ef)
     md += [markdown_table(["Method", "Spacing", *subsets], rows), "",
            "Each hybrid beside the edge-filtering method it builds on (hybrid VC: Visual Compass, "
-           "hybrid MW: MinWarping), as in paper 000 Fig. 17; the full table is above."]  # fmt: skip
+           "hybrid MW: MinWarping), as in paper 000 Fig. 17; the full table is above. A difference "
+           "carries its paired bootstrap interval over queries where the experiment has one; an "
+           "interval above 0 means the hybrid is ahead on these queries (it does not cover the "
+           "spread over training seeds beyond the runs given)."]  # fmt: skip
     if missing:
         md[-1] += f" No edge-filtering {', '.join(missing)} method in this experiment to compare with."
     return md + [""]

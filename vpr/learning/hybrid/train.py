@@ -1,7 +1,9 @@
 """Training of hybrid models (paper 000): triplet loss through the Visual Compass or MinWarping.
 
 ``train_hybrid(config, dataset, out)`` runs ``training.epochs`` epochs of ``training.batches``
-batches (paper: 30 x 200) with Adam; after each epoch it computes the validation estimate of
+batches (paper: 30 x 200) with Adam (``training.patience``: stop early once the validation PR AUC
+has not improved for that many epochs, and keep the best epoch as ``best.pt``, the checkpoint the
+evaluation then loads); after each epoch it computes the validation estimate of
 :mod:`vpr.learning.validation` (PR AUC of reranked candidates, the baseline with edge filtering on
 the same draw) and writes a checkpoint (model + optimiser state_dicts, config, metrics, per-batch
 losses, RNG states) atomically, plus ``metrics.csv``, ``losses.csv`` and ``curves.png`` (layout:
@@ -44,9 +46,9 @@ DEFAULTS: dict[str, Any] = {
     "format": "auto",
     "model": {},  # vpr.learning.hybrid.models.MODEL_DEFAULTS
     "loss": {"margin": 0.2},
-    "sampling": {"triplets": 4, "negatives": 2, "negative_min_spacings": 1.5},
+    "sampling": {"triplets": 4, "negatives": 2, "negative_min_spacings": 1.5, "tilted_positives": False},
     "pose": {"pairs": 8, "max_node_distance": 3.0, "temperature": 2.0, "min_bearing_distance": 0.05},
-    "training": {"epochs": 30, "batches": 200, "lr": 1e-3, "seed": 0, "threads": 2},
+    "training": {"epochs": 30, "batches": 200, "lr": 1e-3, "seed": 0, "threads": 2, "patience": None},
     "validation": {"positions": 100, "top_k": 10, "seed": 0, "retrieval": None, "baseline": True},
     "sweep": {},  # {key: "loss.margin", values: [...]} (the CLI runs one training per value)
 }
@@ -68,6 +70,7 @@ def resolve_config(data: Mapping[str, Any]) -> dict[str, Any]:
     for key in ("epochs", "batches", "threads"):
         if not isinstance(t[key], int) or t[key] < 1:
             raise ValueError(f"training config training.{key}: expected a positive integer, got {t[key]!r}")
+    runs.check_patience(t["patience"])
     return cfg
 
 
@@ -76,7 +79,8 @@ class TripletObjective:
 
     def __init__(self, cfg: Mapping[str, Any], images: SplitImages, device: torch.device) -> None:
         s = cfg["sampling"]
-        self.sampler = TripletSampler(images, s["triplets"], s["negatives"], s["negative_min_spacings"])
+        self.sampler = TripletSampler(images, s["triplets"], s["negatives"], s["negative_min_spacings"],
+                                      s["tilted_positives"])
         self.images, self.device, self.margin = images, device, float(cfg["loss"]["margin"])
         self.items_per_batch = s["triplets"]
 
@@ -118,12 +122,13 @@ def _retrieval_fn(run: str | None, images: SplitImages):
 
 
 def load_hybrid(path: str | Path, device: str = "cpu") -> HybridModel:
-    """A trained :class:`HybridModel` from a run folder or checkpoint (eval mode).
+    """A trained :class:`HybridModel` from a run folder (its ``best.pt`` where early stopping kept
+    one, else ``last.pt``) or checkpoint (eval mode).
 
     Raises:
         ValueError: the checkpoint is not a hybrid one, or its weights do not fit its config.
     """
-    ckpt = runs.read_checkpoint(path, "hybrid")
+    ckpt = runs.read_checkpoint(runs.kept_checkpoint(path), "hybrid")
     from vpr.data.formats import PanoramaFormat
 
     f = ckpt["format"]
@@ -166,6 +171,8 @@ class _HybridTask:
     ) -> None:
         v_cfg = cfg["validation"]
         self.cfg, self.train, self.val, self.dev = cfg, train, val, dev
+        # early stopping needs the best epoch: keep it (best.pt) only then, as before otherwise
+        self.best_key = "val_pr_auc" if cfg["training"]["patience"] is not None else None
         self.objective = _objective(cfg, train, dev)
         self.items_per_batch = self.objective.items_per_batch
         self.model = HybridModel(cfg["model"], train.table.fmt).to(dev)
@@ -219,7 +226,18 @@ class _HybridTask:
             "triplets_per_s": float(np.mean([h["items_per_s"] for h in history])) if history else None,
             "epochs": len(history), "device": str(self.dev), "threads": cfg["training"]["threads"],
             "run_dir": str(out), "validation_positions": int(self.draw.query.size),
+            **self._best(history),
         }  # fmt: skip
+
+    def _best(self, history: list[dict[str, Any]]) -> dict[str, Any]:
+        """``best_epoch`` / ``best_val_pr_auc`` (the kept ``best.pt``) with early stopping."""
+        if self.best_key is None or not history:
+            return {}
+        from vpr.learning.fit import epochs_since_best
+
+        i = len(history) - 1 - epochs_since_best(history, self.best_key)
+        return {"best_epoch": int(history[i]["epoch"]), "best_val_pr_auc": float(history[i][self.best_key]),
+                "stopped_early": len(history) < int(self.cfg["training"]["epochs"])}
 
 
 def train_hybrid(

@@ -48,6 +48,7 @@ DEFAULTS: dict[str, Any] = {
         "classifier_lr": 1e-2,
         "seed": 0,
         "threads": 2,
+        "patience": None,
     },
     "validation": {"top_k": 10, "spacing": 0.2},
 }
@@ -60,6 +61,7 @@ def resolve_config(data: Mapping[str, Any]) -> dict[str, Any]:
         v = cfg["training"][key]
         if not isinstance(v, int) or v < 1:
             raise ValueError(f"training config training.{key}: expected a positive integer, got {v!r}")
+    runs.check_patience(cfg["training"]["patience"])
     return cfg
 
 

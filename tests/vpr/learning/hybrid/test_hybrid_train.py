@@ -53,6 +53,23 @@ def test_sampler_follows_the_paper(dataset):
             assert np.linalg.norm(images.node[n] - images.node[q]) > 1.5
 
 
+def test_tilted_positives_only_when_asked(tmp_path):
+    ds = write_training_dataset(tmp_path / "tilt", variants=("day", "night", "tilt5"), nx=4, ny=3)
+    images = load_split(ds, "training")
+    rng = np.random.default_rng(0)
+    plain = [TripletSampler(images).sample(rng) for _ in range(30)]
+    assert all(images.upright[b.positive].all() and images.upright[b.query].all() for b in plain)
+    mixed = [TripletSampler(images, tilted_positives=True).sample(rng) for _ in range(30)]
+    pos = np.concatenate([b.positive for b in mixed])
+    q = np.concatenate([b.query for b in mixed])
+    assert images.upright[q].all()  # queries stay upright
+    assert (~images.upright[pos]).any() and images.upright[pos].any()
+    for a, b in zip(q, pos, strict=True):
+        assert images.setting[a] == images.setting[b] and np.allclose(images.node[a], images.node[b])
+        # an upright positive is under another illumination; a tilted one may share it
+        assert not images.upright[b] or images.illumination[a] != images.illumination[b]
+
+
 def test_triplet_loss_values():
     d_pos = torch.tensor([0.1, 0.5])
     d_neg = torch.tensor([[0.2, 0.6], [0.1, 0.9]])
@@ -210,6 +227,33 @@ def test_unknown_preset_and_keys():
         data = load_config(name, "hybrid")
         data.pop("sweep", None)
         resolve_config(data)
+
+
+def test_medium_presets_are_full_resolution_with_early_stopping():
+    for name in ("hybrid-vc-medium", "hybrid-mw-medium", "hybrid-mw-rpe-medium"):
+        cfg = resolve_config(load_config(name, "hybrid"))
+        assert cfg["model"]["downsample"] == 1 and cfg["training"]["patience"] is not None, name
+    paper = resolve_config(load_config("hybrid-vc", "hybrid"))
+    assert paper["training"]["patience"] is None and paper["training"]["epochs"] == 30
+    for bad in (0, 1.5, True, "3"):
+        with pytest.raises(ValueError, match="training.patience: expected null"):
+            resolve_config({"training": {"patience": bad}})
+
+
+def test_early_stopping_keeps_and_loads_the_best_epoch(dataset, tmp_path):
+    cfg = tiny_hybrid_config("compass", epochs=5, batches=2)
+    cfg["training"]["patience"] = 1
+    run = tmp_path / "es"
+    out = train_hybrid(cfg, dataset, run, progress=False)
+    best = torch.load(run / "best.pt", weights_only=False)
+    assert out["best_epoch"] == best["epoch"] and out["best_val_pr_auc"] == pytest.approx(best["best"])
+    assert out["epochs"] == 5 or (out["stopped_early"] and out["epochs"] == best["epoch"] + 1)
+    kept = load_hybrid(run).state_dict()
+    assert all(torch.equal(kept[k].cpu(), v) for k, v in best["model"].items())
+    # without patience a run keeps no best.pt and loads its last epoch (as before)
+    plain = tiny_hybrid_config("compass", epochs=1, batches=1)
+    train_hybrid(plain, dataset, tmp_path / "plain", progress=False)
+    assert not (tmp_path / "plain" / "best.pt").exists()
 
 
 def test_pose_objective_runs(dataset, tmp_path):

@@ -1,0 +1,11 @@
+# hybrid-mw-rpe between -small and the paper preset (full-resolution input, 96 x 96 hypotheses, the
+# paper's network), up to 10 epochs x 12 batches with early stopping on the validation PR AUC
+# (patience 3, best.pt kept), 80 validation positions. Wall time: README "Medium presets".
+kind: hybrid
+name: hybrid-mw-rpe-medium
+description: "hybrid MinWarping (RPE), full resolution, early stopping"
+objective: pose
+model: {method: minwarping, cnn_preset: mw, downsample: 1, n_alpha: 96, n_psi: 96, fine_search: false}
+pose: {pairs: 8, max_node_distance: 3.0, temperature: 2.0, min_bearing_distance: 0.05}
+training: {epochs: 10, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3}
+validation: {positions: 80, top_k: 10, seed: 0, retrieval: null}
