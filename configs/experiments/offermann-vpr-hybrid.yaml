@@ -10,6 +10,9 @@
 # padding), the PR AUC table of the hybrids beside their edge-filtering baselines and the Fig. 16/18
 # analogue (CNN outputs as RGB). For the fine-tuning comparison add a second cosplace method whose run
 # was fine-tuned (model.init_weights) or trained from scratch; with one network the report says so.
+# PR AUC and Recall@K carry bootstrap intervals over queries (vpr.bootstrap replicates, seeded by
+# `seed`); give several runs of one model the same `group` (e.g. training seeds) to get their mean
+# with an interval (offermann-vpr-hybrid-medium does).
 name: offermann-vpr-hybrid
 protocol: vpr
 description: "hybrid VC / MW (VPR, RPE) vs edge filtering and CosPlace (paper 000 Fig. 17)"
@@ -35,3 +38,5 @@ vpr:
   recall_ks: [1, 5, 10]
   similarity_bin: 0.05
   max_pairs_per_setting: 2
+  bootstrap: 1000
+  confidence: 0.95

@@ -2,13 +2,15 @@
 :mod:`vpr.learning.retrieval.train`).
 
 - ``panonav train hybrid CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device cpu|cuda]
-  [--resume] [--json]``: ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc``
-  (edge filtering, same validation draw), ``triplets_per_s`` (pairs/s for the pose variant) and
+  [--seed N] [--resume] [--json]``: ``--seed`` replaces ``training.seed`` (one run per training
+  seed, e.g. for the seed groups of ``offermann-vpr-hybrid-medium``; the validation draw stays);
+  ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc`` (edge filtering, same
+  validation draw), ``triplets_per_s`` (pairs/s for the pose variant) and
   ``epochs``. A config with a ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the
   preset ``hybrid-vc-margin-sweep``) trains one run per value into ``RUN_DIR/<key>-<value>`` and
   prints ``{"sweep": key, "runs": [...]}``.
-- ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--resume]
-  [--json]``: ``--json`` prints ``val_recall_at_10``, ``val_recall_at_10_no_circular_padding`` and
+- ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--seed N]
+  [--resume] [--json]``: ``--json`` prints ``val_recall_at_10``, ``val_recall_at_10_no_circular_padding`` and
   ``images_per_s``.
 
 Presets are the YAML files of ``configs/training`` (``hybrid-vc``, ``hybrid-mw``, ``hybrid-mw-rpe``,
@@ -40,6 +42,11 @@ def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
     return out
 
 
+def _with_seed(cfg: dict[str, Any], seed: int | None) -> dict[str, Any]:
+    """``cfg`` with ``training.seed`` replaced by ``seed`` (unchanged when None)."""
+    return cfg if seed is None else _set_key(cfg, "training.seed", int(seed))
+
+
 def _print(summary: dict[str, Any], as_json: bool) -> None:
     if as_json:
         print(json.dumps(summary))
@@ -53,7 +60,7 @@ def train_hybrid_command(args: argparse.Namespace) -> int:
     from vpr.learning.hybrid.train import train_hybrid
     from vpr.learning.runs import load_config
 
-    cfg = load_config(args.config, "hybrid")
+    cfg = _with_seed(load_config(args.config, "hybrid"), args.seed)
     sweep = cfg.pop("sweep", None) or {}
     progress = not args.json
     if not sweep:
@@ -78,14 +85,14 @@ def train_retrieval_command(args: argparse.Namespace) -> int:
     from vpr.learning.retrieval.train import train_retrieval
     from vpr.learning.runs import load_config
 
-    cfg = load_config(args.config, "retrieval")
+    cfg = _with_seed(load_config(args.config, "retrieval"), args.seed)
     summary = train_retrieval(cfg, args.dataset, args.out, args.device, args.resume, not args.json)
     _print(summary, args.json)
     return 0
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from vpr.data.cli_args import out_dir
+    from vpr.data.cli_args import int_range, out_dir
 
     p.add_argument("config", metavar="CONFIG_OR_PRESET", help="a training YAML file or a preset name")
     p.add_argument(
@@ -96,6 +103,8 @@ def _common(p: argparse.ArgumentParser) -> None:
         help="run folder (checkpoints, metrics, curves)"
     )
     p.add_argument("--device", default="cpu", help="cpu (default) or cuda[:N]")
+    p.add_argument("--seed", type=int_range(0, 2**31 - 1), default=None, metavar="N",
+                   help="training seed (replaces the config's training.seed)")
     p.add_argument("--resume", action="store_true", help="continue the run in RUN_DIR from its last epoch")
     p.add_argument("--json", action="store_true", help="print one JSON object (no progress bars)")
 

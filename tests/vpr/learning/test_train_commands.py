@@ -98,3 +98,20 @@ def test_train_help_lists_every_preset_with_its_description(capsys):
         listed = {ln.split()[0] for ln in capsys.readouterr().out.splitlines()
                   if ln.startswith("  ") and ln.split() and ln.split()[0] in preset_names()}
         assert listed == set(preset_names(kind))
+
+
+def test_seed_option_replaces_the_training_seed():
+    from vpr.learning.cli import _with_seed
+    from vpr.learning.runs import load_config
+
+    a = _parse(["train", "hybrid", "hybrid-vc-medium", "--dataset", "D", "--out", "R", "--seed", "7"])
+    assert a.seed == 7
+    assert _parse(["train", "retrieval", "retrieval-medium", "--dataset", "D", "--out", "R"]).seed is None
+    cfg = load_config("hybrid-vc-medium", "hybrid")
+    seeded = _with_seed(cfg, 7)
+    assert seeded["training"]["seed"] == 7 and cfg["training"]["seed"] == 0  # the preset is not changed
+    assert {k: v for k, v in seeded["training"].items() if k != "seed"} == {
+        k: v for k, v in cfg["training"].items() if k != "seed"}
+    assert _with_seed(cfg, None) is cfg
+    with pytest.raises(SystemExit):
+        _parse(["train", "hybrid", "x", "--dataset", "D", "--out", "R", "--seed", "-1"])
