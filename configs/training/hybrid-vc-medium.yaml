@@ -1,8 +1,9 @@
 # hybrid-vc between -small and the paper preset, for offermann-medium on 2 CPU cores: full-resolution
 # input (downsample 1), the paper's network (6 x 40 filters, kernel 7 x 3), triplet loss delta 0.2;
-# positives also from the tilted training variants (sampling.tilted_positives); up to 12 epochs x 16
+# positives also from the tilted training variants (sampling.tilted_positives); up to 8 epochs x 12
 # batches with early stopping (3 epochs without a better validation PR AUC; best.pt is kept and
-# evaluated), 80 validation positions. Wall time measured from a short run: README "Medium presets".
+# evaluated), 80 validation positions. Measured from a short run on offermann-medium (2 busy cores):
+# 22.8 s per batch, 138 s validation per epoch, 40 s start: about 56 min at most (README "Medium presets").
 kind: hybrid
 name: hybrid-vc-medium
 description: "hybrid Visual Compass, full resolution, early stopping (about an hour on 2 CPU cores)"
@@ -10,5 +11,5 @@ objective: triplet
 model: {method: compass, cnn_preset: vc, downsample: 1}
 loss: {margin: 0.2}
 sampling: {triplets: 4, negatives: 2, negative_min_spacings: 1.5, tilted_positives: true}
-training: {epochs: 12, batches: 16, lr: 0.001, seed: 0, threads: 2, patience: 3}
+training: {epochs: 8, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3}
 validation: {positions: 80, top_k: 10, seed: 0, retrieval: null}

@@ -1,6 +1,8 @@
 # retrieval between -small and the paper preset, for offermann-medium on 2 CPU cores: ResNet-18 from
 # scratch with circular padding, full-resolution input, batches of 16, up to 20 epochs x 20 batches
 # with early stopping on the validation recall@10 (patience 4; best.pt is kept and evaluated).
+# Measured from a short run on offermann-medium (2 busy cores): 5.3 s per batch, 12.5 s validation
+# per epoch, 30 s start: about 40 min at most (README "Medium presets").
 kind: retrieval
 name: retrieval-medium
 description: "CosPlace-style retrieval, ResNet-18, early stopping"
