@@ -156,3 +156,34 @@ def _plain_cfg() -> dict:
         "methods": [{"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}}],
         "vpr": {"split": "validation", "subsampling": [1], "max_pairs_per_setting": 1, "n_thresholds": 20},
     }
+
+
+def test_hybrid_table_groups_seed_runs_and_gives_difference_intervals(setup, tmp_path):
+    """Issue 18: runs of one model (a ``group``) are one row (their mean), and the difference to the
+    baseline carries its paired bootstrap interval."""
+    import re
+
+    from vpr.evaluation import evaluate
+
+    data, root = setup
+    run = str(root / "vc")
+    cfg = _tiny_vpr_experiment(
+        "tiny-hybrid-groups",
+        [
+            {"name": "compass-ef", "method": "compass", "params": {"edge_filter": True}},
+            {"name": "hybrid-vc-s0", "method": "hybrid-vc", "group": "hybrid-vc", "params": {"run": run}},
+            {"name": "hybrid-vc-s1", "method": "hybrid-vc", "group": "hybrid-vc", "params": {"run": run}},
+        ],
+        {"name": "exhaustive", "method": "exhaustive"},
+    )
+    out = tmp_path / "report"
+    evaluate(cfg, data, out, progress=False)
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "| hybrid-vc (mean of 2 runs) | 20cm |" in md
+    head = "| difference (hybrid-vc - compass-ef) | 20cm |"
+    row = next(line for line in md.splitlines() if line.startswith(head))
+    cells = re.findall(r"(-?\d\.\d\d) \[(-?\d\.\d\d), (-?\d\.\d\d)\]", row)
+    assert cells, row
+    for _, low, high in cells:
+        assert float(low) <= float(high)
+    assert "hybrid-vc (2 runs)" in md  # the intervals section too
