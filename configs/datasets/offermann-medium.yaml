@@ -8,7 +8,7 @@
 #                a 15 x 21 triangle grid (5 cm edges, 0.7 m x 0.87 m, 315 nodes) with Lights, No
 #                Lights, Sunny, moved chairs and Lights / No Lights tilted about x by 5 and 10 deg.
 #   test       : Gantry Lab and Computer Lab II on the same 15 x 21 triangle grid (open cabinets in
-#                Gantry Lab). At 10 / 20 / 40 cm spacing a map holds 88 / 24 / 6 nodes.
+#                Gantry Lab). At 10 / 20 / 40 cm spacing a map holds 77 / 24 / 6 nodes.
 # HDR, camera model and random shift as in the full preset.
 name: offermann-medium
 description: "offermann between small and full: 5x5 20 cm training grids with tilt, 15x21 5 cm triangle grids"

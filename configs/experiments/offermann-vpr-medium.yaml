@@ -18,7 +18,7 @@ methods:
 vpr:
   split: test
   subsets: [illumination, tilt5-constant, tilt10-constant, rearranged-constant]
-  subsampling: [2, 4, 8]    # 10, 20, 40 cm: maps of 88, 24 and 6 nodes
+  subsampling: [2, 4, 8]    # 10, 20, 40 cm: maps of 77, 24 and 6 nodes
   retrieval: {name: exhaustive, method: exhaustive}
   retrieval_k: null
   n_thresholds: 100
