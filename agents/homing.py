@@ -3,7 +3,8 @@ and the trained hybrid models (``hybrid-mw``, ``hybrid-vc``: :mod:`agents.learne
 
 Every agent has ``reset(obs, info)`` at the start of an episode and ``act(obs, info) -> action``
 (float32 ``[2]`` = forward speed, turn rate in [-1, 1]); ``diagnostics`` holds what it last
-computed. Only :class:`OracleHomingAgent` reads ``info`` (the true pose): it is the upper bound.
+computed. Only :class:`OracleHomingAgent` reads the true pose in ``info`` (it is the upper bound); the
+MinWarping agents read the robot's accelerometer there (``up``, ``snapshot_up``: tilt compensation).
 
 Steering (:func:`steer`, shared by the visual and the oracle agent): the turn rate is proportional
 to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed is
@@ -213,6 +214,10 @@ class MinWarpingHomingParams(DriveParams):
             the minimum stays where the search started).
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
+        level: compensate the body tilt: both panoramas are resampled upright
+            (:class:`vpr.holistic.levelling.Leveller`) from the robot's accelerometer reading when
+            each was taken (``info["snapshot_up"]``, ``info["up"]``; an image without one is used
+            as it is) before they are compared.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
             unused with another ``estimator``).
@@ -236,6 +241,7 @@ class MinWarpingHomingParams(DriveParams):
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
+    level: bool = True
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
@@ -255,13 +261,19 @@ class MinWarpingHomingAgent(HomingAgent):
         estimator: where the estimates come from (default: :class:`MinWarpingEstimator` with
             ``params.minwarping``).
         name: the agent's name in reports (default ``"minwarping"``).
+        fmt: the panorama format of the observations (the env's ``format``), for the tilt
+            compensation.
     """
 
     name = "minwarping"
 
     def __init__(self, params: MinWarpingHomingParams | None = None,
-                 estimator: PoseEstimator | None = None, name: str | None = None) -> None:
+                 estimator: PoseEstimator | None = None, name: str | None = None,
+                 fmt: str = "pano288") -> None:
         super().__init__()
+        from vpr.holistic.levelling import Leveller
+
+        self.leveller = Leveller(fmt)
         if params is not None and not isinstance(params, MinWarpingHomingParams):
             raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
         self.params = params or MinWarpingHomingParams()
@@ -290,11 +302,27 @@ class MinWarpingHomingAgent(HomingAgent):
         self._s_low = 0.0
         self._s_back = 0.0
         self._phase = "approach"
+        self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
         self.estimator.reset()
         self._reset_state()
+
+    def _views(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """Snapshot and current view, each resampled upright from its accelerometer reading if
+        ``params.level`` and ``info`` has one (the upright snapshot is computed once per episode)."""
+        snap, cur = obs["snapshot"], obs["current"]
+        if not self.params.level:
+            return snap, cur
+        up_s = info.get("snapshot_up")
+        if up_s is not None:
+            key = tuple(float(v) for v in np.ravel(up_s))
+            if self._level_snap is None or self._level_snap[0] != key:
+                self._level_snap = (key, self.leveller.level(snap, up_s))
+            snap = self._level_snap[1]
+        up = info.get("up")
+        return snap, (cur if up is None else self.leveller.level(cur, up))
 
     def _track_psi(self, psi: float) -> bool:
         """Fold the rotation estimate ``psi`` into the tracked rotation (which already holds the
@@ -368,7 +396,7 @@ class MinWarpingHomingAgent(HomingAgent):
         p = self.params
         if self.stopped:
             return STOP.copy()
-        d, h, psi_raw = self.estimator.estimate(obs["snapshot"], obs["current"])
+        d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
         accepted = self._track_psi(psi_raw)
         assert self._psi is not None
         psi = self._psi
@@ -492,7 +520,8 @@ def make_agent(name: str, seed: int | None = None, control_period: float = 0.1,
         raise ValueError(f"agent {name!r} takes no checkpoint (only {', '.join(HYBRID_AGENTS)} do)")
     if name == "minwarping":
         values = {"control_period": control_period, **params}
-        return MinWarpingHomingAgent(from_dict(MinWarpingHomingParams, values, source="agent params"))
+        prm = from_dict(MinWarpingHomingParams, values, source="agent params")
+        return MinWarpingHomingAgent(prm, fmt=fmt)
     if name == "oracle":
         return OracleHomingAgent(**params)
     if params:

@@ -252,7 +252,7 @@ def make_hybrid_agent(name: str, checkpoint: str | Path | None, fmt: str = "pano
                              "MinWarping comes from the checkpoint)")
         prm = from_dict(MinWarpingHomingParams, values, source="agent params")
         method = load_learned_method(name, checkpoint, fmt, symmetric=True)
-        return MinWarpingHomingAgent(prm, HybridEstimator(method), name=name)
+        return MinWarpingHomingAgent(prm, HybridEstimator(method), name=name, fmt=fmt)
     if name == "hybrid-vc":
         prm = from_dict(CompassDescentParams, values, source="agent params")
         return CompassDescentAgent(HybridEstimator(load_learned_method(name, checkpoint, fmt)), prm, name)

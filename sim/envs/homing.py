@@ -17,8 +17,10 @@ default). The snapshot was rendered at home under variant A, the current views c
   furniture, or (``terminate_on_stop``) stopping anywhere else. Truncation after ``max_steps``.
 - ``info``: ``pose`` (x, y, yaw), ``home_pose``, ``distance`` (m), ``heading_error`` (rad: the
   direction home in the robot frame, 0 = straight ahead, CCW positive), ``yaw_error`` (yaw - home
-  yaw), ``tilt``, ``speed``, ``path_length``, ``start_distance``, ``success``, ``collision``,
-  ``stopped``, ``step`` and the reward terms.
+  yaw), ``tilt`` (true ``(tilt_x, tilt_y)``, rad), ``up`` and ``snapshot_up`` (the robot's
+  accelerometer: world up in its body frame, float64 ``[3]``, now and when the snapshot was taken;
+  ``snapshot_up`` is absent for a hardware map image), ``speed``, ``path_length``,
+  ``start_distance``, ``success``, ``collision``, ``stopped``, ``step`` and the reward terms.
 - ``render_mode="rgb_array"``: :class:`~sim.envs.topdown.TopDownView` of the room with the
   trajectory, home and robot, beside the current panorama and the snapshot.
 """
@@ -34,6 +36,7 @@ from gymnasium import spaces
 
 from sim.envs.config import HomingConfig
 from sim.envs.world_env import WorldEnv, overrides
+from sim.robot.rotations import up_in_body
 from vpr.data.angles import wrap_angle
 
 __all__ = ["HomingEnv"]
@@ -106,6 +109,7 @@ class HomingEnv(WorldEnv):
         from vpr.data.formats import get_format
 
         self._snapshot: np.ndarray | None = None  # rendered on first use (no GL context before)
+        self._snapshot_up: np.ndarray | None = None
         shape = get_format(cfg.format).shape
         img = spaces.Box(0, 255, shape, dtype=np.uint8)
         self.observation_space = spaces.Dict({"current": img, "snapshot": img})
@@ -130,6 +134,8 @@ class HomingEnv(WorldEnv):
         if self._snapshot is None:
             self._snapshot = self.world.render_at([tuple(self.home)])[0]
             self._snapshot.setflags(write=False)
+            ups = getattr(self.world, "reference_up", None)  # a hardware map image has none
+            self._snapshot_up = None if ups is None else np.array(ups[0], dtype=np.float64)
         return self._snapshot
 
     # ------------------------------------------------------------------ episode
@@ -160,6 +166,7 @@ class HomingEnv(WorldEnv):
             "heading_error": wrap_angle(math.atan2(dy, dx) - pose[2]),
             "yaw_error": wrap_angle(pose[2] - self.home[2]),
             "tilt": np.array(self.world.robot.tilt(), dtype=np.float64),
+            "up": up_in_body(float(pose[2]), *self.world.robot.tilt()),
             "speed": self.world.speed(),
             "path_length": s["path_length"],
             "start_distance": s["start_distance"],
@@ -168,6 +175,8 @@ class HomingEnv(WorldEnv):
             "stopped": s["stopped"],
             "step": s["step"],
         }
+        if self._snapshot_up is not None:
+            info["snapshot_up"] = self._snapshot_up.copy()
         for key in ("reward_progress", "reward_time", "reward_success", "reward_collision"):
             info[key] = float(terms.get(key, 0.0))
         return info

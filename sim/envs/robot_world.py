@@ -106,6 +106,8 @@ class RobotWorld:
         self._capture = None
         self._frames = 0
         self._noise_seed = 0
+        #: world up in the body frame at each pose of the last :meth:`render_at` call, float64 ``[n, 3]``
+        self.reference_up = np.zeros((0, 3))
         self._main = _Built(scene, seed, current_variant, face_size)
         sc = self._main.scene
         self.current_variant = current_variant or reference_variant or sc.built_variant
@@ -219,23 +221,29 @@ class RobotWorld:
     def render_at(self, poses: Sequence[tuple[float, float, float]], settle_s: float = 0.2) -> np.ndarray:
         """Panoramas under the reference variant with the robot at rest at each pose.
 
-        The current simulation state is lost (call :meth:`reset` afterwards).
+        The current simulation state is lost (call :meth:`reset` afterwards). The robot's rest
+        tilt at each pose is kept in :attr:`reference_up` (world up in the body frame, float64
+        ``[n, 3]``: what its accelerometer measured when the view was taken).
 
         Returns:
             ``[n, *format shape]`` uint8 panoramas.
         """
+        from sim.robot.rotations import up_in_body
+
         ref = self._ref
         if ref is self._main:
             self.scene.apply_variant(self.model, self.reference_variant)
         try:
-            out = []
+            out, ups = [], []
             for x, y, yaw in poses:
                 mujoco.mj_resetData(ref.model, ref.data)
                 _place(ref, float(x), float(y), float(yaw), settle_s)
                 out.append(self._view(ref, self.reference_variant))
+                ups.append(up_in_body(ref.robot.pose()[2], *ref.robot.tilt()))
         finally:
             if ref is self._main:
                 self.scene.apply_variant(self.model, self.current_variant)
+        self.reference_up = np.array(ups, dtype=np.float64).reshape(-1, 3)
         return np.stack(out)
 
     # ------------------------------------------------------------------ geometry

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-__all__ = ["compose_rotation", "decompose_rotation", "check_pose", "yaw_quat"]
+__all__ = ["compose_rotation", "decompose_rotation", "up_in_body", "check_pose", "yaw_quat"]
 
 
 def _rot(axis: int, angle: float) -> np.ndarray:
@@ -52,6 +52,13 @@ def decompose_rotation(rot: np.ndarray) -> tuple[float, float, float]:
     tilt_y = math.atan2(r[0, 2], r[2, 2])
     yaw = math.atan2(r[1, 0], r[1, 1])
     return yaw, tilt_x, tilt_y
+
+
+def up_in_body(yaw: float, tilt_x: float = 0.0, tilt_y: float = 0.0) -> np.ndarray:
+    """World up ``+z`` in the body frame (x forward, y left, z up) of a body at ``yaw`` tilted by
+    ``tilt_x``, ``tilt_y`` (radians, :func:`compose_rotation`): float64 ``[3]`` unit vector, what an
+    accelerometer at rest on the body measures; ``(0, 0, 1)`` on level ground."""
+    return compose_rotation(yaw, tilt_x, tilt_y)[2].copy()
 
 
 def check_pose(pose: tuple[float, float, float], arg: str = "pose") -> tuple[float, float, float]:
