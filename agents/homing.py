@@ -22,7 +22,8 @@ home vector to match. So the agent
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
    outside is an outlier and neither it nor its home vector is used; ``relock`` consecutive
-   outliers that agree with each other replace the tracked rotation (the first one was wrong);
+   outliers that agree with each other replace the tracked rotation (the first one was wrong),
+   and since everything below was built on the wrong rotation, the approach starts again there;
 2. folds every accepted estimate into a filtered home direction in the snapshot frame,
    ``beta = h + psi`` (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` at
    ``cruise`` speed;
@@ -200,7 +201,8 @@ class MinWarpingHomingParams(DriveParams):
             plus the turn commanded since) is an outlier: neither it nor its home vector is used.
         psi_gain: weight of an accepted rotation estimate in the tracked rotation (0-1).
         relock: this many consecutive rotation outliers that agree with each other (within
-            ``psi_gate``) replace the tracked rotation.
+            ``psi_gate``) replace the tracked rotation; the approach then starts again (filtered
+            direction, "near", line searches).
         omega_max: the robot's turn-rate limit (rad/s), for the rotation odometry.
         rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
             with ``overshoot_m`` driven past that minimum (and, on the line home, the raw home
@@ -302,6 +304,7 @@ class MinWarpingHomingAgent(HomingAgent):
         self._s_low = 0.0
         self._s_back = 0.0
         self._phase = "approach"
+        self._relocks = 0
         self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
@@ -340,8 +343,17 @@ class MinWarpingHomingAgent(HomingAgent):
         if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
                                                   for x in self._psi_out[-p.relock:]):
             self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
+            self._restart()
             return True
         return False
+
+    def _restart(self) -> None:
+        """After a relock: the filtered home direction, the scatter ("near") and the line searches
+        all came from the wrong rotation, so the approach starts again from here (the tracked
+        rotation and the relock count stay)."""
+        psi, relocks = self._psi, self._relocks
+        self._reset_state()
+        self._psi, self._relocks = psi, relocks + 1
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
@@ -439,6 +451,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "psi_raw": psi_raw,
             "psi": psi,
             "psi_outlier": float(not accepted),
+            "relocks": float(self._relocks),
             "odometry_m": self._s,
             "near": float(self._near),
             "leg": float(self._leg),
