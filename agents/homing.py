@@ -67,6 +67,7 @@ __all__ = [
     "steer",
     "HomingAgent",
     "PoseEstimator",
+    "GatedPoseEstimator",
     "DriveParams",
     "MinWarpingEstimator",
     "HYBRID_AGENTS",
@@ -82,7 +83,7 @@ __all__ = [
 HYBRID_AGENTS = ("hybrid-mw", "hybrid-vc")
 AGENTS = ("minwarping", "oracle", "random", *HYBRID_AGENTS)
 STOP = np.zeros(2, dtype=np.float32)
-PHASES = ("approach", "back", "side", "side_back", "stop")
+PHASES = ("approach", "back", "side", "side_back", "stop", "second")
 
 
 def steer(
@@ -128,6 +129,16 @@ class PoseEstimator(Protocol):
     def reset(self) -> None: ...
 
 
+class GatedPoseEstimator(PoseEstimator, Protocol):
+    """A :class:`PoseEstimator` that can also return its best hypothesis with the rotation within
+    ``window`` of ``psi`` (rad): ``estimate_gated(snapshot, current, psi, window)``, the same
+    ``(d_min, home_vector, psi)``. The agent's second attempt (:class:`MinWarpingHomingParams`
+    ``verify_ratio``) needs it."""
+
+    def estimate_gated(self, snapshot: np.ndarray, current: np.ndarray, psi: float,
+                       window: float) -> tuple[float, float, float]: ...
+
+
 class MinWarpingEstimator:
     """:class:`PoseEstimator` of MinWarping on the raw panoramas (``params``: its parameters)."""
 
@@ -139,6 +150,21 @@ class MinWarpingEstimator:
     def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
         r = self.minwarping.estimate(snapshot, current)
         return float(r.distance), float(r.home_vector), float(r.psi)
+
+    def estimate_gated(self, snapshot: np.ndarray, current: np.ndarray, psi: float,
+                       window: float) -> tuple[float, float, float]:
+        """The best hypothesis of the coarse search grid (``n_alpha x n_psi``, no fine search)
+        whose rotation lies within ``window`` of ``psi`` (rad; the nearest grid rotation if none
+        does): ``(d_min, home_vector, psi)``."""
+        g = self.minwarping.estimate(snapshot, current, return_grid=True).grid
+        assert g is not None
+        n_alpha, n_psi = g.shape
+        off = np.abs(wrap_angle(2.0 * np.pi * np.arange(n_psi) / n_psi - psi))
+        ok = off <= window if np.any(off <= window) else off == off.min()
+        a, k = np.unravel_index(int(np.argmin(np.where(ok[None, :], g, np.inf))), g.shape)
+        alpha = 2.0 * math.pi * int(a) / n_alpha
+        psi_e = wrap_angle(2.0 * math.pi * int(k) / n_psi)
+        return float(g[a, k]), wrap_angle(alpha + math.pi - psi_e), psi_e
 
     def reset(self) -> None:
         """Nothing to forget between episodes."""
@@ -211,11 +237,23 @@ class MinWarpingHomingParams(DriveParams):
         behind, behind_votes, votes_of: a raw home vector beyond ``behind`` points behind;
             ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
         max_back_m: the longest way it backs up to the minimum of the line home.
+        max_line_m: the line home ends at most this far past where "near" began (the minimum
+            then counts as passed): "near" from estimates that contradict each other far from
+            home (a wrong rotation) would otherwise drive it on into the furniture.
         side_search: after the line home, search the line across it through its minimum (first
             towards the side the home vectors pointed to when passing, then the other side if
             the minimum stays where the search started).
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
+        verify_ratio: at the end of the searches, a lowest smoothed ``d_min`` above this fraction
+            of the first ``d_min`` of the episode means "not home": in a room whose layout is
+            near-symmetric the search can keep a second minimum of MinWarping all the way (a
+            rotation about pi off, with a home vector to match), and the robot then searches a
+            mirrored home far from the real one. The agent then tries once more from where it is
+            with the other rotation: the best hypothesis more than a quarter turn from the
+            tracked one, and from then on only estimates within ``psi_gate`` of the tracked
+            rotation (an estimator with ``estimate_gated``, :class:`GatedPoseEstimator`; 0 =
+            never, and estimators without it stop as before).
         level: compensate the body tilt: both panoramas are resampled upright
             (:class:`vpr.holistic.levelling.Leveller`) from the robot's accelerometer reading when
             each was taken (``info["snapshot_up"]``, ``info["up"]``; an image without one is used
@@ -240,9 +278,11 @@ class MinWarpingHomingParams(DriveParams):
     behind_votes: int = param(3, ge=1)
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
+    max_line_m: float = param(0.6, gt=0)
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
+    verify_ratio: float = param(0.88, ge=0)
     level: bool = True
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
@@ -304,7 +344,10 @@ class MinWarpingHomingAgent(HomingAgent):
         self._s_low = 0.0
         self._s_back = 0.0
         self._phase = "approach"
+        self._s_near: float | None = None  # odometry where "near" began on the line home
         self._relocks = 0
+        self._d_first: float | None = None  # the episode's first d_min
+        self._second = False  # the second attempt (the other rotation, gated estimates) is on
         self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
@@ -343,17 +386,18 @@ class MinWarpingHomingAgent(HomingAgent):
         if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
                                                   for x in self._psi_out[-p.relock:]):
             self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
+            self._relocks += 1
             self._restart()
             return True
         return False
 
     def _restart(self) -> None:
-        """After a relock: the filtered home direction, the scatter ("near") and the line searches
-        all came from the wrong rotation, so the approach starts again from here (the tracked
-        rotation and the relock count stay)."""
-        psi, relocks = self._psi, self._relocks
+        """After a relock (or at the second attempt): the filtered home direction, the scatter
+        ("near") and the line searches all came from the wrong rotation, so the approach starts
+        again from here (the tracked rotation, the counts and the first ``d_min`` stay)."""
+        kept = self._psi, self._relocks, self._d_first, self._second
         self._reset_state()
-        self._psi, self._relocks = psi, relocks + 1
+        self._psi, self._relocks, self._d_first, self._second = kept
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
@@ -379,7 +423,8 @@ class MinWarpingHomingAgent(HomingAgent):
         rising = d_smooth > self._d_low * (1.0 + p.rise) and past > p.overshoot_m
         if self._leg > 0:
             return rising or abs(self._s) > p.max_side_m
-        return rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes
+        too_far = self._s_near is not None and self._s - self._s_near > p.max_line_m
+        return (rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes) or too_far
 
     def _start_side_leg(self) -> None:
         """Begin a side search at the current place: leg 1 a quarter turn off the line home
@@ -401,19 +446,48 @@ class MinWarpingHomingAgent(HomingAgent):
             self._start_side_leg()
         elif self._leg == 1 and abs(self._s_low) <= p.overshoot_m:
             self._start_side_leg()  # the minimum stayed at the start: the other side
+        elif self._not_home():
+            self._phase = "second"  # the next step picks the other rotation and starts again
         else:
             self._phase = "stop"
+
+    def _not_home(self) -> bool:
+        """The searches ended with ``d_min`` hardly below the episode's first one (see
+        ``verify_ratio``) and a second attempt is still possible."""
+        p = self.params
+        return (p.verify_ratio > 0 and not self._second and self._d_first is not None
+                and self._d_low > p.verify_ratio * self._d_first
+                and hasattr(self.estimator, "estimate_gated"))
+
+    def _estimate(self, snap: np.ndarray, cur: np.ndarray) -> tuple[float, float, float]:
+        """``(d_min, home_vector, psi)`` of this step: the estimator's best, or in the second attempt
+        its best within ``psi_gate`` of the tracked rotation (a quarter turn from the other side of
+        it at the step the attempt starts, which then starts the approach again)."""
+        if self._phase == "second":
+            assert self._psi is not None
+            est = self.estimator.estimate_gated(snap, cur, wrap_angle(self._psi + math.pi), math.pi / 2)  # type: ignore[attr-defined]
+            self._psi, self._second = est[2], True
+            self._restart()
+            return est
+        if self._second:
+            assert self._psi is not None
+            return self.estimator.estimate_gated(snap, cur, self._psi, self.params.psi_gate)  # type: ignore[attr-defined]
+        return self.estimator.estimate(snap, cur)
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         p = self.params
         if self.stopped:
             return STOP.copy()
-        d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
+        d, h, psi_raw = self._estimate(*self._views(obs, info))
+        if self._d_first is None:
+            self._d_first = d
         accepted = self._track_psi(psi_raw)
         assert self._psi is not None
         psi = self._psi
         dev = self._update_direction(h, psi) if accepted else math.nan
         self._near = self._near or self._scatter > p.near_scatter
+        if self._near and self._s_near is None:
+            self._s_near = self._s
         self._near_steps += int(self._near)
         self._recent.append(d)
         self._recent_s.append(self._s)
@@ -452,6 +526,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "psi": psi,
             "psi_outlier": float(not accepted),
             "relocks": float(self._relocks),
+            "second": float(self._second),
             "odometry_m": self._s,
             "near": float(self._near),
             "leg": float(self._leg),
