@@ -67,7 +67,6 @@ __all__ = [
     "steer",
     "HomingAgent",
     "PoseEstimator",
-    "GatedPoseEstimator",
     "DriveParams",
     "MinWarpingEstimator",
     "HYBRID_AGENTS",
@@ -83,7 +82,7 @@ __all__ = [
 HYBRID_AGENTS = ("hybrid-mw", "hybrid-vc")
 AGENTS = ("minwarping", "oracle", "random", *HYBRID_AGENTS)
 STOP = np.zeros(2, dtype=np.float32)
-PHASES = ("approach", "back", "side", "side_back", "stop", "second")
+PHASES = ("approach", "back", "side", "side_back", "stop")
 
 
 def steer(
@@ -129,16 +128,6 @@ class PoseEstimator(Protocol):
     def reset(self) -> None: ...
 
 
-class GatedPoseEstimator(PoseEstimator, Protocol):
-    """A :class:`PoseEstimator` that can also return its best hypothesis with the rotation within
-    ``window`` of ``psi`` (rad): ``estimate_gated(snapshot, current, psi, window)``, the same
-    ``(d_min, home_vector, psi)``. The agent's second attempt (:class:`MinWarpingHomingParams`
-    ``verify_ratio``) needs it."""
-
-    def estimate_gated(self, snapshot: np.ndarray, current: np.ndarray, psi: float,
-                       window: float) -> tuple[float, float, float]: ...
-
-
 class MinWarpingEstimator:
     """:class:`PoseEstimator` of MinWarping on the raw panoramas (``params``: its parameters)."""
 
@@ -150,21 +139,6 @@ class MinWarpingEstimator:
     def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
         r = self.minwarping.estimate(snapshot, current)
         return float(r.distance), float(r.home_vector), float(r.psi)
-
-    def estimate_gated(self, snapshot: np.ndarray, current: np.ndarray, psi: float,
-                       window: float) -> tuple[float, float, float]:
-        """The best hypothesis of the coarse search grid (``n_alpha x n_psi``, no fine search)
-        whose rotation lies within ``window`` of ``psi`` (rad; the nearest grid rotation if none
-        does): ``(d_min, home_vector, psi)``."""
-        g = self.minwarping.estimate(snapshot, current, return_grid=True).grid
-        assert g is not None
-        n_alpha, n_psi = g.shape
-        off = np.abs(wrap_angle(2.0 * np.pi * np.arange(n_psi) / n_psi - psi))
-        ok = off <= window if np.any(off <= window) else off == off.min()
-        a, k = np.unravel_index(int(np.argmin(np.where(ok[None, :], g, np.inf))), g.shape)
-        alpha = 2.0 * math.pi * int(a) / n_alpha
-        psi_e = wrap_angle(2.0 * math.pi * int(k) / n_psi)
-        return float(g[a, k]), wrap_angle(alpha + math.pi - psi_e), psi_e
 
     def reset(self) -> None:
         """Nothing to forget between episodes."""
@@ -245,19 +219,14 @@ class MinWarpingHomingParams(DriveParams):
             the minimum stays where the search started).
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
-        verify_ratio: at the end of the searches, a lowest smoothed ``d_min`` above this fraction
-            of the first ``d_min`` of the episode means "not home": in a room whose layout is
-            near-symmetric the search can keep a second minimum of MinWarping all the way (a
-            rotation about pi off, with a home vector to match), and the robot then searches a
-            mirrored home far from the real one. The agent then tries once more from where it is
-            with the other rotation: the best hypothesis more than a quarter turn from the
-            tracked one, and from then on only estimates within ``psi_gate`` of the tracked
-            rotation (an estimator with ``estimate_gated``, :class:`GatedPoseEstimator`; 0 =
-            never, and estimators without it stop as before).
         level: compensate the body tilt: both panoramas are resampled upright
             (:class:`vpr.holistic.levelling.Leveller`) from the robot's accelerometer reading when
             each was taken (``info["snapshot_up"]``, ``info["up"]``; an image without one is used
             as it is) before they are compared.
+        level_min_tilt: a view tilted less than this (rad) is used as it is: the resampling
+            smooths by up to a pixel, more than such a tilt moves the pixels (a degree of tilt
+            moves ``pano288`` pixels by up to 0.6 rows), and on flat floors it changed day ->
+            night outcomes in lab for the worse.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
             unused with another ``estimator``).
@@ -282,8 +251,8 @@ class MinWarpingHomingParams(DriveParams):
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
-    verify_ratio: float = param(0.88, ge=0)
     level: bool = True
+    level_min_tilt: float = param(math.radians(0.5), ge=0)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
@@ -346,8 +315,6 @@ class MinWarpingHomingAgent(HomingAgent):
         self._phase = "approach"
         self._s_near: float | None = None  # odometry where "near" began on the line home
         self._relocks = 0
-        self._d_first: float | None = None  # the episode's first d_min
-        self._second = False  # the second attempt (the other rotation, gated estimates) is on
         self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
@@ -357,18 +324,26 @@ class MinWarpingHomingAgent(HomingAgent):
 
     def _views(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """Snapshot and current view, each resampled upright from its accelerometer reading if
-        ``params.level`` and ``info`` has one (the upright snapshot is computed once per episode)."""
+        ``params.level``, ``info`` has one and it is tilted by at least ``params.level_min_tilt``
+        (the upright snapshot is computed once per episode)."""
         snap, cur = obs["snapshot"], obs["current"]
         if not self.params.level:
             return snap, cur
         up_s = info.get("snapshot_up")
-        if up_s is not None:
+        if self._tilted(up_s):
             key = tuple(float(v) for v in np.ravel(up_s))
             if self._level_snap is None or self._level_snap[0] != key:
                 self._level_snap = (key, self.leveller.level(snap, up_s))
             snap = self._level_snap[1]
         up = info.get("up")
-        return snap, (cur if up is None else self.leveller.level(cur, up))
+        return snap, (self.leveller.level(cur, up) if self._tilted(up) else cur)
+
+    def _tilted(self, up: Any) -> bool:
+        """Whether the accelerometer reading ``up`` (``[3]`` or None) calls for levelling."""
+        if up is None:
+            return False
+        u = np.asarray(up, dtype=np.float64).ravel()
+        return math.acos(min(1.0, abs(float(u[2])) / float(np.linalg.norm(u)))) >= self.params.level_min_tilt
 
     def _track_psi(self, psi: float) -> bool:
         """Fold the rotation estimate ``psi`` into the tracked rotation (which already holds the
@@ -386,18 +361,17 @@ class MinWarpingHomingAgent(HomingAgent):
         if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
                                                   for x in self._psi_out[-p.relock:]):
             self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
-            self._relocks += 1
             self._restart()
             return True
         return False
 
     def _restart(self) -> None:
-        """After a relock (or at the second attempt): the filtered home direction, the scatter
-        ("near") and the line searches all came from the wrong rotation, so the approach starts
-        again from here (the tracked rotation, the counts and the first ``d_min`` stay)."""
-        kept = self._psi, self._relocks, self._d_first, self._second
+        """After a relock: the filtered home direction, the scatter ("near") and the line searches
+        all came from the wrong rotation, so the approach starts again from here (the tracked
+        rotation and the relock count stay)."""
+        psi, relocks = self._psi, self._relocks
         self._reset_state()
-        self._psi, self._relocks, self._d_first, self._second = kept
+        self._psi, self._relocks = psi, relocks + 1
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
@@ -446,41 +420,14 @@ class MinWarpingHomingAgent(HomingAgent):
             self._start_side_leg()
         elif self._leg == 1 and abs(self._s_low) <= p.overshoot_m:
             self._start_side_leg()  # the minimum stayed at the start: the other side
-        elif self._not_home():
-            self._phase = "second"  # the next step picks the other rotation and starts again
         else:
             self._phase = "stop"
-
-    def _not_home(self) -> bool:
-        """The searches ended with ``d_min`` hardly below the episode's first one (see
-        ``verify_ratio``) and a second attempt is still possible."""
-        p = self.params
-        return (p.verify_ratio > 0 and not self._second and self._d_first is not None
-                and self._d_low > p.verify_ratio * self._d_first
-                and hasattr(self.estimator, "estimate_gated"))
-
-    def _estimate(self, snap: np.ndarray, cur: np.ndarray) -> tuple[float, float, float]:
-        """``(d_min, home_vector, psi)`` of this step: the estimator's best, or in the second attempt
-        its best within ``psi_gate`` of the tracked rotation (a quarter turn from the other side of
-        it at the step the attempt starts, which then starts the approach again)."""
-        if self._phase == "second":
-            assert self._psi is not None
-            est = self.estimator.estimate_gated(snap, cur, wrap_angle(self._psi + math.pi), math.pi / 2)  # type: ignore[attr-defined]
-            self._psi, self._second = est[2], True
-            self._restart()
-            return est
-        if self._second:
-            assert self._psi is not None
-            return self.estimator.estimate_gated(snap, cur, self._psi, self.params.psi_gate)  # type: ignore[attr-defined]
-        return self.estimator.estimate(snap, cur)
 
     def act(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
         p = self.params
         if self.stopped:
             return STOP.copy()
-        d, h, psi_raw = self._estimate(*self._views(obs, info))
-        if self._d_first is None:
-            self._d_first = d
+        d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
         accepted = self._track_psi(psi_raw)
         assert self._psi is not None
         psi = self._psi
@@ -526,7 +473,6 @@ class MinWarpingHomingAgent(HomingAgent):
             "psi": psi,
             "psi_outlier": float(not accepted),
             "relocks": float(self._relocks),
-            "second": float(self._second),
             "odometry_m": self._s,
             "near": float(self._near),
             "leg": float(self._leg),
