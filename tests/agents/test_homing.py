@@ -137,3 +137,41 @@ def test_without_rotation_tracking_or_side_search_the_controller_misses():
     # the same episode: rotation flips turn it away (no gate), the biased line passes home sideways
     assert _field_episode(0, psi_gate=4.0) > 0.3
     assert _field_episode(0, side_search=False) > 0.09
+
+
+class _FarFlipField(_HomingField):
+    """:class:`_HomingField` without bias or flips near home, but beyond ``far`` metres every
+    rotation estimate is off by pi with the home vector unchanged (the start region of a
+    near-symmetric room, where a second minimum of MinWarping wins): the first estimates lock the
+    rotation tracker onto the wrong rotation, and the correct ones closer in are outliers until
+    they relock it."""
+
+    def __init__(self, start: tuple[float, float, float], far: float, seed: int) -> None:
+        super().__init__(start, 0.0, 0.0, seed)
+        self.far = far
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        d, h, psi = super().estimate(snapshot, current)
+        return d, h, wrap_angle(psi + (math.pi if math.hypot(self.x, self.y) > self.far else 0.0))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_relock_restarts_the_approach(seed):
+    # The filtered home direction built on the wrong rotation points away from home once the
+    # rotation relocks; the earlier controller then took the scatter for "near home" and stopped
+    # 0.3-1.0 m away (computer-lab-ii's stopped_far episodes).
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-math.pi, math.pi)
+    field = _FarFlipField((1.6 * math.cos(a), 1.6 * math.sin(a), rng.uniform(-math.pi, math.pi)), 1.2, seed)
+    agent = MinWarpingHomingAgent(estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {})
+    relocks = 0.0
+    for _ in range(600):
+        action = agent.act(obs, {})
+        relocks = max(relocks, agent.diagnostics["relocks"])
+        if agent.stopped:
+            break
+        field.move(action)
+    assert agent.stopped and relocks >= 1
+    assert math.hypot(field.x, field.y) < 0.08

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import warnings
@@ -65,7 +66,11 @@ def test_homing_spaces_and_info(homing_env):
     terms = sum(info[k] for k in ("reward_progress", "reward_time", "reward_success", "reward_collision"))
     assert reward == pytest.approx(terms)
     assert info["path_length"] > 0.01  # 0.1 s at 0.3 m/s
-    assert {"pose", "home_pose", "heading_error", "tilt", "success", "collision"} <= set(info)
+    keys = {"pose", "home_pose", "heading_error", "tilt", "up", "snapshot_up", "success", "collision"}
+    assert keys <= set(info)
+    for key in ("up", "snapshot_up"):  # the accelerometer: unit vectors, near +z on the flat floor
+        assert info[key].shape == (3,) and np.linalg.norm(info[key]) == pytest.approx(1.0)
+        assert info[key][2] > math.cos(math.radians(1.0)), info[key]
 
 
 def test_same_seed_same_episode():

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim.robot import Robot, RobotHandles, add_robot, compose_rotation, decompose_rotation
+from sim.robot.rotations import up_in_body
 from sim.world.ground import add_ground_feature
 
 RAMP_DEG = 5.0
@@ -61,6 +62,24 @@ def test_compose_is_a_rotation_and_decompose_round_trips(yaw: float, tilt_x: flo
     r = compose_rotation(yaw, tilt_x, tilt_y)
     np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
     np.testing.assert_allclose(compose_rotation(*decompose_rotation(r)), r, atol=1e-12)
+
+
+@given(yaw=st.floats(-3.1, 3.1), tilt_x=angles, tilt_y=angles)
+@settings(max_examples=50, deadline=None)
+def test_up_in_body_is_world_up_seen_from_the_body(yaw: float, tilt_x: float, tilt_y: float) -> None:
+    up = up_in_body(yaw, tilt_x, tilt_y)
+    np.testing.assert_allclose(compose_rotation(yaw, tilt_x, tilt_y) @ up, [0, 0, 1], atol=1e-12)
+    # the tilt angle is the angle between the body's z and world up, whatever the yaw
+    assert math.acos(min(1.0, up[2])) == pytest.approx(
+        math.acos(min(1.0, compose_rotation(0.0, tilt_x, tilt_y)[2, 2])), abs=1e-7)
+
+
+def test_up_in_body_of_a_nose_up_robot_leans_forward() -> None:
+    # climbing a ramp along +x (tilt_y < 0, nose up): the body's forward axis points partly up, so
+    # world up seen from the body leans forward (+x), by the tilt
+    up = up_in_body(0.0, 0.0, -0.1)
+    assert up[0] == pytest.approx(math.sin(0.1)) and abs(up[1]) < 1e-12
+    np.testing.assert_allclose(up_in_body(1.0), [0, 0, 1], atol=1e-12)
 
 
 def test_convention_tilt_about_world_x_then_world_y() -> None:
