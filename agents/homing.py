@@ -19,6 +19,11 @@ so a line towards it misses home sideways). In rooms with a near-symmetric layou
 estimate also flips by about pi for stretches of the way (a second minimum of the search), with a
 home vector to match. So the agent
 
+0. compensates the body tilt (``level``): a robot standing on a rug's edge or a ramp tilts by a
+   few degrees, differently at every heading, and the views then match worst at home; both
+   panoramas are resampled upright (:class:`vpr.holistic.levelling.Leveller`) from the robot's
+   accelerometer reading when each was taken (``info["snapshot_up"]``, ``info["up"]``), unless
+   the tilt is under ``level_min_tilt``;
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
    outside is an outlier and neither it nor its home vector is used; ``relock`` consecutive
@@ -29,7 +34,8 @@ home vector to match. So the agent
    ``cruise`` speed;
 3. once the estimates scatter (the median of the last ``scatter_window`` deviations from
    ``beta`` above ``near_scatter``; a median, so one outlier does not count) it is near home: it
-   freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home;
+   freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home
+   (at most ``max_line_m`` past the place where "near" began);
 4. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands; the
    minimum's place is where the averaged distances were taken, not where the average is known);
    when ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw
