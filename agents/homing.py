@@ -34,8 +34,7 @@ home vector to match. So the agent
    ``cruise`` speed;
 3. once the estimates scatter (the median of the last ``scatter_window`` deviations from
    ``beta`` above ``near_scatter``; a median, so one outlier does not count) it is near home: it
-   freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home
-   (at most ``max_line_m`` past the place where "near" began);
+   freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home;
 4. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands; the
    minimum's place is where the averaged distances were taken, not where the average is known);
    when ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw
@@ -217,9 +216,6 @@ class MinWarpingHomingParams(DriveParams):
         behind, behind_votes, votes_of: a raw home vector beyond ``behind`` points behind;
             ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
         max_back_m: the longest way it backs up to the minimum of the line home.
-        max_line_m: the line home ends at most this far past where "near" began (the minimum
-            then counts as passed): "near" from estimates that contradict each other far from
-            home (a wrong rotation) would otherwise drive it on into the furniture.
         side_search: after the line home, search the line across it through its minimum (first
             towards the side the home vectors pointed to when passing, then the other side if
             the minimum stays where the search started).
@@ -253,7 +249,6 @@ class MinWarpingHomingParams(DriveParams):
     behind_votes: int = param(3, ge=1)
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
-    max_line_m: float = param(0.6, gt=0)
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
@@ -319,7 +314,6 @@ class MinWarpingHomingAgent(HomingAgent):
         self._s_low = 0.0
         self._s_back = 0.0
         self._phase = "approach"
-        self._s_near: float | None = None  # odometry where "near" began on the line home
         self._relocks = 0
         self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
@@ -403,8 +397,7 @@ class MinWarpingHomingAgent(HomingAgent):
         rising = d_smooth > self._d_low * (1.0 + p.rise) and past > p.overshoot_m
         if self._leg > 0:
             return rising or abs(self._s) > p.max_side_m
-        too_far = self._s_near is not None and self._s - self._s_near > p.max_line_m
-        return (rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes) or too_far
+        return rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes
 
     def _start_side_leg(self) -> None:
         """Begin a side search at the current place: leg 1 a quarter turn off the line home
@@ -439,8 +432,6 @@ class MinWarpingHomingAgent(HomingAgent):
         psi = self._psi
         dev = self._update_direction(h, psi) if accepted else math.nan
         self._near = self._near or self._scatter > p.near_scatter
-        if self._near and self._s_near is None:
-            self._s_near = self._s
         self._near_steps += int(self._near)
         self._recent.append(d)
         self._recent_s.append(self._s)
