@@ -3,7 +3,8 @@ and the trained hybrid models (``hybrid-mw``, ``hybrid-vc``: :mod:`agents.learne
 
 Every agent has ``reset(obs, info)`` at the start of an episode and ``act(obs, info) -> action``
 (float32 ``[2]`` = forward speed, turn rate in [-1, 1]); ``diagnostics`` holds what it last
-computed. Only :class:`OracleHomingAgent` reads ``info`` (the true pose): it is the upper bound.
+computed. Only :class:`OracleHomingAgent` reads the true pose in ``info`` (it is the upper bound); the
+MinWarping agents read the robot's accelerometer there (``up``, ``snapshot_up``: tilt compensation).
 
 Steering (:func:`steer`, shared by the visual and the oracle agent): the turn rate is proportional
 to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed is
@@ -18,10 +19,16 @@ so a line towards it misses home sideways). In rooms with a near-symmetric layou
 estimate also flips by about pi for stretches of the way (a second minimum of the search), with a
 home vector to match. So the agent
 
+0. compensates the body tilt (``level``): a robot standing on a rug's edge or a ramp tilts by a
+   few degrees, differently at every heading, and the views then match worst at home; both
+   panoramas are resampled upright (:class:`vpr.holistic.levelling.Leveller`) from the robot's
+   accelerometer reading when each was taken (``info["snapshot_up"]``, ``info["up"]``), unless
+   the tilt is under ``level_min_tilt``;
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
    outside is an outlier and neither it nor its home vector is used; ``relock`` consecutive
-   outliers that agree with each other replace the tracked rotation (the first one was wrong);
+   outliers that agree with each other replace the tracked rotation (the first one was wrong),
+   and since everything below was built on the wrong rotation, the approach starts again there;
 2. folds every accepted estimate into a filtered home direction in the snapshot frame,
    ``beta = h + psi`` (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` at
    ``cruise`` speed;
@@ -199,7 +206,8 @@ class MinWarpingHomingParams(DriveParams):
             plus the turn commanded since) is an outlier: neither it nor its home vector is used.
         psi_gain: weight of an accepted rotation estimate in the tracked rotation (0-1).
         relock: this many consecutive rotation outliers that agree with each other (within
-            ``psi_gate``) replace the tracked rotation.
+            ``psi_gate``) replace the tracked rotation; the approach then starts again (filtered
+            direction, "near", line searches).
         omega_max: the robot's turn-rate limit (rad/s), for the rotation odometry.
         rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
             with ``overshoot_m`` driven past that minimum (and, on the line home, the raw home
@@ -213,6 +221,14 @@ class MinWarpingHomingParams(DriveParams):
             the minimum stays where the search started).
         max_side_m: the farthest a side search drives from where it started.
         give_up_steps: steps after "near" before it stops anyway.
+        level: compensate the body tilt: both panoramas are resampled upright
+            (:class:`vpr.holistic.levelling.Leveller`) from the robot's accelerometer reading when
+            each was taken (``info["snapshot_up"]``, ``info["up"]``; an image without one is used
+            as it is) before they are compared.
+        level_min_tilt: a view tilted less than this (rad) is used as it is: the resampling
+            smooths by up to a pixel, more than such a tilt moves the pixels (a degree of tilt
+            moves ``pano288`` pixels by up to 0.6 rows), and on flat floors it changed day ->
+            night outcomes in lab for the worse.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
             unused with another ``estimator``).
@@ -236,6 +252,8 @@ class MinWarpingHomingParams(DriveParams):
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
+    level: bool = True
+    level_min_tilt: float = param(math.radians(0.5), ge=0)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
@@ -255,13 +273,19 @@ class MinWarpingHomingAgent(HomingAgent):
         estimator: where the estimates come from (default: :class:`MinWarpingEstimator` with
             ``params.minwarping``).
         name: the agent's name in reports (default ``"minwarping"``).
+        fmt: the panorama format of the observations (the env's ``format``), for the tilt
+            compensation.
     """
 
     name = "minwarping"
 
     def __init__(self, params: MinWarpingHomingParams | None = None,
-                 estimator: PoseEstimator | None = None, name: str | None = None) -> None:
+                 estimator: PoseEstimator | None = None, name: str | None = None,
+                 fmt: str = "pano288") -> None:
         super().__init__()
+        from vpr.holistic.levelling import Leveller
+
+        self.leveller = Leveller(fmt)
         if params is not None and not isinstance(params, MinWarpingHomingParams):
             raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
         self.params = params or MinWarpingHomingParams()
@@ -290,11 +314,36 @@ class MinWarpingHomingAgent(HomingAgent):
         self._s_low = 0.0
         self._s_back = 0.0
         self._phase = "approach"
+        self._relocks = 0
+        self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
         self.estimator.reset()
         self._reset_state()
+
+    def _views(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """Snapshot and current view, each resampled upright from its accelerometer reading if
+        ``params.level``, ``info`` has one and it is tilted by at least ``params.level_min_tilt``
+        (the upright snapshot is computed once per episode)."""
+        snap, cur = obs["snapshot"], obs["current"]
+        if not self.params.level:
+            return snap, cur
+        up_s = info.get("snapshot_up")
+        if self._tilted(up_s):
+            key = tuple(float(v) for v in np.ravel(up_s))
+            if self._level_snap is None or self._level_snap[0] != key:
+                self._level_snap = (key, self.leveller.level(snap, up_s))
+            snap = self._level_snap[1]
+        up = info.get("up")
+        return snap, (self.leveller.level(cur, up) if self._tilted(up) else cur)
+
+    def _tilted(self, up: Any) -> bool:
+        """Whether the accelerometer reading ``up`` (``[3]`` or None) calls for levelling."""
+        if up is None:
+            return False
+        u = np.asarray(up, dtype=np.float64).ravel()
+        return math.acos(min(1.0, abs(float(u[2])) / float(np.linalg.norm(u)))) >= self.params.level_min_tilt
 
     def _track_psi(self, psi: float) -> bool:
         """Fold the rotation estimate ``psi`` into the tracked rotation (which already holds the
@@ -312,8 +361,17 @@ class MinWarpingHomingAgent(HomingAgent):
         if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
                                                   for x in self._psi_out[-p.relock:]):
             self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
+            self._restart()
             return True
         return False
+
+    def _restart(self) -> None:
+        """After a relock: the filtered home direction, the scatter ("near") and the line searches
+        all came from the wrong rotation, so the approach starts again from here (the tracked
+        rotation and the relock count stay)."""
+        psi, relocks = self._psi, self._relocks
+        self._reset_state()
+        self._psi, self._relocks = psi, relocks + 1
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return
@@ -368,7 +426,7 @@ class MinWarpingHomingAgent(HomingAgent):
         p = self.params
         if self.stopped:
             return STOP.copy()
-        d, h, psi_raw = self.estimator.estimate(obs["snapshot"], obs["current"])
+        d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
         accepted = self._track_psi(psi_raw)
         assert self._psi is not None
         psi = self._psi
@@ -411,6 +469,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "psi_raw": psi_raw,
             "psi": psi,
             "psi_outlier": float(not accepted),
+            "relocks": float(self._relocks),
             "odometry_m": self._s,
             "near": float(self._near),
             "leg": float(self._leg),
@@ -492,7 +551,8 @@ def make_agent(name: str, seed: int | None = None, control_period: float = 0.1,
         raise ValueError(f"agent {name!r} takes no checkpoint (only {', '.join(HYBRID_AGENTS)} do)")
     if name == "minwarping":
         values = {"control_period": control_period, **params}
-        return MinWarpingHomingAgent(from_dict(MinWarpingHomingParams, values, source="agent params"))
+        prm = from_dict(MinWarpingHomingParams, values, source="agent params")
+        return MinWarpingHomingAgent(prm, fmt=fmt)
     if name == "oracle":
         return OracleHomingAgent(**params)
     if params:
