@@ -83,13 +83,17 @@ def _format_info(spec: DatasetSpec, camera: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def build_metadata(spec: DatasetSpec, origins: dict[str, tuple[float, float]]) -> dict[str, Any]:
-    """The ``metadata.json`` content (format described in :mod:`sim.capture.writer`)."""
+def build_metadata(spec: DatasetSpec, origins: dict[str, tuple[float, float]],
+                   lighting: str | None = None) -> dict[str, Any]:
+    """The ``metadata.json`` content (format described in :mod:`sim.capture.writer`).
+
+    ``lighting``: the lighting mode recorded for every setting (``"real"`` for a camera capture);
+    None = the mode each setting renders with (:func:`resolved_lighting`)."""
     camera = _camera_info(spec.camera)
     sd = spec.to_dict()
     settings = {s["name"]: {"scene": s["scene"], "split": s["split"], "grid": s["grid"],
                             "origin": list(origins[s["name"]]), "variants": s["variants"],
-                            "lighting": resolved_lighting(spec, s["scene"])}
+                            "lighting": lighting or resolved_lighting(spec, s["scene"])}
                 for s in sd["settings"]}
     meta = {"format": writer.FORMAT_NAME, "format_version": writer.FORMAT_VERSION,
             "panonav_version": panonav_version(), "name": spec.name, "seed": spec.seed,

@@ -45,7 +45,7 @@ variant listed with its ``illumination``, ``arrangement``, ``tilt_x_deg``, ``til
 ``settings`` (per setting: ``scene``, ``split``, ``grid`` {``layout``, ``spacing``, ``nx``,
 ``ny``}, ``origin`` = world (x, y) of node (0, 0) in metres, ``variants``, ``lighting`` = the
 lighting mode it was rendered with, ``classic`` or ``baked`` (the spec's, else the scene's
-default); in spec order),
+default), ``real`` for a camera capture; in spec order),
 ``shift_steps``, ``headings_deg``, ``hdr``, ``units``. Same spec and seed give byte-identical
 ``metadata.json``, ``index.*`` and images with the same software (scenes, renderer, Mesa,
 OpenCV), whatever the number of workers or the engine: there are no time stamps anywhere.

@@ -194,7 +194,7 @@ def capture(camera, ptu, poses: PoseFile, out: str | Path, *, tilts_deg: Sequenc
     writer.remove_stale_temp(out)
     write_calibration(calib, out)
     if not resumed:
-        writer.write_metadata(out, build_metadata(spec, {setting.name: poses.origin}))
+        writer.write_metadata(out, build_metadata(spec, {setting.name: poses.origin}, lighting="real"))
     unfolder = FisheyeUnfolder(load_camera(cam_entry), spec.formats)
     jobs = plan_jobs(spec)
     by_node: dict[tuple[int, int], list[CaptureJob]] = {}

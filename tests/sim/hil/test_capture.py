@@ -57,6 +57,7 @@ def test_capture_cli_verify_and_evaluate(frames, emu, tmp_path, capsys):
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["camera"]["model"] == "ocam" and (out / "calib_results.txt").is_file()
     assert [v["name"] for v in meta["settings"]["gantry-hw"]["variants"]] == ["day", "day-tiltx-p5"]
+    assert meta["settings"]["gantry-hw"]["lighting"] == "real"  # a camera saw it, not a renderer
     ds = open_dataset(out)
     assert [v.tilt_deg for v in ds.variants("gantry-hw")] == pytest.approx([0.0, 5.0])
     index = (out / "index.csv").read_text().splitlines()
