@@ -128,6 +128,17 @@ struct Covers {
     bool empty_column(int x) const { return begin[x] == begin[x + 1]; }
 };
 
+// The row bases of shift p: covers of column x read rows first - p + w (byte offset ahead) for
+// their first wrap[x] covers, rows first - p (byte offset back) after them (see Covers).
+struct ShiftRows {
+    const uint16_t* wrap;  // [w]: wrapping covers per column x
+    std::ptrdiff_t back, ahead;
+    ShiftRows(const Geometry& g, const Covers& cv, int p)
+        : wrap(cv.wrap.data() + static_cast<std::size_t>(p) * g.w),
+          back(-static_cast<std::ptrdiff_t>(p) * g.alpha_step * g.plane_row_bytes),
+          ahead(static_cast<std::ptrdiff_t>(g.w - p) * g.alpha_step * g.plane_row_bytes) {}
+};
+
 Covers make_covers(const Geometry& g, const int32_t* offsets, const int32_t* shift, const int32_t* plane,
                    int n_entries);
 

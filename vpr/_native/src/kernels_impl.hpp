@@ -388,10 +388,10 @@ void search_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, 
     constexpr bool NARROW = NU * 32 % V::kWide != 0;
     // cover e of shift p: row (first - p) mod w (see Covers)
     const int32_t* offset = cv.offset.data();
-    const uint16_t* wrap = cv.wrap.data() + static_cast<std::size_t>(p) * g.w;
+    const ShiftRows rows(g, cv, p);
+    const uint16_t* wrap = rows.wrap;
+    const std::ptrdiff_t back = rows.back, ahead = rows.ahead;
     const int sa = g.alpha_step;
-    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
-    const std::ptrdiff_t back = -static_cast<std::ptrdiff_t>(p) * RS, ahead = static_cast<std::ptrdiff_t>(g.w - p) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::WideAcc acc[NW > 0 ? NW : 1];
     for (int z = 0; z < NW; ++z) acc[z] = V::load_wide_acc(out + lane0 + V::kWide * z);
@@ -438,12 +438,10 @@ void search_chunk2(const Geometry& g, const Covers& cv, const uint8_t* P, int pa
         std::swap(out_a, out_b);
     }
     const int32_t* offset = cv.offset.data();
-    const uint16_t* wrap_a = cv.wrap.data() + static_cast<std::size_t>(pa) * g.w;
-    const uint16_t* wrap_b = cv.wrap.data() + static_cast<std::size_t>(pb) * g.w;
+    const ShiftRows rows_a(g, cv, pa), rows_b(g, cv, pb);
+    const uint16_t *wrap_a = rows_a.wrap, *wrap_b = rows_b.wrap;
+    const std::ptrdiff_t back_a = rows_a.back, ahead_a = rows_a.ahead, back_b = rows_b.back, ahead_b = rows_b.ahead;
     const int sa = g.alpha_step;
-    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
-    const std::ptrdiff_t back_a = -static_cast<std::ptrdiff_t>(pa) * RS, ahead_a = static_cast<std::ptrdiff_t>(g.w - pa) * RS;
-    const std::ptrdiff_t back_b = -static_cast<std::ptrdiff_t>(pb) * RS, ahead_b = static_cast<std::ptrdiff_t>(g.w - pb) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::WideAcc acc_a[NWA], acc_b[NWA];
     typename V::NarrowAcc accn_a = V::zero_narrow_acc(), accn_b = V::zero_narrow_acc();
@@ -549,10 +547,10 @@ template <class V, int M>
 void window_chunk(const Geometry& g, const Covers& cv, const uint8_t* P, int p, const int* residue, const int* lane0,
                   uint16_t* out) {
     const int32_t* offset = cv.offset.data();
-    const uint16_t* wrap = cv.wrap.data() + static_cast<std::size_t>(p) * g.w;
+    const ShiftRows rows(g, cv, p);
+    const uint16_t* wrap = rows.wrap;
+    const std::ptrdiff_t back = rows.back, ahead = rows.ahead;
     const int sa = g.alpha_step;
-    const std::ptrdiff_t RS = static_cast<std::ptrdiff_t>(sa) * g.plane_row_bytes;
-    const std::ptrdiff_t back = -static_cast<std::ptrdiff_t>(p) * RS, ahead = static_cast<std::ptrdiff_t>(g.w - p) * RS;
     const uint8_t qmax = static_cast<uint8_t>(g.qmax);
     typename V::NarrowAcc acc[M];
     for (auto& a : acc) a = V::zero_narrow_acc();
