@@ -187,6 +187,7 @@ def train_and_compare(out: str | Path, scene: str = "computer-lab", timesteps: i
     _require_sb3()
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     from vpr.learning.runs import check_device
 
@@ -206,6 +207,9 @@ def train_and_compare(out: str | Path, scene: str = "computer-lab", timesteps: i
         torch.manual_seed(seed)
         model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=batch_size, learning_rate=learning_rate,
                     seed=seed, device=device, verbose=0)
+        # SB3's default logger makes an empty SB3-<date> folder in the system temp dir on every
+        # learn(); a logger without outputs writes nothing anywhere
+        model.set_logger(Logger(folder=None, output_formats=[]))
         t0 = time.perf_counter()
         model.learn(total_timesteps=timesteps, progress_bar=progress)
         train_s = time.perf_counter() - t0

@@ -26,7 +26,12 @@ def test_training_env_is_a_flat_unit_box_of_both_panoramas():
 
 
 @pytest.mark.slow
-def test_short_ppo_run_is_reproducible_and_compared_with_minwarping(tmp_path, capsys):
+def test_short_ppo_run_is_reproducible_and_compared_with_minwarping(tmp_path, capsys, monkeypatch):
+    import tempfile
+
+    scratch = tmp_path / "systemp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # SB3's default logger would make a folder here
     kw = {"timesteps": 200, "episodes": 2, "n_steps": 100, "batch_size": 50, "max_steps": 12}
     a = train_and_compare(tmp_path / "a", **kw)
     assert a["budget_timesteps"] == 200 and a["ppo"]["episodes"] == 2 and a["minwarping"]["episodes"] == 2
@@ -49,6 +54,7 @@ def test_short_ppo_run_is_reproducible_and_compared_with_minwarping(tmp_path, ca
         return full["training_returns"], [[e[k] for k in keys] for e in eps["ppo"] + eps["minwarping"]]
 
     assert outcome("a") == outcome("b")  # same seed, same run
+    assert list(scratch.glob("SB3-*")) == []  # no empty log folders left in the system temp dir
 
 
 def test_bad_budget_and_missing_library(tmp_path, monkeypatch, capsys):
