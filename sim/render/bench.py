@@ -109,13 +109,15 @@ def _rate(fn, seconds: float, cpu: dict | None = None) -> tuple[float, int]:
 
 def test_room_rate(face_size: int = 128, seconds: float = 2.0) -> float:
     """pano384full panoramas per second of :func:`build_test_room`: the in-run reference of the
-    benchmarks (a fixed renderer-only workload, to compare runs on a busy machine)."""
+    benchmarks (a fixed renderer-only workload, to compare runs on a busy machine). It renders
+    without frustum culling (``cull=False``), as before culling existed, so that the yardstick
+    does not move with the renderer it measures."""
     from sim.render.renderer import PanoramaRenderer
 
     room, room_names = build_test_room(face_size)
     room_data = mujoco.MjData(room)
     mujoco.mj_forward(room, room_data)
-    with PanoramaRenderer(room, room_names, face_size=face_size) as r:
+    with PanoramaRenderer(room, room_names, face_size=face_size, cull=False) as r:
         return _rate(lambda: r.render(room_data, "pano384full"), seconds)[0]
 
 

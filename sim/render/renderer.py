@@ -39,6 +39,8 @@ from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.camera.prefilter import PREFILTER_SIZE, FootprintPrefilter
 from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
+from sim.render.culling import CULLED_TYPES as _CULLED
+from sim.render.culling import FaceCuller
 from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
@@ -47,6 +49,9 @@ __all__ = ["PanoramaRenderer", "FISHEYE"]
 
 FISHEYE = "fisheye"
 _PAD = 3  # rows of margin rendered above and below a panorama for the prefilter
+_OBJ_GEOM = int(mujoco.mjtObj.mjOBJ_GEOM)
+_DECOR = int(mujoco.mjtCatBit.mjCAT_DECOR)
+_OPAQUE = 0.995  # mjr_render draws a geom with a smaller alpha in its transparent pass
 
 
 def _equalize(img: np.ndarray) -> np.ndarray:
@@ -69,11 +74,13 @@ class PanoramaRenderer:
         shadows: render shadows (one light, small shadow map; several times slower).
         backend: GL backend (``"egl"``, ``"osmesa"``, ``None`` = automatic).
         shadowsize: shadow map size used when ``shadows`` is on.
+        cull: skip, per face, the mesh geoms wholly outside that face's view
+            (:mod:`sim.render.culling`; the same pixels, less GL work); always off with shadows.
     """
 
     def __init__(self, model: mujoco.MjModel, camera_names: list[str],
                  camera: CameraModel | None = None, face_size: int = 128, shadows: bool = False,
-                 backend: str | None = None, shadowsize: int = 512) -> None:
+                 backend: str | None = None, shadowsize: int = 512, cull: bool = True) -> None:
         if len(camera_names) != 5:
             raise ValueError(f"camera_names must hold the 5 cube cameras, got {len(camera_names)}")
         if not 8 <= int(face_size) <= 2048:
@@ -91,6 +98,9 @@ class PanoramaRenderer:
         self.shadows = bool(shadows)
         self.fovy_deg = fovy.pop()
         self._cam_ids = ids
+        self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
+        #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
+        self.culled = np.zeros(5, dtype=np.int64)
         w, h = buffer_size(self.face_size)
         vis = model.vis
         vis.global_.offwidth = max(int(vis.global_.offwidth), w)
@@ -179,17 +189,40 @@ class PanoramaRenderer:
         try:
             # One mjv_updateScene collects the geoms; the other faces only swap the camera
             # (mjv_updateCamera) -- bit-identical to a full update per face, and cheaper.
+            # Each face skips the geoms wholly outside its view (self._culler).
             for k, cid in enumerate(self._cam_ids):
                 cam.fixedcamid = cid
                 if k == 0:
                     mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam,
                                            mujoco.mjtCatBit.mjCAT_ALL, scn)
+                    geoms, outside = self._outside(data)
+                    self.culled = np.zeros(5, np.int64) if outside is None else outside.sum(axis=1)
                 else:
                     mujoco.mjv_updateCamera(m, data, cam, scn)
-                mujoco.mjr_render(self._viewports[k], scn, self._con)
+                if outside is None or not outside[k].any():
+                    mujoco.mjr_render(self._viewports[k], scn, self._con)
+                else:
+                    with self._culler.hidden(geoms, outside[k]):
+                        mujoco.mjr_render(self._viewports[k], scn, self._con)
         finally:
             if cast is not None:
                 m.light_castshadow[:] = cast
+
+    def _outside(self, data: mujoco.MjData) -> tuple[list, np.ndarray | None]:
+        """(the scene's opaque model geoms that may be culled, bool ``[5, n]``: wholly outside face k),
+        or ``([], None)`` without culling; after ``mjv_updateScene``."""
+        if self._culler is None:
+            return [], None
+        geoms, ids = [], []
+        for g in self._scn.geoms[:self._scn.ngeom]:
+            if (g.objtype == _OBJ_GEOM and g.category != _DECOR and g.type in _CULLED
+                    and g.rgba[3] >= _OPAQUE):
+                geoms.append(g)
+                ids.append(g.objid)
+        if not ids:
+            return [], None
+        znear = self._scn.camera[0].frustum_near
+        return geoms, self._culler.outside(data, np.array(ids, dtype=np.int64), znear)
 
     def render_cube(self, data: mujoco.MjData) -> np.ndarray:
         """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused)."""

@@ -1,0 +1,127 @@
+"""Per-face frustum culling for the five-face cube render: the same pixels, less GL work.
+
+``mjr_render`` hands every geom of the scene to OpenGL for each of the five faces, and llvmpipe
+transforms and clips all their vertices on the calling thread, although a geom seen by one face
+usually lies wholly outside the other faces' views, and the robot's own parts close under the
+camera lie mostly in front of the near plane (a robot primitive costs about 1-2k triangles per
+face). :class:`FaceCuller` finds, per face, the geoms whose bounding box lies wholly outside the
+face's frustum (outside one of its four side planes or its near plane, with a margin), and
+:meth:`FaceCuller.hidden` swaps their ``mjvGeom.type`` to ``mjGEOM_NONE`` for that face's
+``mjr_render`` (which then draws nothing for them and keeps the other geoms in their order),
+restoring it afterwards.
+
+Why the pixels cannot change: OpenGL discards a triangle that lies wholly outside the clip
+volume, so such a geom writes neither colour nor depth; the remaining geoms are drawn in the same
+order with the same state (``renderGeom`` sets each geom's material, colour, texture and matrix
+itself). The box is the axis-aligned box, in the geom frame, of what the geom's display list
+draws (a mesh's vertices; the unit sphere, cylinder or box scaled by the size), so it holds every
+vertex; the margin (:data:`MARGIN_RAD` in angle, :data:`MARGIN_M` in distance) covers float32
+rounding in GL's transform. Only opaque model geoms of :data:`CULLED_TYPES` are culled; other
+types, decor and transparent geoms are always drawn. Do not cull with shadows (a geom outside
+the view can cast a shadow into it) or reflections: the renderer culls only without them.
+
+Units: metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+
+import mujoco
+import numpy as np
+
+__all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M"]
+
+MARGIN_RAD = math.radians(1.0)  # the side planes are opened by this angle (~1.3 px at 128 px)
+MARGIN_M = 1e-3  # and a box must clear them by this distance
+_NONE = int(mujoco.mjtGeom.mjGEOM_NONE)
+_MESH = int(mujoco.mjtGeom.mjGEOM_MESH)
+_PRIMITIVES = frozenset(int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+                                         mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX))
+#: mjvGeom types that may be culled (their drawn extent is known: :func:`_boxes`)
+CULLED_TYPES = _PRIMITIVES | {_MESH}
+
+
+def _boxes(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """float64 ``[ngeom, 3]`` centre and half extents, in the geom frame, of what ``mjr_render``
+    draws for each geom: a mesh's vertices (its display list holds them as they are), or the
+    unit sphere / cylinder / box display list scaled by the size (``geom_aabb``). NaN for the
+    other types (never culled)."""
+    centre = np.full((model.ngeom, 3), np.nan)
+    half = np.full((model.ngeom, 3), np.nan)
+    for g in range(model.ngeom):
+        kind = int(model.geom_type[g])
+        if kind in _PRIMITIVES:
+            centre[g], half[g] = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        elif kind == _MESH and model.geom_dataid[g] >= 0:
+            mesh = int(model.geom_dataid[g])
+            a, n = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+            v = np.asarray(model.mesh_vert[a:a + n], dtype=np.float64)
+            if len(v):
+                lo, hi = v.min(axis=0), v.max(axis=0)
+                centre[g], half[g] = (lo + hi) / 2.0, (hi - lo) / 2.0
+    return centre, half
+
+
+def _plane_normals(fovy_deg: float) -> np.ndarray:
+    """float64 ``[5, 3]`` outward unit normals, in the camera frame (x right, y up, looking along
+    -z), of a square face's four side planes through the eye, each opened by :data:`MARGIN_RAD`,
+    and of its near plane (last; at distance ``znear`` in front of the eye)."""
+    half = math.radians(fovy_deg) / 2.0 + MARGIN_RAD
+    c, s = math.cos(half), math.sin(half)
+    # A point p is inside the plane of the +x side iff p . (c, 0, s) <= 0 (angle from the axis
+    # <= half); inside the near plane iff p . (0, 0, 1) + znear <= 0.
+    return np.array([[c, 0.0, s], [-c, 0.0, s], [0.0, c, s], [0.0, -c, s], [0.0, 0.0, 1.0]])
+
+
+class FaceCuller:
+    """Which geoms of a scene each cube face can skip (see the module docstring).
+
+    Args:
+        model: the compiled model (its meshes and geom sizes give the boxes).
+        camera_ids: the cube cameras' ids, in face order.
+        fovy_deg: their common field of view (square faces), degrees.
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera_ids: Sequence[int], fovy_deg: float) -> None:
+        self.model = model
+        self.camera_ids = np.asarray(camera_ids, dtype=np.int64)
+        self._centre, self._half = _boxes(model)
+        self._normals = _plane_normals(float(fovy_deg))
+
+    def outside(self, data: mujoco.MjData, geom_ids: np.ndarray, znear: float) -> np.ndarray:
+        """bool ``[n_faces, n]``: model geom ``geom_ids[j]`` (int ``[n]``) lies wholly outside face
+        ``k``'s view frustum (its four side planes or its near plane at ``znear`` metres, as
+        ``mjvGLCamera.frustum_near``) at the poses in ``data`` (after kinematics). Geoms without a
+        box (:func:`_boxes`) are never outside."""
+        ids = np.asarray(geom_ids, dtype=np.int64)
+        rot = data.geom_xmat[ids].reshape(-1, 3, 3)                  # columns: geom axes in world
+        centre = data.geom_xpos[ids] + (rot @ self._centre[ids][:, :, None])[:, :, 0]   # [n, 3]
+        axes = rot * self._half[ids][:, None, :]                      # half-extent vectors [n, 3, 3]
+        cams = self.camera_ids
+        # World normals of every face's planes, [k * 5, 3]; the planes pass through the eye
+        # (the near plane znear in front of it).
+        normals = (data.cam_xmat[cams].reshape(-1, 3, 3) @ self._normals.T).transpose(0, 2, 1)
+        offset = np.einsum("kpi,ki->kp", normals, data.cam_xpos[cams])
+        offset[:, -1] -= float(znear)
+        normals = normals.reshape(-1, 3)
+        dist = normals @ centre.T - offset.reshape(-1, 1)                # [k * 5, n] signed
+        # The box's half width along a normal: sum_j |n . axis_j|.
+        reach = np.abs(normals @ axes.transpose(1, 0, 2).reshape(3, -1)).reshape(len(normals), -1, 3)
+        clear = (dist - reach.sum(axis=2) > MARGIN_M).reshape(len(cams), -1, len(ids))
+        return clear.any(axis=1) & np.isfinite(dist).reshape(len(cams), -1, len(ids)).all(axis=1)
+
+    @contextmanager
+    def hidden(self, geoms: Sequence, mask: np.ndarray) -> Iterator[None]:
+        """Within the block, the ``mjvGeom`` objects ``geoms[j]`` with ``mask[j]`` set draw nothing
+        (``type = mjGEOM_NONE``); their types are restored afterwards."""
+        hide = [(g, g.type) for g, m in zip(geoms, mask, strict=True) if m]
+        try:
+            for g, _ in hide:
+                g.type = _NONE
+            yield
+        finally:
+            for g, t in hide:
+                g.type = t

@@ -1,0 +1,118 @@
+"""Per-face frustum culling (sim.render.culling): same pixels as without it, and only geoms that
+truly lie outside a face's frustum are skipped."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim.render.culling import CULLED_TYPES, FaceCuller
+from sim.render.renderer import PanoramaRenderer
+from sim.robot import Robot, add_robot
+from sim.world.builder import build_scene
+
+# Robot poses in computer-lab (x, y, yaw): the room centre, close to a wall, facing a corner.
+POSES = [(4.5, 3.5, 0.3), (1.2, 2.0, 2.6), (6.8, 5.2, -0.9)]
+FACE = 64
+
+
+@pytest.fixture(scope="module")
+def lab():
+    """computer-lab with the robot (classic lighting: no bake), its model, data and camera names."""
+    holder = []
+    scene = build_scene("computer-lab", robot=lambda spec: holder.append(add_robot(spec, "robot")),
+                        face_size=FACE, lighting="classic")
+    data = mujoco.MjData(scene.model)
+    return scene.model, data, Robot(scene.model, data, holder[0]), list(holder[0].camera_names)
+
+
+def _place(robot: Robot, model, data, pose) -> None:
+    robot.set_pose(*pose, settle_s=0.0)
+    mujoco.mj_forward(model, data)
+
+
+def _renders(r: PanoramaRenderer, data) -> dict[str, np.ndarray]:
+    out = r.render_many(data, ["pano288", "pano384", "fisheye"])
+    out["depth"] = r.render_depth(data, "pano384")
+    out["segmentation"] = r.render_segmentation(data, "pano288")
+    out["cube"] = r.render_cube(data).copy()
+    return out
+
+
+def test_culled_renders_are_bit_identical(lab):
+    model, data, robot, names = lab
+    with PanoramaRenderer(model, names, face_size=FACE, cull=False) as plain:
+        ref = []
+        for pose in POSES:
+            _place(robot, model, data, pose)
+            ref.append(_renders(plain, data))
+        assert not plain.culled.any()
+    with PanoramaRenderer(model, names, face_size=FACE) as culling:
+        for pose, want in zip(POSES, ref, strict=True):
+            _place(robot, model, data, pose)
+            got = _renders(culling, data)
+            # Every face skipped something (else this test would prove nothing).
+            assert (culling.culled > 0).all(), culling.culled
+            for key in want:
+                assert np.array_equal(got[key], want[key]), f"{key} differs at pose {pose}"
+
+
+def test_shadowed_renderer_does_not_cull(lab):
+    model, data, robot, names = lab
+    _place(robot, model, data, POSES[0])
+    with PanoramaRenderer(model, names, face_size=FACE, shadows=True) as r:
+        r.render_cube(data)
+        assert not r.culled.any()
+
+
+def _drawn_points(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> np.ndarray:
+    """World points that bound what geom ``g`` draws: a mesh's vertices, or dense samples on the
+    surface of a sphere, cylinder or box (float64 ``[n, 3]``)."""
+    kind = int(model.geom_type[g])
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        m = int(model.geom_dataid[g])
+        a, n = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        local = np.asarray(model.mesh_vert[a:a + n], dtype=np.float64)
+    else:
+        rng = np.random.default_rng(g)
+        u = rng.normal(size=(400, 3))
+        size = model.geom_size[g]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            local = np.clip(u, -1, 1) * size
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            u[:, :2] /= np.linalg.norm(u[:, :2], axis=1, keepdims=True)
+            local = np.column_stack([u[:, :2] * size[0], np.clip(u[:, 2], -1, 1) * size[1]])
+        else:  # sphere, ellipsoid
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+            local = u * (size if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID else size[0])
+    return data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
+
+
+def test_culled_geoms_lie_outside_the_exact_frustum(lab):
+    """Every geom reported outside a face has all its drawn points outside one plane of that
+    face's exact frustum (no margin): the culling is conservative."""
+    model, data, robot, names = lab
+    cams = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, n) for n in names]
+    fovy = float(model.cam_fovy[cams[0]])
+    znear = model.vis.map.znear * model.stat.extent
+    culler = FaceCuller(model, cams, fovy)
+    ids = np.array([g for g in range(model.ngeom) if model.geom_type[g] in CULLED_TYPES
+                    and model.geom_group[g] <= 2])
+    t = math.tan(math.radians(fovy) / 2)
+    n_out = 0
+    for pose in POSES:
+        _place(robot, model, data, pose)
+        out = culler.outside(data, ids, znear)
+        assert out.shape == (5, len(ids))
+        for k, cid in enumerate(cams):
+            for j in np.flatnonzero(out[k]):
+                rel = _drawn_points(model, data, ids[j]) - data.cam_xpos[cid]
+                p = rel @ data.cam_xmat[cid].reshape(3, 3)  # camera frame
+                x, y, fwd = p[:, 0], p[:, 1], -p[:, 2]
+                planes = [x > t * fwd, x < -t * fwd, y > t * fwd, y < -t * fwd, fwd < znear]
+                assert any(np.all(side) for side in planes), (pose, k, ids[j])
+                n_out += 1
+    assert n_out > 100  # many geoms were culled
