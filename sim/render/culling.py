@@ -32,7 +32,7 @@ from contextlib import contextmanager
 import mujoco
 import numpy as np
 
-__all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M"]
+__all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M", "face_bounds", "sampled_bounds"]
 
 MARGIN_RAD = math.radians(1.0)  # the side planes are opened by this angle (~1.3 px at 128 px)
 MARGIN_M = 1e-3  # and a box must clear them by this distance
@@ -65,15 +65,53 @@ def _boxes(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return centre, half
 
 
-def _plane_normals(fovy_deg: float) -> np.ndarray:
-    """float64 ``[5, 3]`` outward unit normals, in the camera frame (x right, y up, looking along
-    -z), of a square face's four side planes through the eye, each opened by :data:`MARGIN_RAD`,
-    and of its near plane (last; at distance ``znear`` in front of the eye)."""
-    half = math.radians(fovy_deg) / 2.0 + MARGIN_RAD
-    c, s = math.cos(half), math.sin(half)
-    # A point p is inside the plane of the +x side iff p . (c, 0, s) <= 0 (angle from the axis
-    # <= half); inside the near plane iff p . (0, 0, 1) + znear <= 0.
-    return np.array([[c, 0.0, s], [-c, 0.0, s], [0.0, c, s], [0.0, -c, s], [0.0, 0.0, 1.0]])
+def face_bounds(fovy_deg: float, n_faces: int = 5) -> np.ndarray:
+    """float64 ``[n_faces, 4]`` bounds ``(a0, a1, b0, b1)`` of whole square faces: ``x / d`` and
+    ``y / d`` (camera x right, y up, ``d`` the depth in front of the eye) lie in
+    ``[-tan(fovy / 2), tan(fovy / 2)]``."""
+    t = math.tan(math.radians(float(fovy_deg)) / 2.0)
+    return np.tile([-t, t, -t, t], (int(n_faces), 1)).astype(np.float64)
+
+
+def sampled_bounds(map1: np.ndarray, face_size: int, fovy_deg: float) -> np.ndarray:
+    """float64 ``[5, 4]`` bounds ``(a0, a1, b0, b1)`` (as :func:`face_bounds`) of the buffer
+    pixels that a bilinear ``cv2.remap`` with the fixed-point map ``map1`` (``CV_16SC2``
+    ``[h, w, 2]``: the top-left tap; the taps are it and its right, upper and upper-right
+    neighbours) reads in each face: the pixels' outer edges, so every pixel centre read lies
+    inside. A face it reads nothing from has a row of NaN."""
+    s = int(face_size)
+    xy = np.asarray(map1, dtype=np.int64).reshape(-1, 2)
+    xs = np.concatenate([xy[:, 0], xy[:, 0] + 1, xy[:, 0], xy[:, 0] + 1])
+    ys = np.concatenate([xy[:, 1], xy[:, 1], xy[:, 1] + 1, xy[:, 1] + 1])
+    ok = (xs >= 0) & (xs < 5 * s) & (ys >= 0) & (ys < s)
+    xs, ys = xs[ok], ys[ok]
+    face = xs // s
+    t = math.tan(math.radians(float(fovy_deg)) / 2.0)
+    out = np.full((5, 4), np.nan)
+    for k in range(5):
+        sel = face == k
+        if sel.any():
+            col, row = xs[sel] - k * s, ys[sel]
+            edges = np.array([col.min(), col.max() + 1, row.min(), row.max() + 1], dtype=np.float64)
+            out[k] = (edges / s * 2.0 - 1.0) * t  # rows count up from the bottom, as camera y
+    return out
+
+
+def _plane_normals(bounds: np.ndarray) -> np.ndarray:
+    """float64 ``[k, 5, 3]`` outward unit normals, in the camera frame (x right, y up, looking
+    along -z), of each face's four side planes through the eye at its ``bounds`` ``[k, 4]``
+    (:func:`face_bounds`), each opened by :data:`MARGIN_RAD`, and of its near plane (last; at
+    distance ``znear`` in front of the eye)."""
+    b = np.arctan(np.asarray(bounds, dtype=np.float64))
+    a0, a1, b0, b1 = (np.tan(b[:, 0] - MARGIN_RAD), np.tan(b[:, 1] + MARGIN_RAD),
+                      np.tan(b[:, 2] - MARGIN_RAD), np.tan(b[:, 3] + MARGIN_RAD))
+    one, zero = np.ones_like(a0), np.zeros_like(a0)
+    # A point p is inside the plane x / d <= a1 (d = -p_z) iff p . (1, 0, a1) <= 0; inside the
+    # near plane iff p . (0, 0, 1) + znear <= 0.
+    n = np.stack([np.stack([one, zero, a1], -1), np.stack([-one, zero, -a0], -1),
+                  np.stack([zero, one, b1], -1), np.stack([zero, -one, -b0], -1),
+                  np.stack([zero, zero, one], -1)], axis=1)
+    return n / np.linalg.norm(n, axis=2, keepdims=True)
 
 
 class FaceCuller:
@@ -88,22 +126,35 @@ class FaceCuller:
     def __init__(self, model: mujoco.MjModel, camera_ids: Sequence[int], fovy_deg: float) -> None:
         self.model = model
         self.camera_ids = np.asarray(camera_ids, dtype=np.int64)
+        self.fovy_deg = float(fovy_deg)
         self._centre, self._half = _boxes(model)
-        self._normals = _plane_normals(float(fovy_deg))
+        self._full = _plane_normals(face_bounds(self.fovy_deg, len(self.camera_ids)))
 
-    def outside(self, data: mujoco.MjData, geom_ids: np.ndarray, znear: float) -> np.ndarray:
+    def outside(self, data: mujoco.MjData, geom_ids: np.ndarray, znear: float,
+                bounds: np.ndarray | None = None) -> np.ndarray:
         """bool ``[n_faces, n]``: model geom ``geom_ids[j]`` (int ``[n]``) lies wholly outside face
         ``k``'s view frustum (its four side planes or its near plane at ``znear`` metres, as
-        ``mjvGLCamera.frustum_near``) at the poses in ``data`` (after kinematics). Geoms without a
-        box (:func:`_boxes`) are never outside."""
+        ``mjvGLCamera.frustum_near``) at the poses in ``data`` (after kinematics). ``bounds``
+        (``[n_faces, 4]``, :func:`face_bounds` / :func:`sampled_bounds`; default the whole faces)
+        narrows each face's side planes to a part of it; a face with NaN bounds has every geom
+        outside. Geoms without a box (:func:`_boxes`) are never outside."""
         ids = np.asarray(geom_ids, dtype=np.int64)
+        cams = self.camera_ids
+        planes = self._full
+        empty = np.zeros(len(cams), dtype=bool)
+        if bounds is not None:
+            bounds = np.asarray(bounds, dtype=np.float64)
+            if bounds.shape != (len(cams), 4):
+                raise ValueError(f"bounds must have shape {(len(cams), 4)}, got {bounds.shape}")
+            empty = np.isnan(bounds).any(axis=1)
+            planes = _plane_normals(np.where(empty[:, None], face_bounds(self.fovy_deg, len(cams)),
+                                             bounds))
         rot = data.geom_xmat[ids].reshape(-1, 3, 3)                  # columns: geom axes in world
         centre = data.geom_xpos[ids] + (rot @ self._centre[ids][:, :, None])[:, :, 0]   # [n, 3]
         axes = rot * self._half[ids][:, None, :]                      # half-extent vectors [n, 3, 3]
-        cams = self.camera_ids
         # World normals of every face's planes, [k * 5, 3]; the planes pass through the eye
         # (the near plane znear in front of it).
-        normals = (data.cam_xmat[cams].reshape(-1, 3, 3) @ self._normals.T).transpose(0, 2, 1)
+        normals = (data.cam_xmat[cams].reshape(-1, 3, 3) @ planes.transpose(0, 2, 1)).transpose(0, 2, 1)
         offset = np.einsum("kpi,ki->kp", normals, data.cam_xpos[cams])
         offset[:, -1] -= float(znear)
         normals = normals.reshape(-1, 3)
@@ -111,7 +162,8 @@ class FaceCuller:
         # The box's half width along a normal: sum_j |n . axis_j|.
         reach = np.abs(normals @ axes.transpose(1, 0, 2).reshape(3, -1)).reshape(len(normals), -1, 3)
         clear = (dist - reach.sum(axis=2) > MARGIN_M).reshape(len(cams), -1, len(ids))
-        return clear.any(axis=1) & np.isfinite(dist).reshape(len(cams), -1, len(ids)).all(axis=1)
+        known = np.isfinite(dist).reshape(len(cams), -1, len(ids)).all(axis=1)
+        return (clear.any(axis=1) | empty[:, None]) & known
 
     @contextmanager
     def hidden(self, geoms: Sequence, mask: np.ndarray) -> Iterator[None]:

@@ -40,7 +40,7 @@ from sim.camera.prefilter import PREFILTER_SIZE, FootprintPrefilter
 from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
 from sim.render.culling import CULLED_TYPES as _CULLED
-from sim.render.culling import FaceCuller
+from sim.render.culling import FaceCuller, sampled_bounds
 from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
@@ -101,6 +101,7 @@ class PanoramaRenderer:
         self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
         #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
         self.culled = np.zeros(5, dtype=np.int64)
+        self._regions: dict[int, tuple[RemapMap, np.ndarray]] = {}
         w, h = buffer_size(self.face_size)
         vis = model.vis
         vis.global_.offwidth = max(int(vis.global_.offwidth), w)
@@ -173,7 +174,9 @@ class PanoramaRenderer:
         self._gl.make_current()
 
     # ------------------------------------------------------------------ cube buffer
-    def _draw_faces(self, data: mujoco.MjData) -> None:
+    def _draw_faces(self, data: mujoco.MjData, region: RemapMap | None = None) -> None:
+        """Draw the five faces into the buffer; with ``region`` (the map of the one output that
+        will be read from it) only what that map reads is guaranteed (see :meth:`render_cube`)."""
         m, scn, cam = self.model, self._scn, self._cam
         if self.baked:
             self._atlas_gen = upload_if_changed(m, self._con, self._atlas_gen)
@@ -189,16 +192,20 @@ class PanoramaRenderer:
         try:
             # One mjv_updateScene collects the geoms; the other faces only swap the camera
             # (mjv_updateCamera) -- bit-identical to a full update per face, and cheaper.
-            # Each face skips the geoms wholly outside its view (self._culler).
+            # Each face skips the geoms wholly outside its view (self._culler), or outside the
+            # part of it that ``region`` reads; a face it does not read is not drawn.
+            bounds = self._sampled(region)
             for k, cid in enumerate(self._cam_ids):
                 cam.fixedcamid = cid
                 if k == 0:
                     mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam,
                                            mujoco.mjtCatBit.mjCAT_ALL, scn)
-                    geoms, outside = self._outside(data)
+                    geoms, outside = self._outside(data, bounds)
                     self.culled = np.zeros(5, np.int64) if outside is None else outside.sum(axis=1)
                 else:
                     mujoco.mjv_updateCamera(m, data, cam, scn)
+                if bounds is not None and np.isnan(bounds[k]).any():
+                    continue
                 if outside is None or not outside[k].any():
                     mujoco.mjr_render(self._viewports[k], scn, self._con)
                 else:
@@ -208,9 +215,21 @@ class PanoramaRenderer:
             if cast is not None:
                 m.light_castshadow[:] = cast
 
-    def _outside(self, data: mujoco.MjData) -> tuple[list, np.ndarray | None]:
-        """(the scene's opaque model geoms that may be culled, bool ``[5, n]``: wholly outside face k),
-        or ``([], None)`` without culling; after ``mjv_updateScene``."""
+    def _sampled(self, region: RemapMap | None) -> np.ndarray | None:
+        """Per-face bounds of the pixels ``region`` reads (:func:`~sim.render.culling.sampled_bounds`,
+        cached per map), or None (no region, or no culling)."""
+        if region is None or self._culler is None:
+            return None
+        key = id(region)
+        if key not in self._regions:  # the map is kept with its bounds, so its id stays unique
+            self._regions[key] = (region, sampled_bounds(region.map1, self.face_size, self.fovy_deg))
+        return self._regions[key][1]
+
+    def _outside(self, data: mujoco.MjData, bounds: np.ndarray | None = None
+                 ) -> tuple[list, np.ndarray | None]:
+        """(the scene's opaque model geoms that may be culled, bool ``[5, n]``: wholly outside face k,
+        or outside its ``bounds`` ``[5, 4]``), or ``([], None)`` without culling; after
+        ``mjv_updateScene``."""
         if self._culler is None:
             return [], None
         geoms, ids = [], []
@@ -222,13 +241,19 @@ class PanoramaRenderer:
         if not ids:
             return [], None
         znear = self._scn.camera[0].frustum_near
-        return geoms, self._culler.outside(data, np.array(ids, dtype=np.int64), znear)
+        return geoms, self._culler.outside(data, np.array(ids, dtype=np.int64), znear, bounds)
 
-    def render_cube(self, data: mujoco.MjData) -> np.ndarray:
-        """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused)."""
+    def render_cube(self, data: mujoco.MjData, region: RemapMap | None = None) -> np.ndarray:
+        """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused).
+
+        ``region``: the map of the one output that will be remapped from this buffer (the single
+        output renders pass it). Each face then also skips the geoms wholly outside the part of
+        it that the map reads, and a face it reads nothing from is not drawn: the pixels the map
+        reads are bit-identical to a full render, the others are not valid. Without culling
+        (``cull=False``, shadows) it has no effect."""
         self._current()
         t0 = cv2.getTickCount()
-        self._draw_faces(data)
+        self._draw_faces(data, region)
         t1 = cv2.getTickCount()
         mujoco.mjr_readPixels(self._rgb, None, self._full, self._con)
         t2 = cv2.getTickCount()
@@ -320,7 +345,7 @@ class PanoramaRenderer:
             forward, azimuth counter-clockwise), or the ``[H, W, 3]`` fisheye image (black
             outside the field of view).
         """
-        self.render_cube(data)
+        self.render_cube(data, self._target(fmt, _PAD if prefilter else 0)[0])
         return self._remap(fmt, prefilter, equalize, dtype)
 
     def render_linear(self, data: mujoco.MjData, fmt: str | PanoramaFormat | CameraModel = "pano288", *,
@@ -332,7 +357,7 @@ class PanoramaRenderer:
         quantised frame instead: :class:`~sim.render.radiance.PhotometricCapture`)."""
         if not self.baked:
             raise ValueError("render_linear needs a model built with lighting='baked'")
-        self.render_cube(data)
+        self.render_cube(data, self._target(fmt, _PAD if prefilter else 0)[0])
         return self._remap_linear(fmt, prefilter)
 
     def render_many_linear(self, data: mujoco.MjData, formats: list, *,

@@ -1,5 +1,6 @@
-"""Per-face frustum culling (sim.render.culling): same pixels as without it, and only geoms that
-truly lie outside a face's frustum are skipped."""
+"""Per-face frustum culling (sim.render.culling): same pixels as without it (for single-output
+renders, culled to the pixels their map reads, the same output), and only geoms that truly lie
+outside a face's frustum are skipped."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.render.culling import CULLED_TYPES, FaceCuller
+from sim.render.culling import CULLED_TYPES, FaceCuller, sampled_bounds
 from sim.render.renderer import PanoramaRenderer
 from sim.robot import Robot, add_robot
 from sim.world.builder import build_scene
@@ -34,11 +35,22 @@ def _place(robot: Robot, model, data, pose) -> None:
     mujoco.mj_forward(model, data)
 
 
+SINGLE = [("pano288", {}), ("pano288", {"prefilter": True}), ("pano384", {"equalize": True}),
+          ("pano384full", {"dtype": "float32"}), ("fisheye", {})]
+
+
 def _renders(r: PanoramaRenderer, data) -> dict[str, np.ndarray]:
+    """Every output kind: several formats from one cube, depth, ids, the cube itself, and the
+    single-output renders (which cull to the pixels their map reads)."""
     out = r.render_many(data, ["pano288", "pano384", "fisheye"])
     out["depth"] = r.render_depth(data, "pano384")
     out["segmentation"] = r.render_segmentation(data, "pano288")
     out["cube"] = r.render_cube(data).copy()
+    full = r.culled.copy()
+    for fmt, kw in SINGLE:
+        out[f"{fmt} {kw}"] = r.render(data, fmt, **kw)
+        if fmt == "pano288" and not kw:
+            out["culled"] = (full, r.culled.copy())
     return out
 
 
@@ -54,8 +66,12 @@ def test_culled_renders_are_bit_identical(lab):
         for pose, want in zip(POSES, ref, strict=True):
             _place(robot, model, data, pose)
             got = _renders(culling, data)
-            # Every face skipped something (else this test would prove nothing).
-            assert (culling.culled > 0).all(), culling.culled
+            full, region = got.pop("culled")
+            # Every face skipped something (else this test would prove nothing), and a pano288
+            # render (which reads no pixel below the horizon) skipped more than a full cube.
+            assert (full > 0).all(), full
+            assert (region >= full).all() and region.sum() > full.sum(), (full, region)
+            want.pop("culled")
             for key in want:
                 assert np.array_equal(got[key], want[key]), f"{key} differs at pose {pose}"
 
@@ -116,3 +132,18 @@ def test_culled_geoms_lie_outside_the_exact_frustum(lab):
                 assert any(np.all(side) for side in planes), (pose, k, ids[j])
                 n_out += 1
     assert n_out > 100  # many geoms were culled
+
+
+def test_sampled_bounds_cover_every_tap():
+    """The bounds hold each read pixel (the map's top-left tap and its three neighbours), a tap
+    across a face seam counts for the next face, and unread faces are NaN."""
+    s, fovy = 16, 95.0
+    t = math.tan(math.radians(fovy) / 2)
+    map1 = np.array([[[2 * s + 3, 5], [2 * s + 10, 12]]], dtype=np.int16)  # [1, 2, (x, y)]
+    b = sampled_bounds(map1, s, fovy)
+    assert np.isnan(b[[0, 1, 3, 4]]).all()
+    np.testing.assert_allclose(b[2], (np.array([3, 12, 5, 14]) / s * 2 - 1) * t)
+    seam = sampled_bounds(np.array([[[3 * s - 1, 0]]], dtype=np.int16), s, fovy)
+    np.testing.assert_allclose(seam[3], (np.array([0, 1, 0, 2]) / s * 2 - 1) * t)
+    np.testing.assert_allclose(seam[2], (np.array([s - 1, s, 0, 2]) / s * 2 - 1) * t)
+    assert np.isnan(sampled_bounds(np.full((2, 2, 2), -10, np.int16), s, fovy)).all()
