@@ -32,6 +32,8 @@ from contextlib import contextmanager
 import mujoco
 import numpy as np
 
+from sim.render.remap_maps import face_read_rects
+
 __all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M", "face_bounds", "sampled_bounds"]
 
 MARGIN_RAD = math.radians(1.0)  # the side planes are opened by this angle (~1.3 px at 128 px)
@@ -75,25 +77,14 @@ def face_bounds(fovy_deg: float, n_faces: int = 5) -> np.ndarray:
 
 def sampled_bounds(map1: np.ndarray, face_size: int, fovy_deg: float) -> np.ndarray:
     """float64 ``[5, 4]`` bounds ``(a0, a1, b0, b1)`` (as :func:`face_bounds`) of the buffer
-    pixels that a bilinear ``cv2.remap`` with the fixed-point map ``map1`` (``CV_16SC2``
-    ``[h, w, 2]``: the top-left tap; the taps are it and its right, upper and upper-right
-    neighbours) reads in each face: the pixels' outer edges, so every pixel centre read lies
-    inside. A face it reads nothing from has a row of NaN."""
+    pixels that a bilinear ``cv2.remap`` with the fixed-point map ``map1`` reads in each face
+    (:func:`~sim.render.remap_maps.face_read_rects`): the pixels' outer edges, so every pixel
+    centre read lies inside. A face it reads nothing from has a row of NaN."""
     s = int(face_size)
-    xy = np.asarray(map1, dtype=np.int64).reshape(-1, 2)
-    xs = np.concatenate([xy[:, 0], xy[:, 0] + 1, xy[:, 0], xy[:, 0] + 1])
-    ys = np.concatenate([xy[:, 1], xy[:, 1], xy[:, 1] + 1, xy[:, 1] + 1])
-    ok = (xs >= 0) & (xs < 5 * s) & (ys >= 0) & (ys < s)
-    xs, ys = xs[ok], ys[ok]
-    face = xs // s
+    rects = face_read_rects(map1, s).astype(np.float64)
     t = math.tan(math.radians(float(fovy_deg)) / 2.0)
-    out = np.full((5, 4), np.nan)
-    for k in range(5):
-        sel = face == k
-        if sel.any():
-            col, row = xs[sel] - k * s, ys[sel]
-            edges = np.array([col.min(), col.max() + 1, row.min(), row.max() + 1], dtype=np.float64)
-            out[k] = (edges / s * 2.0 - 1.0) * t  # rows count up from the bottom, as camera y
+    out = (rects / s * 2.0 - 1.0) * t  # rows count up from the bottom, as camera y
+    out[(rects[:, 1] <= rects[:, 0]) | (rects[:, 3] <= rects[:, 2])] = np.nan
     return out
 
 
@@ -129,6 +120,7 @@ class FaceCuller:
         self.fovy_deg = float(fovy_deg)
         self._centre, self._half = _boxes(model)
         self._full = _plane_normals(face_bounds(self.fovy_deg, len(self.camera_ids)))
+        self._planes: dict[bytes, np.ndarray] = {}  # planes of the bounds seen, by their bytes
 
     def outside(self, data: mujoco.MjData, geom_ids: np.ndarray, znear: float,
                 bounds: np.ndarray | None = None) -> np.ndarray:
@@ -147,8 +139,11 @@ class FaceCuller:
             if bounds.shape != (len(cams), 4):
                 raise ValueError(f"bounds must have shape {(len(cams), 4)}, got {bounds.shape}")
             empty = np.isnan(bounds).any(axis=1)
-            planes = _plane_normals(np.where(empty[:, None], face_bounds(self.fovy_deg, len(cams)),
-                                             bounds))
+            key = bounds.tobytes()
+            if key not in self._planes:
+                self._planes[key] = _plane_normals(
+                    np.where(empty[:, None], face_bounds(self.fovy_deg, len(cams)), bounds))
+            planes = self._planes[key]
         rot = data.geom_xmat[ids].reshape(-1, 3, 3)                  # columns: geom axes in world
         centre = data.geom_xpos[ids] + (rot @ self._centre[ids][:, :, None])[:, :, 0]   # [n, 3]
         axes = rot * self._half[ids][:, None, :]                      # half-extent vectors [n, 3, 3]
@@ -169,7 +164,9 @@ class FaceCuller:
     def hidden(self, geoms: Sequence, mask: np.ndarray) -> Iterator[None]:
         """Within the block, the ``mjvGeom`` objects ``geoms[j]`` with ``mask[j]`` set draw nothing
         (``type = mjGEOM_NONE``); their types are restored afterwards."""
-        hide = [(g, g.type) for g, m in zip(geoms, mask, strict=True) if m]
+        if len(mask) != len(geoms):
+            raise ValueError(f"mask has {len(mask)} entries for {len(geoms)} geoms")
+        hide = [(geoms[j], geoms[j].type) for j in np.flatnonzero(mask)]
         try:
             for g, _ in hide:
                 g.type = _NONE

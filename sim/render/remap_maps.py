@@ -24,7 +24,7 @@ from sim.render.cube_rig import DEFAULT_FOVY_DEG, face_pixel
 from vpr.data.formats import PanoramaFormat
 
 __all__ = ["RemapMap", "panorama_directions", "fisheye_directions", "build_map", "padded_format",
-           "MapCache"]
+           "MapCache", "face_read_rects"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,29 @@ class RemapMap:
         out = np.zeros(self.shape, dtype=buffer.dtype)
         out[ok] = buffer[yi[ok], xi[ok]]
         return out
+
+
+def face_read_rects(map1: np.ndarray, face_size: int) -> np.ndarray:
+    """int64 ``[5, 4]``: per face ``k``, the rectangle ``(c0, c1, r0, r1)`` (half open, pixels
+    within the face: columns ``c0 <= c < c1``, rows ``r0 <= r < r1`` counted from the bottom as in
+    the buffer) that holds every buffer pixel a bilinear ``cv2.remap`` with the fixed-point map
+    ``map1`` (``CV_16SC2`` ``[h, w, 2]``: the top-left tap; the taps are it and its right, upper
+    and upper-right neighbours) reads from that face; all zeros for a face it reads nothing from.
+    Taps outside the buffer read the border value, not a pixel."""
+    s = int(face_size)
+    xy = np.asarray(map1, dtype=np.int64).reshape(-1, 2)
+    xs = np.concatenate([xy[:, 0], xy[:, 0] + 1, xy[:, 0], xy[:, 0] + 1])
+    ys = np.concatenate([xy[:, 1], xy[:, 1], xy[:, 1] + 1, xy[:, 1] + 1])
+    ok = (xs >= 0) & (xs < 5 * s) & (ys >= 0) & (ys < s)
+    xs, ys = xs[ok], ys[ok]
+    face = xs // s
+    out = np.zeros((5, 4), dtype=np.int64)
+    for k in range(5):
+        sel = face == k
+        if sel.any():
+            col, row = xs[sel] - k * s, ys[sel]
+            out[k] = col.min(), col.max() + 1, row.min(), row.max() + 1
+    return out
 
 
 def panorama_directions(fmt: PanoramaFormat) -> np.ndarray:

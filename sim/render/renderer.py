@@ -42,7 +42,7 @@ from sim.render.cube_rig import buffer_size
 from sim.render.culling import CULLED_TYPES as _CULLED
 from sim.render.culling import FaceCuller, sampled_bounds
 from sim.render.gl_context import GLContext, create_context
-from sim.render.remap_maps import MapCache, RemapMap, padded_format
+from sim.render.remap_maps import MapCache, RemapMap, face_read_rects, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
 
 __all__ = ["PanoramaRenderer", "FISHEYE"]
@@ -101,7 +101,8 @@ class PanoramaRenderer:
         self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
         #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
         self.culled = np.zeros(5, dtype=np.int64)
-        self._regions: dict[int, tuple[RemapMap, np.ndarray]] = {}
+        self._regions: dict[int, tuple[RemapMap, np.ndarray, list[tuple[slice, slice]]]] = {}
+        self._named: dict[tuple[str, int], tuple[RemapMap, bool, int]] = {}
         w, h = buffer_size(self.face_size)
         vis = model.vis
         vis.global_.offwidth = max(int(vis.global_.offwidth), w)
@@ -215,15 +216,33 @@ class PanoramaRenderer:
             if cast is not None:
                 m.light_castshadow[:] = cast
 
+    def _reads(self, rmap: RemapMap) -> tuple[np.ndarray, list[tuple[slice, slice]]]:
+        """What ``rmap`` reads of the buffer, cached per map: per-face bounds
+        (:func:`~sim.render.culling.sampled_bounds`) and the buffer rectangles ``(rows, columns)``
+        that hold every pixel it reads (:func:`~sim.render.remap_maps.face_read_rects`; side by
+        side faces with the same rows merged)."""
+        key = id(rmap)
+        if key not in self._regions:  # the map is kept with them, so its id stays unique
+            s = self.face_size
+            rects: list[list[int]] = []
+            for k, (c0, c1, r0, r1) in enumerate(face_read_rects(rmap.map1, s).tolist()):
+                if c1 <= c0:
+                    continue
+                if rects and rects[-1][1] == k * s + c0 and rects[-1][2:] == [r0, r1]:
+                    rects[-1][1] = k * s + c1
+                else:
+                    rects.append([k * s + c0, k * s + c1, r0, r1])
+            slices = [(slice(r0, r1), slice(c0, c1)) for c0, c1, r0, r1 in rects]
+            bounds = sampled_bounds(rmap.map1, s, self.fovy_deg)
+            self._regions[key] = (rmap, bounds, slices)
+        return self._regions[key][1:]
+
     def _sampled(self, region: RemapMap | None) -> np.ndarray | None:
-        """Per-face bounds of the pixels ``region`` reads (:func:`~sim.render.culling.sampled_bounds`,
-        cached per map), or None (no region, or no culling)."""
+        """Per-face bounds of the pixels ``region`` reads (:meth:`_reads`), or None (no region, or
+        no culling)."""
         if region is None or self._culler is None:
             return None
-        key = id(region)
-        if key not in self._regions:  # the map is kept with its bounds, so its id stays unique
-            self._regions[key] = (region, sampled_bounds(region.map1, self.face_size, self.fovy_deg))
-        return self._regions[key][1]
+        return self._reads(region)[0]
 
     def _outside(self, data: mujoco.MjData, bounds: np.ndarray | None = None
                  ) -> tuple[list, np.ndarray | None]:
@@ -264,17 +283,21 @@ class PanoramaRenderer:
 
     # ------------------------------------------------------------------ outputs
     def _target(self, fmt: str | PanoramaFormat | CameraModel, pad: int) -> tuple[RemapMap, bool, int]:
-        """(map, is_panorama, channels) for ``fmt``."""
+        """(map, is_panorama, channels) for ``fmt`` (cached for format names)."""
+        if isinstance(fmt, str):
+            key = (fmt, pad)
+            if key not in self._named:
+                if fmt == FISHEYE:
+                    self._named[key] = self._maps.fisheye(self.camera), False, 3
+                else:
+                    f = get_format(fmt)
+                    self._named[key] = self._maps.panorama(f, pad), True, f.channels
+            return self._named[key]
         if isinstance(fmt, PanoramaFormat):
             return self._maps.panorama(fmt, pad), True, fmt.channels
-        if fmt == FISHEYE:
-            return self._maps.fisheye(self.camera), False, 3
         if isinstance(fmt, CameraModel):
             return self._maps.fisheye(fmt), False, 3
-        if not isinstance(fmt, str):
-            raise ValueError(f"fmt must be a format name, 'fisheye' or a PanoramaFormat, got {fmt!r}")
-        f = get_format(fmt)
-        return self._maps.panorama(f, pad), True, f.channels
+        raise ValueError(f"fmt must be a format name, 'fisheye' or a PanoramaFormat, got {fmt!r}")
 
     def prefilter(self, img: np.ndarray, fmt: str | PanoramaFormat | CameraModel, margin: int = 0
                   ) -> np.ndarray:
@@ -373,13 +396,13 @@ class PanoramaRenderer:
         return out
 
     def _remap_radiance(self, rmap: RemapMap, channels: int) -> np.ndarray:
-        """float32 linear radiance of the last (baked) cube render through ``rmap``."""
-        np.take(DECODE, self._rgb, out=self._lin)
-        src = self._lin
-        if channels == 1:
-            cv2.cvtColor(self._lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey)
-            src = self._lin_grey
-        return rmap.remap(src)
+        """float32 linear radiance of the last (baked) cube render through ``rmap``: only the
+        buffer pixels ``rmap`` reads are decoded (and converted to grey), in place."""
+        for rows, cols in self._reads(rmap)[1]:
+            lin = cv2.LUT(self._rgb[rows, cols], DECODE, dst=self._lin[rows, cols])
+            if channels == 1:
+                cv2.cvtColor(lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey[rows, cols])
+        return rmap.remap(self._lin_grey if channels == 1 else self._lin)
 
     def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
         t0 = cv2.getTickCount()

@@ -288,3 +288,32 @@ def test_first_bounce_agrees_with_plain_hemisphere_gathering(room, variant):
     old = np.pi * np.where(ok, lit[np.maximum(plain, 0)] @ [0.2126, 0.7152, 0.0722], 0.0).mean(axis=1)
     assert mis.mean() == pytest.approx(ref.mean(), rel=0.1)  # unbiased over the room
     assert np.abs(mis - ref).mean() < np.abs(old - ref).mean()  # and closer per texel
+
+
+def test_linear_renders_decode_exactly_what_their_map_reads(room):
+    """render_linear (each face culled to what its map reads, only those buffer pixels decoded)
+    and render_many_linear equal a full decode of a full, unculled cube render, remapped."""
+    import cv2
+
+    from sim.render.remap_maps import MapCache
+
+    scene, data, renderer, *_ = room
+    scene.apply_variant(data, "sunny")
+    x, y, _ = scene.default_pose
+    scene.set_rig_pose(data, x, y, 0.4)
+    maps = MapCache(renderer.face_size, renderer.fovy_deg)
+    with PanoramaRenderer(scene.model, list(scene.camera_names), face_size=96, cull=False) as plain:
+        lin = DECODE[plain.render_cube(data)]
+        want = {"fisheye": maps.fisheye(plain.camera).remap(lin)}
+        for fmt in ("pano288", "pano384"):
+            f = get_format(fmt)
+            want[fmt] = maps.panorama(f).remap(cv2.cvtColor(lin, cv2.COLOR_RGB2GRAY) if f.channels == 1
+                                               else lin)
+        many = renderer.render_many_linear(data, list(want))
+        for fmt, img in want.items():
+            np.testing.assert_array_equal(renderer.render_linear(data, fmt), img, err_msg=fmt)
+            np.testing.assert_array_equal(many[fmt], img, err_msg=fmt)
+        for fmt in ("pano288", "pano384"):
+            np.testing.assert_array_equal(renderer.render_linear(data, fmt, prefilter=True),
+                                          plain.render_linear(data, fmt, prefilter=True), err_msg=fmt)
+    assert renderer.culled.sum() > 0
