@@ -27,11 +27,15 @@ __all__ = ["apply_response", "invert_response", "load_crf", "fusion_response", "
            "linear_to_srgb"]
 
 
+def _srgb_encode(v: np.ndarray) -> np.ndarray:
+    """sRGB encoding of float32 ``v`` already in [0, 1] (float32, same shape)."""
+    return np.where(v <= 0.0031308, 12.92 * v,
+                    1.055 * np.power(v, np.float32(1 / 2.4)) - 0.055).astype(np.float32, copy=False)
+
+
 def linear_to_srgb(v: np.ndarray) -> np.ndarray:
     """sRGB encoding of linear values in [0, 1] (float32 in, float32 out, same shape)."""
-    v = np.clip(np.asarray(v, dtype=np.float32), 0.0, 1.0)
-    return np.where(v <= 0.0031308, 12.92 * v,
-                    1.055 * np.power(v, np.float32(1 / 2.4)) - 0.055).astype(np.float32)
+    return _srgb_encode(np.clip(np.asarray(v, dtype=np.float32), 0.0, 1.0))
 
 
 def srgb_to_linear(v: np.ndarray) -> np.ndarray:
@@ -92,7 +96,7 @@ def apply_response(level: np.ndarray, params: PhotometricParams) -> np.ndarray:
     """Sensor level float32 ``[h, w]`` / ``[h, w, 3]`` in [0, 1] -> output level in [0, 1]."""
     v = np.clip(np.asarray(level, dtype=np.float32), 0.0, 1.0)
     if params.response == "srgb":
-        return linear_to_srgb(v)
+        return _srgb_encode(v)
     if params.response == "gamma":
         return np.power(v, np.float32(1.0 / params.gamma))
     if params.response == "linear":

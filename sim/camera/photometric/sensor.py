@@ -24,6 +24,7 @@ ray of each pixel (:func:`fisheye_zenith`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,7 @@ __all__ = ["Exposure", "panorama_zenith", "panorama_pixel_area", "fisheye_zenith
 
 _METER_PIXELS = 1024  # auto exposure meters on at most this many (evenly strided) pixels
 _METER_STEPS = 16
+_METER_AHEAD = 2  # bisection steps evaluated per call (2**AHEAD - 1 exposures at once)
 _POISSON_MAX = 64.0  # electrons: exact Poisson shot noise below, its normal approximation above
 
 
@@ -168,19 +170,25 @@ def sensor_level(radiance: np.ndarray, exposure: Exposure, params: PhotometricPa
     if x.ndim == 3 and area.ndim == 2:
         area = area[..., None]
     fw = (params.full_well if params.full_well > 0 else 1e4) * area
-    lam = np.minimum(x.astype(np.float64) * fw, 4.0 * fw)
+    lam = x.astype(np.float64)  # float64 electrons (in place below: the same operations)
+    lam *= fw
+    np.minimum(lam, 4.0 * fw, out=lam)
     read = float(params.read_noise) * np.sqrt(area)
     if params.full_well == 0:
         electrons = lam + rng.normal(0.0, read, size=lam.shape)
     else:
         # Shot noise: Poisson below _POISSON_MAX electrons, above it its normal approximation
         # (same mean and variance), drawn together with the read noise.
-        electrons = lam + np.sqrt(lam + read * read) * rng.standard_normal(lam.shape)
+        electrons = lam + read * read
+        np.sqrt(electrons, out=electrons)
+        electrons *= rng.standard_normal(lam.shape)
+        electrons += lam
         small = lam < _POISSON_MAX
         if small.any():
             r_small = np.broadcast_to(read, lam.shape)[small]
             electrons[small] = rng.poisson(lam[small]) + r_small * rng.standard_normal(int(small.sum()))
-    return np.clip(electrons * (exposure.gain / fw), 0.0, 1.0).astype(np.float32)
+    electrons *= exposure.gain / fw
+    return np.clip(electrons, 0.0, 1.0, out=electrons).astype(np.float32)
 
 
 def settle_exposure(radiance: np.ndarray, params: PhotometricParams,
@@ -197,7 +205,11 @@ def settle_exposure(radiance: np.ndarray, params: PhotometricParams,
         radiance: float32 ``[h, w]`` or ``[h, w, 3]`` linear radiance (>= 0).
         zenith: angle off the optical axis per pixel (radians, broadcastable to ``[h, w]``).
     """
-    lit, z = _vignette(check_radiance(radiance), zenith, params)
+    return _settle(*_vignette(check_radiance(radiance), zenith, params), params)
+
+
+def _settle(lit: np.ndarray, z: np.ndarray, params: PhotometricParams) -> Exposure:
+    """:func:`settle_exposure` of vignetted radiance ``lit`` with its ``[h, w]`` zenith ``z``."""
     lum = lit.mean(axis=2) if lit.ndim == 3 else lit
     keep = ~(z < np.float32(np.deg2rad(params.meter_exclude_zenith_deg)))
     sample = lum[keep]
@@ -209,25 +221,44 @@ def settle_exposure(radiance: np.ndarray, params: PhotometricParams,
     if mean <= 0:
         return longest
 
-    def level(k: float) -> float:
-        return float(apply_response(np.minimum(sample * k, 1.0), params).mean())
+    def levels(logs: list[float]) -> list[float]:
+        """Mean output level at each exposure factor ``exp(logs[i])``: one row per factor, the
+        same elementwise arithmetic and per-row mean as one factor at a time."""
+        k = np.array([math.exp(v) for v in logs], dtype=np.float64)
+        return apply_response(np.minimum(sample[None, :] * k[:, None], 1.0), params).mean(axis=1).tolist()
 
     # Bisection on log k: the mean output is non-decreasing in k; start where the mean linear
     # level equals the inverse response of the target (exact without clipping).
     # Clipping and a concave response only lower the mean, so k* >= k0 for those; the bracket
     # grows until it holds the target.
-    k0 = float(invert_response(np.float32(params.target_mean), params)) / mean
+    target = params.target_mean
+    k0 = float(invert_response(np.float32(target), params)) / mean
     lo, hi = math.log(k0) - 1.0, math.log(k0) + 6.0
-    while level(math.exp(lo)) > params.target_mean and lo > math.log(k0) - 40:
+    at_lo, at_hi = levels([lo, hi])
+    while at_lo > target and lo > math.log(k0) - 40:
         lo -= 6.0
-    while level(math.exp(hi)) < params.target_mean and hi < math.log(k0) + 40:
+        at_lo = levels([lo])[0]
+    while at_hi < target and hi < math.log(k0) + 40:
         hi += 6.0
-    for _ in range(_METER_STEPS):
-        mid = 0.5 * (lo + hi)
-        if level(math.exp(mid)) < params.target_mean:
-            lo = mid
-        else:
-            hi = mid
+        at_hi = levels([hi])[0]
+    # _METER_STEPS halvings, _METER_AHEAD at a time: the midpoints of every interval those steps
+    # can reach are evaluated in one call, then the path is followed (the same midpoints, the
+    # same decisions as one step at a time).
+    steps = _METER_STEPS
+    while steps:
+        depth = min(_METER_AHEAD, steps)
+        tree = [[(lo, hi)]]
+        for _ in range(depth - 1):
+            tree.append([half for a, b in tree[-1] for half in ((a, 0.5 * (a + b)), (0.5 * (a + b), b))])
+        flat = [0.5 * (a + b) for row in tree for a, b in row]
+        values = levels(flat)
+        i = 0
+        for d in range(depth):
+            mid = 0.5 * (lo + hi)
+            go_up = values[(1 << d) - 1 + i] < target
+            lo, hi = (mid, hi) if go_up else (lo, mid)
+            i = 2 * i + int(go_up)
+        steps -= depth
     k = math.exp(0.5 * (lo + hi))
     t = min(max(k, params.exposure_min), params.exposure_max)
     gain = min(max(k / t, 1.0), params.gain_max)
@@ -248,6 +279,12 @@ def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.n
     """The exposure of a frame: ``exposure`` if given, else by ``params.exposure_mode``
     (``"fixed"``: ``params.exposure`` at gain 1; ``"auto"``: :func:`settle_exposure` on this
     radiance; ``"variant"`` / ``"setting"``: ``ValueError``, the caller meters once)."""
+    return _frame_exposure(params, exposure, lambda: settle_exposure(radiance, params, zenith))
+
+
+def _frame_exposure(params: PhotometricParams, exposure: Exposure | None,
+                    settle: Callable[[], Exposure]) -> Exposure:
+    """:func:`frame_exposure` with the auto exposure from ``settle()``."""
     if exposure is not None:
         if not isinstance(exposure, Exposure):
             raise TypeError(f"exposure must be an Exposure or None, got {type(exposure).__name__}")
@@ -255,7 +292,7 @@ def frame_exposure(radiance: np.ndarray, params: PhotometricParams, zenith: np.n
     if params.exposure_mode == "fixed":
         return Exposure(params.exposure)
     if params.exposure_mode == "auto":
-        return settle_exposure(radiance, params, zenith)
+        return settle()
     raise ValueError(f"exposure_mode {params.exposure_mode!r} needs the metered exposure "
                      "(settle_exposure on its reference view) passed as exposure=")
 
@@ -282,9 +319,9 @@ def expose(radiance: np.ndarray, params: PhotometricParams,
     Returns:
         uint8 (8 bit) or uint16 (12 bit, values <= 4095) image with the shape of ``radiance``.
     """
-    r = check_radiance(radiance)
-    exposure = frame_exposure(r, params, zenith, exposure)
-    lit, _ = _vignette(r, zenith, params)
+    lit, z = _vignette(check_radiance(radiance), zenith, params)
+    exposure = _frame_exposure(params, exposure, lambda: _settle(lit, z, params))
     level = sensor_level(lit, exposure, params, as_rng(rng), pixel_area)
-    out = np.rint(apply_response(level, params) * np.float32(params.max_level))
-    return out.astype(params.dtype)
+    out = apply_response(level, params)
+    out *= np.float32(params.max_level)
+    return np.rint(out, out=out).astype(params.dtype)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -220,3 +222,58 @@ def test_bad_config_and_inputs_rejected():
         expose(np.ones((4, 4), np.float32), IDEAL.replace(exposure_mode="variant"), 0)
     with pytest.raises(ValueError, match="does not broadcast"):
         expose(np.ones((4, 4), np.float32), p, 0, zenith=np.zeros((3, 1)))
+
+
+def _settle_one_step_at_a_time(radiance, p, zenith):
+    """settle_exposure's bisection as its docstring states it, one exposure per evaluation."""
+    v = vignetting_factor(zenith, p) if p.vignetting != "none" else np.float32(1.0)
+    lum = np.broadcast_to(radiance * v, radiance.shape)
+    keep = ~(np.broadcast_to(zenith, lum.shape) < np.float32(np.deg2rad(p.meter_exclude_zenith_deg)))
+    sample = lum[keep]
+    sample = sample[:: max(1, sample.size // 1024)].astype(np.float64)
+
+    def level(log_k):
+        return float(apply_response(np.minimum(sample * math.exp(log_k), 1.0), p).mean())
+
+    k0 = float(invert_response(np.float32(p.target_mean), p)) / float(sample.mean())
+    lo, hi = math.log(k0) - 1.0, math.log(k0) + 6.0
+    while level(lo) > p.target_mean and lo > math.log(k0) - 40:
+        lo -= 6.0
+    while level(hi) < p.target_mean and hi < math.log(k0) + 40:
+        hi += 6.0
+    for _ in range(16):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if level(mid) < p.target_mean else (lo, mid)
+    k = math.exp(0.5 * (lo + hi))
+    t = min(max(k, p.exposure_min), p.exposure_max)
+    return Exposure(t, min(max(k / t, 1.0), p.gain_max))
+
+
+@pytest.mark.parametrize("response", ["srgb", "gamma", "linear"])
+def test_auto_exposure_equals_the_one_step_bisection(response):
+    """The batched bisection (several midpoints per evaluation) takes exactly the steps of the
+    plain one-at-a-time bisection, on scenes from dark (gain limit) to bright."""
+    p = PhotometricParams(response=response, gain_max=4.0, exposure_max=50.0)
+    z = panorama_zenith(get_format("pano288"))
+    rng = np.random.default_rng(5)
+    for scale in (1e-4, 0.03, 1.0, 40.0):
+        rad = (_scene() * rng.uniform(0.5, 2.0, (48, 288)) * scale).astype(np.float32)
+        assert settle_exposure(rad, p, z) == _settle_one_step_at_a_time(rad, p, z)
+
+
+def test_frame_is_the_model_step_by_step():
+    """expose = round(response(clip(gain * (lam + sqrt(lam + r^2) n) / well)) * 255) with
+    lam = min(L V t well, 4 well) and n the seeded generator's standard normals."""
+    p = photometric_preset("fleer")
+    f = get_format("pano288")
+    z, area = panorama_zenith(f), panorama_pixel_area(f, EquidistantFisheye())
+    rad = (_scene() * 3.0).astype(np.float32)
+    e = settle_exposure(rad, p, z)
+    well = p.full_well * np.maximum(area.astype(np.float64), 1.0)
+    lam = np.minimum((rad * vignetting_factor(z, p) * np.float32(e.time)).astype(np.float64) * well, 4 * well)
+    read = p.read_noise * np.sqrt(np.maximum(area.astype(np.float64), 1.0))
+    n = np.random.default_rng(9).standard_normal(lam.shape)
+    assert lam.min() > 64  # all pixels take the normal approximation
+    level = np.clip((lam + np.sqrt(lam + read * read) * n) * (e.gain / well), 0, 1).astype(np.float32)
+    want = np.rint(apply_response(level, p) * np.float32(255)).astype(np.uint8)
+    np.testing.assert_array_equal(expose(rad, p, 9, zenith=z, pixel_area=area), want)
