@@ -6,7 +6,7 @@ usually lies wholly outside the other faces' views, and the robot's own parts cl
 camera lie mostly in front of the near plane (a robot primitive costs about 1-2k triangles per
 face). :class:`FaceCuller` finds, per face, the geoms whose bounding box lies wholly outside the
 face's frustum (outside one of its four side planes or its near plane, with a margin), and
-:meth:`FaceCuller.hidden` swaps their ``mjvGeom.type`` to ``mjGEOM_NONE`` for that face's
+:meth:`FaceCuller.hiding` swaps their ``mjvGeom.type`` to ``mjGEOM_NONE`` for that face's
 ``mjr_render`` (which then draws nothing for them and keeps the other geoms in their order),
 restoring it afterwards.
 
@@ -26,7 +26,7 @@ Units: metres, radians.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 import mujoco
@@ -160,17 +160,28 @@ class FaceCuller:
         known = np.isfinite(dist).reshape(len(cams), -1, len(ids)).all(axis=1)
         return (clear.any(axis=1) | empty[:, None]) & known
 
+    @staticmethod
     @contextmanager
-    def hidden(self, geoms: Sequence, mask: np.ndarray) -> Iterator[None]:
-        """Within the block, the ``mjvGeom`` objects ``geoms[j]`` with ``mask[j]`` set draw nothing
-        (``type = mjGEOM_NONE``); their types are restored afterwards."""
-        if len(mask) != len(geoms):
-            raise ValueError(f"mask has {len(mask)} entries for {len(geoms)} geoms")
-        hide = [(geoms[j], geoms[j].type) for j in np.flatnonzero(mask)]
+    def hiding(geoms: Sequence) -> Iterator[Callable[[np.ndarray], None]]:
+        """Within the block, ``hide(mask)`` (bool ``[len(geoms)]``) makes the ``mjvGeom`` objects
+        ``geoms[j]`` with ``mask[j]`` set draw nothing (``type = mjGEOM_NONE``) and shows the
+        others again (only the geoms whose state changes are touched, so consecutive faces pay for
+        their difference); every type is restored afterwards."""
+        types = [g.type for g in geoms]
+        hidden = np.zeros(len(geoms), dtype=bool)
+
+        def hide(mask: np.ndarray) -> None:
+            mask = np.asarray(mask, dtype=bool)
+            if mask.shape != hidden.shape:
+                raise ValueError(f"mask must have shape {hidden.shape}, got {mask.shape}")
+            for j in np.flatnonzero(mask & ~hidden):
+                geoms[j].type = _NONE
+            for j in np.flatnonzero(hidden & ~mask):
+                geoms[j].type = types[j]
+            hidden[:] = mask
+
         try:
-            for g, _ in hide:
-                g.type = _NONE
-            yield
+            yield hide
         finally:
-            for g, t in hide:
-                g.type = t
+            for j in np.flatnonzero(hidden):
+                geoms[j].type = types[j]

@@ -196,22 +196,20 @@ class PanoramaRenderer:
             # Each face skips the geoms wholly outside its view (self._culler), or outside the
             # part of it that ``region`` reads; a face it does not read is not drawn.
             bounds = self._sampled(region)
-            for k, cid in enumerate(self._cam_ids):
-                cam.fixedcamid = cid
-                if k == 0:
-                    mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam,
-                                           mujoco.mjtCatBit.mjCAT_ALL, scn)
-                    geoms, outside = self._outside(data, bounds)
-                    self.culled = np.zeros(5, np.int64) if outside is None else outside.sum(axis=1)
-                else:
-                    mujoco.mjv_updateCamera(m, data, cam, scn)
-                if bounds is not None and np.isnan(bounds[k]).any():
-                    continue
-                if outside is None or not outside[k].any():
+            cam.fixedcamid = self._cam_ids[0]
+            mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
+            geoms, outside = self._outside(data, bounds)
+            self.culled = np.zeros(5, np.int64) if outside is None else outside.sum(axis=1)
+            with FaceCuller.hiding(geoms) as hide:
+                for k, cid in enumerate(self._cam_ids):
+                    if bounds is not None and np.isnan(bounds[k]).any():
+                        continue
+                    if k:
+                        cam.fixedcamid = cid
+                        mujoco.mjv_updateCamera(m, data, cam, scn)
+                    if outside is not None:
+                        hide(outside[k])
                     mujoco.mjr_render(self._viewports[k], scn, self._con)
-                else:
-                    with self._culler.hidden(geoms, outside[k]):
-                        mujoco.mjr_render(self._viewports[k], scn, self._con)
         finally:
             if cast is not None:
                 m.light_castshadow[:] = cast

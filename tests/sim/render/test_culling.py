@@ -147,3 +147,23 @@ def test_sampled_bounds_cover_every_tap():
     np.testing.assert_allclose(seam[3], (np.array([0, 1, 0, 2]) / s * 2 - 1) * t)
     np.testing.assert_allclose(seam[2], (np.array([s - 1, s, 0, 2]) / s * 2 - 1) * t)
     assert np.isnan(sampled_bounds(np.full((2, 2, 2), -10, np.int16), s, fovy)).all()
+
+
+def test_hiding_swaps_only_the_masked_geoms_and_restores_them(lab):
+    model, data, robot, names = lab
+    _place(robot, model, data, POSES[0])
+    scn = mujoco.MjvScene(model, maxgeom=4 * model.ngeom + 100)
+    mujoco.mjv_updateScene(model, data, mujoco.MjvOption(), mujoco.MjvPerturb(), mujoco.MjvCamera(),
+                           mujoco.mjtCatBit.mjCAT_ALL, scn)
+    geoms = scn.geoms[:scn.ngeom]
+    types = [g.type for g in geoms]
+    none = int(mujoco.mjtGeom.mjGEOM_NONE)
+    rng = np.random.default_rng(0)
+    with FaceCuller.hiding(geoms) as hide:
+        for _ in range(4):
+            mask = rng.random(len(geoms)) < 0.5
+            hide(mask)
+            assert [g.type for g in geoms] == [none if m else t for m, t in zip(mask, types, strict=True)]
+        with pytest.raises(ValueError, match="mask must have shape"):
+            hide(mask[:-1])
+    assert [g.type for g in geoms] == types
