@@ -74,8 +74,10 @@ class PanoramaRenderer:
         shadows: render shadows (one light, small shadow map; several times slower).
         backend: GL backend (``"egl"``, ``"osmesa"``, ``None`` = automatic).
         shadowsize: shadow map size used when ``shadows`` is on.
-        cull: skip, per face, the mesh geoms wholly outside that face's view
+        cull: skip, per face, the geoms wholly outside that face's view
             (:mod:`sim.render.culling`; the same pixels, less GL work); always off with shadows.
+            The geoms' extents are read from ``model`` here: poses may change between renders,
+            geom sizes and mesh vertices must not (create a new renderer, or pass False).
     """
 
     def __init__(self, model: mujoco.MjModel, camera_names: list[str],

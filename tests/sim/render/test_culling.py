@@ -15,8 +15,9 @@ from sim.render.renderer import PanoramaRenderer
 from sim.robot import Robot, add_robot
 from sim.world.builder import build_scene
 
-# Robot poses in computer-lab (x, y, yaw): the room centre, close to a wall, facing a corner.
-POSES = [(4.5, 3.5, 0.3), (1.2, 2.0, 2.6), (6.8, 5.2, -0.9)]
+# Robot poses in computer-lab (x, y, yaw[, tilt about x, rad]): the room centre, close to a wall,
+# facing a corner, tilted (as on a ramp: the faces' frusta tilt with the body).
+POSES = [(4.5, 3.5, 0.3), (1.2, 2.0, 2.6), (6.8, 5.2, -0.9), (3.0, 4.0, 1.1, 0.2)]
 FACE = 64
 
 
@@ -31,7 +32,12 @@ def lab():
 
 
 def _place(robot: Robot, model, data, pose) -> None:
-    robot.set_pose(*pose, settle_s=0.0)
+    robot.set_pose(*pose[:3], settle_s=0.0)
+    if len(pose) > 3:  # tilt the free joint's orientation about the world x axis
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, robot.handles.free_joint)
+        q = data.qpos[model.jnt_qposadr[jid] + 3:model.jnt_qposadr[jid] + 7]
+        tilt = np.array([np.cos(pose[3] / 2), np.sin(pose[3] / 2), 0.0, 0.0])
+        mujoco.mju_mulQuat(q, tilt, q.copy())
     mujoco.mj_forward(model, data)
 
 
