@@ -54,6 +54,13 @@ _DECOR = int(mujoco.mjtCatBit.mjCAT_DECOR)
 _OPAQUE = 0.995  # mjr_render draws a geom with a smaller alpha in its transparent pass
 
 
+def _into(view: np.ndarray, result: np.ndarray) -> None:
+    """Make sure an OpenCV call given ``dst=view`` left its ``result`` in ``view`` (it writes in
+    place when the view fits, else returns a new array)."""
+    if result is not view:
+        view[...] = result
+
+
 def _equalize(img: np.ndarray) -> np.ndarray:
     if img.ndim == 2:
         return cv2.equalizeHist(img)
@@ -399,9 +406,11 @@ class PanoramaRenderer:
         """float32 linear radiance of the last (baked) cube render through ``rmap``: only the
         buffer pixels ``rmap`` reads are decoded (and converted to grey), in place."""
         for rows, cols in self._reads(rmap)[1]:
-            lin = cv2.LUT(self._rgb[rows, cols], DECODE, dst=self._lin[rows, cols])
+            lin = self._lin[rows, cols]
+            _into(lin, cv2.LUT(self._rgb[rows, cols], DECODE, dst=lin))
             if channels == 1:
-                cv2.cvtColor(lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey[rows, cols])
+                grey = self._lin_grey[rows, cols]
+                _into(grey, cv2.cvtColor(lin, cv2.COLOR_RGB2GRAY, dst=grey))
         return rmap.remap(self._lin_grey if channels == 1 else self._lin)
 
     def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
