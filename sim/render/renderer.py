@@ -39,14 +39,26 @@ from sim.camera.models import CameraModel, EquidistantFisheye
 from sim.camera.prefilter import PREFILTER_SIZE, FootprintPrefilter
 from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
+from sim.render.culling import CULLED_TYPES as _CULLED
+from sim.render.culling import FaceCuller, sampled_bounds
 from sim.render.gl_context import GLContext, create_context
-from sim.render.remap_maps import MapCache, RemapMap, padded_format
+from sim.render.remap_maps import MapCache, RemapMap, face_read_rects, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
 
 __all__ = ["PanoramaRenderer", "FISHEYE"]
 
 FISHEYE = "fisheye"
 _PAD = 3  # rows of margin rendered above and below a panorama for the prefilter
+_OBJ_GEOM = int(mujoco.mjtObj.mjOBJ_GEOM)
+_DECOR = int(mujoco.mjtCatBit.mjCAT_DECOR)
+_OPAQUE = 0.995  # mjr_render draws a geom with a smaller alpha in its transparent pass
+
+
+def _into(view: np.ndarray, result: np.ndarray) -> None:
+    """Make sure an OpenCV call given ``dst=view`` left its ``result`` in ``view`` (it writes in
+    place when the view fits, else returns a new array)."""
+    if result is not view:
+        view[...] = result
 
 
 def _equalize(img: np.ndarray) -> np.ndarray:
@@ -69,11 +81,15 @@ class PanoramaRenderer:
         shadows: render shadows (one light, small shadow map; several times slower).
         backend: GL backend (``"egl"``, ``"osmesa"``, ``None`` = automatic).
         shadowsize: shadow map size used when ``shadows`` is on.
+        cull: skip, per face, the geoms wholly outside that face's view
+            (:mod:`sim.render.culling`; the same pixels, less GL work); always off with shadows.
+            The geoms' extents are read from ``model`` here: poses may change between renders,
+            geom sizes and mesh vertices must not (create a new renderer, or pass False).
     """
 
     def __init__(self, model: mujoco.MjModel, camera_names: list[str],
                  camera: CameraModel | None = None, face_size: int = 128, shadows: bool = False,
-                 backend: str | None = None, shadowsize: int = 512) -> None:
+                 backend: str | None = None, shadowsize: int = 512, cull: bool = True) -> None:
         if len(camera_names) != 5:
             raise ValueError(f"camera_names must hold the 5 cube cameras, got {len(camera_names)}")
         if not 8 <= int(face_size) <= 2048:
@@ -91,6 +107,11 @@ class PanoramaRenderer:
         self.shadows = bool(shadows)
         self.fovy_deg = fovy.pop()
         self._cam_ids = ids
+        self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
+        #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
+        self.culled = np.zeros(5, dtype=np.int64)
+        self._regions: dict[int, tuple[RemapMap, np.ndarray, list[tuple[slice, slice]]]] = {}
+        self._named: dict[tuple[str, int], tuple[RemapMap, bool, int]] = {}
         w, h = buffer_size(self.face_size)
         vis = model.vis
         vis.global_.offwidth = max(int(vis.global_.offwidth), w)
@@ -163,7 +184,9 @@ class PanoramaRenderer:
         self._gl.make_current()
 
     # ------------------------------------------------------------------ cube buffer
-    def _draw_faces(self, data: mujoco.MjData) -> None:
+    def _draw_faces(self, data: mujoco.MjData, region: RemapMap | None = None) -> None:
+        """Draw the five faces into the buffer; with ``region`` (the map of the one output that
+        will be read from it) only what that map reads is guaranteed (see :meth:`render_cube`)."""
         m, scn, cam = self.model, self._scn, self._cam
         if self.baked:
             self._atlas_gen = upload_if_changed(m, self._con, self._atlas_gen)
@@ -179,23 +202,84 @@ class PanoramaRenderer:
         try:
             # One mjv_updateScene collects the geoms; the other faces only swap the camera
             # (mjv_updateCamera) -- bit-identical to a full update per face, and cheaper.
-            for k, cid in enumerate(self._cam_ids):
-                cam.fixedcamid = cid
-                if k == 0:
-                    mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam,
-                                           mujoco.mjtCatBit.mjCAT_ALL, scn)
-                else:
-                    mujoco.mjv_updateCamera(m, data, cam, scn)
-                mujoco.mjr_render(self._viewports[k], scn, self._con)
+            # Each face skips the geoms wholly outside its view (self._culler), or outside the
+            # part of it that ``region`` reads; a face it does not read is not drawn.
+            bounds = self._sampled(region)
+            cam.fixedcamid = self._cam_ids[0]
+            mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
+            geoms, outside = self._outside(data, bounds)
+            self.culled = np.zeros(5, np.int64) if outside is None else outside.sum(axis=1)
+            with FaceCuller.hiding(geoms) as hide:
+                for k, cid in enumerate(self._cam_ids):
+                    if bounds is not None and np.isnan(bounds[k]).any():
+                        continue
+                    if k:
+                        cam.fixedcamid = cid
+                        mujoco.mjv_updateCamera(m, data, cam, scn)
+                    if outside is not None:
+                        hide(outside[k])
+                    mujoco.mjr_render(self._viewports[k], scn, self._con)
         finally:
             if cast is not None:
                 m.light_castshadow[:] = cast
 
-    def render_cube(self, data: mujoco.MjData) -> np.ndarray:
-        """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused)."""
+    def _reads(self, rmap: RemapMap) -> tuple[np.ndarray, list[tuple[slice, slice]]]:
+        """What ``rmap`` reads of the buffer, cached per map: per-face bounds
+        (:func:`~sim.render.culling.sampled_bounds`) and the buffer rectangles ``(rows, columns)``
+        that hold every pixel it reads (:func:`~sim.render.remap_maps.face_read_rects`; side by
+        side faces with the same rows merged)."""
+        key = id(rmap)
+        if key not in self._regions:  # the map is kept with them, so its id stays unique
+            s = self.face_size
+            rects: list[list[int]] = []
+            for k, (c0, c1, r0, r1) in enumerate(face_read_rects(rmap.map1, s).tolist()):
+                if c1 <= c0:
+                    continue
+                if rects and rects[-1][1] == k * s + c0 and rects[-1][2:] == [r0, r1]:
+                    rects[-1][1] = k * s + c1
+                else:
+                    rects.append([k * s + c0, k * s + c1, r0, r1])
+            slices = [(slice(r0, r1), slice(c0, c1)) for c0, c1, r0, r1 in rects]
+            bounds = sampled_bounds(rmap.map1, s, self.fovy_deg)
+            self._regions[key] = (rmap, bounds, slices)
+        return self._regions[key][1:]
+
+    def _sampled(self, region: RemapMap | None) -> np.ndarray | None:
+        """Per-face bounds of the pixels ``region`` reads (:meth:`_reads`), or None (no region, or
+        no culling)."""
+        if region is None or self._culler is None:
+            return None
+        return self._reads(region)[0]
+
+    def _outside(self, data: mujoco.MjData, bounds: np.ndarray | None = None
+                 ) -> tuple[list, np.ndarray | None]:
+        """(the scene's opaque model geoms that may be culled, bool ``[5, n]``: wholly outside face k,
+        or outside its ``bounds`` ``[5, 4]``), or ``([], None)`` without culling; after
+        ``mjv_updateScene``."""
+        if self._culler is None:
+            return [], None
+        geoms, ids = [], []
+        for g in self._scn.geoms[:self._scn.ngeom]:
+            if (g.objtype == _OBJ_GEOM and g.category != _DECOR and g.type in _CULLED
+                    and g.rgba[3] >= _OPAQUE):
+                geoms.append(g)
+                ids.append(g.objid)
+        if not ids:
+            return [], None
+        znear = self._scn.camera[0].frustum_near
+        return geoms, self._culler.outside(data, np.array(ids, dtype=np.int64), znear, bounds)
+
+    def render_cube(self, data: mujoco.MjData, region: RemapMap | None = None) -> np.ndarray:
+        """Render the five faces; uint8 ``[S, 5S, 3]`` RGB buffer, row 0 = bottom (a view, reused).
+
+        ``region``: the map of the one output that will be remapped from this buffer (the single
+        output renders pass it). Each face then also skips the geoms wholly outside the part of
+        it that the map reads, and a face it reads nothing from is not drawn: the pixels the map
+        reads are bit-identical to a full render, the others are not valid. Without culling
+        (``cull=False``, shadows) it has no effect."""
         self._current()
         t0 = cv2.getTickCount()
-        self._draw_faces(data)
+        self._draw_faces(data, region)
         t1 = cv2.getTickCount()
         mujoco.mjr_readPixels(self._rgb, None, self._full, self._con)
         t2 = cv2.getTickCount()
@@ -206,17 +290,21 @@ class PanoramaRenderer:
 
     # ------------------------------------------------------------------ outputs
     def _target(self, fmt: str | PanoramaFormat | CameraModel, pad: int) -> tuple[RemapMap, bool, int]:
-        """(map, is_panorama, channels) for ``fmt``."""
+        """(map, is_panorama, channels) for ``fmt`` (cached for format names)."""
+        if isinstance(fmt, str):
+            key = (fmt, pad)
+            if key not in self._named:
+                if fmt == FISHEYE:
+                    self._named[key] = self._maps.fisheye(self.camera), False, 3
+                else:
+                    f = get_format(fmt)
+                    self._named[key] = self._maps.panorama(f, pad), True, f.channels
+            return self._named[key]
         if isinstance(fmt, PanoramaFormat):
             return self._maps.panorama(fmt, pad), True, fmt.channels
-        if fmt == FISHEYE:
-            return self._maps.fisheye(self.camera), False, 3
         if isinstance(fmt, CameraModel):
             return self._maps.fisheye(fmt), False, 3
-        if not isinstance(fmt, str):
-            raise ValueError(f"fmt must be a format name, 'fisheye' or a PanoramaFormat, got {fmt!r}")
-        f = get_format(fmt)
-        return self._maps.panorama(f, pad), True, f.channels
+        raise ValueError(f"fmt must be a format name, 'fisheye' or a PanoramaFormat, got {fmt!r}")
 
     def prefilter(self, img: np.ndarray, fmt: str | PanoramaFormat | CameraModel, margin: int = 0
                   ) -> np.ndarray:
@@ -287,7 +375,7 @@ class PanoramaRenderer:
             forward, azimuth counter-clockwise), or the ``[H, W, 3]`` fisheye image (black
             outside the field of view).
         """
-        self.render_cube(data)
+        self.render_cube(data, self._target(fmt, _PAD if prefilter else 0)[0])
         return self._remap(fmt, prefilter, equalize, dtype)
 
     def render_linear(self, data: mujoco.MjData, fmt: str | PanoramaFormat | CameraModel = "pano288", *,
@@ -299,7 +387,7 @@ class PanoramaRenderer:
         quantised frame instead: :class:`~sim.render.radiance.PhotometricCapture`)."""
         if not self.baked:
             raise ValueError("render_linear needs a model built with lighting='baked'")
-        self.render_cube(data)
+        self.render_cube(data, self._target(fmt, _PAD if prefilter else 0)[0])
         return self._remap_linear(fmt, prefilter)
 
     def render_many_linear(self, data: mujoco.MjData, formats: list, *,
@@ -315,13 +403,15 @@ class PanoramaRenderer:
         return out
 
     def _remap_radiance(self, rmap: RemapMap, channels: int) -> np.ndarray:
-        """float32 linear radiance of the last (baked) cube render through ``rmap``."""
-        np.take(DECODE, self._rgb, out=self._lin)
-        src = self._lin
-        if channels == 1:
-            cv2.cvtColor(self._lin, cv2.COLOR_RGB2GRAY, dst=self._lin_grey)
-            src = self._lin_grey
-        return rmap.remap(src)
+        """float32 linear radiance of the last (baked) cube render through ``rmap``: only the
+        buffer pixels ``rmap`` reads are decoded (and converted to grey), in place."""
+        for rows, cols in self._reads(rmap)[1]:
+            lin = self._lin[rows, cols]
+            _into(lin, cv2.LUT(self._rgb[rows, cols], DECODE, dst=lin))
+            if channels == 1:
+                grey = self._lin_grey[rows, cols]
+                _into(grey, cv2.cvtColor(lin, cv2.COLOR_RGB2GRAY, dst=grey))
+        return rmap.remap(self._lin_grey if channels == 1 else self._lin)
 
     def _remap_linear(self, fmt: str | PanoramaFormat | CameraModel, prefilter: bool) -> np.ndarray:
         t0 = cv2.getTickCount()
