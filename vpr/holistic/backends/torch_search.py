@@ -44,10 +44,13 @@ import torch
 from torch import Tensor
 
 from vpr.holistic.backends.torch_planes import (
+    COMPILE_MIN_WIDTH,
     Temperature,
     cached,
     check_stack,
     compass_sums,
+    compile_enabled,
+    run_compiled,
     shear,
     softmin,
     temperatures,
@@ -264,6 +267,12 @@ class _GridPlan:
             prefix) and int64 ``[X_s]`` offsets of their ``s``-th entry's ``[n_alpha x n_psi]`` block
             in the flattened bank of one pair.
         width: bank columns ``V`` per row (``2 n_psi - 1``).
+        entries: int64 ``[w x S]`` (``S`` = the number of slots) for the row-major bank of
+            :func:`_grid_min_sum`: per column offset ``x``, the position of each of its entries in
+            one stack row's block, ``(n sp + y mod sp) V + y // sp`` for bank channel ``n`` and
+            shift ``y``; an offset with fewer than ``S`` entries repeats its first (the min is the
+            same); one without entries reads the block's zero tail (it contributes 0).
+        row_size: floats per stack row in that bank: ``(N sp + 1) V`` (``N`` channels, zero tail).
     """
 
     planes: np.ndarray
@@ -272,6 +281,8 @@ class _GridPlan:
     perm: Tensor
     slots: list[tuple[int, Tensor]]
     width: int
+    entries: Tensor
+    row_size: int
 
 
 def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: torch.device) -> _GridPlan:
@@ -304,17 +315,25 @@ def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: t
         order = order[counts[order] > 0]  # an empty template column contributes 0
         v_width = 2 * npsi - 1
         block = na * v_width  # values per (channel, r_a, r_p) in the bank
+        n_slots = int(counts.max()) if order.size else 0
+        n_chan = int(sum(per_level))
+        row_size = (n_chan * sp + 1) * v_width
+        entries = np.full((w, max(1, n_slots)), n_chan * sp * v_width, dtype=np.int64)  # the zero tail
         slots = []
-        for i in range(int(counts.max()) if order.size else 0):
+        for i in range(n_slots):
             xs = order[counts[order] > i]
             n = rank[np.array([banks[x][i] for x in xs], dtype=np.int64)]
             y = np.array([shifts[x][i] for x in xs], dtype=np.int64) % w
             chan = (n * sa + xs % sa) * sp + y % sp
             slots.append((int(xs.size), torch.as_tensor(chan * block + y // sp, device=device)))
+            entries[xs, i] = (n * sp + y % sp) * v_width + y // sp
+            if i == 0:
+                entries[xs, 1:] = entries[xs, :1]
         u = torch.as_tensor(order // sa, device=device)
         perm = np.full(w, order.size, dtype=np.int64)
         perm[order] = np.arange(order.size)
-        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width)
+        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width,
+                         torch.as_tensor(entries, device=device), row_size)  # fmt: skip
 
     return cached(template, ("grid_plan", na, npsi, windowed, str(device)), build)
 
@@ -381,31 +400,93 @@ def _blocks_view(bank_b: Tensor, na: int, npsi: int, v_width: int) -> Tensor:
 def _rotate_sum(h: Tensor, plan: _GridPlan, na: int) -> Tensor:
     """``out[a, t] = sum_x h[x, (x // sa + a) mod na, t]`` for the per-offset minima ``h``
     ``[(X + 1) x n_alpha x n_psi]`` in plan order (last row zeros): rows back in offset order
-    ``x = sa u + r``, doubled along ``u``'s block axis, summed along the diagonal (a strided view).
+    ``x = sa u + r``, summed over ``r`` (contiguous), doubled along the alpha axis and summed along
+    the diagonal ``(u, u + a)`` (a strided view).
     """
     w, npsi = plan.perm.numel(), h.shape[-1]
-    hn = h.index_select(0, plan.perm).view(na, w // na, na, npsi)
-    hd = torch.cat([hn, hn[:, :, : na - 1]], 2)  # [na, sa, 2 na - 1, n_psi]
-    s0, s1, s2, s3 = hd.stride()
-    return hd.as_strided((na, w // na, na, npsi), (s0 + s2, s1, s2, s3)).sum((0, 1))
+    g = h.index_select(0, plan.perm).view(na, w // na, na, npsi).sum(1)  # [u, a', t]
+    gd = torch.cat([g, g[:, : na - 1]], 1)  # [na, 2 na - 1, n_psi]
+    s0, s1, s2 = gd.stride()
+    return gd.as_strided((na, na, npsi), (s0 + s1, s1, s2)).sum(0)
 
 
 def _grid_hard(q: Tensor, template: Template, na: int, npsi: int) -> Tensor:
-    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid:
-    per slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks and one ``minimum``."""
+    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid.
+
+    On the CPU for ``w >= COMPILE_MIN_WIDTH`` (when ``torch.compile`` is enabled) one compiled
+    kernel per pair (:func:`_grid_min_sum`) over a row-major bank; otherwise (and if compilation
+    fails) per slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks and one
+    ``minimum`` (:func:`_grid_hard_eager`).
+    """
     plan = _grid_plan(template, na, npsi, True, q.device)
-    total = q.new_zeros((q.shape[0], na, npsi))
+    b, _, w, _ = q.shape
     if not plan.slots:
-        return total
+        return q.new_zeros((b, na, npsi))
+    if not (q.device.type == "cpu" and w >= COMPILE_MIN_WIDTH and compile_enabled()):
+        return torch.cat([_grid_hard_eager(q[i : i + 1], plan, na, npsi) for i in range(b)])
+    total = q.new_empty((b, na, npsi))
+    flat = _workspace("row_bank", (w * plan.row_size,), q)
+    bank = _row_bank_view(flat, plan, na, npsi)
+    for i in range(b):
+        _grid_bank(q[i : i + 1], plan, na, npsi, bank)
+        total[i] = run_compiled(
+            "grid_min_sum",
+            _grid_min_sum,
+            (flat, plan.entries, na, npsi),
+            lambda i=i: _grid_hard_eager(q[i : i + 1], plan, na, npsi)[0],
+            "the eager slot gathers",
+        )
+    return total
+
+
+def _row_bank_view(flat: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
+    """The ``[1 x N x sa x sp x n_alpha x V]`` bank of :func:`_grid_bank` as a view of the row-major
+    buffer ``flat`` ``[w * R]`` of :func:`_grid_min_sum` (whose zero tails this sets)."""
+    w = flat.numel() // plan.row_size
+    rows = flat.view(w, plan.row_size)
+    rows[:, -plan.width :] = 0.0  # the zero tail read by offsets without entries
+    n_chan, sa, sp = sum(plan.per_level), w // na, w // npsi
+    return rows[:, : -plan.width].view(na, sa, n_chan, sp, plan.width).permute(2, 1, 3, 0, 4)[None]
+
+
+def _grid_hard_eager(q: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
+    """:func:`_grid_hard` of one pair ``q`` ``[1 x K x w x w]`` in eager ops: ``[1 x n_alpha x n_psi~]``."""
     x_max, w = plan.slots[0][0], q.shape[-1]
     h, scratch = (_workspace(name, (x_max + 1, na, npsi), q) for name in ("h", "scratch"))
     h[x_max] = 0.0
     bank = _workspace("bank", (1, sum(plan.per_level), w // na, w // npsi, na, plan.width), q)
-    for b in range(q.shape[0]):  # one pair at a time: its bank (tens of MB) stays in cache
-        view = _blocks_view(_grid_bank(q[b : b + 1], plan, na, npsi, bank), na, npsi, plan.width)
-        _slot_min(view, plan, h[:x_max], scratch)
-        total[b] = _rotate_sum(h, plan, na)
-    return total
+    # one pair at a time: its bank (tens of MB) stays in cache
+    view = _blocks_view(_grid_bank(q, plan, na, npsi, bank), na, npsi, plan.width)
+    _slot_min(view, plan, h[:x_max], scratch)
+    return _rotate_sum(h, plan, na)[None]
+
+
+def _min_tree(values: list[Tensor]) -> Tensor:
+    """Elementwise minimum of ``values`` as a balanced tree (depth ``log2 n``, not a chain of ``n``)."""
+    while len(values) > 1:
+        values = [torch.minimum(*values[i : i + 2]) if i + 1 < len(values) else values[i]
+                  for i in range(0, len(values), 2)]  # fmt: skip
+    return values[0]
+
+
+def _grid_min_sum(flat: Tensor, entries: Tensor, na: int, npsi: int) -> Tensor:
+    """The compiled kernel of :func:`_grid_hard`: ``[n_alpha x n_psi~]`` scores of one pair.
+
+    ``flat``: the row-major bank, float ``[w * R]``: stack row ``i``'s block of ``R`` floats holds
+    its ``N x sp x V`` bank values (see :func:`_grid_bank`) and a zero tail; ``entries``: int64
+    ``[w x S]``, :attr:`_GridPlan.entries`. ``out[a, t] = sum_i min_s flat[i R + e[x, s] + t]``
+    with ``x = (i - sa a) mod w``: summing over the stack row ``i`` (the reduction's outer loop)
+    keeps one row's block (about 110 kB at 288 columns) in cache while every hypothesis row reads
+    it; the ``S`` reads are folded by a tree of minima, vectorised along ``t``.
+    """
+    w, n_slots = entries.shape
+    row = flat.numel() // w
+    sa = w // na
+    view = flat.as_strided((flat.numel() - npsi + 1, npsi), (1, 1))  # row o = flat[o : o + n_psi]
+    i = torch.arange(w, device=flat.device)[:, None]
+    a = torch.arange(na, device=flat.device)[None, :]
+    ent = entries[(i - sa * a) % w] + (i * row)[:, :, None]  # [w, n_alpha, S]
+    return _min_tree([view[ent[:, :, s]] for s in range(n_slots)]).sum(0)
 
 
 def _slot_min(view: Tensor, plan: _GridPlan, out: Tensor, scratch: Tensor) -> None:

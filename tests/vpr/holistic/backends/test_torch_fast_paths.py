@@ -1,9 +1,11 @@
 """Cross-checks of the torch backend's fast paths against its general paths (same definitions):
-the slot-gather grid search (hard and soft) against the chunked gathers, the stack's sparse
-backward against the dense one, per-item fine-search pairs against one call per item, and the
-compiled L1 numerators against ``torch.cdist``."""
+the slot-gather grid search (hard and soft) against the chunked gathers, the row-major grid kernel
+against the slot gathers, the stack's sparse backward against the dense one, per-item fine-search
+pairs against one call per item, and the compiled kernels against their eager forms."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -62,6 +64,43 @@ def test_grid_plan_covers_every_window_entry_once():
     sizes = [n for n, _ in plan.slots]
     assert sizes == sorted(sizes, reverse=True)  # prefixes of the offsets, most entries first
     assert sorted(plan.perm.tolist()) == list(range(48))  # every column offset has entries here
+
+
+@pytest.mark.parametrize(
+    ("w", "n_alpha", "n_psi", "rho"),
+    [(48, 24, 16, (0.0, 100.0)), (36, 12, 36, (0.0, 100.0)), (48, 48, 24, (0.4, 0.6))],
+)
+def test_row_major_grid_kernel_equals_slot_gathers(w, n_alpha, n_psi, rho):
+    """:func:`_grid_min_sum` run eagerly (what torch.compile compiles) on the row-major bank equals
+    the slot gathers, including template columns without entries (a narrow rho range)."""
+    tpl = build_template(w, minwarping_scales(), *rho)
+    plan = wts._grid_plan(tpl, n_alpha, n_psi, True, torch.device("cpu"))
+    if rho[0] > 0:
+        assert plan.slots[0][0] < w  # some column offsets have no entries: they read the zero tail
+    q = wt.shear(_stack(w + n_psi, 1, w))
+    flat = q.new_full((w * plan.row_size,), math.nan)  # every value read must be written
+    wts._grid_bank(q, plan, n_alpha, n_psi, wts._row_bank_view(flat, plan, n_alpha, n_psi))
+    got = wts._grid_min_sum(flat, plan.entries, n_alpha, n_psi)
+    want = wts._grid_hard_eager(q, plan, n_alpha, n_psi)[0]
+    torch.testing.assert_close(got, want, atol=1e-12, rtol=0)
+
+
+@pytest.mark.slow
+def test_compiled_grid_search_equals_eager(monkeypatch):
+    """The compiled grid kernel (CPU, w >= COMPILE_MIN_WIDTH) against the eager slot gathers, float32,
+    with the gradient of the best score (the backward is shared)."""
+    for w, n_alpha, n_psi in ((96, 48, 48), (64, 32, 16)):
+        tpl = build_template(w, minwarping_scales())
+        base = _stack(w, 2, w, torch.float32)
+        out = {}
+        for flag in ("1", "0"):
+            monkeypatch.setenv(wt.COMPILE_ENV, flag)
+            stack = base.clone().requires_grad_(True)
+            _, _, score, grid = wts.search(stack, tpl, n_alpha, n_psi)
+            (grad,) = torch.autograd.grad(score.sum(), stack)
+            out[flag] = grid.detach(), grad
+        torch.testing.assert_close(out["1"][0], out["0"][0], atol=1e-4, rtol=1e-6)  # sums of w values
+        torch.testing.assert_close(out["1"][1], out["0"][1], atol=0, rtol=0)
 
 
 def test_sparse_stack_backward_equals_dense(monkeypatch):
