@@ -18,8 +18,14 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   entry count, so a slot is a prefix); per slot one ``index_select`` copies the blocks of all its
   offsets and one ``minimum`` folds them in (about 25 slots instead of ~3000 small operations).
   The per-offset minima are then rotated back by their offset and summed along a strided
-  diagonal. The soft min runs the same slots over the raw entries: a hard-min pass for the
-  stabiliser, then ``sum exp``. Large buffers are reused between calls of a thread.
+  diagonal. On the CPU for ``w >= COMPILE_MIN_WIDTH`` the hard min is instead one
+  ``torch.compile``d kernel per pair (:func:`_grid_min_sum`) over the same bank stored row-major
+  (stack row outermost): it sums over stack rows, so one row's block stays in cache while every
+  hypothesis reads it, folds each column offset's entries with a tree of minima and needs neither
+  the per-offset minima nor the rotation (about 0.5-0.65x the slot gathers' time at 288 columns;
+  the eager slot gathers when compilation is off or fails). The soft min runs the slots over the
+  raw entries: a hard-min pass for the stabiliser, then ``sum exp``. Large buffers are reused
+  between calls of a thread.
 - Other grids and arbitrary pairs (the fine search; :func:`_pairs_hard`): column offsets sorted by
   their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
   window entries per chunk (the indices computed once when the batch shares the pairs), padded

@@ -169,6 +169,25 @@ def test_compile_can_be_switched_off_and_falls_back(monkeypatch):
     assert not wt.compile_enabled()  # off for the rest of the process (this test's monkeypatched state)
 
 
+def test_grid_search_falls_back_to_the_slot_gathers_when_compilation_fails(monkeypatch):
+    tpl = build_template(64, minwarping_scales())
+    stack = _stack(11, 2, 64, torch.float32)
+    monkeypatch.setenv(wt.COMPILE_ENV, "0")
+    with torch.no_grad():
+        want = wts.search(stack, tpl, 32, 16)[3]
+
+    def broken(*_args, **_kwargs):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setenv(wt.COMPILE_ENV, "1")
+    monkeypatch.setattr(wt, "_COMPILED", {})
+    monkeypatch.setattr(torch, "compile", broken)
+    with pytest.warns(RuntimeWarning, match="the eager slot gathers"), torch.no_grad():
+        got = wts.search(stack, tpl, 32, 16)[3]
+    torch.testing.assert_close(got, want, atol=0, rtol=0)
+    assert not wt.compile_enabled()
+
+
 def test_rolled_stack_scores_offsets_around_a_centre():
     """The identity the hybrid fine search uses: score(ac + da, pc + dp) of S equals score(da, dp) of
     S rolled by -ac along rows and by pc - ac along columns."""
