@@ -201,12 +201,12 @@ def _l1_columns(at: Tensor, bt: Tensor) -> Tensor:
     return (at[:, :, :, None] - bt[:, :, None, :]).abs().sum(1)
 
 
-def run_compiled(name: str, fn: Callable[..., Tensor], args: tuple[Tensor, ...], eager: Callable[[], Tensor],
+def run_compiled(name: str, fn: Callable[..., Tensor], args: tuple[Any, ...], eager: Callable[[], Tensor],
                  eager_name: str = "eager torch") -> Tensor:  # fmt: skip
     """``fn(*args)`` without gradient through ``torch.compile`` (compiled once per ``name`` and
-    process, shapes dynamic) when :func:`compile_enabled`, else ``eager()``. A compilation or run
-    that fails switches compilation off for the process with one ``RuntimeWarning`` (naming
-    ``eager_name``, what runs instead) and returns ``eager()``."""
+    process, shapes dynamic; ``args``: tensors and Python scalars) when :func:`compile_enabled`, else
+    ``eager()``. A compilation or run that fails switches compilation off for the process with one
+    ``RuntimeWarning`` (naming ``eager_name``, what runs instead) and returns ``eager()``."""
     if compile_enabled():
         try:
             compiled = _COMPILED.get(name)
