@@ -229,6 +229,30 @@ class MinWarpingHomingParams(DriveParams):
             smooths by up to a pixel, more than such a tilt moves the pixels (a degree of tilt
             moves ``pano288`` pixels by up to 0.6 rows), and on flat floors it changed day ->
             night outcomes in lab for the worse.
+        stall: detect a stall from the wheel encoders (``info["wheel_travel"]``; without it,
+            e.g. on hardware, there is no stall detection) and go round what blocks the robot: a
+            ramp's or a bump's side is a step of up to 4 cm that the robot cannot climb, and
+            contact with ground geometry is no collision, so it would push against it until the
+            step limit.
+        wheel_base: the robot's distance between its wheels (m), for the wheel travel a command
+            asks for.
+        stall_window, stall_ratio, stall_min_m: stalled = over the last ``stall_window`` steps
+            a wheel rolled less than ``stall_ratio`` of the travel commanded to it (in its
+            direction), and that was at least ``stall_min_m``. Per wheel: against a step one
+            wheel often stalls while the other spins on, lifted or without grip.
+        stall_turn: also stalled = the raw rotation estimates turned by less than
+            ``stall_ratio`` of the rotation commanded over the window, and that was at least
+            ``stall_turn`` (rad): hung on an edge, the wheels spin and the view stays (this
+            needs no encoders).
+        stall_back_m: after a stall it reverses this far (wheel travel; less if that stalls too).
+        detour_turn, detour_m: then it drives ``detour_m`` (wheel travel) along the filtered home
+            direction turned by ``detour_turn`` to one side (the direction is kept for the
+            further stalls on that side), and homes on from there. The side
+            turns away from the side the accelerometer shows raised at the stall (the robot
+            leans off what it pushes against); on level ground, towards the home vector.
+            Further stalls keep the side; from the second on the detour is 1.5 ``detour_m`` (it
+            drives blind: longer ones ran into furniture).
+        detour_switch: after this many stalls on one side the next detour goes to the other.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
             unused with another ``estimator``).
@@ -254,10 +278,22 @@ class MinWarpingHomingParams(DriveParams):
     give_up_steps: int = param(250, ge=1)
     level: bool = True
     level_min_tilt: float = param(math.radians(0.5), ge=0)
+    stall: bool = True
+    wheel_base: float = param(0.23, gt=0)
+    stall_window: int = param(5, ge=1)
+    stall_ratio: float = param(0.3, ge=0, le=1)
+    stall_min_m: float = param(0.03, gt=0)
+    stall_turn: float = param(0.5, gt=0)
+    stall_back_m: float = param(0.1, ge=0)
+    detour_turn: float = param(math.radians(90.0), gt=0, le=math.pi)
+    detour_m: float = param(0.3, gt=0)
+    detour_switch: int = param(3, ge=1)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.stall and self.stall_window < 2:
+            raise ConfigError(None, "stall_window", f"expected at least 2 steps, got {self.stall_window}")
         if self.votes_of < self.behind_votes:
             msg = f"expected at least behind_votes = {self.behind_votes}, got {self.votes_of}"
             raise ConfigError(None, "votes_of", msg)
@@ -293,6 +329,7 @@ class MinWarpingHomingAgent(HomingAgent):
         if name is not None:
             self.name = name
         self._reset_state()
+        self._reset_stall()
 
     def _reset_state(self) -> None:
         self._beta: float | None = None  # filtered home direction in the snapshot frame
@@ -317,10 +354,144 @@ class MinWarpingHomingAgent(HomingAgent):
         self._relocks = 0
         self._level_snap: tuple[tuple[float, ...], np.ndarray] | None = None  # (up, upright snapshot)
 
+    def _reset_stall(self) -> None:
+        """The stall detector and the detours (they outlive a restart of the approach)."""
+        self._wheels: np.ndarray | None = None  # last encoder reading (m)
+        self._cmd_m: list[tuple[float, float]] = []  # wheel travel commanded per step (m; left, right)
+        self._rolled_m: list[tuple[float, float]] = []  # wheel travel the encoders measured per step
+        self._last_cmd_m = (0.0, 0.0)  # wheel travel the last action commands (m)
+        self._last_turn = 0.0  # rotation the last action commands (rad)
+        self._turns: list[float] = []  # rotation commanded per step (rad)
+        self._psi_seen: list[float] = []  # the raw rotation estimates at those steps (rad)
+        self._psi_kept: list[float] = []  # the tracked rotation after those estimates (rad)
+        self._recover: str | None = None  # None, "back" or "detour"
+        self._rec_left = 0.0  # travel left in the recovery stage (m)
+        self._detour_dir = 0.0  # detour heading in the snapshot frame (rad)
+        self._detour_len = 0.0  # length of the current detour (m)
+        self._stall_side = 0.0  # +1 left, -1 right, 0 not chosen yet
+        self._side_stalls = 0  # stalls on the current side
+        self._stalls = 0
+
     def reset(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
         super().reset(obs, info)
         self.estimator.reset()
         self._reset_state()
+        self._reset_stall()
+        self._wheels = self._encoders(info)
+
+    @staticmethod
+    def _encoders(info: dict[str, Any]) -> np.ndarray | None:
+        """The wheel encoder reading ``info["wheel_travel"]`` (float64 ``[2]``, m) or None."""
+        w = info.get("wheel_travel")
+        if w is None:
+            return None
+        arr = np.asarray(w, dtype=np.float64).ravel()
+        if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"info['wheel_travel']: expected 2 finite distances (left, right) in m, "
+                             f"got {w!r}")
+        return arr
+
+    def _odometry(self, info: dict[str, Any]) -> float | None:
+        """Forward travel the wheels measured since the last step (m, the mean of both wheels),
+        each wheel's travel recorded with what was commanded; None without encoders."""
+        w = self._encoders(info)
+        if w is None or self._wheels is None:
+            self._wheels = w
+            return None
+        rolled = w - self._wheels
+        self._wheels = w
+        n = self.params.stall_window
+        self._cmd_m.append(self._last_cmd_m)
+        self._rolled_m.append((float(rolled[0]), float(rolled[1])))
+        del self._cmd_m[:-n], self._rolled_m[:-n]
+        return float(np.mean(rolled))
+
+    def _watch_turn(self, psi_raw: float) -> None:
+        """Record the rotation the last action commanded and the raw rotation estimate now."""
+        n = self.params.stall_window
+        self._turns.append(self._last_turn)
+        self._psi_seen.append(psi_raw)
+        del self._turns[:-n], self._psi_seen[: -(n + 1)]
+
+    def _blocked(self) -> bool:
+        """Whether the robot is stalled: over the last ``stall_window`` steps a wheel rolled far
+        less than commanded (in the commanded direction: reversing into something is a stall
+        too; per wheel: against a step one wheel often stalls while the other spins on, lifted
+        or without grip), or the rotation estimates turned far less than the turn commanded
+        (the robot hung on an edge with its wheels spinning)."""
+        p = self.params
+        if len(self._psi_seen) > p.stall_window:
+            commanded = abs(sum(self._turns[-p.stall_window:]))
+            seen = abs(wrap_angle(self._psi_seen[-1] - self._psi_seen[-1 - p.stall_window]))
+            if commanded >= p.stall_turn and seen < p.stall_ratio * commanded:
+                return True
+        if len(self._cmd_m) < p.stall_window:
+            return False
+        for k in (0, 1):
+            commanded = sum(abs(c[k]) for c in self._cmd_m)
+            along = sum(r[k] * math.copysign(1.0, c[k])
+                        for c, r in zip(self._cmd_m, self._rolled_m, strict=True) if c[k] != 0.0)
+            if commanded >= p.stall_min_m and along < p.stall_ratio * commanded:
+                return True
+        return False
+
+    def _start_recovery(self, info: dict[str, Any], home_dir: float) -> None:
+        """A stall: choose the detour (side, heading, length) and start reversing."""
+        p = self.params
+        assert self._psi is not None
+        self._stalls += 1
+        n = p.stall_window
+        if len(self._psi_kept) > n and len(self._psi_seen) > n:
+            # the turns commanded in the window did not all happen: the tracked rotation from
+            # before it plus what the estimates saw turn since
+            seen = wrap_angle(self._psi_seen[-1] - self._psi_seen[-1 - n])
+            self._psi = wrap_angle(self._psi_kept[-1 - n] + seen)
+        if self._stall_side == 0.0 or self._side_stalls >= p.detour_switch:
+            if self._stall_side != 0.0:
+                side = -self._stall_side
+            else:
+                side = 1.0 if home_dir >= 0 else -1.0
+                up = info.get("up")
+                if up is not None:
+                    u = np.asarray(up, dtype=np.float64).ravel()
+                    if math.hypot(u[0], u[1]) >= math.sin(p.level_min_tilt):
+                        side = -1.0 if math.atan2(u[1], u[0]) >= 0 else 1.0  # away from the raised side
+            self._stall_side, self._side_stalls = side, 0
+            assert self._beta is not None
+            # kept for the further stalls on this side: the home direction turns towards the
+            # step as the robot moves along it, the step's own direction does not
+            self._detour_dir = wrap_angle(self._beta + side * p.detour_turn)
+        self._side_stalls += 1
+        self._detour_len = p.detour_m * min(1.0 + 0.5 * (self._side_stalls - 1), 1.5)
+        self._recover, self._rec_left = "back", p.stall_back_m
+        self._clear_stall_windows()
+        beta = self._beta  # the rotation was right: keep the filtered home direction
+        self._restart()  # the straight line (the minimum search along it) ends: a new one after
+        self._beta = beta  # the detour
+
+    def _clear_stall_windows(self) -> None:
+        """Forget the commands and measurements of the stall detector (a new stage starts)."""
+        self._cmd_m, self._rolled_m, self._turns, self._psi_seen, self._psi_kept = [], [], [], [], []
+
+    def _recovery_action(self, rolled: float | None) -> np.ndarray | None:
+        """The action of the current recovery stage, or None once the detour is done."""
+        p = self.params
+        assert self._psi is not None
+        rolled = rolled or 0.0
+        if self._recover == "back":
+            self._rec_left -= max(-rolled, 0.0)
+            if self._rec_left <= 0.0 or self._blocked():
+                self._recover, self._rec_left = "detour", self._detour_len
+                self._clear_stall_windows()
+            else:
+                return np.array([-p.approach, 0.0], dtype=np.float32)
+        else:
+            self._rec_left -= max(rolled, 0.0)
+        if self._rec_left <= 0.0:
+            self._recover = None
+            self._clear_stall_windows()
+            return None
+        return steer(wrap_angle(self._detour_dir - self._psi), p.cruise, p.turn_gain, p.turn_in_place)
 
     def _views(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """Snapshot and current view, each resampled upright from its accelerometer reading if
@@ -426,11 +597,25 @@ class MinWarpingHomingAgent(HomingAgent):
         p = self.params
         if self.stopped:
             return STOP.copy()
+        rolled = self._odometry(info) if p.stall else None
         d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
+        if p.stall:
+            self._watch_turn(psi_raw)
         accepted = self._track_psi(psi_raw)
         assert self._psi is not None
+        if p.stall:
+            self._psi_kept.append(self._psi)
+            del self._psi_kept[: -(p.stall_window + 1)]
         psi = self._psi
         dev = self._update_direction(h, psi) if accepted else math.nan
+        if p.stall and self._recover != "back" and self._blocked():  # (reversing: see below)
+            assert self._beta is not None
+            self._start_recovery(info, wrap_angle(self._beta - psi))
+        if self._recover is not None:
+            action = self._recovery_action(rolled)
+            if action is not None:
+                return self._recovery_step(action, d, h, psi_raw, accepted)
+            psi = self._psi
         self._near = self._near or self._scatter > p.near_scatter
         self._near_steps += int(self._near)
         self._recent.append(d)
@@ -474,9 +659,12 @@ class MinWarpingHomingAgent(HomingAgent):
             "near": float(self._near),
             "leg": float(self._leg),
             "phase": float(PHASES.index(self._phase)),
+            "stalls": float(self._stalls),
+            "recovering": 0.0,
         }
         if self._phase == "stop":
             self.stopped = True
+            self._last_cmd_m, self._last_turn = (0.0, 0.0), 0.0
             return STOP.copy()
         speed = p.approach if self._near or self._leg > 0 else p.cruise
         action = steer(target, speed, p.turn_gain, p.turn_in_place)
@@ -484,8 +672,37 @@ class MinWarpingHomingAgent(HomingAgent):
         if backing != reverse:  # drive backwards along the line, keeping its heading
             action[0] = -p.approach
         self._s += float(action[0]) * p.v_max * p.control_period
-        self._psi = wrap_angle(psi + float(action[1]) * p.omega_max * p.control_period)
+        return self._commit(action)
+
+    def _commit(self, action: np.ndarray) -> np.ndarray:
+        """Book the action's commanded motion (rotation odometry, the stall detector's
+        commanded travel) and return it."""
+        p = self.params
+        assert self._psi is not None
+        v, half = float(action[0]) * p.v_max, float(action[1]) * p.omega_max * p.wheel_base / 2
+        self._last_cmd_m = ((v - half) * p.control_period, (v + half) * p.control_period)
+        self._last_turn = float(action[1]) * p.omega_max * p.control_period
+        self._psi = wrap_angle(self._psi + float(action[1]) * p.omega_max * p.control_period)
         return action
+
+    def _recovery_step(self, action: np.ndarray, d: float, h: float, psi_raw: float,
+                       accepted: bool) -> np.ndarray:
+        """A step of a stall recovery: its diagnostics, then :meth:`_commit`."""
+        self.diagnostics = {
+            "d_min": d,
+            "home_vector": h,
+            "psi_raw": psi_raw,
+            "psi": float(self._psi if self._psi is not None else math.nan),
+            "psi_outlier": float(not accepted),
+            "relocks": float(self._relocks),
+            "odometry_m": self._s,
+            "near": float(self._near),
+            "leg": float(self._leg),
+            "phase": float(PHASES.index(self._phase)),
+            "stalls": float(self._stalls),
+            "recovering": 1.0 if self._recover == "back" else 2.0,
+        }
+        return self._commit(action)
 
 
 class OracleHomingAgent(HomingAgent):

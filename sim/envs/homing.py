@@ -19,7 +19,9 @@ default). The snapshot was rendered at home under variant A, the current views c
   direction home in the robot frame, 0 = straight ahead, CCW positive), ``yaw_error`` (yaw - home
   yaw), ``tilt`` (true ``(tilt_x, tilt_y)``, rad), ``up`` and ``snapshot_up`` (the robot's
   accelerometer: world up in its body frame, float64 ``[3]``, now and when the snapshot was taken;
-  ``snapshot_up`` is absent for a hardware map image), ``speed``, ``path_length``,
+  ``snapshot_up`` is absent for a hardware map image), ``wheel_travel`` (the wheel encoders: the
+  distance each wheel has rolled since the reset, ``(left, right)`` float64 ``[2]``, m; absent on
+  hardware; a wheel stalled against an obstacle stops counting), ``speed``, ``path_length``,
   ``start_distance``, ``success``, ``collision``, ``stopped``, ``step`` and the reward terms.
 - ``render_mode="rgb_array"``: :class:`~sim.envs.topdown.TopDownView` of the room with the
   trajectory, home and robot, beside the current panorama and the snapshot.
@@ -177,6 +179,9 @@ class HomingEnv(WorldEnv):
         }
         if self._snapshot_up is not None:
             info["snapshot_up"] = self._snapshot_up.copy()
+        encoders = getattr(self.world, "wheel_travel", None)  # a hardware world has none
+        if encoders is not None:
+            info["wheel_travel"] = encoders()
         for key in ("reward_progress", "reward_time", "reward_success", "reward_collision"):
             info[key] = float(terms.get(key, 0.0))
         return info

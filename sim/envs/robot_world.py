@@ -181,6 +181,11 @@ class RobotWorld:
         """float64 ``[3]``: ``(x, y, yaw)`` of the robot, m, m, rad."""
         return np.array(self.robot.pose(), dtype=np.float64)
 
+    def wheel_travel(self) -> np.ndarray:
+        """The wheel encoders (:meth:`sim.robot.Robot.wheel_travel`): distance rolled by the left and
+        right wheel since the last :meth:`reset`, float64 ``[2]``, m."""
+        return self.robot.wheel_travel()
+
     def speed(self) -> float:
         """Speed of the fastest point of the shell in the floor plane, m/s (|v| + |omega| r)."""
         qv = self.data.qvel[self._vadr : self._vadr + 6]

@@ -57,8 +57,9 @@ class Robot:
         jid = ident(mujoco.mjtObj.mjOBJ_JOINT, handles.free_joint)
         self._qadr = int(model.jnt_qposadr[jid])
         self._vadr = int(model.jnt_dofadr[jid])
-        self._wheel_vadr = [int(model.jnt_dofadr[ident(mujoco.mjtObj.mjOBJ_JOINT, j)])
-                            for j in handles.wheel_joints]
+        wheel_ids = [ident(mujoco.mjtObj.mjOBJ_JOINT, j) for j in handles.wheel_joints]
+        self._wheel_vadr = [int(model.jnt_dofadr[j]) for j in wheel_ids]
+        self._wheel_qadr = [int(model.jnt_qposadr[j]) for j in wheel_ids]
         self._act = [ident(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in handles.actuators]
         self._root = ident(mujoco.mjtObj.mjOBJ_BODY, handles.root_body)
         self._mount = ident(mujoco.mjtObj.mjOBJ_BODY, handles.mount_body)
@@ -83,6 +84,14 @@ class Robot:
         """Body tilt ``(tilt_x, tilt_y)`` in radians, as in ``R = Ry(tilt_y) Rx(tilt_x) Rz(yaw)``."""
         _, tx, ty = decompose_rotation(self.data.xmat[self._root])
         return tx, ty
+
+    def wheel_travel(self) -> np.ndarray:
+        """What the wheel encoders measure: the distance each wheel has rolled, ``(left, right)``,
+        float64 ``[2]`` in metres (wheel angle times wheel radius; positive forward), counted from
+        the last :func:`mujoco.mj_resetData` (placing the robot does not reset it). A wheel that
+        stalls against an obstacle (the motors are torque-limited) stops counting; a wheel that
+        spins without grip counts on."""
+        return self.data.qpos[self._wheel_qadr].astype(np.float64) * self.params.wheel_radius
 
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Mount (optical centre) world position ``[3]`` (m) and rotation ``[3, 3]`` (mount to world;

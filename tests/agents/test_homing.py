@@ -175,3 +175,82 @@ def test_a_relock_restarts_the_approach(seed):
         field.move(action)
     assert agent.stopped and relocks >= 1
     assert math.hypot(field.x, field.y) < 0.08
+
+
+class _StepField(_HomingField):
+    """:class:`_HomingField` without bias or flips, with a step across the straight way home that
+    the robot cannot climb (a ramp's side): the robot's centre never enters the rectangle
+    ``block`` (x0, x1, y0, y1; m, the step grown by the robot's radius). Against it the wheels
+    stall (they stop counting, a turn on the spot still counts) and the robot stays where it is.
+    ``info()`` holds the wheel encoders (``wheel_travel``, m), as the env's."""
+
+    wheel_base = 0.23
+
+    def __init__(self, start: tuple[float, float, float], block: tuple[float, float, float, float],
+                 seed: int) -> None:
+        super().__init__(start, 0.0, 0.0, seed)
+        self.block = block
+        self.travel = np.zeros(2)
+        self.stalled_steps = 0
+
+    def info(self) -> dict:
+        return {"wheel_travel": self.travel.copy()}
+
+    def move(self, action: np.ndarray, dt: float = 0.1) -> None:
+        v, omega = float(action[0]) * 0.3, float(action[1]) * 2.0
+        yaw = wrap_angle(self.yaw + omega * dt)
+        x, y = self.x + v * dt * math.cos(yaw), self.y + v * dt * math.sin(yaw)
+        x0, x1, y0, y1 = self.block
+        half = omega * self.wheel_base / 2 * dt
+        self.yaw = yaw
+        if x0 < x < x1 and y0 < y < y1:
+            self.travel += (-half, half)  # only the turn happens
+            self.stalled_steps += 1
+            return
+        self.x, self.y = x, y
+        self.travel += (v * dt - half, v * dt + half)
+
+
+def _step_episode(seed: int, **params) -> tuple[float, _StepField, float]:
+    """Final distance (m), the field and the number of stalls the agent detected, of an episode
+    that starts beyond the step, facing away from home."""
+    rng = np.random.default_rng(seed)
+    start = (1.3, float(rng.uniform(-0.15, 0.15)), float(rng.uniform(-0.5, 0.5)))
+    field = _StepField(start, (0.23, 0.77, -0.57, 0.57), seed)
+    agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, field.info())
+    for _ in range(600):
+        action = agent.act(obs, field.info())
+        if agent.stopped:
+            break
+        field.move(action)
+    return math.hypot(field.x, field.y), field, agent.diagnostics.get("stalls", 0.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_stall_against_a_step_is_detected_and_driven_round(seed):
+    final, field, stalls = _step_episode(seed)
+    assert field.stalled_steps > 0 and stalls >= 1
+    assert final < 0.08
+
+
+def test_without_stall_detection_the_robot_pushes_against_the_step():
+    final, field, _ = _step_episode(0, stall=False)
+    assert final > 0.6 and field.stalled_steps > 300
+
+
+def test_no_stall_is_detected_on_an_open_floor():
+    # the same start with the step moved out of the way: the wheels roll as commanded
+    rng = np.random.default_rng(0)
+    field = _StepField((1.3, 0.0, 0.3), (5.0, 6.0, 5.0, 6.0), 0)
+    agent = MinWarpingHomingAgent(estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, field.info())
+    for _ in range(600):
+        action = agent.act(obs, field.info())
+        if agent.stopped:
+            break
+        field.move(action + rng.normal(0.0, 0.0, 2).astype(np.float32))
+    assert agent.diagnostics["stalls"] == 0.0
+    assert math.hypot(field.x, field.y) < 0.08
