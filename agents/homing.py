@@ -250,8 +250,9 @@ class MinWarpingHomingParams(DriveParams):
             further stalls on that side), and homes on from there. The side
             turns away from the side the accelerometer shows raised at the stall (the robot
             leans off what it pushes against); on level ground, towards the home vector.
-            Further stalls keep the side; from the second on the detour is 1.5 ``detour_m`` (it
-            drives blind: longer ones ran into furniture).
+            Further stalls keep the side and the direction. The detours are driven blind: a
+            detour growing by half ``detour_m`` per further stall ran into furniture beside
+            robotics-lab-ii's ramp (2 of 20 episodes).
         detour_switch: after this many stalls on one side the next detour goes to the other.
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
@@ -367,7 +368,6 @@ class MinWarpingHomingAgent(HomingAgent):
         self._recover: str | None = None  # None, "back" or "detour"
         self._rec_left = 0.0  # travel left in the recovery stage (m)
         self._detour_dir = 0.0  # detour heading in the snapshot frame (rad)
-        self._detour_len = 0.0  # length of the current detour (m)
         self._stall_side = 0.0  # +1 left, -1 right, 0 not chosen yet
         self._side_stalls = 0  # stalls on the current side
         self._stalls = 0
@@ -462,7 +462,6 @@ class MinWarpingHomingAgent(HomingAgent):
             # step as the robot moves along it, the step's own direction does not
             self._detour_dir = wrap_angle(self._beta + side * p.detour_turn)
         self._side_stalls += 1
-        self._detour_len = p.detour_m * min(1.0 + 0.5 * (self._side_stalls - 1), 1.5)
         self._recover, self._rec_left = "back", p.stall_back_m
         self._clear_stall_windows()
         beta = self._beta  # the rotation was right: keep the filtered home direction
@@ -481,7 +480,7 @@ class MinWarpingHomingAgent(HomingAgent):
         if self._recover == "back":
             self._rec_left -= max(-rolled, 0.0)
             if self._rec_left <= 0.0 or self._blocked():
-                self._recover, self._rec_left = "detour", self._detour_len
+                self._recover, self._rec_left = "detour", p.detour_m
                 self._clear_stall_windows()
             else:
                 return np.array([-p.approach, 0.0], dtype=np.float32)
