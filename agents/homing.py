@@ -413,6 +413,17 @@ class MinWarpingHomingAgent(HomingAgent):
         self._psi_seen.append(psi_raw)
         del self._turns[:-n], self._psi_seen[: -(n + 1)]
 
+    def _turn_seen(self) -> float | None:
+        """The rotation the raw estimates saw over the last ``stall_window`` steps (rad): the
+        window times the median step (one wrong estimate spoils two steps, not the sum); None
+        before the window is full."""
+        n = self.params.stall_window
+        if len(self._psi_seen) <= n:
+            return None
+        seen = self._psi_seen[-1 - n:]
+        steps = [wrap_angle(b - a) for a, b in zip(seen[:-1], seen[1:], strict=True)]
+        return n * float(np.median(steps))
+
     def _blocked(self) -> bool:
         """Whether the robot is stalled: over the last ``stall_window`` steps a wheel rolled far
         less than commanded (in the commanded direction: reversing into something is a stall
@@ -420,10 +431,11 @@ class MinWarpingHomingAgent(HomingAgent):
         or without grip), or the rotation estimates turned far less than the turn commanded
         (the robot hung on an edge with its wheels spinning)."""
         p = self.params
-        if len(self._psi_seen) > p.stall_window:
-            commanded = abs(sum(self._turns[-p.stall_window:]))
-            seen = abs(wrap_angle(self._psi_seen[-1] - self._psi_seen[-1 - p.stall_window]))
-            if commanded >= p.stall_turn and seen < p.stall_ratio * commanded:
+        seen = self._turn_seen()
+        if seen is not None:
+            commanded = sum(self._turns[-p.stall_window:])
+            along = seen * math.copysign(1.0, commanded)
+            if abs(commanded) >= p.stall_turn and along < p.stall_ratio * abs(commanded):
                 return True
         if len(self._cmd_m) < p.stall_window:
             return False
@@ -441,10 +453,10 @@ class MinWarpingHomingAgent(HomingAgent):
         assert self._psi is not None
         self._stalls += 1
         n = p.stall_window
-        if len(self._psi_kept) > n and len(self._psi_seen) > n:
+        seen = self._turn_seen()
+        if len(self._psi_kept) > n and seen is not None:
             # the turns commanded in the window did not all happen: the tracked rotation from
             # before it plus what the estimates saw turn since
-            seen = wrap_angle(self._psi_seen[-1] - self._psi_seen[-1 - n])
             self._psi = wrap_angle(self._psi_kept[-1 - n] + seen)
         if self._stall_side == 0.0 or self._side_stalls >= p.detour_switch:
             if self._stall_side != 0.0:
