@@ -4,7 +4,8 @@ and the trained hybrid models (``hybrid-mw``, ``hybrid-vc``: :mod:`agents.learne
 Every agent has ``reset(obs, info)`` at the start of an episode and ``act(obs, info) -> action``
 (float32 ``[2]`` = forward speed, turn rate in [-1, 1]); ``diagnostics`` holds what it last
 computed. Only :class:`OracleHomingAgent` reads the true pose in ``info`` (it is the upper bound); the
-MinWarping agents read the robot's accelerometer there (``up``, ``snapshot_up``: tilt compensation).
+MinWarping agents read the robot's accelerometer there (``up``, ``snapshot_up``: tilt compensation)
+and its wheel encoders (``wheel_travel``: stall detection).
 
 Steering (:func:`steer`, shared by the visual and the oracle agent): the turn rate is proportional
 to the home-vector angle ``h`` (rad, robot frame, 0 = ahead); the forward speed is
@@ -44,7 +45,15 @@ home vector to match. So the agent
    there it turns a quarter turn towards the side the home vectors pointed to when it passed and
    searches that line for the minimum of ``d_min`` the same way (at most ``max_side_m``, no
    behind votes), backs up to it, and if the minimum stayed where the search started it searches
-   the other side driving in reverse; then it stops ("I am home").
+   the other side driving in reverse; then it stops ("I am home");
+6. stalls (``stall``): a ramp's or a bump's side is a step of up to 4 cm that the robot cannot
+   climb, and pushing against ground geometry is no collision. From what the robot measures, a
+   stall is a wheel rolling far less than commanded (the wheel encoders, ``info["wheel_travel"]``;
+   one wheel often stalls while the other spins on) or the rotation estimates not following a
+   commanded turn (hung on an edge, both wheels spinning). It then re-anchors the tracked
+   rotation (the commanded turns did not happen), reverses ``stall_back_m``, drives ``detour_m``
+   a quarter turn off the filtered home direction (away from the side the accelerometer shows
+   raised) and starts the approach again from there (the line through home was blocked).
 
 A stop rule on ``d_min`` alone fires on its noise far from home (low-texture rooms), and a home
 vector followed step by step near home makes the robot circle; both were the failures of the
