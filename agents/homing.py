@@ -250,9 +250,11 @@ class MinWarpingHomingParams(DriveParams):
             direction), and that was at least ``stall_min_m``. Per wheel: against a step one
             wheel often stalls while the other spins on, lifted or without grip.
         stall_turn: also stalled = the raw rotation estimates turned by less than
-            ``stall_ratio`` of the rotation commanded over the window, and that was at least
-            ``stall_turn`` (rad): hung on an edge, the wheels spin and the view stays (this
-            needs no encoders).
+            ``stall_ratio`` of the rotation commanded over the window (their median step), that
+            was at least ``stall_turn`` (rad), and no step of the estimates was above
+            ``stall_turn / stall_window``: hung on an edge, the wheels spin and the view stays
+            (this needs no encoders). Without the last condition, scattered night estimates
+            under a table passed for a stall while the robot turned.
         stall_back_m: after a stall it reverses this far (wheel travel; less if that stalls too).
         detour_turn, detour_m: then it drives ``detour_m`` (wheel travel) along the filtered home
             direction turned by ``detour_turn`` to one side (the direction is kept for the
@@ -422,16 +424,16 @@ class MinWarpingHomingAgent(HomingAgent):
         self._psi_seen.append(psi_raw)
         del self._turns[:-n], self._psi_seen[: -(n + 1)]
 
-    def _turn_seen(self) -> float | None:
+    def _turn_seen(self) -> tuple[float, float] | None:
         """The rotation the raw estimates saw over the last ``stall_window`` steps (rad): the
-        window times the median step (one wrong estimate spoils two steps, not the sum); None
-        before the window is full."""
+        window times the median step (one wrong estimate spoils two steps, not the sum), and the
+        largest step (rad); None before the window is full."""
         n = self.params.stall_window
         if len(self._psi_seen) <= n:
             return None
         seen = self._psi_seen[-1 - n:]
         steps = [wrap_angle(b - a) for a, b in zip(seen[:-1], seen[1:], strict=True)]
-        return n * float(np.median(steps))
+        return n * float(np.median(steps)), max(abs(x) for x in steps)
 
     def _blocked(self) -> bool:
         """Whether the robot is stalled: over the last ``stall_window`` steps a wheel rolled far
@@ -443,8 +445,9 @@ class MinWarpingHomingAgent(HomingAgent):
         seen = self._turn_seen()
         if seen is not None:
             commanded = sum(self._turns[-p.stall_window:])
-            along = seen * math.copysign(1.0, commanded)
-            if abs(commanded) >= p.stall_turn and along < p.stall_ratio * abs(commanded):
+            along = seen[0] * math.copysign(1.0, commanded)
+            steady = seen[1] < p.stall_turn / p.stall_window  # the view stays: no step jumps
+            if abs(commanded) >= p.stall_turn and along < p.stall_ratio * abs(commanded) and steady:
                 return True
         if len(self._cmd_m) < p.stall_window:
             return False
@@ -466,7 +469,7 @@ class MinWarpingHomingAgent(HomingAgent):
         if len(self._psi_kept) > n and seen is not None:
             # the turns commanded in the window did not all happen: the tracked rotation from
             # before it plus what the estimates saw turn since
-            self._psi = wrap_angle(self._psi_kept[-1 - n] + seen)
+            self._psi = wrap_angle(self._psi_kept[-1 - n] + seen[0])
         if self._stall_side == 0.0 or self._side_stalls >= p.detour_switch:
             if self._stall_side != 0.0:
                 side = -self._stall_side
