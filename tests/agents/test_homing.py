@@ -242,7 +242,6 @@ def test_without_stall_detection_the_robot_pushes_against_the_step():
 
 def test_no_stall_is_detected_on_an_open_floor():
     # the same start with the step moved out of the way: the wheels roll as commanded
-    rng = np.random.default_rng(0)
     field = _StepField((1.3, 0.0, 0.3), (5.0, 6.0, 5.0, 6.0), 0)
     agent = MinWarpingHomingAgent(estimator=field)
     obs = {"snapshot": None, "current": None}
@@ -251,6 +250,48 @@ def test_no_stall_is_detected_on_an_open_floor():
         action = agent.act(obs, field.info())
         if agent.stopped:
             break
-        field.move(action + rng.normal(0.0, 0.0, 2).astype(np.float32))
+        field.move(action)
     assert agent.diagnostics["stalls"] == 0.0
     assert math.hypot(field.x, field.y) < 0.08
+
+
+class _TurnScript:
+    """A robot that is told to turn on the spot (home vector ``h`` 1.5 rad to the left) and
+    whose wheels roll as commanded; ``psi(turned)`` gives the rotation estimates from the
+    rotation commanded up to each step so far (a list, rad)."""
+
+    def __init__(self, psi) -> None:
+        self.psi, self.step, self.turned, self.history = psi, 0, 0.0, [0.0]
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        return 0.6, wrap_angle(1.5 - self.turned), wrap_angle(self.psi(self.history))
+
+    def reset(self) -> None:
+        pass
+
+
+def _stalls_while_turning(psi, steps: int = 12) -> float:
+    script = _TurnScript(psi)
+    agent = MinWarpingHomingAgent(estimator=script)
+    travel = np.zeros(2)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {"wheel_travel": travel.copy()})
+    for _ in range(steps):
+        action = agent.act(obs, {"wheel_travel": travel.copy()})
+        v, half = float(action[0]) * 0.3, float(action[1]) * 2.0 * 0.23 / 2
+        travel += ((v - half) * 0.1, (v + half) * 0.1)  # the wheels spin as commanded
+        script.turned += float(action[1]) * 2.0 * 0.1
+        script.history.append(script.turned)
+    return agent.diagnostics["stalls"]
+
+
+def test_a_robot_hung_on_an_edge_is_a_stall_by_its_rotation_estimates():
+    # the wheels spin as commanded, the view stays: the estimates do not turn
+    assert _stalls_while_turning(lambda turned: 0.3) >= 1
+
+
+def test_turning_or_jumpy_rotation_estimates_are_no_stall():
+    assert _stalls_while_turning(lambda turned: 0.3 + turned[-1]) == 0
+    # estimates that stick for three steps and then catch up (scattered night estimates under
+    # lab's table did so): the median step is 0, but the view did not stay
+    assert _stalls_while_turning(lambda turned: 0.3 + turned[(len(turned) - 1) // 4 * 4], steps=20) == 0
