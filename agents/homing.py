@@ -238,8 +238,9 @@ class MinWarpingHomingParams(DriveParams):
             smooths by up to a pixel, more than such a tilt moves the pixels (a degree of tilt
             moves ``pano288`` pixels by up to 0.6 rows), and on flat floors it changed day ->
             night outcomes in lab for the worse.
-        stall: detect a stall from the wheel encoders (``info["wheel_travel"]``; without it,
-            e.g. on hardware, there is no stall detection) and go round what blocks the robot: a
+        stall: detect a stall from the wheel encoders (``info["wheel_travel"]``; without them,
+            e.g. on hardware, only from the rotation estimates, and the recovery measures its
+            travel by the commands) and go round what blocks the robot: a
             ramp's or a bump's side is a step of up to 4 cm that the robot cannot climb, and
             contact with ground geometry is no collision, so it would push against it until the
             step limit.
@@ -257,11 +258,11 @@ class MinWarpingHomingParams(DriveParams):
             under a table passed for a stall while the robot turned.
         stall_back_m: after a stall it reverses this far (wheel travel; less if that stalls too).
         detour_turn, detour_m: then it drives ``detour_m`` (wheel travel) along the filtered home
-            direction turned by ``detour_turn`` to one side (the direction is kept for the
-            further stalls on that side), and homes on from there. The side
+            direction turned by ``detour_turn`` to one side, and homes on from there. The side
             turns away from the side the accelerometer shows raised at the stall (the robot
             leans off what it pushes against); on level ground, towards the home vector.
-            Further stalls keep the side and the direction. The detours are driven blind: a
+            Further stalls keep the side and the direction (the home direction turns towards
+            the step as the robot moves along it). The detours are driven blind: a
             detour growing by half ``detour_m`` per further stall ran into furniture beside
             robotics-lab-ii's ramp (2 of 20 episodes).
         detour_switch: after this many stalls on one side the next detour goes to the other.
@@ -460,7 +461,8 @@ class MinWarpingHomingAgent(HomingAgent):
         return False
 
     def _start_recovery(self, info: dict[str, Any], home_dir: float) -> None:
-        """A stall: choose the detour (side, heading, length) and start reversing."""
+        """A stall: re-anchor the tracked rotation, choose the detour (side, heading) and start
+        reversing; ``home_dir`` is the filtered home direction in the robot frame (rad)."""
         p = self.params
         assert self._psi is not None
         self._stalls += 1
@@ -496,11 +498,11 @@ class MinWarpingHomingAgent(HomingAgent):
         """Forget the commands and measurements of the stall detector (a new stage starts)."""
         self._cmd_m, self._rolled_m, self._turns, self._psi_seen, self._psi_kept = [], [], [], [], []
 
-    def _recovery_action(self, rolled: float | None) -> np.ndarray | None:
-        """The action of the current recovery stage, or None once the detour is done."""
+    def _recovery_action(self, rolled: float) -> np.ndarray | None:
+        """The action of the current recovery stage (``rolled``: the forward travel of the last
+        step, m), or None once the detour is done."""
         p = self.params
         assert self._psi is not None
-        rolled = rolled or 0.0
         if self._recover == "back":
             self._rec_left -= max(-rolled, 0.0)
             if self._rec_left <= 0.0 or self._blocked():
@@ -621,6 +623,8 @@ class MinWarpingHomingAgent(HomingAgent):
         if self.stopped:
             return STOP.copy()
         rolled = self._odometry(info) if p.stall else None
+        if rolled is None:  # no encoders: the forward travel the last action commanded
+            rolled = float(np.mean(self._last_cmd_m))
         d, h, psi_raw = self.estimator.estimate(*self._views(obs, info))
         if p.stall:
             self._watch_turn(psi_raw)
@@ -631,7 +635,8 @@ class MinWarpingHomingAgent(HomingAgent):
             del self._psi_kept[: -(p.stall_window + 1)]
         psi = self._psi
         dev = self._update_direction(h, psi) if accepted else math.nan
-        if p.stall and self._recover != "back" and self._blocked():  # (reversing: see below)
+        # (a stall while reversing ends the reversing instead: _recovery_action)
+        if p.stall and self._recover != "back" and self._blocked():
             assert self._beta is not None
             self._start_recovery(info, wrap_angle(self._beta - psi))
         if self._recover is not None:

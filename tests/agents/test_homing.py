@@ -270,14 +270,18 @@ class _TurnScript:
         pass
 
 
-def _stalls_while_turning(psi, steps: int = 12) -> float:
+def _stalls_while_turning(psi, steps: int = 12, encoders: bool = True,
+                          stages: list | None = None) -> float:
+    """Stalls the agent counted; ``stages`` collects its ``recovering`` diagnostic per step."""
     script = _TurnScript(psi)
     agent = MinWarpingHomingAgent(estimator=script)
     travel = np.zeros(2)
     obs = {"snapshot": None, "current": None}
-    agent.reset(obs, {"wheel_travel": travel.copy()})
+    agent.reset(obs, {"wheel_travel": travel.copy()} if encoders else {})
     for _ in range(steps):
-        action = agent.act(obs, {"wheel_travel": travel.copy()})
+        action = agent.act(obs, {"wheel_travel": travel.copy()} if encoders else {})
+        if stages is not None:
+            stages.append(agent.diagnostics["recovering"])
         v, half = float(action[0]) * 0.3, float(action[1]) * 2.0 * 0.23 / 2
         travel += ((v - half) * 0.1, (v + half) * 0.1)  # the wheels spin as commanded
         script.turned += float(action[1]) * 2.0 * 0.1
@@ -288,6 +292,13 @@ def _stalls_while_turning(psi, steps: int = 12) -> float:
 def test_a_robot_hung_on_an_edge_is_a_stall_by_its_rotation_estimates():
     # the wheels spin as commanded, the view stays: the estimates do not turn
     assert _stalls_while_turning(lambda turned: 0.3) >= 1
+
+
+def test_without_encoders_a_rotation_stall_still_reverses_and_detours():
+    # hardware has no wheel encoders: the recovery measures its travel by the commands
+    stages: list = []
+    assert _stalls_while_turning(lambda turned: 0.3, steps=40, encoders=False, stages=stages) >= 1
+    assert 1.0 in stages and 2.0 in stages
 
 
 def test_turning_or_jumpy_rotation_estimates_are_no_stall():
