@@ -73,6 +73,21 @@ def test_homing_spaces_and_info(homing_env):
         assert info[key][2] > math.cos(math.radians(1.0)), info[key]
 
 
+def test_homing_info_has_the_wheel_encoders(homing_env):
+    # from rest, a turn on the spot: opposite signs; then forward: both about the path driven
+    _, info = homing_env.reset(seed=3)
+    start = info["wheel_travel"].copy()
+    assert start.shape == (2,) and np.all(np.abs(start) < 1e-3)
+    _, _, _, _, info = homing_env.step(np.array([0.0, 1.0], np.float32))
+    left, right = info["wheel_travel"] - start
+    assert left < -0.005 and right > 0.005
+    _, info = homing_env.reset(seed=3)
+    start = info["wheel_travel"].copy()
+    _, _, _, _, info = homing_env.step(np.array([1.0, 0.0], np.float32))
+    rolled = info["wheel_travel"] - start
+    assert rolled == pytest.approx([info["path_length"]] * 2, rel=0.1)
+
+
 def test_same_seed_same_episode():
     actions = [np.array([0.8, 0.3], np.float32), np.array([0.5, -1.0], np.float32), np.zeros(2, np.float32)]
     runs = []
