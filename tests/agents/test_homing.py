@@ -175,3 +175,134 @@ def test_a_relock_restarts_the_approach(seed):
         field.move(action)
     assert agent.stopped and relocks >= 1
     assert math.hypot(field.x, field.y) < 0.08
+
+
+class _StepField(_HomingField):
+    """:class:`_HomingField` without bias or flips, with a step across the straight way home that
+    the robot cannot climb (a ramp's side): the robot's centre never enters the rectangle
+    ``block`` (x0, x1, y0, y1; m, the step grown by the robot's radius). Against it the wheels
+    stall (they stop counting, a turn on the spot still counts) and the robot stays where it is.
+    ``info()`` holds the wheel encoders (``wheel_travel``, m), as the env's."""
+
+    wheel_base = 0.23
+
+    def __init__(self, start: tuple[float, float, float], block: tuple[float, float, float, float],
+                 seed: int) -> None:
+        super().__init__(start, 0.0, 0.0, seed)
+        self.block = block
+        self.travel = np.zeros(2)
+        self.stalled_steps = 0
+
+    def info(self) -> dict:
+        return {"wheel_travel": self.travel.copy()}
+
+    def move(self, action: np.ndarray, dt: float = 0.1) -> None:
+        v, omega = float(action[0]) * 0.3, float(action[1]) * 2.0
+        yaw = wrap_angle(self.yaw + omega * dt)
+        x, y = self.x + v * dt * math.cos(yaw), self.y + v * dt * math.sin(yaw)
+        x0, x1, y0, y1 = self.block
+        half = omega * self.wheel_base / 2 * dt
+        self.yaw = yaw
+        if x0 < x < x1 and y0 < y < y1:
+            self.travel += (-half, half)  # only the turn happens
+            self.stalled_steps += 1
+            return
+        self.x, self.y = x, y
+        self.travel += (v * dt - half, v * dt + half)
+
+
+def _step_episode(seed: int, **params) -> tuple[float, _StepField, float]:
+    """Final distance (m), the field and the number of stalls the agent detected, of an episode
+    that starts beyond the step, facing away from home."""
+    rng = np.random.default_rng(seed)
+    start = (1.3, float(rng.uniform(-0.15, 0.15)), float(rng.uniform(-0.5, 0.5)))
+    field = _StepField(start, (0.23, 0.77, -0.57, 0.57), seed)
+    agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, field.info())
+    for _ in range(600):
+        action = agent.act(obs, field.info())
+        if agent.stopped:
+            break
+        field.move(action)
+    return math.hypot(field.x, field.y), field, agent.diagnostics.get("stalls", 0.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_stall_against_a_step_is_detected_and_driven_round(seed):
+    final, field, stalls = _step_episode(seed)
+    assert field.stalled_steps > 0 and stalls >= 1
+    assert final < 0.08
+
+
+def test_without_stall_detection_the_robot_pushes_against_the_step():
+    final, field, _ = _step_episode(0, stall=False)
+    assert final > 0.6 and field.stalled_steps > 300
+
+
+def test_no_stall_is_detected_on_an_open_floor():
+    # the same start with the step moved out of the way: the wheels roll as commanded
+    field = _StepField((1.3, 0.0, 0.3), (5.0, 6.0, 5.0, 6.0), 0)
+    agent = MinWarpingHomingAgent(estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, field.info())
+    for _ in range(600):
+        action = agent.act(obs, field.info())
+        if agent.stopped:
+            break
+        field.move(action)
+    assert agent.diagnostics["stalls"] == 0.0
+    assert math.hypot(field.x, field.y) < 0.08
+
+
+class _TurnScript:
+    """A robot that is told to turn on the spot (home vector ``h`` 1.5 rad to the left) and
+    whose wheels roll as commanded; ``psi(turned)`` gives the rotation estimates from the
+    rotation commanded up to each step so far (a list, rad)."""
+
+    def __init__(self, psi) -> None:
+        self.psi, self.step, self.turned, self.history = psi, 0, 0.0, [0.0]
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        return 0.6, wrap_angle(1.5 - self.turned), wrap_angle(self.psi(self.history))
+
+    def reset(self) -> None:
+        pass
+
+
+def _stalls_while_turning(psi, steps: int = 12, encoders: bool = True,
+                          stages: list | None = None) -> float:
+    """Stalls the agent counted; ``stages`` collects its ``recovering`` diagnostic per step."""
+    script = _TurnScript(psi)
+    agent = MinWarpingHomingAgent(estimator=script)
+    travel = np.zeros(2)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {"wheel_travel": travel.copy()} if encoders else {})
+    for _ in range(steps):
+        action = agent.act(obs, {"wheel_travel": travel.copy()} if encoders else {})
+        if stages is not None:
+            stages.append(agent.diagnostics["recovering"])
+        v, half = float(action[0]) * 0.3, float(action[1]) * 2.0 * 0.23 / 2
+        travel += ((v - half) * 0.1, (v + half) * 0.1)  # the wheels spin as commanded
+        script.turned += float(action[1]) * 2.0 * 0.1
+        script.history.append(script.turned)
+    return agent.diagnostics["stalls"]
+
+
+def test_a_robot_hung_on_an_edge_is_a_stall_by_its_rotation_estimates():
+    # the wheels spin as commanded, the view stays: the estimates do not turn
+    assert _stalls_while_turning(lambda turned: 0.3) >= 1
+
+
+def test_without_encoders_a_rotation_stall_still_reverses_and_detours():
+    # hardware has no wheel encoders: the recovery measures its travel by the commands
+    stages: list = []
+    assert _stalls_while_turning(lambda turned: 0.3, steps=40, encoders=False, stages=stages) >= 1
+    assert 1.0 in stages and 2.0 in stages
+
+
+def test_turning_or_jumpy_rotation_estimates_are_no_stall():
+    assert _stalls_while_turning(lambda turned: 0.3 + turned[-1]) == 0
+    # estimates that stick for three steps and then catch up (scattered night estimates under
+    # lab's table did so): the median step is 0, but the view did not stay
+    assert _stalls_while_turning(lambda turned: 0.3 + turned[(len(turned) - 1) // 4 * 4], steps=20) == 0
