@@ -681,13 +681,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "scatter": self._scatter,
             "psi_raw": psi_raw,
             "psi": psi,
-            "psi_outlier": float(not accepted),
-            "relocks": float(self._relocks),
-            "odometry_m": self._s,
-            "near": float(self._near),
-            "leg": float(self._leg),
-            "phase": float(PHASES.index(self._phase)),
-            "stalls": float(self._stalls),
+            **self._state_diagnostics(accepted),
             "recovering": 0.0,
         }
         if self._phase == "stop":
@@ -721,6 +715,14 @@ class MinWarpingHomingAgent(HomingAgent):
             "home_vector": h,
             "psi_raw": psi_raw,
             "psi": float(self._psi if self._psi is not None else math.nan),
+            **self._state_diagnostics(accepted),
+            "recovering": 1.0 if self._recover == "back" else 2.0,
+        }
+        return self._commit(action)
+
+    def _state_diagnostics(self, accepted: bool) -> dict[str, float]:
+        """The diagnostics of the agent's state that every step reports (floats)."""
+        return {
             "psi_outlier": float(not accepted),
             "relocks": float(self._relocks),
             "odometry_m": self._s,
@@ -728,9 +730,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "leg": float(self._leg),
             "phase": float(PHASES.index(self._phase)),
             "stalls": float(self._stalls),
-            "recovering": 1.0 if self._recover == "back" else 2.0,
         }
-        return self._commit(action)
 
 
 class OracleHomingAgent(HomingAgent):

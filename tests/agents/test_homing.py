@@ -211,6 +211,17 @@ class _StepField(_HomingField):
         self.travel += (v * dt - half, v * dt + half)
 
 
+def _drive(agent: MinWarpingHomingAgent, field: _StepField, steps: int = 600) -> None:
+    """Run the agent in the step field until it stops (at most ``steps`` steps)."""
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, field.info())
+    for _ in range(steps):
+        action = agent.act(obs, field.info())
+        if agent.stopped:
+            break
+        field.move(action)
+
+
 def _step_episode(seed: int, **params) -> tuple[float, _StepField, float]:
     """Final distance (m), the field and the number of stalls the agent detected, of an episode
     that starts beyond the step, facing away from home."""
@@ -218,13 +229,7 @@ def _step_episode(seed: int, **params) -> tuple[float, _StepField, float]:
     start = (1.3, float(rng.uniform(-0.15, 0.15)), float(rng.uniform(-0.5, 0.5)))
     field = _StepField(start, (0.23, 0.77, -0.57, 0.57), seed)
     agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
-    obs = {"snapshot": None, "current": None}
-    agent.reset(obs, field.info())
-    for _ in range(600):
-        action = agent.act(obs, field.info())
-        if agent.stopped:
-            break
-        field.move(action)
+    _drive(agent, field)
     return math.hypot(field.x, field.y), field, agent.diagnostics.get("stalls", 0.0)
 
 
@@ -244,13 +249,7 @@ def test_no_stall_is_detected_on_an_open_floor():
     # the same start with the step moved out of the way: the wheels roll as commanded
     field = _StepField((1.3, 0.0, 0.3), (5.0, 6.0, 5.0, 6.0), 0)
     agent = MinWarpingHomingAgent(estimator=field)
-    obs = {"snapshot": None, "current": None}
-    agent.reset(obs, field.info())
-    for _ in range(600):
-        action = agent.act(obs, field.info())
-        if agent.stopped:
-            break
-        field.move(action)
+    _drive(agent, field)
     assert agent.diagnostics["stalls"] == 0.0
     assert math.hypot(field.x, field.y) < 0.08
 
