@@ -478,10 +478,9 @@ class MinWarpingHomingAgent(HomingAgent):
             else:
                 side = 1.0 if home_dir >= 0 else -1.0
                 up = info.get("up")
-                if up is not None:
+                if self._tilted(up):
                     u = np.asarray(up, dtype=np.float64).ravel()
-                    if math.hypot(u[0], u[1]) >= math.sin(p.level_min_tilt):
-                        side = -1.0 if math.atan2(u[1], u[0]) >= 0 else 1.0  # away from the raised side
+                    side = -1.0 if math.atan2(u[1], u[0]) >= 0 else 1.0  # away from the raised side
             self._stall_side, self._side_stalls = side, 0
             assert self._beta is not None
             # kept for the further stalls on this side: the home direction turns towards the
@@ -558,16 +557,17 @@ class MinWarpingHomingAgent(HomingAgent):
                                                   for x in self._psi_out[-p.relock:]):
             self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
             self._restart()
+            self._relocks += 1
             return True
         return False
 
     def _restart(self) -> None:
-        """After a relock: the filtered home direction, the scatter ("near") and the line searches
-        all came from the wrong rotation, so the approach starts again from here (the tracked
-        rotation and the relock count stay)."""
+        """Start the approach again from here (after a relock: the filtered home direction, the
+        scatter ("near") and the line searches all came from the wrong rotation; after a stall:
+        the line through home was blocked); the tracked rotation and the relock count stay."""
         psi, relocks = self._psi, self._relocks
         self._reset_state()
-        self._psi, self._relocks = psi, relocks + 1
+        self._psi, self._relocks = psi, relocks
 
     def _update_direction(self, h: float, psi: float) -> float:
         """Fold the estimate ``h`` (C's frame) into the filtered snapshot-frame direction; return

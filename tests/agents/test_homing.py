@@ -222,21 +222,22 @@ def _drive(agent: MinWarpingHomingAgent, field: _StepField, steps: int = 600) ->
         field.move(action)
 
 
-def _step_episode(seed: int, **params) -> tuple[float, _StepField, float]:
-    """Final distance (m), the field and the number of stalls the agent detected, of an episode
+def _step_episode(seed: int, **params) -> tuple[float, _StepField, dict[str, float]]:
+    """Final distance (m), the field and the agent's last diagnostics (``stalls``, ``relocks``), of an episode
     that starts beyond the step, facing away from home."""
     rng = np.random.default_rng(seed)
     start = (1.3, float(rng.uniform(-0.15, 0.15)), float(rng.uniform(-0.5, 0.5)))
     field = _StepField(start, (0.23, 0.77, -0.57, 0.57), seed)
     agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
     _drive(agent, field)
-    return math.hypot(field.x, field.y), field, agent.diagnostics.get("stalls", 0.0)
+    return math.hypot(field.x, field.y), field, agent.diagnostics
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_stall_against_a_step_is_detected_and_driven_round(seed):
-    final, field, stalls = _step_episode(seed)
-    assert field.stalled_steps > 0 and stalls >= 1
+    final, field, diag = _step_episode(seed)
+    assert field.stalled_steps > 0 and diag["stalls"] >= 1
+    assert diag["relocks"] == 0  # a stall restarts the approach, but is no relock of the rotation
     assert final < 0.08
 
 
