@@ -34,7 +34,8 @@ import numpy as np
 
 from sim.render.remap_maps import face_read_rects
 
-__all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M", "face_bounds", "sampled_bounds"]
+__all__ = ["FaceCuller", "CULLED_TYPES", "MARGIN_RAD", "MARGIN_M", "face_bounds", "sampled_bounds",
+           "rect_bounds"]
 
 MARGIN_RAD = math.radians(1.0)  # the side planes are opened by this angle (~1.3 px at 128 px)
 MARGIN_M = 1e-3  # and a box must clear them by this distance
@@ -80,8 +81,14 @@ def sampled_bounds(map1: np.ndarray, face_size: int, fovy_deg: float) -> np.ndar
     pixels that a bilinear ``cv2.remap`` with the fixed-point map ``map1`` reads in each face
     (:func:`~sim.render.remap_maps.face_read_rects`): the pixels' outer edges, so every pixel
     centre read lies inside. A face it reads nothing from has a row of NaN."""
+    return rect_bounds(face_read_rects(map1, int(face_size)), face_size, fovy_deg)
+
+
+def rect_bounds(rects: np.ndarray, face_size: int, fovy_deg: float) -> np.ndarray:
+    """:func:`sampled_bounds` of the read rectangles ``rects`` (int ``[5, 4]``, as
+    :func:`~sim.render.remap_maps.face_read_rects` returns them)."""
     s = int(face_size)
-    rects = face_read_rects(map1, s).astype(np.float64)
+    rects = np.asarray(rects, dtype=np.float64)
     t = math.tan(math.radians(float(fovy_deg)) / 2.0)
     out = (rects / s * 2.0 - 1.0) * t  # rows count up from the bottom, as camera y
     out[(rects[:, 1] <= rects[:, 0]) | (rects[:, 3] <= rects[:, 2])] = np.nan

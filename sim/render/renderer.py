@@ -40,7 +40,7 @@ from sim.camera.prefilter import PREFILTER_SIZE, FootprintPrefilter
 from sim.light.display import DECODE, is_baked, quick_look, upload_if_changed
 from sim.render.cube_rig import buffer_size
 from sim.render.culling import CULLED_TYPES as _CULLED
-from sim.render.culling import FaceCuller, sampled_bounds
+from sim.render.culling import FaceCuller, rect_bounds
 from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap, face_read_rects, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
@@ -225,14 +225,15 @@ class PanoramaRenderer:
 
     def _reads(self, rmap: RemapMap) -> tuple[np.ndarray, list[tuple[slice, slice]]]:
         """What ``rmap`` reads of the buffer, cached per map: per-face bounds
-        (:func:`~sim.render.culling.sampled_bounds`) and the buffer rectangles ``(rows, columns)``
+        (:func:`~sim.render.culling.rect_bounds`) and the buffer rectangles ``(rows, columns)``
         that hold every pixel it reads (:func:`~sim.render.remap_maps.face_read_rects`; side by
         side faces with the same rows merged)."""
         key = id(rmap)
         if key not in self._regions:  # the map is kept with them, so its id stays unique
             s = self.face_size
+            read = face_read_rects(rmap.map1, s)
             rects: list[list[int]] = []
-            for k, (c0, c1, r0, r1) in enumerate(face_read_rects(rmap.map1, s).tolist()):
+            for k, (c0, c1, r0, r1) in enumerate(read.tolist()):
                 if c1 <= c0:
                     continue
                 if rects and rects[-1][1] == k * s + c0 and rects[-1][2:] == [r0, r1]:
@@ -240,7 +241,7 @@ class PanoramaRenderer:
                 else:
                     rects.append([k * s + c0, k * s + c1, r0, r1])
             slices = [(slice(r0, r1), slice(c0, c1)) for c0, c1, r0, r1 in rects]
-            bounds = sampled_bounds(rmap.map1, s, self.fovy_deg)
+            bounds = rect_bounds(read, s, self.fovy_deg)
             self._regions[key] = (rmap, bounds, slices)
         return self._regions[key][1:]
 
