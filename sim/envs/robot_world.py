@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from sim.robot import Robot, RobotHandles, add_robot
+from sim.robot.rotations import up_in_body
 from sim.world.builder import Scene, build_scene
 from sim.world.ground import GROUND_PREFIX
 
@@ -233,8 +234,6 @@ class RobotWorld:
         Returns:
             ``[n, *format shape]`` uint8 panoramas.
         """
-        from sim.robot.rotations import up_in_body
-
         ref = self._ref
         if ref is self._main:
             self.scene.apply_variant(self.model, self.reference_variant)
