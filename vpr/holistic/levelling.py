@@ -49,8 +49,9 @@ def tilt_rotation(up: Sequence[float] | np.ndarray) -> np.ndarray:
         raise ValueError("up: expected three finite numbers (world up in the camera frame), not all "
                          f"zero, got {up!r}")
     u = u / np.linalg.norm(u)
-    if math.acos(min(1.0, float(u[2]))) > MAX_TILT:
-        raise ValueError(f"up {u.tolist()}: tilted {math.degrees(math.acos(min(1.0, float(u[2])))):.1f} deg, "
+    tilt = math.acos(min(1.0, float(u[2])))
+    if tilt > MAX_TILT:
+        raise ValueError(f"up {u.tolist()}: tilted {math.degrees(tilt):.1f} deg, "
                          f"expected at most {math.degrees(MAX_TILT):.0f} deg")
     axis = np.array([-u[1], u[0], 0.0])  # (0, 0, 1) x u
     s, c = float(np.linalg.norm(axis)), float(u[2])
@@ -80,7 +81,10 @@ class Leveller:
     def maps(self, up: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``cv2.remap`` maps (float32 ``[h, w]`` columns, rows) of the upright grid into the image
         padded by ``width // 4`` wrapped columns on each side."""
-        q = tilt_rotation(up)
+        return self._maps(tilt_rotation(up))
+
+    def _maps(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`maps` of the rotation ``q`` (float64 ``[3, 3]``, :func:`tilt_rotation`)."""
         d = self._dirs @ q.T
         el = np.arcsin(np.clip(d[..., 2], -1.0, 1.0))
         az = np.mod(np.arctan2(d[..., 1], d[..., 0]), 2.0 * math.pi)
@@ -101,10 +105,10 @@ class Leveller:
         if img.ndim not in (2, 3) or img.shape[:2] != (h, w):
             raise ValueError(f"image: expected a {self.fmt.name} panorama of {h} x {w} pixels, "
                              f"got shape {img.shape}")
-        u = np.asarray(up, dtype=np.float64).ravel()
-        if u.shape == (3,) and u[0] == 0.0 and u[1] == 0.0 and u[2] > 0:
+        q = tilt_rotation(up)  # checks up
+        if np.array_equal(q, np.eye(3)):  # upright: nothing to resample
             return img.copy()
-        cols, rows = self.maps(up)
+        cols, rows = self._maps(q)
         p = self._pad
         padded = np.concatenate([img[:, -p:], img, img[:, :p]], axis=1)
         out = cv2.remap(padded, cols, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)

@@ -68,3 +68,5 @@ def test_levelling_rejects_bad_input():
         lev.level(np.zeros((40, 288), np.uint8), (0.0, 0.01, 1.0))
     with pytest.raises(ValueError, match="three finite numbers"):
         lev.level(img, (0.0, math.nan, 1.0))
+    with pytest.raises(ValueError, match="three finite numbers"):  # upright but not finite
+        lev.level(img, (0.0, 0.0, math.inf))
