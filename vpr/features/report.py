@@ -155,7 +155,7 @@ def _runtime_section(items, results, cfg, ref) -> tuple[list[str], dict[str, flo
     mw = runtime_reference(cfg, results)
     mw_ms = float(np.median(call_totals(results.runtimes[mw]))) if mw else float("nan")
     scale = mw_ms / _PAPER_MW_HOMING_MS
-    rows, ratio = [], {}
+    rows, ratio, meds = [], {}, {}
     for it in items:
         t = results.runtimes.get(it["name"], {})
         tot = call_totals(t)
@@ -163,7 +163,7 @@ def _runtime_section(items, results, cfg, ref) -> tuple[list[str], dict[str, flo
             continue
         st = {s: (float(np.median(v)), float(np.percentile(v, 95))) for s, v in t.items()}
         paper = ref.get("runtime", {}).get(it.get("preset") or "")
-        med = float(np.median(tot))
+        med = meds[it["name"]] = float(np.median(tot))
         ratio[it["name"]] = med / mw_ms if mw_ms > 0 else float("nan")
         none = (None, None)
         rows.append([it["name"], *st.get("detection/extraction", none), *st.get("matching", none),
@@ -179,8 +179,7 @@ def _runtime_section(items, results, cfg, ref) -> tuple[list[str], dict[str, flo
           f"its desktop: scale {scale:.3f}; 'paper scaled' = paper x scale. Homing = extraction of "
           f"the current image + matching + RANSAC (the snapshot's features stored), paper 001 Table "
           f"10. Figures depend on the load of this machine; the ratios come from one run.", ""]
-    return md, {"mw_ms": mw_ms, "scale": scale, **{f"ms:{k}": float(np.median(call_totals(
-        results.runtimes.get(k, {})))) for k in ratio}}
+    return md, {"mw_ms": mw_ms, "scale": scale, **{f"ms:{k}": v for k, v in meds.items()}}
 
 
 def _by_preset(items) -> dict[str, dict]:
