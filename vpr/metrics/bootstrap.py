@@ -133,23 +133,27 @@ def pr_auc_replicates(pairs: Sequence[VariantPairScores], counts: Sequence[np.nd
     if not pairs or int(n_thresholds) < 2:
         raise ValueError(f"need at least one variant pair and >= 2 thresholds, got {len(pairs)} and "
                          f"{n_thresholds}")
-    weights = []
+    lo = np.full(b, np.inf)
+    hi = np.full(b, -np.inf)
     for p, c in zip(pairs, counts, strict=True):
         c = np.asarray(c, dtype=np.int64)
         if c.shape != (b, p.n_queries):
             raise ValueError(f"variant pair {p.name!r}: counts must be [{b}, {p.n_queries}], got {c.shape}")
-        weights.append(c[:, p.query].astype(np.float64))  # [B, n]
-    lo = np.full(b, np.inf)
-    hi = np.full(b, -np.inf)
-    for p, w in zip(pairs, weights, strict=True):
         if p.scores.size:
-            lo = np.minimum(lo, np.where(w > 0, p.scores[None], np.inf).min(axis=1))
-            hi = np.maximum(hi, np.where(w > 0, p.scores[None], -np.inf).max(axis=1))
+            # the extremes over the drawn candidates = over the drawn queries of each query's own
+            # extremes ([B, n_queries], not [B, n_candidates])
+            q_lo = np.full(p.n_queries, np.inf)
+            q_hi = np.full(p.n_queries, -np.inf)
+            np.minimum.at(q_lo, p.query, p.scores)
+            np.maximum.at(q_hi, p.query, p.scores)
+            lo = np.minimum(lo, np.where(c > 0, q_lo[None], np.inf).min(axis=1))
+            hi = np.maximum(hi, np.where(c > 0, q_hi[None], -np.inf).max(axis=1))
     if not np.all(np.isfinite(lo)):
         raise ValueError("a bootstrap replicate drew no scored candidate (every variant pair empty?)")
     thr = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, int(n_thresholds))[None]
     precs, recs = [], []
-    for p, w, c in zip(pairs, weights, counts, strict=True):
+    for p, c in zip(pairs, counts, strict=True):
+        w = np.asarray(c, dtype=np.int64)[:, p.query].astype(np.float64)  # [B, n], one pair at a time
         prec, rec = weighted_precision_recall(p, w, thr, np.asarray(c) @ p.query_positives)
         precs.append(prec)
         recs.append(rec)
