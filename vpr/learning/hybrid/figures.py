@@ -175,12 +175,10 @@ def _retrieval_training(params: Mapping[str, Any]) -> str:
     """How the network of a ``cosplace`` entry was obtained: fine-tuned, from scratch or given weights."""
     if params.get("weights"):
         return "given weights, not fine-tuned"
-    from vpr.learning.runs import read_checkpoint
+    from vpr.learning.runs import kept_checkpoint, read_checkpoint
 
-    p = Path(params["run"])
-    if p.is_dir() and (p / "best.pt").is_file():
-        p = p / "best.pt"
-    init = read_checkpoint(p, "retrieval")["config"].get("model", {}).get("init_weights")
+    config = read_checkpoint(kept_checkpoint(params["run"]), "retrieval")["config"]
+    init = config.get("model", {}).get("init_weights")
     return "fine-tuned" if init else "trained from scratch"
 
 
