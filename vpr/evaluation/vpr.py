@@ -279,7 +279,7 @@ def evaluate_vpr(images: ImageTable, methods: Sequence[EvalMethod], protocol: Vp
         curves[f][subset][name] = c
         auc[name][subset][f] = c.auc()
         rec = recalls[(name, subset, f)]
-        per_pair = np.stack([r.hits.sum(axis=0) / max(int(r.n_pos.sum()), 1) for r in rec])
+        per_pair = np.stack([r.recall() for r in rec])
         recall[name][subset][f] = macro_average(per_pair, [r.setting for r in rec])
     r_rec = {s: {f: float(macro_average([v for _, v in lst], [st for st, _ in lst]))
                  for (s2, f), lst in r_recalls.items() if s2 == s} for s in kinds}

@@ -29,6 +29,7 @@ from vpr.metrics.retrieval import (
     VariantPairScores,
     macro_average,
     pr_auc,
+    recall_from_hits,
     weighted_precision_recall,
 )
 
@@ -80,6 +81,10 @@ class QueryRecall:
                              f"shape {hits.shape}")
         object.__setattr__(self, "hits", hits)
         object.__setattr__(self, "n_pos", n_pos)
+
+    def recall(self) -> np.ndarray:
+        """Recall@K of the pair (:func:`~vpr.metrics.retrieval.recall_from_hits`): float64 ``[K]``."""
+        return recall_from_hits(self.hits, self.n_pos)
 
 
 def draw_counts(n_queries: Sequence[int], replicates: int, seed: int) -> list[np.ndarray]:

@@ -35,6 +35,7 @@ __all__ = [
     "PRCurve",
     "top_k",
     "recall_at_k",
+    "recall_from_hits",
     "recall_at_ks",
     "query_hits",
     "macro_average",
@@ -187,7 +188,12 @@ def recall_at_ks(similarity: np.ndarray, positives: np.ndarray, ks: Sequence[int
     Returns:
         float64 ``[len(ks)]`` in [0, 1]; NaN where the pair has no positives at all.
     """
-    hits, n_pos = query_hits(similarity, positives, ks)
+    return recall_from_hits(*query_hits(similarity, positives, ks))
+
+
+def recall_from_hits(hits: np.ndarray, n_pos: np.ndarray) -> np.ndarray:
+    """Recall@K of one variant pair from its per-query counts (:func:`query_hits`: int ``[n_query, K]``
+    hits and int ``[n_query]`` positives): float64 ``[K]``, NaN where it has no positives at all."""
     if hits.shape[1] == 0:
         return np.zeros(0)
     if int(n_pos.sum()) == 0:
