@@ -216,15 +216,15 @@ def runtime_headline(cfg: ExperimentConfig, results: PoseResults) -> dict[str, A
     stages summed call by call) and ``x_reference`` (median over the reference's median; None
     without a reference)."""
     ref = runtime_reference(cfg, results)
-    ref_ms = float(np.median(call_totals(results.runtimes[ref]))) if ref else None
+    totals = {name: call_totals(times) for name, times in results.runtimes.items()}
+    ref_ms = float(np.median(totals[ref])) if ref else None
     methods = {}
-    for name, times in results.runtimes.items():
-        tot = call_totals(times)
+    for name, tot in totals.items():
         if tot.size == 0:
             continue
-        med = float(np.median(tot))
-        methods[name] = {"median_ms": round(med, 4), "p95_ms": round(float(np.percentile(tot, 95)), 4),
-                         "x_reference": round(med / ref_ms, 4) if ref_ms else None}
+        st = runtime_stats({name: tot})[0]
+        methods[name] = {"median_ms": round(st.median_ms, 4), "p95_ms": round(st.p95_ms, 4),
+                         "x_reference": round(st.median_ms / ref_ms, 4) if ref_ms else None}
     return {"reference": ref, "reference_ms": None if ref_ms is None else round(ref_ms, 4),
             "methods": methods}
 
