@@ -211,8 +211,8 @@ def interval(value: float, samples: np.ndarray, level: float = 0.95) -> Interval
 
 
 def mean_interval(values: Sequence[float], samples: Sequence[np.ndarray], level: float = 0.95) -> Interval:
-    """Mean over members (e.g. training seeds, or ``+1 / -1`` weighted for a difference) and the
-    interval of the mean over paired replicates.
+    """Mean over members (e.g. training seeds; a difference passes its paired differences as one
+    member) and the interval of the mean over paired replicates.
 
     Args:
         values: the members' measured values ``[M]``.
