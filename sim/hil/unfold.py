@@ -1,7 +1,7 @@
 """Unfold real fisheye frames into the dataset's formats, with the simulator's HDR path.
 
 :class:`FisheyeUnfolder` precomputes, per panorama format, one ``cv2.remap`` map from the
-panorama's pixel directions (:func:`sim.render.remap_maps.panorama_directions`: row elevations of
+panorama's pixel directions (:meth:`vpr.data.formats.PanoramaFormat.directions`: row elevations of
 the format, column ``j`` at azimuth ``2*pi*j/w`` counter-clockwise from the camera's forward) to
 fisheye pixels through the calibrated camera model (``CameraModel.project``: equidistant or
 OCamCalib). Directions outside the lens's field of view come out black. ``fisheye`` passes the
@@ -21,7 +21,6 @@ import cv2
 import numpy as np
 
 from sim.camera.models import CameraModel
-from sim.render.remap_maps import panorama_directions
 from vpr.data.formats import get_format
 
 __all__ = ["FisheyeUnfolder", "observe"]
@@ -48,7 +47,7 @@ class FisheyeUnfolder:
             if fmt == FISHEYE:
                 continue
             pf = get_format(fmt)
-            dirs = panorama_directions(pf).reshape(-1, 3)
+            dirs = pf.directions().reshape(-1, 3)
             px = camera.project(dirs)
             ok = camera.in_fov(dirs) & np.all(np.isfinite(px), axis=1)
             px[~ok] = -10.0

@@ -23,7 +23,7 @@ from sim.camera.models import CameraModel
 from sim.render.cube_rig import DEFAULT_FOVY_DEG, face_pixel
 from vpr.data.formats import PanoramaFormat
 
-__all__ = ["RemapMap", "panorama_directions", "fisheye_directions", "build_map", "padded_format",
+__all__ = ["RemapMap", "fisheye_directions", "build_map", "padded_format",
            "MapCache", "face_read_rects"]
 
 
@@ -82,14 +82,6 @@ def face_read_rects(map1: np.ndarray, face_size: int) -> np.ndarray:
     return out
 
 
-def panorama_directions(fmt: PanoramaFormat) -> np.ndarray:
-    """float64 ``[h, w, 3]`` unit vectors (mount frame) of the panorama's pixel centres."""
-    el = fmt.elevations[:, None]
-    az = fmt.azimuths[None, :]
-    return np.stack(np.broadcast_arrays(np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
-                                        np.sin(el)), axis=-1)
-
-
 def fisheye_directions(camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors ``[H, W, 3]`` (float64) of the fisheye pixels and bool ``[H, W]`` in-view mask."""
     w, h = camera.size
@@ -145,7 +137,7 @@ class MapCache:
         """Map for panorama format ``fmt`` with ``pad`` extra rows each end (for prefiltering)."""
         key = ("pano", fmt.name, fmt.width, fmt.elevations.tobytes(), pad)
         if key not in self._maps:
-            dirs = panorama_directions(padded_format(fmt, pad))
+            dirs = padded_format(fmt, pad).directions()
             self._maps[key] = build_map(dirs, self.face_size, self.fovy_deg)
         return self._maps[key]
 

@@ -71,6 +71,14 @@ class PanoramaFormat:
         """float64 ``[w]``: azimuth of each column in radians, ``2*pi*j/w``."""
         return 2.0 * np.pi * np.arange(self.width) / self.width
 
+    def directions(self) -> np.ndarray:
+        """float64 ``[h, w, 3]`` unit vectors (camera / mount frame: x forward, y left, z up) of the
+        pixel centres."""
+        el = self.elevations[:, None]
+        az = self.azimuths[None, :]
+        return np.stack(np.broadcast_arrays(np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
+                                            np.sin(el)), axis=-1)
+
     def edge_filtered(self) -> PanoramaFormat:
         """The format after the vertical edge filter: one row fewer, each row midway between two."""
         mid = 0.5 * (self.elevations[:-1] + self.elevations[1:])

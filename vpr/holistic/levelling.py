@@ -71,11 +71,8 @@ class Leveller:
 
     def __init__(self, fmt: str | PanoramaFormat) -> None:
         self.fmt = get_format(fmt) if isinstance(fmt, str) else fmt
-        el = self.fmt.elevations
-        az = self.fmt.azimuths
-        e, a = np.meshgrid(el, az, indexing="ij")
         #: float64 ``[h, w, 3]`` unit direction of every upright pixel (camera frame)
-        self._dirs = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
+        self._dirs = self.fmt.directions()
         self._pad = self.fmt.width // 4
 
     def maps(self, up: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
