@@ -215,9 +215,10 @@ def _run_local(spec: DatasetSpec, out: Path, origins: dict[str, tuple[float, flo
 def resolved_lighting(spec: DatasetSpec, scene: str) -> str:
     """The lighting mode (``classic`` / ``baked``) a setting of ``scene`` renders with: the dataset
     spec's ``lighting``, else the scene spec's default."""
+    from sim.world.builder import resolve_lighting
     from sim.world.spec import load_spec
 
-    return str(spec.lighting or load_spec(scene).data["lighting"])
+    return resolve_lighting(load_spec(scene).data, spec.lighting)
 
 
 def _prebake(spec: DatasetSpec, jobs: list, workers: int, progress: bool) -> None:

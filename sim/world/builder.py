@@ -298,6 +298,15 @@ def _default_pose(data: dict, prints: list[Footprint]) -> tuple[float, float, fl
     raise ValueError(f"{data['name']}: no free default pose found")
 
 
+def resolve_lighting(data: dict, lighting: str | None = None, batch_static: bool = True) -> str:
+    """The lighting mode a scene is built with: ``lighting`` if given, else the scene spec's
+    ``lighting`` (``data``: the loaded spec's mapping), which a build without ``batch_static``
+    cannot use (classic then)."""
+    if lighting is not None:
+        return lighting
+    return str(data["lighting"]) if batch_static else "classic"
+
+
 def build_scene(
     name_or_path: str | Path,
     seed: int | None = None,
@@ -339,8 +348,7 @@ def build_scene(
             f"unknown variant {vname!r} of scene {sspec.name!r}; valid: {', '.join(sspec.variants)}"
         )
     v = sspec.variants[vname]
-    if lighting is None:
-        lighting = data["lighting"] if batch_static else "classic"
+    lighting = resolve_lighting(data, lighting, batch_static)
     if lighting not in ("classic", "baked"):
         raise ValueError(f"lighting must be 'classic' or 'baked', got {lighting!r}")
     if lighting == "baked" and not batch_static:
