@@ -153,7 +153,8 @@ def bench_hybrid_command(args: argparse.Namespace) -> int:
     presets = [p.strip() for p in args.presets.split(",") if p.strip()]
     if not presets:
         raise ValueError("--presets: expected a comma-separated list of hybrid presets, got an empty list")
-    fig = run_benchmark(presets, args.format, args.batches, args.threads, args.seed, progress=not args.json)
+    fig = run_benchmark(presets, args.format, args.batches, args.threads, args.seed, progress=not args.json,
+                        cnn_precision=args.cnn_precision)  # fmt: skip
     print(json.dumps(fig) if args.json else format_report(fig))
     return 0
 
@@ -170,5 +171,7 @@ def register_bench(subparsers: argparse._SubParsersAction) -> None:
         "--threads", type=int_range(1, 256), default=None, help="torch threads (default: the preset's)"
     )
     b.add_argument("--seed", type=int_range(0, 2**31 - 1), default=0)
+    b.add_argument("--cnn-precision", choices=("float32", "bfloat16"), default=None,
+                   help="arithmetic of the CNN (default: the preset's model.cnn_precision)")  # fmt: skip
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=bench_hybrid_command)

@@ -41,7 +41,7 @@ import torch
 
 from vpr.data.formats import get_format
 from vpr.holistic.synthetic import random_scene, render
-from vpr.learning.hybrid.models import HybridModel
+from vpr.learning.hybrid.models import HybridModel, resolve_model_conf
 from vpr.learning.hybrid.train import resolve_config
 from vpr.learning.runs import load_config
 from vpr.learning.triplets import Batch, batch_distances, triplet_loss
@@ -134,7 +134,7 @@ def _batch(rng: np.random.Generator, pool: int, m: int, n: int) -> Batch:
 
 def bench_training(
     preset: str, fmt: str = "pano384", batches: int = 3, threads: int | None = None, seed: int = 0,
-    pool: int = 24,
+    pool: int = 24, cnn_precision: str | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Time ``batches`` training steps (after one warm-up step) of ``preset`` on the CPU.
 
@@ -145,15 +145,20 @@ def bench_training(
         threads: torch threads (default: the preset's ``training.threads``).
         seed: seed of the pool, the model and the triplet draws.
         pool: synthetic images to draw triplets from.
+        cnn_precision: ``model.cnn_precision`` to time instead of the preset's (``"float32"`` or
+            ``"bfloat16"``; :data:`vpr.learning.hybrid.models.CNN_PRECISIONS`).
 
     Returns:
-        ``preset``, ``format``, ``threads``, ``triplets`` per batch, ``batch_s``, ``triplets_per_s``,
+        ``preset``, ``format``, ``cnn_precision``, ``threads``, ``triplets`` per batch, ``batch_s``,
+        ``triplets_per_s``,
         the seconds of every phase of :data:`PHASES`, and against the in-run reference
         (:func:`reference_conv_s`, module docstring): ``reference_s``, ``batch_refs`` and
         ``<phase>_refs``, ``triplets_per_ref``, ``cnn_gflop``, ``cnn_gflop_per_s``,
         ``reference_gflop_per_s``, ``cnn_vs_reference_rate``, ``cnn_bound_triplets_per_s``.
     """
     cfg = resolve_config(load_config(preset, "hybrid"))
+    if cnn_precision is not None:
+        cfg["model"] = resolve_model_conf({**cfg["model"], "cnn_precision": cnn_precision})
     if cfg["objective"] != "triplet":
         raise ValueError(
             f"bench hybrid: preset {preset!r} has objective {cfg['objective']!r}, expected 'triplet'"
@@ -217,7 +222,8 @@ def bench_training(
         torch.set_num_threads(old_threads)
     med = {key: float(np.median([r[key] for r in rows])) for key in rows[0]}
     m = int(s["triplets"])
-    out = {"preset": preset, "format": fmt, "threads": n_threads, "triplets": m, "batches": batches,
+    out = {"preset": preset, "format": fmt, "cnn_precision": cfg["model"]["cnn_precision"],
+           "threads": n_threads, "triplets": m, "batches": batches,
            **med, "triplets_per_s": m / med["batch_s"], "reference_s": ref}  # fmt: skip
     for key in (*PHASES, "batch_s"):
         out[key[:-2] + "_refs"] = med[key] / ref
@@ -232,14 +238,14 @@ def bench_training(
 
 def run_benchmark(
     presets: Sequence[str] = PRESETS, fmt: str = "pano384", batches: int = 3, threads: int | None = None,
-    seed: int = 0, progress: bool = True,
+    seed: int = 0, progress: bool = True, cnn_precision: str | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """:func:`bench_training` for every preset; ``{"presets": [figures, ...]}``."""
     out = []
     for name in presets:
         if progress:
             print(f"bench hybrid: {name} ({batches} batches + 1 warm-up) ...", file=sys.stderr, flush=True)
-        out.append(bench_training(name, fmt, batches, threads, seed))
+        out.append(bench_training(name, fmt, batches, threads, seed, cnn_precision=cnn_precision))
     return {"presets": out}
 
 

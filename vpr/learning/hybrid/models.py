@@ -42,7 +42,9 @@ from vpr.holistic.template import build_template
 from vpr.learning.hybrid.cnn import PreprocessingCNN
 from vpr.learning.images import images_to_tensor
 
-__all__ = ["MODEL_DEFAULTS", "METHODS", "resolve_model_conf", "HybridModel", "feature_format"]
+__all__ = [
+    "MODEL_DEFAULTS", "METHODS", "CNN_PRECISIONS", "resolve_model_conf", "HybridModel", "feature_format",
+]  # fmt: skip
 
 METHODS = ("compass", "minwarping")
 
@@ -59,7 +61,11 @@ MODEL_DEFAULTS: dict[str, Any] = {
     "fine_search": True,  # paper 000: fine search on during training (MinWarping)
     "fine_samples": 1024,
     "fine_std": 0.03,
+    "cnn_precision": "float32",  # "float32", or "bfloat16": the CNN under autocast (see HybridModel.features)
 }
+
+#: arithmetic of the CNN (``model.cnn_precision``); the compass / MinWarping always run in float32
+CNN_PRECISIONS = {"float32": None, "bfloat16": torch.bfloat16}
 
 
 def resolve_model_conf(conf: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -75,6 +81,11 @@ def resolve_model_conf(conf: Mapping[str, Any] | None) -> dict[str, Any]:
         out["cnn_preset"] = "vc" if out["method"] == "compass" else "mw"
     if not isinstance(out["downsample"], int) or out["downsample"] < 1:
         raise ValueError(f"hybrid model 'downsample': expected a positive integer, got {out['downsample']!r}")
+    if out["cnn_precision"] not in CNN_PRECISIONS:
+        raise ValueError(
+            f"hybrid model 'cnn_precision': expected one of {list(CNN_PRECISIONS)}, "
+            f"got {out['cnn_precision']!r}"
+        )
     out["cnn"] = dict(out["cnn"] or {})
     return out
 
@@ -126,11 +137,24 @@ class HybridModel(nn.Module):
         return self.conf["method"]
 
     def features(self, images: Tensor) -> Tensor:
-        """Raw ``[B x c x h x w]`` in [0, 1] -> CNN outputs ``[B x 3 x h/f x w/f]`` in (0, 1)."""
+        """Raw ``[B x c x h x w]`` in [0, 1] -> CNN outputs float32 ``[B x 3 x h/f x w/f]`` in (0, 1).
+
+        With ``cnn_precision: bfloat16`` the CNN runs under ``torch.autocast`` (convolutions in
+        bfloat16 with float32 weights and gradients kept by the optimiser; on CPUs with AVX-512 BF16
+        about 1.6x faster forward + backward than float32 at 384 x 64); its outputs are cast back to
+        float32, so the compass / MinWarping and the loss stay in float32. The outputs then differ
+        from the float32 CNN's by a few 1e-3 on average and up to a few 1e-2 (bfloat16 keeps 8
+        significant bits).
+        """
         f = self.conf["downsample"]
         if f > 1:
             images = F.avg_pool2d(images, f)
-        return self.cnn(images)
+        low = CNN_PRECISIONS[self.conf["cnn_precision"]]
+        if low is None:
+            return self.cnn(images)
+        with torch.autocast(images.device.type, dtype=low):
+            out = self.cnn(images)
+        return out.float()
 
     def stack(self, snap_feat: Tensor, curr_feat: Tensor) -> Tensor:
         """Scale-plane stack ``[B x K x w x w]`` of feature pairs ``[B x 3 x h x w]``."""

@@ -20,6 +20,7 @@ def test_bench_hybrid_json_smoke(capsys):
     assert [r["preset"] for r in fig["presets"]] == ["hybrid-mw-tiny", "hybrid-vc-tiny"]
     for r in fig["presets"]:
         assert r["triplets"] == 4 and r["threads"] == 1 and r["format"] == "pano288"
+        assert r["cnn_precision"] == "float32"  # the tiny presets' default
         assert np.isfinite(r["triplets_per_s"]) and r["triplets_per_s"] > 0
         assert all(r[p] >= 0 for p in PHASES)
         # the phases partition the batch: their sum is its time (up to the stamps' overhead)
@@ -39,6 +40,16 @@ def test_bench_hybrid_json_smoke(capsys):
         assert np.isclose(r["cnn_vs_reference_rate"], r["cnn_gflop_per_s"] / r["reference_gflop_per_s"])
     text = format_report(fig)
     assert "triplets/s" in text and "hybrid-vc-tiny" in text and "[x ref]" in text and "GFLOP/s" in text
+
+
+def test_bench_hybrid_cnn_precision_override(capsys):
+    args = ["bench", "hybrid", "--json", "--presets", "hybrid-vc-tiny", "--format", "pano288",
+            "--batches", "1", "--threads", "1", "--cnn-precision", "bfloat16"]  # fmt: skip
+    assert main(args) == 0
+    (r,) = json.loads(capsys.readouterr().out)["presets"]
+    assert r["cnn_precision"] == "bfloat16" and r["triplets_per_s"] > 0
+    assert main(["bench", "hybrid", "--cnn-precision", "float16"]) == 2
+    assert "--cnn-precision" in capsys.readouterr().err
 
 
 def test_conv_gflop_counts_the_paper_cnn():

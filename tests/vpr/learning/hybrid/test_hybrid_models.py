@@ -33,6 +33,30 @@ def test_distance_shape_range_and_gradient(method):
     assert all(g is not None for g in grads) and any(float(g.abs().sum()) > 0 for g in grads)
 
 
+@pytest.mark.parametrize("method", ["compass", "minwarping"])
+def test_bfloat16_cnn_close_to_float32_deterministic_and_trains(method):
+    x = torch.from_numpy(_images(4).astype(np.float32) / 255)[:, None]
+    runs = []
+    for precision in ("float32", "bfloat16", "bfloat16"):
+        torch.manual_seed(0)
+        model = HybridModel({"method": method, **SMALL, "cnn_precision": precision}, FMT)
+        feat = model.features(x)
+        assert feat.dtype == torch.float32
+        d = model(x[:2], x[2:])
+        d.sum().backward()
+        grad = model.cnn.head.weight.grad
+        runs.append((feat.detach(), d.detach(), grad.clone()))
+    (f32, d32, g32), (fb, db, gb), (fb2, db2, gb2) = runs
+    # bfloat16 keeps 8 significant bits: outputs in (0, 1) close, not equal
+    diff = (f32 - fb).abs()
+    assert 0 < float(diff.mean()) < 5e-3 and float(diff.max()) < 5e-2
+    torch.testing.assert_close(db, d32, atol=2e-2, rtol=0)
+    assert float(gb.abs().sum()) > 0
+    torch.testing.assert_close(gb, g32, atol=0.1 * float(g32.abs().max()), rtol=0)
+    # same seed, same result, bit for bit
+    assert torch.equal(fb, fb2) and torch.equal(db, db2) and torch.equal(gb, gb2)
+
+
 def test_feature_format_elevations():
     ff = feature_format(FMT, 4, 3)
     assert (ff.height, ff.width, ff.channels) == (12, 72, 3)
@@ -44,6 +68,8 @@ def test_model_config_errors():
         resolve_model_conf({"methd": "compass"})
     with pytest.raises(ValueError, match="'method'"):
         resolve_model_conf({"method": "sift"})
+    with pytest.raises(ValueError, match="'cnn_precision'"):
+        resolve_model_conf({"cnn_precision": "float16"})
     with pytest.raises(ValueError, match="must divide the feature width"):
         HybridModel({"method": "minwarping", "downsample": 4, "n_alpha": 50}, FMT)
 
