@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "grid_float.hpp"
 #include "hamming.hpp"
 #include "kernels.hpp"
 #include "relpose.hpp"
@@ -721,6 +722,69 @@ nb::tuple hamming_match(const In<uint8_t, 2>& a, const In<uint8_t, 2>& b) {
     return nb::make_tuple(out(r.j1), out(r.d1), out(r.d2), out(r.col_arg));
 }
 
+// level == nullptr: raw entries (level 0 everywhere, as grid_winners reads them).
+pn::FloatTemplate float_template(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const int32_t* level,
+                                 std::size_t n_level, const In<int32_t, 1>& plane, const In<int32_t, 1>& shift,
+                                 const char* what) {
+    const std::size_t w = stack.shape(3);
+    if (stack.shape(2) != w || w < 1 || w > (1u << 15) || stack.shape(1) < 1 ||
+        stack.shape(1) > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        stack.shape(0) > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument(std::string(what) + ": stack must be float32 [B, K, w, w] with 1 <= w <= 32768");
+    if (offsets.shape(0) != w + 1)
+        throw std::invalid_argument(std::string(what) + ": offsets must be int32 [w + 1] = [" + std::to_string(w + 1) +
+                                    "], got [" + std::to_string(offsets.shape(0)) + "]");
+    const std::size_t e = shift.shape(0);
+    if ((level != nullptr && n_level != e) || plane.shape(0) != e || offsets.data()[w] != static_cast<int32_t>(e) ||
+        e > static_cast<std::size_t>(std::numeric_limits<int32_t>::max()))
+        throw std::invalid_argument(std::string(what) + ": level, plane and shift must be int32 [E] with E = offsets[w]");
+    for (std::size_t x = 0; x < w; ++x)
+        if (offsets.data()[x] < 0 || offsets.data()[x] > offsets.data()[x + 1])
+            throw std::invalid_argument(std::string(what) + ": offsets must be non-decreasing from 0");
+    pn::FloatTemplate t;
+    t.w = static_cast<int>(w);
+    t.offsets = offsets.data();
+    t.level = level;
+    t.plane = plane.data();
+    t.shift = shift.data();
+    return t;
+}
+
+Out<float> grid_min_scores(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& level,
+                           const In<int32_t, 1>& plane, const In<int32_t, 1>& shift, int n_alpha, int n_psi,
+                           int threads) {
+    const pn::FloatTemplate t = float_template(stack, offsets, level.data(), level.shape(0), plane, shift,
+                                                 "grid_min_scores");
+    if (n_alpha < 1 || n_psi < 1 || t.w % n_alpha != 0 || t.w % n_psi != 0)
+        throw std::invalid_argument("grid_min_scores: n_alpha and n_psi must divide the width " + std::to_string(t.w));
+    float* d = nullptr;
+    const std::size_t b = stack.shape(0);
+    auto out = new_array<float>({b, static_cast<std::size_t>(n_alpha), static_cast<std::size_t>(n_psi)}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::grid_min_scores(stack.data(), static_cast<int>(b), static_cast<int>(stack.shape(1)), t, n_alpha, n_psi, d,
+                            std::max(1, threads));
+    }
+    return out;
+}
+
+Out<int64_t> grid_winners(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& plane,
+                          const In<int32_t, 1>& shift, const In<int64_t, 2>& alpha_col, const In<int64_t, 2>& psi_col) {
+    const std::size_t b = stack.shape(0), h = alpha_col.shape(1);
+    if (alpha_col.shape(0) != b || psi_col.shape(0) != b || psi_col.shape(1) != h ||
+        h > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument("grid_winners: alpha_col and psi_col must be int64 [B, H] with B = the stack's batch");
+    const pn::FloatTemplate t = float_template(stack, offsets, nullptr, 0, plane, shift, "grid_winners");
+    int64_t* d = nullptr;
+    auto out = new_array<int64_t>({b, h, stack.shape(3)}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::grid_winners(stack.data(), static_cast<int>(b), static_cast<int>(stack.shape(1)), t, alpha_col.data(),
+                         psi_col.data(), static_cast<int>(h), d);
+    }
+    return out;
+}
+
 void check_bearings(const In<double, 2>& x1, const In<double, 2>& x2, const char* what) {
     if (x1.shape(1) != 3 || x2.shape(1) != 3 || x1.shape(0) != x2.shape(0))
         throw std::invalid_argument(std::string(what) + ": x1 and x2 must be float64 [n, 3] of the same shape");
@@ -813,6 +877,17 @@ NB_MODULE(_kernels, m) {
           "Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, "
           "int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row "
           "of every column (ties: lowest index).");
+
+    m.def("grid_min_scores", &grid_min_scores, "stack"_a.noconvert(), "offsets"_a.noconvert(), "level"_a.noconvert(),
+          "plane"_a.noconvert(), "shift"_a.noconvert(), "n_alpha"_a, "n_psi"_a, "threads"_a = 1,
+          "float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a "
+          "template of sliding-min windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]); grid "
+          "steps w / n_alpha and w / n_psi; batch items on `threads` threads (the torch backend's CPU forward).");
+    m.def("grid_winners", &grid_winners, "stack"_a.noconvert(), "offsets"_a.noconvert(), "plane"_a.noconvert(),
+          "shift"_a.noconvert(), "alpha_col"_a.noconvert(), "psi_col"_a.noconvert(),
+          "int64 [B, H, w] flat index k*w*w + i*w + j into each float32 [K, w, w] stack of the first smallest raw "
+          "template entry (int32 CSR offsets [w + 1]; plane, shift [E]) of every column offset for the hypotheses "
+          "int64 [B, H] (alpha_col, psi_col); -1 where an offset has no entries (the torch backend's backward).");
 
     nb::class_<Stack>(m, "Stack", "Immutable scale-plane stack of one pair (made by a kernel's stack()).")
         .def("planes", &Stack::planes, "float32 [K, w, w] dequantised D_k(i, j) (channel sums).")

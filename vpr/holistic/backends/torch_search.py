@@ -18,14 +18,15 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   entry count, so a slot is a prefix); per slot one ``index_select`` copies the blocks of all its
   offsets and one ``minimum`` folds them in (about 25 slots instead of ~3000 small operations).
   The per-offset minima are then rotated back by their offset and summed along a strided
-  diagonal. On the CPU for ``w >= COMPILE_MIN_WIDTH`` the hard min is instead one
-  ``torch.compile``d kernel per pair (:func:`_grid_min_sum`) over the same bank stored row-major
-  (stack row outermost): it sums over stack rows, so one row's block stays in cache while every
-  hypothesis reads it, folds each column offset's entries with a tree of minima and needs neither
-  the per-offset minima nor the rotation (about 0.5-0.65x the slot gathers' time at 288 columns;
-  the eager slot gathers when compilation is off or fails). The soft min runs the slots over the
-  raw entries: a hard-min pass for the stabiliser, then ``sum exp``. Large buffers are reused
-  between calls of a thread.
+  diagonal. The soft min runs the slots over the raw entries: a hard-min pass for the stabiliser,
+  then ``sum exp``. Large buffers are reused between calls of a thread.
+- The hard-min grid of a CPU float32 stack (training and the backend on the CPU;
+  :class:`_NativeGridMin`): the native float kernel ``vpr._native.grid_min_scores`` reads the
+  unsheared stack row by row, builds that row's sliding minima in a cache-sized buffer and adds
+  each grid row's min over its column offset's windows (vectors along psi); its backward asks
+  ``grid_winners`` for the winning entry of every column offset of the cells that carry a
+  gradient. ``PANONAV_TORCH_NATIVE=0`` (or an unbuilt extension) selects the eager slot gathers,
+  which compute the same values up to float32 summation order.
 - Other grids and arbitrary pairs (the fine search; :func:`_pairs_hard`): column offsets sorted by
   their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
   window entries per chunk (the indices computed once when the batch shares the pairs), padded
@@ -42,6 +43,7 @@ softmax weights and scatters ``weights * grad``.
 from __future__ import annotations
 
 import math
+import os
 import threading
 from dataclasses import dataclass
 
@@ -50,18 +52,20 @@ import torch
 from torch import Tensor
 
 from vpr.holistic.backends.torch_planes import (
-    COMPILE_MIN_WIDTH,
     Temperature,
     cached,
     check_stack,
     compass_sums,
-    compile_enabled,
-    run_compiled,
     shear,
     softmin,
     temperatures,
 )
 from vpr.holistic.template import Template
+
+try:
+    from vpr._native import _kernels
+except ImportError:  # the extension is not built: the eager paths
+    _kernels = None
 
 __all__ = ["search", "scores_at", "soft_argmin_pose", "hypothesis_columns"]
 
@@ -273,12 +277,6 @@ class _GridPlan:
             prefix) and int64 ``[X_s]`` offsets of their ``s``-th entry's ``[n_alpha x n_psi]`` block
             in the flattened bank of one pair.
         width: bank columns ``V`` per row (``2 n_psi - 1``).
-        entries: int64 ``[w x S]`` (``S`` = the number of slots) for the row-major bank of
-            :func:`_grid_min_sum`: per column offset ``x``, the position of each of its entries in
-            one stack row's block, ``(n sp + y mod sp) V + y // sp`` for bank channel ``n`` and
-            shift ``y``; an offset with fewer than ``S`` entries repeats its first (the min is the
-            same); one without entries reads the block's zero tail (it contributes 0).
-        row_size: floats per stack row in that bank: ``(N sp + 1) V`` (``N`` channels, zero tail).
     """
 
     planes: np.ndarray
@@ -287,8 +285,6 @@ class _GridPlan:
     perm: Tensor
     slots: list[tuple[int, Tensor]]
     width: int
-    entries: Tensor
-    row_size: int
 
 
 def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: torch.device) -> _GridPlan:
@@ -322,9 +318,6 @@ def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: t
         v_width = 2 * npsi - 1
         block = na * v_width  # values per (channel, r_a, r_p) in the bank
         n_slots = int(counts.max()) if order.size else 0
-        n_chan = int(sum(per_level))
-        row_size = (n_chan * sp + 1) * v_width
-        entries = np.full((w, max(1, n_slots)), n_chan * sp * v_width, dtype=np.int64)  # the zero tail
         slots = []
         for i in range(n_slots):
             xs = order[counts[order] > i]
@@ -332,14 +325,10 @@ def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: t
             y = np.array([shifts[x][i] for x in xs], dtype=np.int64) % w
             chan = (n * sa + xs % sa) * sp + y % sp
             slots.append((int(xs.size), torch.as_tensor(chan * block + y // sp, device=device)))
-            entries[xs, i] = (n * sp + y % sp) * v_width + y // sp
-            if i == 0:
-                entries[xs, 1:] = entries[xs, :1]
         u = torch.as_tensor(order // sa, device=device)
         perm = np.full(w, order.size, dtype=np.int64)
         perm[order] = np.arange(order.size)
-        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width,
-                         torch.as_tensor(entries, device=device), row_size)  # fmt: skip
+        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width)
 
     return cached(template, ("grid_plan", na, npsi, windowed, str(device)), build)
 
@@ -417,42 +406,14 @@ def _rotate_sum(h: Tensor, plan: _GridPlan, na: int) -> Tensor:
 
 
 def _grid_hard(q: Tensor, template: Template, na: int, npsi: int) -> Tensor:
-    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid.
-
-    On the CPU for ``w >= COMPILE_MIN_WIDTH`` (when ``torch.compile`` is enabled) one compiled
-    kernel per pair (:func:`_grid_min_sum`) over a row-major bank; otherwise (and if compilation
-    fails) per slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks and one
-    ``minimum`` (:func:`_grid_hard_eager`).
-    """
+    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid
+    in eager ops: per pair and slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks
+    and one ``minimum`` (:func:`_grid_hard_eager`). CPU float32 stacks take the native kernel
+    instead (:class:`_NativeGridMin`)."""
     plan = _grid_plan(template, na, npsi, True, q.device)
-    b, _, w, _ = q.shape
     if not plan.slots:
-        return q.new_zeros((b, na, npsi))
-    if not (q.device.type == "cpu" and w >= COMPILE_MIN_WIDTH and compile_enabled()):
-        return torch.cat([_grid_hard_eager(q[i : i + 1], plan, na, npsi) for i in range(b)])
-    total = q.new_empty((b, na, npsi))
-    flat = _workspace("row_bank", (w * plan.row_size,), q)
-    bank = _row_bank_view(flat, plan, na, npsi)
-    for i in range(b):
-        _grid_bank(q[i : i + 1], plan, na, npsi, bank)
-        total[i] = run_compiled(
-            "grid_min_sum",
-            _grid_min_sum,
-            (flat, plan.entries, na, npsi),
-            lambda i=i: _grid_hard_eager(q[i : i + 1], plan, na, npsi)[0],
-            "the eager slot gathers",
-        )
-    return total
-
-
-def _row_bank_view(flat: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
-    """The ``[1 x N x sa x sp x n_alpha x V]`` bank of :func:`_grid_bank` as a view of the row-major
-    buffer ``flat`` ``[w * R]`` of :func:`_grid_min_sum` (whose zero tails this sets)."""
-    w = flat.numel() // plan.row_size
-    rows = flat.view(w, plan.row_size)
-    rows[:, -plan.width :] = 0.0  # the zero tail read by offsets without entries
-    n_chan, sa, sp = sum(plan.per_level), w // na, w // npsi
-    return rows[:, : -plan.width].view(na, sa, n_chan, sp, plan.width).permute(2, 1, 3, 0, 4)[None]
+        return q.new_zeros((q.shape[0], na, npsi))
+    return torch.cat([_grid_hard_eager(q[i : i + 1], plan, na, npsi) for i in range(q.shape[0])])
 
 
 def _grid_hard_eager(q: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
@@ -465,34 +426,6 @@ def _grid_hard_eager(q: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
     view = _blocks_view(_grid_bank(q, plan, na, npsi, bank), na, npsi, plan.width)
     _slot_min(view, plan, h[:x_max], scratch)
     return _rotate_sum(h, plan, na)[None]
-
-
-def _min_tree(values: list[Tensor]) -> Tensor:
-    """Elementwise minimum of ``values`` as a balanced tree (depth ``log2 n``, not a chain of ``n``)."""
-    while len(values) > 1:
-        values = [torch.minimum(*values[i : i + 2]) if i + 1 < len(values) else values[i]
-                  for i in range(0, len(values), 2)]  # fmt: skip
-    return values[0]
-
-
-def _grid_min_sum(flat: Tensor, entries: Tensor, na: int, npsi: int) -> Tensor:
-    """The compiled kernel of :func:`_grid_hard`: ``[n_alpha x n_psi~]`` scores of one pair.
-
-    ``flat``: the row-major bank, float ``[w * R]``: stack row ``i``'s block of ``R`` floats holds
-    its ``N x sp x V`` bank values (see :func:`_grid_bank`) and a zero tail; ``entries``: int64
-    ``[w x S]``, :attr:`_GridPlan.entries`. ``out[a, t] = sum_i min_s flat[i R + e[x, s] + t]``
-    with ``x = (i - sa a) mod w``: summing over the stack row ``i`` (the reduction's outer loop)
-    keeps one row's block (about 110 kB at 288 columns) in cache while every hypothesis row reads
-    it; the ``S`` reads are folded by a tree of minima, vectorised along ``t``.
-    """
-    w, n_slots = entries.shape
-    row = flat.numel() // w
-    sa = w // na
-    view = flat.as_strided((flat.numel() - npsi + 1, npsi), (1, 1))  # row o = flat[o : o + n_psi]
-    i = torch.arange(w, device=flat.device)[:, None]
-    a = torch.arange(na, device=flat.device)[None, :]
-    ent = entries[(i - sa * a) % w] + (i * row)[:, :, None]  # [w, n_alpha, S]
-    return _min_tree([view[ent[:, :, s]] for s in range(n_slots)]).sum(0)
 
 
 def _slot_min(view: Tensor, plan: _GridPlan, out: Tensor, scratch: Tensor) -> None:
@@ -729,6 +662,90 @@ def _raw_bank(q: Tensor, template: Template, hyp: _Hyp) -> tuple[Tensor, Tensor 
     return bank, blocks, _chunks(template, False, _chunk_size(b, math.prod(hyp.shape)), q.device)
 
 
+NATIVE_ENV = "PANONAV_TORCH_NATIVE"
+
+
+def native_enabled() -> bool:
+    """Whether the CPU float32 hard-min grid search may use the native float kernel
+    (``vpr._native.grid_min_scores``; environment ``PANONAV_TORCH_NATIVE=0`` switches it off, e.g. to
+    compare with the eager slot gathers, which compute the same values)."""
+    return os.environ.get(NATIVE_ENV, "1").strip() != "0" and _kernels is not None
+
+
+def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
+    """int32 CSR of the template for the native kernels: ``offsets [w + 1]`` and per entry ``level``,
+    ``plane``, ``shift`` ``[E]`` (``windowed``: the sliding-min windows of :func:`_windows`, their
+    first shift; else the raw entries, level 0)."""
+
+    def build() -> tuple[np.ndarray, ...]:
+        w = template.width
+        if windowed:
+            win = _windows(template)
+            n = [win.levels[b] for b in win.bank]
+            level = [v[:, 0] for v in n]
+            plane = [v[:, 1] for v in n]
+            shift = list(win.shift)
+        else:
+            shift = [np.asarray(template.entries(x)[0]) for x in range(w)]
+            plane = [np.asarray(template.entries(x)[1]) for x in range(w)]
+            level = [np.zeros(len(v), np.int64) for v in shift]
+        offsets = np.concatenate([[0], np.cumsum([len(v) for v in shift])]).astype(np.int32)
+
+        def cat(parts: list[np.ndarray]) -> np.ndarray:
+            return np.concatenate([np.zeros(0, np.int64), *parts]).astype(np.int32)
+
+        return offsets, cat(level), cat(plane), cat(shift) % w  # shifts may be negative: mod w
+
+    return cached(template, ("native_csr", windowed), build)
+
+
+class _NativeGridMin(torch.autograd.Function):
+    """Hard-min scores ``[B x n_alpha x n_psi]`` (natural psi order) of the fast grid of a CPU float32
+    stack ``[B x K x w x w]`` by the native float kernel, which reads the stack itself (no shear).
+
+    Backward: the native kernel returns, for the hypotheses that carry a gradient (usually the best
+    cell only), the stack entry that wins each column offset (the first smallest raw template
+    entry: the subgradient of the min); the gradient is scattered to those ``w`` entries per cell.
+    """
+
+    @staticmethod
+    def forward(ctx, stack: Tensor, template: Template, hyp: _Hyp) -> Tensor:
+        s = stack.detach().contiguous()
+        offsets, level, plane, shift = _native_csr(template, True)
+        na, npsi = hyp.shape
+        out = _kernels.grid_min_scores(s, offsets, level, plane, shift, na, npsi, torch.get_num_threads())
+        ctx.save_for_backward(s)
+        ctx.template, ctx.hyp = template, hyp
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        (s,) = ctx.saved_tensors
+        hyp = ctx.hyp
+        b, k, w, _ = s.shape
+        na, npsi = hyp.shape
+        flat_grad = grad.reshape(b, -1)
+        cells = torch.nonzero(flat_grad.ne(0).any(0))[:, 0]
+        gs = torch.zeros((b, k * w * w), dtype=s.dtype)
+        if cells.numel():
+            alpha = (cells // npsi) * (w // na)
+            psi = (cells % npsi) * (w // npsi)
+            offsets, _, plane, shift = _native_csr(ctx.template, False)
+            alpha, psi = (v[None].expand(b, -1).contiguous() for v in (alpha, psi))
+            idx = torch.from_numpy(_kernels.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
+            src = flat_grad[:, cells, None].expand(idx.shape)
+            empty = idx < 0
+            if bool(empty.any()):
+                idx, src = idx.clamp(min=0), src.masked_fill(empty, 0.0)
+            gs.scatter_add_(1, idx.reshape(b, -1), src.reshape(b, -1))
+        return gs.view(b, k, w, w), None, None
+
+
+def _native_grid(stack: Tensor, hyp: _Hyp) -> bool:
+    """Whether :class:`_NativeGridMin` serves this search: CPU float32, fast grid, kernel enabled."""
+    return hyp.fast and stack.device.type == "cpu" and stack.dtype == torch.float32 and native_enabled()
+
+
 def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: float | None) -> Tensor:
     """Scores ``[B x Ha x Hp]`` (grid) or ``[B x H]`` (pairs) of hypotheses in columns."""
     b, k, w, _ = stack.shape
@@ -736,6 +753,8 @@ def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: fl
         raise ValueError(f"template: built for width {template.width}, the stack has width {w}")
     if template.n_entries and int(np.max(template.plane)) >= k:
         raise ValueError(f"template: uses plane {int(np.max(template.plane))}, the stack has {k} planes")
+    if t_entries is None and _native_grid(stack, hyp):
+        return _NativeGridMin.apply(stack, template, hyp)
     q = shear(stack)
     if t_entries is None:
         return _HardTemplateMin.apply(q, template, hyp)

@@ -120,10 +120,12 @@ def test_search_matches_reference(w, n_alpha, n_psi):
     s, c = _images(rng, 3, 5, w, 1), _images(rng, 3, 5, w, 1)
     stacks = np.stack([ref.scale_plane_stack(s[b], c[b], tab) for b in range(3)])
     a, p, score, grid = wts.search(torch.from_numpy(stacks), tpl, n_alpha, n_psi)
-    a32, p32, _, _ = wts.search(wt.scale_plane_stack(_t(s), _t(c), tab), tpl, n_alpha, n_psi)
+    a32, p32, _, grid32 = wts.search(wt.scale_plane_stack(_t(s), _t(c), tab), tpl, n_alpha, n_psi)
     for b in range(3):
         ra, rp, rs, rg = ref.search(stacks[b], tpl, n_alpha, n_psi)
         np.testing.assert_allclose(grid[b].numpy(), rg, atol=1e-10)
+        # float32 (on the CPU the native float kernel): image distances d = score / w within 1e-5
+        np.testing.assert_allclose(grid32[b].numpy() / w, rg / w, atol=1e-5)
         assert (int(a[b]), int(p[b])) == (ra, rp) == (int(a32[b]), int(p32[b]))
         assert float(score[b]) == pytest.approx(rs, abs=1e-10)
 

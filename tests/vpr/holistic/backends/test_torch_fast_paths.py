@@ -1,11 +1,9 @@
 """Cross-checks of the torch backend's fast paths against its general paths (same definitions):
-the slot-gather grid search (hard and soft) against the chunked gathers, the row-major grid kernel
-against the slot gathers, the stack's sparse backward against the dense one, per-item fine-search
-pairs against one call per item, and the compiled kernels against their eager forms."""
+the slot-gather grid search (hard and soft) against the chunked gathers, the native float grid
+kernel against the slot gathers, the stack's sparse backward against the dense one, per-item
+fine-search pairs against one call per item, and the compiled kernel against its eager form."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -66,41 +64,73 @@ def test_grid_plan_covers_every_window_entry_once():
     assert sorted(plan.perm.tolist()) == list(range(48))  # every column offset has entries here
 
 
+def _grid_and_grads(base: torch.Tensor, tpl, n_alpha: int, n_psi: int, native: str, monkeypatch):
+    """Grid, gradient of the best score and gradient of a weighted grid sum, with the native float
+    kernel on (``"1"``) or off (``"0"``: the eager slot gathers)."""
+    monkeypatch.setenv(wts.NATIVE_ENV, native)
+    stack = base.clone().requires_grad_(True)
+    a, p, score, grid = wts.search(stack, tpl, n_alpha, n_psi)
+    wgt = torch.rand(grid.shape, generator=torch.Generator().manual_seed(1))
+    (g_best,) = torch.autograd.grad(score.sum(), stack, retain_graph=True)
+    (g_dense,) = torch.autograd.grad((grid * wgt).sum(), stack)
+    return a, p, grid.detach(), g_best, g_dense
+
+
 @pytest.mark.parametrize(
     ("w", "n_alpha", "n_psi", "rho"),
-    [(48, 24, 16, (0.0, 100.0)), (36, 12, 36, (0.0, 100.0)), (48, 48, 24, (0.4, 0.6))],
-)
-def test_row_major_grid_kernel_equals_slot_gathers(w, n_alpha, n_psi, rho):
-    """:func:`_grid_min_sum` run eagerly (what torch.compile compiles) on the row-major bank equals
-    the slot gathers, including template columns without entries (a narrow rho range)."""
+    [(48, 24, 16, (0.0, 100.0)), (36, 12, 36, (0.0, 100.0)), (48, 48, 24, (0.4, 0.6)),
+     (20, 5, 20, (0.0, 100.0)), (24, 1, 1, (0.0, 100.0))],
+)  # fmt: skip
+def test_native_grid_equals_eager_slot_gathers_with_gradients(w, n_alpha, n_psi, rho, monkeypatch):
+    """The native float kernel (forward and winners) against the eager slot gathers, float32,
+    including template columns without entries (a narrow rho range) and a psi grid narrower than
+    one vector."""
     tpl = build_template(w, minwarping_scales(), *rho)
-    plan = wts._grid_plan(tpl, n_alpha, n_psi, True, torch.device("cpu"))
     if rho[0] > 0:
-        assert plan.slots[0][0] < w  # some column offsets have no entries: they read the zero tail
-    q = wt.shear(_stack(w + n_psi, 1, w))
-    flat = q.new_full((w * plan.row_size,), math.nan)  # every value read must be written
-    wts._grid_bank(q, plan, n_alpha, n_psi, wts._row_bank_view(flat, plan, n_alpha, n_psi))
-    got = wts._grid_min_sum(flat, plan.entries, n_alpha, n_psi)
-    want = wts._grid_hard_eager(q, plan, n_alpha, n_psi)[0]
-    torch.testing.assert_close(got, want, atol=1e-12, rtol=0)
+        assert min(len(tpl.entries(x)[0]) for x in range(w)) == 0  # offsets without entries contribute 0
+    base = _stack(w + n_alpha, 2, w, torch.float32)
+    hyp = wts._Hyp(wts.hypothesis_columns(n_alpha, w), wts.hypothesis_columns(n_psi, w)[None], True, w)
+    monkeypatch.setenv(wts.NATIVE_ENV, "1")
+    assert wts._native_grid(base, hyp) and not wts._native_grid(base.double(), hyp)
+    nat = _grid_and_grads(base, tpl, n_alpha, n_psi, "1", monkeypatch)
+    eager = _grid_and_grads(base, tpl, n_alpha, n_psi, "0", monkeypatch)
+    torch.testing.assert_close(nat[2], eager[2], atol=1e-5, rtol=0)  # column sums of w values
+    assert torch.equal(nat[0], eager[0]) and torch.equal(nat[1], eager[1])
+    torch.testing.assert_close(nat[3], eager[3], atol=0, rtol=0)  # the same winners
+    torch.testing.assert_close(nat[4], eager[4], atol=1e-5, rtol=1e-6)  # summation order only
 
 
 @pytest.mark.slow
-def test_compiled_grid_search_equals_eager(monkeypatch):
-    """The compiled grid kernel (CPU, w >= COMPILE_MIN_WIDTH) against the eager slot gathers, float32,
-    with the gradient of the best score (the backward is shared)."""
-    for w, n_alpha, n_psi in ((96, 48, 48), (64, 32, 16)):
-        tpl = build_template(w, minwarping_scales())
-        base = _stack(w, 2, w, torch.float32)
-        out = {}
-        for flag in ("1", "0"):
-            monkeypatch.setenv(wt.COMPILE_ENV, flag)
-            stack = base.clone().requires_grad_(True)
-            _, _, score, grid = wts.search(stack, tpl, n_alpha, n_psi)
-            (grad,) = torch.autograd.grad(score.sum(), stack)
-            out[flag] = grid.detach(), grad
-        torch.testing.assert_close(out["1"][0], out["0"][0], atol=1e-4, rtol=1e-6)  # sums of w values
-        torch.testing.assert_close(out["1"][1], out["0"][1], atol=0, rtol=0)
+def test_native_grid_equals_eager_at_realistic_width(monkeypatch):
+    """288 columns, 96 x 96, a stack of the benchmark's kind (random planes): grids to float rounding,
+    the best cell and its gradient identical."""
+    tpl = build_template(288, minwarping_scales())
+    base = _stack(5, 1, 288, torch.float32)
+    nat = _grid_and_grads(base, tpl, 96, 96, "1", monkeypatch)
+    eager = _grid_and_grads(base, tpl, 96, 96, "0", monkeypatch)
+    torch.testing.assert_close(nat[2], eager[2], atol=2e-4, rtol=1e-6)  # column sums up to ~288
+    assert torch.equal(nat[0], eager[0]) and torch.equal(nat[1], eager[1])
+    torch.testing.assert_close(nat[3], eager[3], atol=0, rtol=0)
+
+
+def test_native_grid_kernels_reject_bad_input():
+    from vpr._native import _kernels
+
+    tpl = build_template(24, minwarping_scales())
+    offsets, level, plane, shift = wts._native_csr(tpl, True)
+    stack = _stack(1, 1, 24, torch.float32)
+    with pytest.raises(ValueError, match="n_alpha and n_psi must divide the width 24"):
+        _kernels.grid_min_scores(stack, offsets, level, plane, shift, 5, 4)
+    with pytest.raises(ValueError, match="offsets must be int32"):
+        _kernels.grid_min_scores(stack, offsets[:-1], level, plane, shift, 4, 4)
+    bad = plane.copy()
+    bad[0] = 9  # the stack has planes 0..8
+    with pytest.raises(ValueError, match="template entry 0 out of range"):
+        _kernels.grid_min_scores(stack, offsets, level, bad, shift, 4, 4)
+    cols = torch.zeros((2, 3), dtype=torch.int64)  # batch 2 against a stack of 1
+    raw = wts._native_csr(tpl, False)
+    with pytest.raises(ValueError, match="alpha_col and psi_col must be int64"):
+        _kernels.grid_winners(stack, raw[0], raw[2], raw[3], cols, cols)
 
 
 def test_sparse_stack_backward_equals_dense(monkeypatch):
@@ -167,25 +197,6 @@ def test_compile_can_be_switched_off_and_falls_back(monkeypatch):
         out = wt.l1_numerators(a, b)
     torch.testing.assert_close(out, torch.cdist(a, b, p=1))
     assert not wt.compile_enabled()  # off for the rest of the process (this test's monkeypatched state)
-
-
-def test_grid_search_falls_back_to_the_slot_gathers_when_compilation_fails(monkeypatch):
-    tpl = build_template(64, minwarping_scales())
-    stack = _stack(11, 2, 64, torch.float32)
-    monkeypatch.setenv(wt.COMPILE_ENV, "0")
-    with torch.no_grad():
-        want = wts.search(stack, tpl, 32, 16)[3]
-
-    def broken(*_args, **_kwargs):
-        raise RuntimeError("no C++ compiler")
-
-    monkeypatch.setenv(wt.COMPILE_ENV, "1")
-    monkeypatch.setattr(wt, "_COMPILED", {})
-    monkeypatch.setattr(torch, "compile", broken)
-    with pytest.warns(RuntimeWarning, match="the eager slot gathers"), torch.no_grad():
-        got = wts.search(stack, tpl, 32, 16)[3]
-    torch.testing.assert_close(got, want, atol=0, rtol=0)
-    assert not wt.compile_enabled()
 
 
 def test_rolled_stack_scores_offsets_around_a_centre():

@@ -1,0 +1,251 @@
+// Float32 hard-min MinWarping grid search for the torch backend's CPU forward (grid_float.hpp).
+//
+// The native WarpKernel quantises its stack to uint8/uint16; training needs the float stack that
+// autograd differentiates, so this kernel reads float32 [K, w, w] directly. Per pair it walks the
+// stack rows i (snapshot columns) once. For row i it builds, in a small buffer that stays in cache,
+// every sliding-min level the template's windows read, in a "residue-reversed" layout: for plane k,
+// level j, residue r < sp = w / n_psi and m < V,
+//   R[k, j][r][m] = min_{s < 2^j} stack[k, i, (i + r - sp * m + s) mod w],
+// so that a window starting at shift y = sp * c + r reads the n_psi psi steps t = 0 .. n_psi - 1 as
+// the contiguous run R[k, j][r][n_psi - c + t]. Then every grid row a with column offset
+// x = (i - a * sa) mod w (sa = w / n_alpha) takes the min over x's windows (one vector run each)
+// and adds it to its scores. Levels build from the previous one in the same layout: a shift by h
+// columns moves residue r to (r + h) mod sp and m by (r + h) / sp.
+//
+// The vector loops use GCC vector extensions inside functions compiled for AVX-512, AVX2 and the
+// baseline, chosen at run time (like hamming.cpp). Results are float32 sums over rows in order.
+#include "grid_float.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace pn {
+namespace {
+
+constexpr int kLanes = 16;  // floats per vector (one zmm; two ymm or four xmm where narrower)
+typedef float VecF __attribute__((vector_size(kLanes * sizeof(float))));
+
+#define PN_INLINE inline __attribute__((always_inline))
+
+PN_INLINE VecF load(const float* p) {
+    VecF v;
+    std::memcpy(&v, p, sizeof(v));
+    return v;
+}
+PN_INLINE void store(float* p, VecF v) { std::memcpy(p, &v, sizeof(v)); }
+PN_INLINE VecF vmin(VecF a, VecF b) { return b < a ? b : a; }
+
+// Per-call layout derived from the template and the grid.
+struct Layout {
+    int w = 0, na = 0, np = 0, sa = 0, sp = 0;
+    int npad = 0;  // n_psi rounded up to whole vectors
+    int V = 0;     // floats per residue row of a channel: n_psi + npad
+    int channels = 0;
+    std::vector<int> planes, first_chan, top;  // per used plane: stack plane, first channel, top level
+    std::vector<int32_t> offsets;              // [w + 1] CSR of the entries' block offsets
+    std::vector<int32_t> block_off;            // [E] (channel * sp + r) * V + n_psi - c
+    std::size_t block_floats() const { return static_cast<std::size_t>(channels) * sp * V; }
+};
+
+Layout make_layout(const FloatTemplate& t, int planes, int na, int np) {
+    const int w = t.w;
+    if (w < 1 || na < 1 || np < 1 || w % na != 0 || w % np != 0)
+        throw std::invalid_argument("grid_min_scores: the width " + std::to_string(w) +
+                                    " must be a multiple of n_alpha and n_psi (>= 1), got " + std::to_string(na) +
+                                    " and " + std::to_string(np));
+    Layout L;
+    L.w = w, L.na = na, L.np = np, L.sa = w / na, L.sp = w / np;
+    L.npad = (np + kLanes - 1) / kLanes * kLanes;
+    L.V = np + L.npad;
+    const int n_entries = t.offsets[w];
+    if (t.offsets[0] != 0 || n_entries < 0)
+        throw std::invalid_argument("grid_min_scores: template offsets must start at 0");
+    std::vector<int> top(planes, -1);
+    for (int x = 0; x < w; ++x)
+        if (t.offsets[x + 1] < t.offsets[x])
+            throw std::invalid_argument("grid_min_scores: template offsets must not decrease");
+    for (int e = 0; e < n_entries; ++e) {
+        const int k = t.plane[e], j = t.level[e], y = t.shift[e];
+        if (k < 0 || k >= planes || j < 0 || j > 30 || (1 << j) > w || y < 0 || y >= w)
+            throw std::invalid_argument("grid_min_scores: template entry " + std::to_string(e) +
+                                        " out of range (plane " + std::to_string(k) + ", level " +
+                                        std::to_string(j) + ", shift " + std::to_string(y) + ")");
+        top[k] = std::max(top[k], j);
+    }
+    std::vector<int> chan_of(planes, -1);
+    for (int k = 0; k < planes; ++k) {
+        if (top[k] < 0) continue;
+        chan_of[k] = L.channels;
+        L.planes.push_back(k);
+        L.first_chan.push_back(L.channels);
+        L.top.push_back(top[k]);
+        L.channels += top[k] + 1;
+    }
+    L.offsets.assign(t.offsets, t.offsets + w + 1);
+    L.block_off.resize(n_entries);
+    for (int e = 0; e < n_entries; ++e) {
+        const int y = t.shift[e], c = y / L.sp, r = y % L.sp;
+        const int chan = chan_of[t.plane[e]] + t.level[e];
+        L.block_off[e] = (chan * L.sp + r) * L.V + np - c;
+    }
+    return L;
+}
+
+// Fill the sliding-min levels of stack row i (see the file comment) into `block`.
+PN_INLINE void build_row(const float* stack, int i, const Layout& L, float* block) {
+    const int w = L.w, np = L.np, sp = L.sp, V = L.V;
+    for (std::size_t u = 0; u < L.planes.size(); ++u) {
+        const float* srow = stack + (static_cast<std::size_t>(L.planes[u]) * w + i) * w;
+        float* r0 = block + static_cast<std::size_t>(L.first_chan[u]) * sp * V;
+        for (int r = 0; r < sp; ++r) {
+            float* dst = r0 + static_cast<std::size_t>(r) * V;
+            // column (i + r - sp * m) mod w for m = np .. V - 1, stepping down by sp
+            long col = (static_cast<long>(i) + r - static_cast<long>(sp) * np) % w;
+            if (col < 0) col += w;
+            for (int m = np; m < V; ++m) {
+                dst[m] = srow[col];
+                col -= sp;
+                if (col < 0) col += w;
+            }
+            std::memcpy(dst, dst + np, sizeof(float) * np);
+        }
+        for (int j = 1; j <= L.top[u]; ++j) {
+            const float* prev = r0 + static_cast<std::size_t>(j - 1) * sp * V;
+            float* cur = r0 + static_cast<std::size_t>(j) * sp * V;
+            const int h = 1 << (j - 1);
+            for (int r = 0; r < sp; ++r) {
+                const int r2 = (r + h) % sp, q = (r + h) / sp;
+                const float* a = prev + static_cast<std::size_t>(r) * V;
+                const float* b = prev + static_cast<std::size_t>(r2) * V - q;
+                float* d = cur + static_cast<std::size_t>(r) * V;
+                for (int m = np; m < V; ++m) d[m] = std::min(a[m], b[m]);
+                std::memcpy(d, d + np, sizeof(float) * np);
+            }
+        }
+    }
+}
+
+// acc[a] += min over x's entries, NV vectors at a time.
+template <int NV>
+PN_INLINE void add_min(const float* block, const int32_t* off, int n, float* acc, int nvec) {
+    for (int v0 = 0; v0 < nvec; v0 += NV) {
+        const float* p = block + off[0] + v0 * kLanes;
+        VecF m[NV];
+        for (int v = 0; v < NV; ++v) m[v] = load(p + v * kLanes);
+        for (int e = 1; e < n; ++e) {
+            const float* q = block + off[e] + v0 * kLanes;
+            for (int v = 0; v < NV; ++v) m[v] = vmin(m[v], load(q + v * kLanes));
+        }
+        for (int v = 0; v < NV; ++v) store(acc + (v0 + v) * kLanes, load(acc + (v0 + v) * kLanes) + m[v]);
+    }
+}
+
+template <int NV>
+PN_INLINE void pair_scores_nv(const float* stack, const Layout& L, float* block, float* acc) {
+    const int w = L.w, nvec = L.npad / kLanes;
+    std::fill(acc, acc + static_cast<std::size_t>(L.na) * L.npad, 0.0f);
+    for (int i = 0; i < w; ++i) {
+        build_row(stack, i, L, block);
+        for (int a = 0; a < L.na; ++a) {
+            int x = i - a * L.sa;
+            if (x < 0) x += w;
+            const int o0 = L.offsets[x], n = L.offsets[x + 1] - o0;
+            if (n > 0) add_min<NV>(block, L.block_off.data() + o0, n, acc + static_cast<std::size_t>(a) * L.npad, nvec);
+        }
+    }
+}
+
+PN_INLINE void pair_scores(const float* stack, const Layout& L, float* block, float* acc) {
+    const int nvec = L.npad / kLanes;
+    if (nvec % 6 == 0) pair_scores_nv<6>(stack, L, block, acc);
+    else if (nvec % 4 == 0) pair_scores_nv<4>(stack, L, block, acc);
+    else if (nvec % 3 == 0) pair_scores_nv<3>(stack, L, block, acc);
+    else if (nvec % 2 == 0) pair_scores_nv<2>(stack, L, block, acc);
+    else pair_scores_nv<1>(stack, L, block, acc);
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
+void pair_scores_avx512(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
+__attribute__((target("avx2,fma")))
+void pair_scores_avx2(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
+#endif
+void pair_scores_generic(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
+
+using PairFn = void (*)(const float*, const Layout&, float*, float*);
+
+PairFn pick_pair_fn() {
+#if defined(__x86_64__) || defined(__i386__)
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("avx512dq"))
+        return pair_scores_avx512;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return pair_scores_avx2;
+#endif
+    return pair_scores_generic;
+}
+
+}  // namespace
+
+void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
+                     float* scores, int threads) {
+    const Layout L = make_layout(tmpl, planes, n_alpha, n_psi);
+    const PairFn fn = pick_pair_fn();
+    const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
+    std::atomic<int> next{0};
+    auto work = [&]() {
+        std::vector<float> block(L.block_floats() + kLanes), acc(static_cast<std::size_t>(L.na) * L.npad);
+        for (int b = next++; b < batch; b = next++) {
+            fn(stack + per_pair * b, L, block.data(), acc.data());
+            float* out = scores + static_cast<std::size_t>(b) * L.na * L.np;
+            for (int a = 0; a < L.na; ++a)
+                std::memcpy(out + static_cast<std::size_t>(a) * L.np, acc.data() + static_cast<std::size_t>(a) * L.npad,
+                            sizeof(float) * L.np);
+        }
+    };
+    const int n_threads = std::max(1, std::min(threads, batch));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < n_threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& th : pool) th.join();
+}
+
+void grid_winners(const float* stack, int batch, int planes, const FloatTemplate& raw, const int64_t* alpha_col,
+                  const int64_t* psi_col, int n_hyp, int64_t* out) {
+    const int w = raw.w;
+    const int n_entries = raw.offsets[w];
+    for (int e = 0; e < n_entries; ++e)
+        if (raw.plane[e] < 0 || raw.plane[e] >= planes || raw.shift[e] < 0 || raw.shift[e] >= w)
+            throw std::invalid_argument("grid_winners: template entry " + std::to_string(e) + " out of range");
+    const std::size_t ww = static_cast<std::size_t>(w) * w;
+    for (int b = 0; b < batch; ++b) {
+        const float* s = stack + ww * planes * b;
+        for (int h = 0; h < n_hyp; ++h) {
+            const std::size_t bh = static_cast<std::size_t>(b) * n_hyp + h;
+            const long ac = ((alpha_col[bh] % w) + w) % w, pc = ((psi_col[bh] % w) + w) % w;
+            int64_t* o = out + bh * w;
+            for (int x = 0; x < w; ++x) {
+                const long i = (x + ac) % w;
+                int64_t arg = -1;
+                float best = std::numeric_limits<float>::infinity();
+                for (int e = raw.offsets[x]; e < raw.offsets[x + 1]; ++e) {
+                    long j = (i + raw.shift[e] - pc) % w;
+                    if (j < 0) j += w;
+                    const int64_t idx = static_cast<int64_t>(raw.plane[e]) * ww + i * w + j;
+                    if (arg < 0 || s[idx] < best) {
+                        best = s[idx];
+                        arg = idx;
+                    }
+                }
+                o[x] = arg;
+            }
+        }
+    }
+}
+
+}  // namespace pn

@@ -1,0 +1,32 @@
+// Float32 MinWarping grid search for the differentiable torch backend (see grid_float.cpp): the
+// hard-min scores of a hypothesis grid straight from a float stack, and the winning stack entries of
+// chosen hypotheses (the backward scatters the gradient to them).
+#pragma once
+
+#include <cstdint>
+
+namespace pn {
+
+// The template as per-column-offset lists (CSR: entries of offset x are [offsets[x], offsets[x+1])).
+struct FloatTemplate {
+    int w = 0;                        // image width (columns); the stack is [K, w, w]
+    const int32_t* offsets = nullptr;  // [w + 1]
+    const int32_t* level = nullptr;    // [E] window entries: sliding-min level j (window of 2^j shifts)
+    const int32_t* plane = nullptr;    // [E] scale plane
+    const int32_t* shift = nullptr;    // [E] first shift of the window, in [0, w)
+};
+
+// scores[b, a, t] = sum_x min over the window entries of x of
+//   min_{s < 2^j} stack[b, k, i, (i + y + s - t * w / n_psi) mod w],   i = (x + a * w / n_alpha) mod w
+// for a float32 stack [B, K, w, w] (C order); scores float32 [B, n_alpha, n_psi]. w must be a multiple
+// of n_alpha and n_psi. Batch items are spread over `threads` threads (>= 1).
+void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha,
+                     int n_psi, float* scores, int threads);
+
+// For H hypotheses (alpha_col[b, h], psi_col[b, h]) and every column offset x: the flat index
+// k * w * w + i * w + j into stack[b] of the first smallest raw entry (level 0 windows: one per
+// shift), or -1 where offset x has no entries. out int64 [B, H, w].
+void grid_winners(const float* stack, int batch, int planes, const FloatTemplate& raw, const int64_t* alpha_col,
+                  const int64_t* psi_col, int n_hyp, int64_t* out);
+
+}  // namespace pn
