@@ -5,6 +5,9 @@ Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
 :mod:`vpr.holistic.minwarping`); this package only re-exports the compiled extension module:
 
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
+- ``nsad_planes``, ``grid_min_scores``, ``grid_winners``: float32 kernels of the torch backend's CPU
+  path: the NSAD scale planes, the hard-min grid search and the winning stack entries its backward
+  scatters to (used by :mod:`vpr.holistic.backends.torch_planes` and ``torch_search``);
 - ``hamming_match(a, b)``: exact Hamming nearest neighbours of binary descriptors (used by
   :mod:`vpr.features.matching`);
 - ``opengv_errors``, ``planar_two_point``, ``ransac_two_point``: OpenGV's reprojection error, the
@@ -20,11 +23,14 @@ from vpr._native._kernels import (
     CompassKernel,
     WarpKernel,
     cpu_features,
+    grid_min_scores,
+    grid_winners,
     hamming_match,
+    nsad_planes,
     opengv_errors,
     planar_two_point,
     ransac_two_point,
 )
 
-__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "hamming_match", "opengv_errors",
-           "planar_two_point", "ransac_two_point"]
+__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "grid_min_scores", "grid_winners", "hamming_match",
+           "nsad_planes", "opengv_errors", "planar_two_point", "ransac_two_point"]

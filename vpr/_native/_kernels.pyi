@@ -31,6 +31,21 @@ def hamming_match(a: Annotated[NDArray[numpy.uint8], dict(shape=(None, None), or
     Exact Hamming nearest neighbours of uint8 [n, B] and [m, B] bit strings: int32 [n] nearest column, int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row of every column (ties: lowest index).
     """
 
+def nsad_planes(a: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], b: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], channels: int, eps: float, threads: int = 1) -> NDArray[numpy.float32]:
+    """
+    float32 [N / channels, w, w] NSAD between every column i of a and j of b (float32 [N, w, h], planes in groups of `channels` whose NSADs are averaged): sum_r |a - b| / (sum_r |a| + sum_r |b| + eps) (the torch backend's CPU stack).
+    """
+
+def grid_min_scores(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], level: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], n_alpha: int, n_psi: int, threads: int = 1) -> NDArray[numpy.float32]:
+    """
+    float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a template of sliding-min windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]); grid steps w / n_alpha and w / n_psi; batch items on `threads` threads (the torch backend's CPU forward).
+    """
+
+def grid_winners(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], alpha_col: Annotated[NDArray[numpy.int64], dict(shape=(None, None), order='C', device='cpu', writable=False)], psi_col: Annotated[NDArray[numpy.int64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> NDArray[numpy.int64]:
+    """
+    int64 [B, H, w] flat index k*w*w + i*w + j into each float32 [K, w, w] stack of the first smallest raw template entry (int32 CSR offsets [w + 1]; plane, shift [E]) of every column offset for the hypotheses int64 [B, H] (alpha_col, psi_col); -1 where an offset has no entries (the torch backend's backward).
+    """
+
 class Stack:
     """Immutable scale-plane stack of one pair (made by a kernel's stack())."""
 

@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "grid_float.hpp"
+#include "float_kernels.hpp"
 #include "hamming.hpp"
 #include "kernels.hpp"
 #include "relpose.hpp"
@@ -722,6 +722,24 @@ nb::tuple hamming_match(const In<uint8_t, 2>& a, const In<uint8_t, 2>& b) {
     return nb::make_tuple(out(r.j1), out(r.d1), out(r.d2), out(r.col_arg));
 }
 
+Out<float> nsad_planes(const In<float, 3>& a, const In<float, 3>& b, int channels, float eps, int threads) {
+    if (a.shape(0) != b.shape(0) || a.shape(1) != b.shape(1) || a.shape(2) != b.shape(2))
+        throw std::invalid_argument("nsad_planes: a and b must have the same shape [N, w, h]");
+    const std::size_t n = a.shape(0), w = a.shape(1), h = a.shape(2);
+    if (channels < 1 || n < 1 || n % static_cast<std::size_t>(channels) != 0 || w < 1 || h < 1 ||
+        n > static_cast<std::size_t>(std::numeric_limits<int>::max()) || w > (1u << 15) || h > (1u << 15))
+        throw std::invalid_argument("nsad_planes: expected float32 [N, w, h] with N a positive multiple of channels (" +
+                                    std::to_string(channels) + "), 1 <= w, h <= 32768");
+    float* d = nullptr;
+    auto out = new_array<float>({n / channels, w, w}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::nsad_planes(a.data(), b.data(), static_cast<int>(n), static_cast<int>(w), static_cast<int>(h), channels, eps,
+                        d, std::max(1, threads));
+    }
+    return out;
+}
+
 // level == nullptr: raw entries (level 0 everywhere, as grid_winners reads them).
 pn::FloatTemplate float_template(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const int32_t* level,
                                  std::size_t n_level, const In<int32_t, 1>& plane, const In<int32_t, 1>& shift,
@@ -878,6 +896,10 @@ NB_MODULE(_kernels, m) {
           "int32 [n] its distance, int32 [n] second smallest distance (INT32_MAX if none), int32 [m] nearest row "
           "of every column (ties: lowest index).");
 
+    m.def("nsad_planes", &nsad_planes, "a"_a.noconvert(), "b"_a.noconvert(), "channels"_a, "eps"_a, "threads"_a = 1,
+          "float32 [N / channels, w, w] NSAD between every column i of a and j of b (float32 [N, w, h], planes in "
+          "groups of `channels` whose NSADs are averaged): sum_r |a - b| / (sum_r |a| + sum_r |b| + eps) (the torch "
+          "backend's CPU stack).");
     m.def("grid_min_scores", &grid_min_scores, "stack"_a.noconvert(), "offsets"_a.noconvert(), "level"_a.noconvert(),
           "plane"_a.noconvert(), "shift"_a.noconvert(), "n_alpha"_a, "n_psi"_a, "threads"_a = 1,
           "float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a "

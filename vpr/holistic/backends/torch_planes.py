@@ -45,6 +45,11 @@ from torch import Tensor
 
 from vpr.holistic.scale_planes import SIDE_CURRENT, SIDE_SNAPSHOT, MagnificationTables
 
+try:
+    from vpr import _native
+except ImportError:  # the extension is not built: the eager paths
+    _native = None
+
 __all__ = [
     "DISTANCES",
     "Temperature",
@@ -240,6 +245,18 @@ def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
     return torch.cdist(a, b, p=1)
 
 
+NATIVE_ENV = "PANONAV_TORCH_NATIVE"
+
+
+def native_enabled() -> bool:
+    """Whether CPU float32 tensors may use the native float kernels of ``vpr._native`` (the NSAD
+    planes of :func:`scale_plane_stack`, the MinWarping hard-min grid search of
+    :mod:`~vpr.holistic.backends.torch_search`). Environment ``PANONAV_TORCH_NATIVE=0`` switches them
+    off (e.g. to compare with the eager torch ops, which compute the same values up to float32
+    rounding); so does an unbuilt extension."""
+    return os.environ.get(NATIVE_ENV, "1").strip() != "0" and _native is not None
+
+
 _SPARSE_GRAD = 1 / 64  # backward of the stack goes entry by entry below this fraction of nonzero grads
 
 
@@ -257,6 +274,10 @@ class _NSAD(torch.autograd.Function):
     def forward(ctx, a: Tensor, b: Tensor) -> Tensor:
         ctx.save_for_backward(a, b)
         bs, k, c, w, h = a.shape
+        if a.device.type == "cpu" and a.dtype == torch.float32 and native_enabled():
+            # numerators, denominators and the channel mean in one native pass
+            d = _native.nsad_planes(a.reshape(-1, w, h), b.reshape(-1, w, h), c, EPS, torch.get_num_threads())
+            return torch.from_numpy(d).view(bs, k, w, w)
         num = l1_numerators(a.reshape(-1, w, h), b.reshape(-1, w, h)).view(bs, k, c, w, w)
         return _nsad_dense(a, b, num)
 

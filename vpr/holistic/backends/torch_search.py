@@ -43,7 +43,6 @@ softmax weights and scatters ``weights * grad``.
 from __future__ import annotations
 
 import math
-import os
 import threading
 from dataclasses import dataclass
 
@@ -56,16 +55,12 @@ from vpr.holistic.backends.torch_planes import (
     cached,
     check_stack,
     compass_sums,
+    native_enabled,
     shear,
     softmin,
     temperatures,
 )
 from vpr.holistic.template import Template
-
-try:
-    from vpr._native import _kernels
-except ImportError:  # the extension is not built: the eager paths
-    _kernels = None
 
 __all__ = ["search", "scores_at", "soft_argmin_pose", "hypothesis_columns"]
 
@@ -662,16 +657,6 @@ def _raw_bank(q: Tensor, template: Template, hyp: _Hyp) -> tuple[Tensor, Tensor 
     return bank, blocks, _chunks(template, False, _chunk_size(b, math.prod(hyp.shape)), q.device)
 
 
-NATIVE_ENV = "PANONAV_TORCH_NATIVE"
-
-
-def native_enabled() -> bool:
-    """Whether the CPU float32 hard-min grid search may use the native float kernel
-    (``vpr._native.grid_min_scores``; environment ``PANONAV_TORCH_NATIVE=0`` switches it off, e.g. to
-    compare with the eager slot gathers, which compute the same values)."""
-    return os.environ.get(NATIVE_ENV, "1").strip() != "0" and _kernels is not None
-
-
 def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
     """int32 CSR of the template for the native kernels: ``offsets [w + 1]`` and per entry ``level``,
     ``plane``, ``shift`` ``[E]`` (``windowed``: the sliding-min windows of :func:`_windows`, their
@@ -710,16 +695,20 @@ class _NativeGridMin(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, stack: Tensor, template: Template, hyp: _Hyp) -> Tensor:
+        from vpr import _native  # built: native_enabled() checked it
+
         s = stack.detach().contiguous()
         offsets, level, plane, shift = _native_csr(template, True)
         na, npsi = hyp.shape
-        out = _kernels.grid_min_scores(s, offsets, level, plane, shift, na, npsi, torch.get_num_threads())
+        out = _native.grid_min_scores(s, offsets, level, plane, shift, na, npsi, torch.get_num_threads())
         ctx.save_for_backward(s)
         ctx.template, ctx.hyp = template, hyp
         return torch.from_numpy(out)
 
     @staticmethod
     def backward(ctx, grad: Tensor):
+        from vpr import _native
+
         (s,) = ctx.saved_tensors
         hyp = ctx.hyp
         b, k, w, _ = s.shape
@@ -732,7 +721,7 @@ class _NativeGridMin(torch.autograd.Function):
             psi = (cells % npsi) * (w // npsi)
             offsets, _, plane, shift = _native_csr(ctx.template, False)
             alpha, psi = (v[None].expand(b, -1).contiguous() for v in (alpha, psi))
-            idx = torch.from_numpy(_kernels.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
+            idx = torch.from_numpy(_native.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
             src = flat_grad[:, cells, None].expand(idx.shape)
             empty = idx < 0
             if bool(empty.any()):

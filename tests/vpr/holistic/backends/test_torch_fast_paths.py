@@ -1,7 +1,8 @@
 """Cross-checks of the torch backend's fast paths against its general paths (same definitions):
 the slot-gather grid search (hard and soft) against the chunked gathers, the native float grid
-kernel against the slot gathers, the stack's sparse backward against the dense one, per-item
-fine-search pairs against one call per item, and the compiled kernel against its eager form."""
+kernel against the slot gathers, the native NSAD planes against the eager ones, the stack's sparse
+backward against the dense one, per-item fine-search pairs against one call per item, and the
+compiled kernel against its eager form."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from vpr.data.formats import get_format
 from vpr.holistic.backends import torch_planes as wt
 from vpr.holistic.backends import torch_search as wts
 from vpr.holistic.scale_planes import magnification_tables, minwarping_scales
@@ -67,7 +69,7 @@ def test_grid_plan_covers_every_window_entry_once():
 def _grid_and_grads(base: torch.Tensor, tpl, n_alpha: int, n_psi: int, native: str, monkeypatch):
     """Grid, gradient of the best score and gradient of a weighted grid sum, with the native float
     kernel on (``"1"``) or off (``"0"``: the eager slot gathers)."""
-    monkeypatch.setenv(wts.NATIVE_ENV, native)
+    monkeypatch.setenv(wt.NATIVE_ENV, native)
     stack = base.clone().requires_grad_(True)
     a, p, score, grid = wts.search(stack, tpl, n_alpha, n_psi)
     wgt = torch.rand(grid.shape, generator=torch.Generator().manual_seed(1))
@@ -90,7 +92,7 @@ def test_native_grid_equals_eager_slot_gathers_with_gradients(w, n_alpha, n_psi,
         assert min(len(tpl.entries(x)[0]) for x in range(w)) == 0  # offsets without entries contribute 0
     base = _stack(w + n_alpha, 2, w, torch.float32)
     hyp = wts._Hyp(wts.hypothesis_columns(n_alpha, w), wts.hypothesis_columns(n_psi, w)[None], True, w)
-    monkeypatch.setenv(wts.NATIVE_ENV, "1")
+    monkeypatch.setenv(wt.NATIVE_ENV, "1")
     assert wts._native_grid(base, hyp) and not wts._native_grid(base.double(), hyp)
     nat = _grid_and_grads(base, tpl, n_alpha, n_psi, "1", monkeypatch)
     eager = _grid_and_grads(base, tpl, n_alpha, n_psi, "0", monkeypatch)
@@ -114,7 +116,7 @@ def test_native_grid_equals_eager_at_realistic_width(monkeypatch):
 
 
 def test_native_grid_kernels_reject_bad_input():
-    from vpr._native import _kernels
+    from vpr import _native as _kernels
 
     tpl = build_template(24, minwarping_scales())
     offsets, level, plane, shift = wts._native_csr(tpl, True)
@@ -131,6 +133,38 @@ def test_native_grid_kernels_reject_bad_input():
     raw = wts._native_csr(tpl, False)
     with pytest.raises(ValueError, match="alpha_col and psi_col must be int64"):
         _kernels.grid_winners(stack, raw[0], raw[2], raw[3], cols, cols)
+
+
+@pytest.mark.parametrize(("c", "w"), [(1, 288), (3, 50), (1, 7)])
+@pytest.mark.parametrize("distance", ["nsad", "nsada", "mean"])
+def test_native_stack_equals_eager(c, w, distance, monkeypatch):
+    """The native NSAD planes (CPU float32) against the eager torch ops: widths that are and are not
+    whole vectors, colour (the channel mean), every distance; the gradient (the shared sparse
+    backward) is the same."""
+    tab = magnification_tables(get_format("pano288").edge_filtered().elevations, minwarping_scales())
+    g = torch.Generator().manual_seed(c * w)
+    s, cur = (torch.randn(2, c, 47, w, generator=g) for _ in range(2))
+    out = {}
+    for flag in ("1", "0"):
+        monkeypatch.setenv(wt.NATIVE_ENV, flag)
+        a, b = s.clone().requires_grad_(True), cur.clone().requires_grad_(True)
+        stack = wt.scale_plane_stack(a, b, tab, distance)
+        pick = stack.detach().flatten(1).argmin(1)  # one entry per pair, as a hard min sends
+        loss = stack.flatten(1).gather(1, pick[:, None]).sum()
+        out[flag] = (stack.detach(), *torch.autograd.grad(loss, (a, b)))
+    torch.testing.assert_close(out["1"][0], out["0"][0], atol=1e-6, rtol=0)
+    for x, y in zip(out["1"][1:], out["0"][1:], strict=True):
+        torch.testing.assert_close(x, y, atol=1e-5, rtol=1e-5)
+
+
+def test_native_stack_rejects_bad_shapes():
+    from vpr import _native
+
+    a = torch.zeros(4, 8, 5)
+    with pytest.raises(ValueError, match="same shape"):
+        _native.nsad_planes(a, torch.zeros(4, 8, 6), 1, 1e-7)
+    with pytest.raises(ValueError, match="positive multiple of channels"):
+        _native.nsad_planes(a, a, 3, 1e-7)
 
 
 def test_sparse_stack_backward_equals_dense(monkeypatch):

@@ -1,11 +1,19 @@
-// Float32 MinWarping grid search for the differentiable torch backend (see grid_float.cpp): the
-// hard-min scores of a hypothesis grid straight from a float stack, and the winning stack entries of
-// chosen hypotheses (the backward scatters the gradient to them).
+// Float32 kernels of the differentiable torch backend's CPU forward (see float_kernels.cpp): the NSAD
+// scale planes of magnified column sets, the hard-min scores of a MinWarping hypothesis grid straight
+// from a float stack, and the winning stack entries of chosen hypotheses (the backward scatters the
+// gradient to them).
 #pragma once
 
 #include <cstdint>
 
 namespace pn {
+
+// NSAD between all column pairs, averaged over groups of `channels` consecutive planes:
+//   out[n, i, j] = mean_{c < channels} sum_r |a[n C + c, i, r] - b[n C + c, j, r]|
+//                                        / (sum_r |a[n C + c, i, r]| + sum_r |b[n C + c, j, r]| + eps)
+// for a, b float32 [N, w, h] (C order, N = groups * channels); out float32 [groups, w, w].
+void nsad_planes(const float* a, const float* b, int n, int w, int h, int channels, float eps, float* out,
+                 int threads);
 
 // The template as per-column-offset lists (CSR: entries of offset x are [offsets[x], offsets[x+1])).
 struct FloatTemplate {

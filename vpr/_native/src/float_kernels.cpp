@@ -1,6 +1,10 @@
-// Float32 hard-min MinWarping grid search for the torch backend's CPU forward (grid_float.hpp).
+// Float32 kernels of the torch backend's CPU forward (float_kernels.hpp).
 //
-// The native WarpKernel quantises its stack to uint8/uint16; training needs the float stack that
+// NSAD planes: per plane the current view's columns are transposed to rows [h, w] so that the L1
+// numerators of 4 snapshot columns against 16-column vectors of the current view accumulate in
+// registers over the h rows; the normalisation by the separable denominator follows in the same pass.
+//
+// Grid search: the native WarpKernel quantises its stack to uint8/uint16; training needs the float stack that
 // autograd differentiates, so this kernel reads float32 [K, w, w] directly. Per pair it walks the
 // stack rows i (snapshot columns) once. For row i it builds, in a small buffer that stays in cache,
 // every sliding-min level the template's windows read, in a "residue-reversed" layout: for plane k,
@@ -14,10 +18,11 @@
 //
 // The vector loops use GCC vector extensions inside functions compiled for AVX-512, AVX2 and the
 // baseline, chosen at run time (like hamming.cpp). Results are float32 sums over rows in order.
-#include "grid_float.hpp"
+#include "float_kernels.hpp"
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -40,6 +45,8 @@ PN_INLINE VecF load(const float* p) {
 }
 PN_INLINE void store(float* p, VecF v) { std::memcpy(p, &v, sizeof(v)); }
 PN_INLINE VecF vmin(VecF a, VecF b) { return b < a ? b : a; }
+typedef int32_t VecI __attribute__((vector_size(kLanes * sizeof(int32_t))));
+PN_INLINE VecF vabs(VecF x) { return (VecF)((VecI)x & 0x7fffffff); }  // clear the sign bits
 
 // Per-call layout derived from the template and the grid.
 struct Layout {
@@ -180,39 +187,180 @@ void pair_scores_generic(const float* s, const Layout& L, float* b, float* acc) 
 
 using PairFn = void (*)(const float*, const Layout&, float*, float*);
 
+#if defined(__x86_64__) || defined(__i386__)
+bool cpu_has_avx512() {
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+}
+#endif
+
 PairFn pick_pair_fn() {
 #if defined(__x86_64__) || defined(__i386__)
-    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
-        __builtin_cpu_supports("avx512dq"))
-        return pair_scores_avx512;
+    if (cpu_has_avx512()) return pair_scores_avx512;
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return pair_scores_avx2;
 #endif
     return pair_scores_generic;
 }
 
+
+// NSAD of one plane: out[i, j] (+)= weight * L1(a_i, b_j) / (|a_i| + |b_j| + eps), a [w, h], bt [h, wpad]
+// (b transposed, zero-padded), norms sa [w], sb [wpad]; row [NI x wpad] scratch.
+template <int NI, int NV>
+PN_INLINE void nsad_rows(const float* a, const float* bt, const float* sa, const float* sb, int i0, int w, int h,
+                         int wpad, float eps, float weight, bool accumulate, float* out, float* row) {
+    const int nvec = wpad / kLanes;
+    for (int v0 = 0; v0 < nvec; v0 += NV) {
+        VecF acc[NI][NV];
+        for (int ii = 0; ii < NI; ++ii)
+            for (int v = 0; v < NV; ++v) acc[ii][v] = VecF{};
+        for (int r = 0; r < h; ++r) {
+            VecF bv[NV];
+            for (int v = 0; v < NV; ++v) bv[v] = load(bt + static_cast<std::size_t>(r) * wpad + (v0 + v) * kLanes);
+            for (int ii = 0; ii < NI; ++ii) {
+                const float av = a[static_cast<std::size_t>(i0 + ii) * h + r];
+                for (int v = 0; v < NV; ++v) {
+                    acc[ii][v] += vabs(bv[v] - av);
+                }
+            }
+        }
+        for (int ii = 0; ii < NI; ++ii)
+            for (int v = 0; v < NV; ++v) {
+                const VecF den = load(sb + (v0 + v) * kLanes) + (sa[i0 + ii] + eps);
+                store(row + static_cast<std::size_t>(ii) * wpad + (v0 + v) * kLanes, acc[ii][v] / den * weight);
+            }
+    }
+    for (int ii = 0; ii < NI; ++ii) {
+        float* o = out + static_cast<std::size_t>(i0 + ii) * w;
+        const float* src = row + static_cast<std::size_t>(ii) * wpad;
+        if (accumulate)
+            for (int j = 0; j < w; ++j) o[j] += src[j];
+        else
+            std::memcpy(o, src, sizeof(float) * w);
+    }
+}
+
+template <int NV>
+PN_INLINE void nsad_plane_nv(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
+                             float eps, float weight, bool accumulate, float* out, float* row) {
+    constexpr int kRows = 4;
+    int i = 0;
+    for (; i + kRows <= w; i += kRows)
+        nsad_rows<kRows, NV>(a, bt, sa, sb, i, w, h, wpad, eps, weight, accumulate, out, row);
+    for (; i < w; ++i) nsad_rows<1, NV>(a, bt, sa, sb, i, w, h, wpad, eps, weight, accumulate, out, row);
+}
+
+PN_INLINE void nsad_plane(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
+                          float eps, float weight, bool accumulate, float* out, float* row) {
+    const int nvec = wpad / kLanes;
+    if (nvec % 3 == 0) nsad_plane_nv<3>(a, bt, sa, sb, w, h, wpad, eps, weight, accumulate, out, row);
+    else if (nvec % 2 == 0) nsad_plane_nv<2>(a, bt, sa, sb, w, h, wpad, eps, weight, accumulate, out, row);
+    else nsad_plane_nv<1>(a, bt, sa, sb, w, h, wpad, eps, weight, accumulate, out, row);
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
+void nsad_plane_avx512(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
+                       float eps, float weight, bool acc, float* out, float* row) {
+    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
+}
+__attribute__((target("avx2,fma")))
+void nsad_plane_avx2(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
+                     float eps, float weight, bool acc, float* out, float* row) {
+    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
+}
+#endif
+void nsad_plane_generic(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
+                        float eps, float weight, bool acc, float* out, float* row) {
+    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
+}
+
+using NsadFn = void (*)(const float*, const float*, const float*, const float*, int, int, int, float, float, bool,
+                        float*, float*);
+
+NsadFn pick_nsad_fn() {
+#if defined(__x86_64__) || defined(__i386__)
+    if (cpu_has_avx512()) return nsad_plane_avx512;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return nsad_plane_avx2;
+#endif
+    return nsad_plane_generic;
+}
+
+// Run work(item, thread) for item = 0 .. n - 1 on up to `threads` threads.
+template <class F>
+void parallel_items(int n, int threads, F&& work) {
+    std::atomic<int> next{0};
+    auto loop = [&](int t) {
+        for (int item = next++; item < n; item = next++) work(item, t);
+    };
+    const int n_threads = std::max(1, std::min(threads, n));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < n_threads; ++t) pool.emplace_back(loop, t);
+    loop(0);
+    for (auto& th : pool) th.join();
+}
+
 }  // namespace
+
+void nsad_planes(const float* a, const float* b, int n, int w, int h, int channels, float eps, float* out,
+                 int threads) {
+    if (n < 1 || w < 1 || h < 1 || channels < 1 || n % channels != 0)
+        throw std::invalid_argument("nsad_planes: expected N >= 1 planes in groups of channels >= 1, w, h >= 1");
+    const NsadFn fn = pick_nsad_fn();
+    const int wpad = (w + kLanes - 1) / kLanes * kLanes;
+    const int groups = n / channels;
+    std::vector<std::vector<float>> scratch(std::max(1, std::min(threads, groups)));
+    parallel_items(groups, threads, [&](int g, int t) {
+        std::vector<float>& buf = scratch[t];
+        buf.resize(static_cast<std::size_t>(h) * wpad + 2 * static_cast<std::size_t>(wpad) + 4 * wpad);
+        float* bt = buf.data();
+        float* sa = bt + static_cast<std::size_t>(h) * wpad;
+        float* sb = sa + wpad;
+        float* row = sb + wpad;
+        float* o = out + static_cast<std::size_t>(g) * w * w;
+        for (int c = 0; c < channels; ++c) {
+            const std::size_t plane = static_cast<std::size_t>(g) * channels + c;
+            const float* pa = a + plane * w * h;
+            const float* pb = b + plane * w * h;
+            std::fill(bt, bt + static_cast<std::size_t>(h) * wpad, 0.0f);
+            std::fill(sb, sb + wpad, 0.0f);
+            for (int j = 0; j < w; ++j) {
+                float s = 0.0f;
+                for (int r = 0; r < h; ++r) {
+                    const float v = pb[static_cast<std::size_t>(j) * h + r];
+                    bt[static_cast<std::size_t>(r) * wpad + j] = v;
+                    s += std::abs(v);
+                }
+                sb[j] = s;
+            }
+            for (int i = 0; i < w; ++i) {
+                float s = 0.0f;
+                for (int r = 0; r < h; ++r) s += std::abs(pa[static_cast<std::size_t>(i) * h + r]);
+                sa[i] = s;
+            }
+            fn(pa, bt, sa, sb, w, h, wpad, eps, 1.0f / static_cast<float>(channels), c > 0, o, row);
+        }
+    });
+}
 
 void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
                      float* scores, int threads) {
     const Layout L = make_layout(tmpl, planes, n_alpha, n_psi);
     const PairFn fn = pick_pair_fn();
     const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
-    std::atomic<int> next{0};
-    auto work = [&]() {
-        std::vector<float> block(L.block_floats() + kLanes), acc(static_cast<std::size_t>(L.na) * L.npad);
-        for (int b = next++; b < batch; b = next++) {
-            fn(stack + per_pair * b, L, block.data(), acc.data());
-            float* out = scores + static_cast<std::size_t>(b) * L.na * L.np;
-            for (int a = 0; a < L.na; ++a)
-                std::memcpy(out + static_cast<std::size_t>(a) * L.np, acc.data() + static_cast<std::size_t>(a) * L.npad,
-                            sizeof(float) * L.np);
-        }
+    struct Buffers {
+        std::vector<float> block, acc;
     };
-    const int n_threads = std::max(1, std::min(threads, batch));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < n_threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
+    std::vector<Buffers> scratch(std::max(1, std::min(threads, batch)));
+    parallel_items(batch, threads, [&](int b, int t) {
+        Buffers& buf = scratch[t];
+        buf.block.resize(L.block_floats() + kLanes);
+        buf.acc.resize(static_cast<std::size_t>(L.na) * L.npad);
+        fn(stack + per_pair * b, L, buf.block.data(), buf.acc.data());
+        float* out = scores + static_cast<std::size_t>(b) * L.na * L.np;
+        for (int a = 0; a < L.na; ++a)
+            std::memcpy(out + static_cast<std::size_t>(a) * L.np, buf.acc.data() + static_cast<std::size_t>(a) * L.npad,
+                        sizeof(float) * L.np);
+    });
 }
 
 void grid_winners(const float* stack, int batch, int planes, const FloatTemplate& raw, const int64_t* alpha_col,
