@@ -36,6 +36,11 @@ def nsad_planes(a: Annotated[NDArray[numpy.float32], dict(shape=(None, None, Non
     float32 [N / channels, w, w] NSAD between every column i of a and j of b (float32 [N, w, h], planes in groups of `channels` whose NSADs are averaged): sum_r |a - b| / (sum_r |a| + sum_r |b| + eps) (the torch backend's CPU stack).
     """
 
+def nonzero_positions(x: Annotated[NDArray[numpy.float32], dict(shape=(None,), order='C', device='cpu', writable=False)]) -> NDArray[numpy.int64]:
+    """
+    int64 [n] ascending positions of the nonzero entries of float32 [N] (NaN counts; +-0 do not), one vector pass (the torch backend's sparse stack backward).
+    """
+
 def grid_min_scores(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], level: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], n_alpha: int, n_psi: int, threads: int = 1) -> NDArray[numpy.float32]:
     """
     float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a template of sliding-min windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]); grid steps w / n_alpha and w / n_psi; batch items on `threads` threads (the torch backend's CPU forward).

@@ -285,6 +285,29 @@ NsadFn pick_nsad_fn() {
     return nsad_plane_generic;
 }
 
+
+PN_INLINE void nonzero_scan(const float* x, std::size_t n, std::vector<int64_t>& out) {
+    std::size_t i = 0;
+    for (; i + kLanes <= n; i += kLanes) {
+        const VecI bits = (VecI)load(x + i) & 0x7fffffff;  // +0 and -0 are zero
+        bool any = false;
+        for (int l = 0; l < kLanes; ++l) any |= bits[l] != 0;
+        if (!any) continue;
+        for (int l = 0; l < kLanes; ++l)
+            if (bits[l] != 0) out.push_back(static_cast<int64_t>(i + l));
+    }
+    for (; i < n; ++i)
+        if (x[i] != 0.0f || x[i] != x[i]) out.push_back(static_cast<int64_t>(i));
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
+void nonzero_avx512(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
+__attribute__((target("avx2,fma")))
+void nonzero_avx2(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
+#endif
+void nonzero_generic(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
+
 // Run work(item, thread) for item = 0 .. n - 1 on up to `threads` threads.
 template <class F>
 void parallel_items(int n, int threads, F&& work) {
@@ -340,6 +363,14 @@ void nsad_planes(const float* a, const float* b, int n, int w, int h, int channe
             fn(pa, bt, sa, sb, w, h, wpad, eps, 1.0f / static_cast<float>(channels), c > 0, o, row);
         }
     });
+}
+
+void nonzero_positions(const float* x, std::size_t n, std::vector<int64_t>& out) {
+#if defined(__x86_64__) || defined(__i386__)
+    if (cpu_has_avx512()) return nonzero_avx512(x, n, out);
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return nonzero_avx2(x, n, out);
+#endif
+    nonzero_generic(x, n, out);
 }
 
 void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,

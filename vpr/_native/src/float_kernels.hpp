@@ -4,7 +4,9 @@
 // gradient to them).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace pn {
 
@@ -14,6 +16,9 @@ namespace pn {
 // for a, b float32 [N, w, h] (C order, N = groups * channels); out float32 [groups, w, w].
 void nsad_planes(const float* a, const float* b, int n, int w, int h, int channels, float eps, float* out,
                  int threads);
+
+// Flat positions of the nonzero entries of x[n] (NaN counts as nonzero), ascending, appended to out.
+void nonzero_positions(const float* x, std::size_t n, std::vector<int64_t>& out);
 
 // The template as per-column-offset lists (CSR: entries of offset x are [offsets[x], offsets[x+1])).
 struct FloatTemplate {

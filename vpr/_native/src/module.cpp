@@ -740,6 +740,18 @@ Out<float> nsad_planes(const In<float, 3>& a, const In<float, 3>& b, int channel
     return out;
 }
 
+Out<int64_t> nonzero_positions(const In<float, 1>& x) {
+    std::vector<int64_t> pos;
+    {
+        nb::gil_scoped_release rel;
+        pn::nonzero_positions(x.data(), x.shape(0), pos);
+    }
+    int64_t* d = nullptr;
+    auto out = new_array<int64_t>({pos.size()}, &d);
+    std::copy(pos.begin(), pos.end(), d);
+    return out;
+}
+
 // level == nullptr: raw entries (level 0 everywhere, as grid_winners reads them).
 pn::FloatTemplate float_template(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const int32_t* level,
                                  std::size_t n_level, const In<int32_t, 1>& plane, const In<int32_t, 1>& shift,
@@ -900,6 +912,9 @@ NB_MODULE(_kernels, m) {
           "float32 [N / channels, w, w] NSAD between every column i of a and j of b (float32 [N, w, h], planes in "
           "groups of `channels` whose NSADs are averaged): sum_r |a - b| / (sum_r |a| + sum_r |b| + eps) (the torch "
           "backend's CPU stack).");
+    m.def("nonzero_positions", &nonzero_positions, "x"_a.noconvert(),
+          "int64 [n] ascending positions of the nonzero entries of float32 [N] (NaN counts; +-0 do not), one "
+          "vector pass (the torch backend's sparse stack backward).");
     m.def("grid_min_scores", &grid_min_scores, "stack"_a.noconvert(), "offsets"_a.noconvert(), "level"_a.noconvert(),
           "plane"_a.noconvert(), "shift"_a.noconvert(), "n_alpha"_a, "n_psi"_a, "threads"_a = 1,
           "float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a "

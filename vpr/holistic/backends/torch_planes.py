@@ -284,7 +284,7 @@ class _NSAD(torch.autograd.Function):
     @staticmethod
     def backward(ctx, grad: Tensor):
         a, b = ctx.saved_tensors
-        nz = torch.nonzero(grad)
+        nz = _nonzero(grad)
         if nz.shape[0] > _SPARSE_GRAD * grad.numel():
             with torch.enable_grad():
                 ad, bd = a.detach().requires_grad_(True), b.detach().requires_grad_(True)
@@ -301,6 +301,15 @@ class _NSAD(torch.autograd.Function):
         ga.index_put_((bb, kk, ii), scale * (diff - dist * torch.sign(ca)), accumulate=True)
         gb.index_put_((bb, kk, jj), scale * (-diff - dist * torch.sign(cb)), accumulate=True)
         return ga.permute(0, 1, 3, 2, 4), gb.permute(0, 1, 3, 2, 4)
+
+
+def _nonzero(x: Tensor) -> Tensor:
+    """``torch.nonzero(x)`` (int64 ``[n x ndim]``, row-major order); for a CPU float32 tensor one native
+    vector pass over it (``torch.nonzero`` takes about 1 ms for a 288-column stack)."""
+    if x.device.type == "cpu" and x.dtype == torch.float32 and native_enabled():
+        flat = torch.from_numpy(_native.nonzero_positions(x.contiguous().view(-1)))
+        return torch.stack(torch.unravel_index(flat, x.shape), 1)
+    return torch.nonzero(x)
 
 
 def _nsad(a: Tensor, b: Tensor) -> Tensor:

@@ -6,6 +6,8 @@ compiled kernel against its eager form."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -165,6 +167,21 @@ def test_native_stack_rejects_bad_shapes():
         _native.nsad_planes(a, torch.zeros(4, 8, 6), 1, 1e-7)
     with pytest.raises(ValueError, match="positive multiple of channels"):
         _native.nsad_planes(a, a, 3, 1e-7)
+
+
+def test_native_nonzero_equals_torch_nonzero(monkeypatch):
+    """The stack backward's nonzero scan: positions in row-major order, -0 counted as zero and NaN as
+    nonzero as ``torch.nonzero`` does, including a tail shorter than one vector."""
+    g = torch.Generator().manual_seed(4)
+    x = torch.zeros(2, 3, 7, 11)
+    pos = torch.randperm(x.numel(), generator=g)[:40]
+    x.view(-1)[pos[:30]] = torch.randn(30, generator=g)
+    x.view(-1)[pos[30:35]] = -0.0
+    x.view(-1)[pos[35:]] = math.nan
+    monkeypatch.setenv(wt.NATIVE_ENV, "1")
+    got = wt._nonzero(x)
+    assert torch.equal(got, torch.nonzero(x)) and got.shape == (35, 4)
+    assert wt._nonzero(torch.zeros(5, 5)).shape == (0, 2)
 
 
 def test_sparse_stack_backward_equals_dense(monkeypatch):
