@@ -17,7 +17,9 @@ with a rotated, slightly perturbed partner), after the edge filter (not timed), 
 - native: scale-plane stack, full search, their total, and the total with compass acceleration 0.3
   (the kernel's single-pair path is single-threaded);
 - torch (``torch.set_num_threads(1)``): stack and search alone, stack + search forward, and
-  forward + backward of the score with respect to both images;
+  forward + backward of the score with respect to both images, after one untimed warm-up
+  (:func:`_torch_warm_up`); on the CPU float32 runs through the native float kernels unless
+  ``PANONAV_TORCH_NATIVE=0`` (the report names the path);
 - the numpy reference (:mod:`vpr.holistic.reference`): stack, search, total;
 
 plus the ``offermann`` preset (stack + symmetric and fine search of
@@ -178,6 +180,7 @@ def _torch(pairs, setup: BackendSetup, out: dict) -> None:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
+        _torch_warm_up(pairs[0], setup)
         fwd, bwd, stk, srch = [], [], [], []
         for s, c in pairs:
             st = kern.stack(s, c)
@@ -217,6 +220,16 @@ def _torch_forward_backward(sg, cg, setup: BackendSetup, temperature: float | No
     score.sum().backward()
 
 
+def _torch_warm_up(pair: tuple[np.ndarray, np.ndarray], setup: BackendSetup) -> None:
+    """One untimed stack, search and forward + backward (hard and soft) on the current thread count,
+    so that the timings exclude first-call costs (lookup tables built and cached per template,
+    buffers, any kernel ``torch.compile`` builds on first use): they measure the steady state a
+    training run sees from its second batch on."""
+    sg, cg = _torch_image(pair[0]), _torch_image(pair[1])
+    for temperature in (None, SOFT_T):
+        _torch_forward_backward(sg, cg, setup, temperature)
+
+
 def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
     """Torch on one thread in CPU time: stack, hard search, forward + backward of the best score, and
     the soft-min search (temperature :data:`SOFT_T`) with its forward + backward (issue 16)."""
@@ -229,6 +242,8 @@ def _torch_per_thread(pairs, setup: BackendSetup, out: dict) -> None:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
+        _torch_warm_up(pairs[0], setup)
+        out["torch_cpu_path"] = "native float kernels" if tp.native_enabled() else "eager torch"
         rows = []
         for s, c in pairs:
             sg, cg = _torch_image(s), _torch_image(c)
@@ -258,7 +273,8 @@ def format_torch_report(fig: dict) -> str:
     def ms(name: str) -> str:
         return f"{fig[f'torch_thread_{name}_ms']:.1f} [{fig[f'torch_thread_{name}_yardsticks']:.1f}]"
 
-    return (f"torch, one thread, CPU ms per pair [yardsticks]: stack {ms('stack')}, search {ms('search')}, "
+    return (f"torch ({fig['torch_cpu_path']}), one thread, CPU ms per pair [yardsticks]: "
+            f"stack {ms('stack')}, search {ms('search')}, "
             f"forward+backward {ms('forward_backward')} (target <= 10 ms); soft min T={SOFT_T}: search "
             f"{ms('soft_search')}, forward+backward {ms('soft_forward_backward')} "
             f"({fig['torch_soft_vs_hard']:.1f}x the hard one)")  # fmt: skip

@@ -36,7 +36,8 @@ def test_bench_json_smoke(capsys):
     assert fig["native_total_vs_warpingsimd"] == fig["native_total_yardsticks"] / ws
     text = format_report(fig)
     assert "native stack" in text and "pairs/s" in text and "offermann" in text and "x WarpingSIMD" in text
-    assert "torch, one thread" in text
+    assert fig["torch_cpu_path"] == "native float kernels"
+    assert "torch (native float kernels), one thread" in text
     # every printed figure comes with its ratio to the yardstick
     assert f"[{fig['torch_thread_forward_backward_yardsticks']:.1f}]" in text
     assert f"{fig['batch_compass_pairs_per_yardstick']:.3f} pairs per yardstick" in text
