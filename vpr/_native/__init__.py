@@ -5,9 +5,10 @@ Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
 :mod:`vpr.holistic.minwarping`); this package only re-exports the compiled extension module:
 
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
-- ``nsad_planes``, ``grid_min_scores``, ``grid_winners``, ``nonzero_positions``: float32 kernels of
-  the torch backend's CPU path: the NSAD scale planes, the hard-min grid search, the winning stack
-  entries its backward scatters to, and the nonzero entries of the stack's gradient (used by
+- ``nsad_planes``, ``grid_min_scores``, ``pair_min_scores``, ``grid_winners``,
+  ``nonzero_positions``: float32 kernels of the torch backend's CPU path: the NSAD scale planes,
+  the hard-min grid search and fine-search pairs, the winning stack entries their backward
+  scatters to, and the nonzero entries of the stack's gradient (used by
   :mod:`vpr.holistic.backends.torch_planes` and ``torch_search``);
 - ``hamming_match(a, b)``: exact Hamming nearest neighbours of binary descriptors (used by
   :mod:`vpr.features.matching`);
@@ -30,9 +31,11 @@ from vpr._native._kernels import (
     nonzero_positions,
     nsad_planes,
     opengv_errors,
+    pair_min_scores,
     planar_two_point,
     ransac_two_point,
 )
 
 __all__ = ["CompassKernel", "WarpKernel", "cpu_features", "grid_min_scores", "grid_winners", "hamming_match",
-           "nonzero_positions", "nsad_planes", "opengv_errors", "planar_two_point", "ransac_two_point"]
+           "nonzero_positions", "nsad_planes", "opengv_errors", "pair_min_scores", "planar_two_point",
+           "ransac_two_point"]

@@ -308,6 +308,89 @@ void nonzero_avx2(const float* x, std::size_t n, std::vector<int64_t>& out) { no
 #endif
 void nonzero_generic(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
 
+
+// Pairs: per stack row, the sliding-min levels in the natural (sheared) layout, doubled:
+// levels[chan][d] = min_{s < 2^j} stack[k, i, (i + d + s) mod w] for d in [0, 2w).
+struct PairLayout {
+    int w = 0, channels = 0;
+    std::vector<int> planes, first_chan, top;
+    std::vector<int32_t> offsets, chan, shift;  // CSR per column offset: channel and first shift of each window
+};
+
+PairLayout make_pair_layout(const FloatTemplate& t, int planes) {
+    // the grid layout's plane and level bookkeeping, on a 1 x 1 grid
+    const Layout g = make_layout(t, planes, 1, 1);
+    PairLayout L;
+    L.w = t.w, L.channels = g.channels, L.planes = g.planes, L.first_chan = g.first_chan, L.top = g.top;
+    L.offsets = g.offsets;
+    const int n_entries = t.offsets[t.w];
+    std::vector<int> chan_of(planes, -1);
+    for (std::size_t u = 0; u < g.planes.size(); ++u) chan_of[g.planes[u]] = g.first_chan[u];
+    L.chan.resize(n_entries);
+    L.shift.assign(t.shift, t.shift + n_entries);
+    for (int e = 0; e < n_entries; ++e) L.chan[e] = chan_of[t.plane[e]] + t.level[e];
+    return L;
+}
+
+PN_INLINE void build_row_pairs(const float* stack, int i, const PairLayout& L, float* levels) {
+    const int w = L.w;
+    const std::size_t stride = 2 * static_cast<std::size_t>(w);
+    for (std::size_t u = 0; u < L.planes.size(); ++u) {
+        const float* srow = stack + (static_cast<std::size_t>(L.planes[u]) * w + i) * w;
+        float* l0 = levels + static_cast<std::size_t>(L.first_chan[u]) * stride;
+        std::memcpy(l0, srow + i, sizeof(float) * (w - i));  // d = 0 .. w - i - 1: columns i .. w - 1
+        std::memcpy(l0 + (w - i), srow, sizeof(float) * i);
+        std::memcpy(l0 + w, l0, sizeof(float) * w);
+        for (int j = 1; j <= L.top[u]; ++j) {
+            const float* prev = l0 + (j - 1) * stride;
+            float* cur = l0 + j * stride;
+            const int h = 1 << (j - 1);
+            for (int d = 0; d < w; ++d) cur[d] = std::min(prev[d], prev[d + h]);
+            std::memcpy(cur + w, cur, sizeof(float) * w);
+        }
+    }
+}
+
+PN_INLINE void pair_scores_one(const float* stack, const PairLayout& L, const int32_t* alpha, const int32_t* psi,
+                               int n_hyp, float* levels, float* acc) {
+    const int w = L.w;
+    const std::size_t stride = 2 * static_cast<std::size_t>(w);
+    std::fill(acc, acc + n_hyp, 0.0f);
+    for (int i = 0; i < w; ++i) {
+        build_row_pairs(stack, i, L, levels);
+        for (int h = 0; h < n_hyp; ++h) {
+            int x = i - alpha[h];
+            if (x < 0) x += w;
+            const int o0 = L.offsets[x], o1 = L.offsets[x + 1];
+            if (o0 == o1) continue;
+            float m = std::numeric_limits<float>::infinity();
+            for (int e = o0; e < o1; ++e) {
+                int d = L.shift[e] - psi[h];
+                if (d < 0) d += w;
+                m = std::min(m, levels[L.chan[e] * stride + d]);
+            }
+            acc[h] += m;
+        }
+    }
+}
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
+void pair_scores_one_avx512(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
+                            float* acc) {
+    pair_scores_one(s, L, a, p, n, lv, acc);
+}
+__attribute__((target("avx2,fma")))
+void pair_scores_one_avx2(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
+                          float* acc) {
+    pair_scores_one(s, L, a, p, n, lv, acc);
+}
+#endif
+void pair_scores_one_generic(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
+                             float* acc) {
+    pair_scores_one(s, L, a, p, n, lv, acc);
+}
+
 // Run work(item, thread) for item = 0 .. n - 1 on up to `threads` threads.
 template <class F>
 void parallel_items(int n, int threads, F&& work) {
@@ -391,6 +474,37 @@ void grid_min_scores(const float* stack, int batch, int planes, const FloatTempl
         for (int a = 0; a < L.na; ++a)
             std::memcpy(out + static_cast<std::size_t>(a) * L.np, buf.acc.data() + static_cast<std::size_t>(a) * L.npad,
                         sizeof(float) * L.np);
+    });
+}
+
+void pair_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, const int64_t* alpha_col,
+                     const int64_t* psi_col, int n_hyp, bool shared, float* scores, int threads) {
+    const PairLayout L = make_pair_layout(tmpl, planes);
+    using Fn = void (*)(const float*, const PairLayout&, const int32_t*, const int32_t*, int, float*, float*);
+    Fn fn = pair_scores_one_generic;
+#if defined(__x86_64__) || defined(__i386__)
+    if (cpu_has_avx512()) fn = pair_scores_one_avx512;
+    else if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) fn = pair_scores_one_avx2;
+#endif
+    const int w = L.w;
+    const std::size_t per_pair = static_cast<std::size_t>(planes) * w * w;
+    struct Buffers {
+        std::vector<float> levels;
+        std::vector<int32_t> alpha, psi;
+    };
+    std::vector<Buffers> scratch(std::max(1, std::min(threads, batch)));
+    parallel_items(batch, threads, [&](int b, int t) {
+        Buffers& buf = scratch[t];
+        buf.levels.resize(static_cast<std::size_t>(L.channels) * 2 * w);
+        buf.alpha.resize(n_hyp);
+        buf.psi.resize(n_hyp);
+        const std::size_t row = shared ? 0 : static_cast<std::size_t>(b) * n_hyp;
+        for (int h = 0; h < n_hyp; ++h) {
+            buf.alpha[h] = static_cast<int32_t>(((alpha_col[row + h] % w) + w) % w);
+            buf.psi[h] = static_cast<int32_t>(((psi_col[row + h] % w) + w) % w);
+        }
+        fn(stack + per_pair * b, L, buf.alpha.data(), buf.psi.data(), n_hyp, buf.levels.data(),
+           scores + static_cast<std::size_t>(b) * n_hyp);
     });
 }
 

@@ -36,6 +36,12 @@ struct FloatTemplate {
 void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha,
                      int n_psi, float* scores, int threads);
 
+// scores[b, h] of H arbitrary hypotheses (alpha_col[b', h], psi_col[b', h] with b' = b, or 0 when
+// `shared`: one set for the whole batch), the same sum as grid_min_scores (the fine search).
+// alpha_col, psi_col are taken modulo w.
+void pair_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, const int64_t* alpha_col,
+                     const int64_t* psi_col, int n_hyp, bool shared, float* scores, int threads);
+
 // For H hypotheses (alpha_col[b, h], psi_col[b, h]) and every column offset x: the flat index
 // k * w * w + i * w + j into stack[b] of the first smallest raw entry (level 0 windows: one per
 // shift), or -1 where offset x has no entries. out int64 [B, H, w].

@@ -798,6 +798,26 @@ Out<float> grid_min_scores(const In<float, 4>& stack, const In<int32_t, 1>& offs
     return out;
 }
 
+Out<float> pair_min_scores(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& level,
+                           const In<int32_t, 1>& plane, const In<int32_t, 1>& shift, const In<int64_t, 2>& alpha_col,
+                           const In<int64_t, 2>& psi_col, int threads) {
+    const pn::FloatTemplate t = float_template(stack, offsets, level.data(), level.shape(0), plane, shift,
+                                                 "pair_min_scores");
+    const std::size_t b = stack.shape(0), h = alpha_col.shape(1), rows = alpha_col.shape(0);
+    if ((rows != b && rows != 1) || psi_col.shape(0) != rows || psi_col.shape(1) != h ||
+        h > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw std::invalid_argument("pair_min_scores: alpha_col and psi_col must be int64 [B, H] or [1, H] (shared), "
+                                    "with B = the stack's batch");
+    float* d = nullptr;
+    auto out = new_array<float>({b, h}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::pair_min_scores(stack.data(), static_cast<int>(b), static_cast<int>(stack.shape(1)), t, alpha_col.data(),
+                            psi_col.data(), static_cast<int>(h), rows == 1 && b != 1, d, std::max(1, threads));
+    }
+    return out;
+}
+
 Out<int64_t> grid_winners(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& plane,
                           const In<int32_t, 1>& shift, const In<int64_t, 2>& alpha_col, const In<int64_t, 2>& psi_col) {
     const std::size_t b = stack.shape(0), h = alpha_col.shape(1);
@@ -920,6 +940,12 @@ NB_MODULE(_kernels, m) {
           "float32 [B, n_alpha, n_psi] hard-min MinWarping grid scores of a float32 [B, K, w, w] stack for a "
           "template of sliding-min windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]); grid "
           "steps w / n_alpha and w / n_psi; batch items on `threads` threads (the torch backend's CPU forward).");
+    m.def("pair_min_scores", &pair_min_scores, "stack"_a.noconvert(), "offsets"_a.noconvert(), "level"_a.noconvert(),
+          "plane"_a.noconvert(), "shift"_a.noconvert(), "alpha_col"_a.noconvert(), "psi_col"_a.noconvert(),
+          "threads"_a = 1,
+          "float32 [B, H] hard-min MinWarping scores of H (alpha_col, psi_col) hypotheses (int64 [B, H], or [1, H] "
+          "shared by the batch; taken mod w) of a float32 [B, K, w, w] stack, template as for grid_min_scores "
+          "(the torch backend's CPU fine search).");
     m.def("grid_winners", &grid_winners, "stack"_a.noconvert(), "offsets"_a.noconvert(), "plane"_a.noconvert(),
           "shift"_a.noconvert(), "alpha_col"_a.noconvert(), "psi_col"_a.noconvert(),
           "int64 [B, H, w] flat index k*w*w + i*w + j into each float32 [K, w, w] stack of the first smallest raw "

@@ -21,7 +21,7 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   diagonal. The soft min runs the slots over the raw entries: a hard-min pass for the stabiliser,
   then ``sum exp``. Large buffers are reused between calls of a thread.
 - The hard-min grid of a CPU float32 stack (training and the backend on the CPU;
-  :class:`_NativeGridMin`): the native float kernel ``vpr._native.grid_min_scores`` reads the
+  :class:`_NativeTemplateMin`): the native float kernel ``vpr._native.grid_min_scores`` reads the
   unsheared stack row by row, builds that row's sliding minima in a cache-sized buffer and adds
   each grid row's min over its column offset's windows (vectors along psi); its backward asks
   ``grid_winners`` for the winning entry of every column offset of the cells that carry a
@@ -31,7 +31,9 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
   window entries per chunk (the indices computed once when the batch shares the pairs), padded
   entries pointing at an extra all-``+inf`` plane. Empty template columns contribute 0 (as in the
-  numpy reference).
+  numpy reference). On a CPU float32 stack the native ``pair_min_scores`` scores the pairs
+  instead: per stack row it builds that row's sliding minima (sheared layout) and adds every
+  pair's min over its column offset's windows (:class:`_NativeTemplateMin`, the same backward).
 
 Backward (custom autograd functions, memory ~ one chunk): the hard min recomputes each chunk's
 winning entry and scatters the gradient to it (the subgradient of the min; ties go to one entry);
@@ -404,7 +406,7 @@ def _grid_hard(q: Tensor, template: Template, na: int, npsi: int) -> Tensor:
     """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid
     in eager ops: per pair and slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks
     and one ``minimum`` (:func:`_grid_hard_eager`). CPU float32 stacks take the native kernel
-    instead (:class:`_NativeGridMin`)."""
+    instead (:class:`_NativeTemplateMin`)."""
     plan = _grid_plan(template, na, npsi, True, q.device)
     if not plan.slots:
         return q.new_zeros((q.shape[0], na, npsi))
@@ -684,13 +686,15 @@ def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
     return cached(template, ("native_csr", windowed), build)
 
 
-class _NativeGridMin(torch.autograd.Function):
-    """Hard-min scores ``[B x n_alpha x n_psi]`` (natural psi order) of the fast grid of a CPU float32
-    stack ``[B x K x w x w]`` by the native float kernel, which reads the stack itself (no shear).
+class _NativeTemplateMin(torch.autograd.Function):
+    """Hard-min scores of a CPU float32 stack ``[B x K x w x w]`` by the native float kernels, which
+    read the stack itself (no shear): the fast grid (``[B x n_alpha x n_psi]``, natural psi order;
+    ``grid_min_scores``) or ``H`` pairs (``[B x H]``, the fine search; ``pair_min_scores``).
 
     Backward: the native kernel returns, for the hypotheses that carry a gradient (usually the best
-    cell only), the stack entry that wins each column offset (the first smallest raw template
-    entry: the subgradient of the min); the gradient is scattered to those ``w`` entries per cell.
+    cell or pair only), the stack entry that wins each column offset (the first smallest raw
+    template entry: the subgradient of the min); the gradient is scattered to those ``w`` entries
+    per hypothesis.
     """
 
     @staticmethod
@@ -699,8 +703,15 @@ class _NativeGridMin(torch.autograd.Function):
 
         s = stack.detach().contiguous()
         offsets, level, plane, shift = _native_csr(template, True)
-        na, npsi = hyp.shape
-        out = _native.grid_min_scores(s, offsets, level, plane, shift, na, npsi, torch.get_num_threads())
+        threads = torch.get_num_threads()
+        if hyp.grid:
+            out = _native.grid_min_scores(s, offsets, level, plane, shift, *hyp.shape, threads)
+        else:
+            alpha, psi = hyp.alpha, hyp.psi
+            if alpha.shape[0] != psi.shape[0]:
+                alpha, psi = alpha.expand(s.shape[0], -1), psi.expand(s.shape[0], -1)
+            alpha, psi = alpha.contiguous(), psi.contiguous()
+            out = _native.pair_min_scores(s, offsets, level, plane, shift, alpha, psi, threads)
         ctx.save_for_backward(s)
         ctx.template, ctx.hyp = template, hyp
         return torch.from_numpy(out)
@@ -712,15 +723,17 @@ class _NativeGridMin(torch.autograd.Function):
         (s,) = ctx.saved_tensors
         hyp = ctx.hyp
         b, k, w, _ = s.shape
-        na, npsi = hyp.shape
         flat_grad = grad.reshape(b, -1)
         cells = torch.nonzero(flat_grad.ne(0).any(0))[:, 0]
         gs = torch.zeros((b, k * w * w), dtype=s.dtype)
         if cells.numel():
-            alpha = (cells // npsi) * (w // na)
-            psi = (cells % npsi) * (w // npsi)
+            if hyp.grid:
+                na, npsi = hyp.shape
+                alpha, psi = ((cells // npsi) * (w // na))[None], ((cells % npsi) * (w // npsi))[None]
+            else:
+                alpha, psi = hyp.alpha[:, cells], hyp.psi[:, cells]
+            alpha, psi = (v.expand(b, -1).contiguous() for v in (alpha, psi))
             offsets, _, plane, shift = _native_csr(ctx.template, False)
-            alpha, psi = (v[None].expand(b, -1).contiguous() for v in (alpha, psi))
             idx = torch.from_numpy(_native.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
             src = flat_grad[:, cells, None].expand(idx.shape)
             empty = idx < 0
@@ -730,9 +743,11 @@ class _NativeGridMin(torch.autograd.Function):
         return gs.view(b, k, w, w), None, None
 
 
-def _native_grid(stack: Tensor, hyp: _Hyp) -> bool:
-    """Whether :class:`_NativeGridMin` serves this search: CPU float32, fast grid, kernel enabled."""
-    return hyp.fast and stack.device.type == "cpu" and stack.dtype == torch.float32 and native_enabled()
+def _native_search(stack: Tensor, hyp: _Hyp) -> bool:
+    """Whether :class:`_NativeTemplateMin` serves these hypotheses: CPU float32, the kernels enabled,
+    and the fast grid or pairs (other grids take the eager chunks)."""
+    native = (hyp.fast or not hyp.grid) and stack.device.type == "cpu" and stack.dtype == torch.float32
+    return native and native_enabled()
 
 
 def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: float | None) -> Tensor:
@@ -742,8 +757,8 @@ def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: fl
         raise ValueError(f"template: built for width {template.width}, the stack has width {w}")
     if template.n_entries and int(np.max(template.plane)) >= k:
         raise ValueError(f"template: uses plane {int(np.max(template.plane))}, the stack has {k} planes")
-    if t_entries is None and _native_grid(stack, hyp):
-        return _NativeGridMin.apply(stack, template, hyp)
+    if t_entries is None and _native_search(stack, hyp):
+        return _NativeTemplateMin.apply(stack, template, hyp)
     q = shear(stack)
     if t_entries is None:
         return _HardTemplateMin.apply(q, template, hyp)

@@ -95,7 +95,7 @@ def test_native_grid_equals_eager_slot_gathers_with_gradients(w, n_alpha, n_psi,
     base = _stack(w + n_alpha, 2, w, torch.float32)
     hyp = wts._Hyp(wts.hypothesis_columns(n_alpha, w), wts.hypothesis_columns(n_psi, w)[None], True, w)
     monkeypatch.setenv(wt.NATIVE_ENV, "1")
-    assert wts._native_grid(base, hyp) and not wts._native_grid(base.double(), hyp)
+    assert wts._native_search(base, hyp) and not wts._native_search(base.double(), hyp)
     nat = _grid_and_grads(base, tpl, n_alpha, n_psi, "1", monkeypatch)
     eager = _grid_and_grads(base, tpl, n_alpha, n_psi, "0", monkeypatch)
     torch.testing.assert_close(nat[2], eager[2], atol=1e-5, rtol=0)  # column sums of w values
@@ -219,6 +219,30 @@ def test_scores_at_per_item_pairs_equal_one_call_per_item(monkeypatch):
     torch.testing.assert_close(g_got, g_full, atol=1e-12, rtol=0)
     with pytest.raises(ValueError, match=r"\[B=3 x n x 2\]"):
         wts.scores_at(stack, tpl, pairs[:2])
+
+
+@pytest.mark.parametrize(("w", "rho", "per_item"), [(24, (0.0, 100.0), True), (48, (0.4, 0.6), False),
+                                                   (36, (0.0, 100.0), False)])  # fmt: skip
+def test_native_pairs_equal_eager_with_gradients(w, rho, per_item, monkeypatch):
+    """The native pair scores (the fine search on a CPU float32 stack) against the eager chunked
+    gathers: per-item and shared pairs, template columns without entries; the gradient of each
+    item's best pair (sparse backward) and of a weighted sum over all pairs."""
+    tpl = build_template(w, minwarping_scales(), *rho)
+    base = _stack(w, 3, w, torch.float32)
+    g = torch.Generator().manual_seed(w)
+    pairs = torch.randint(-2 * w, 2 * w, (3, 50, 2) if per_item else (50, 2), generator=g)
+    wgt = torch.rand(3, 50, generator=g)
+    out = {}
+    for flag in ("1", "0"):
+        monkeypatch.setenv(wt.NATIVE_ENV, flag)
+        stack = base.clone().requires_grad_(True)
+        sc = wts.scores_at(stack, tpl, pairs)
+        (g_best,) = torch.autograd.grad(sc.min(1).values.sum(), stack, retain_graph=True)
+        (g_all,) = torch.autograd.grad((sc * wgt).sum(), stack)
+        out[flag] = sc.detach(), g_best, g_all
+    torch.testing.assert_close(out["1"][0], out["0"][0], atol=1e-5, rtol=0)
+    torch.testing.assert_close(out["1"][1], out["0"][1], atol=0, rtol=0)
+    torch.testing.assert_close(out["1"][2], out["0"][2], atol=1e-5, rtol=1e-6)
 
 
 @pytest.mark.slow
