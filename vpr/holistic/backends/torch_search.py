@@ -64,7 +64,7 @@ from vpr.holistic.backends.torch_planes import (
 )
 from vpr.holistic.template import Template
 
-__all__ = ["search", "scores_at", "soft_argmin_pose", "hypothesis_columns"]
+__all__ = ["search", "scores_at", "scores_around", "soft_argmin_pose", "hypothesis_columns"]
 
 _CHUNK_ELEMENTS = 1 << 23  # gathered values per chunk (32 MB in float32)
 
@@ -860,6 +860,52 @@ def scores_at(stack: Tensor, template: Template, pairs: Tensor, temperature: flo
         return stack.new_zeros((b, 0))
     t_entries, _ = temperatures(temperature)
     return _template_scores(stack, template, _Hyp(p[..., 0], p[..., 1], False, w), t_entries)
+
+
+def scores_around(stack: Tensor, template: Template, centres: Tensor, offsets: Tensor) -> Tensor:
+    """Hard-min scores of ``offsets`` around each batch item's own centre (the fine search of a
+    training batch): ``out[b, n] = score_b(centres[b] + offsets[n])`` (modulo ``w``).
+
+    On a CPU float32 stack the native pair kernel scores each item's pairs directly. Elsewhere each
+    stack is rolled to its centre (rows by ``-alpha_c``, columns by ``psi_c - alpha_c``: the score
+    of an offset of the rolled stack is the score of centre + offset) so that the batch shares one
+    set of pairs and the chunked gathers build their indices once.
+
+    Args:
+        stack: float ``[B x K x w x w]``.
+        template: search template for width ``w``.
+        centres: int ``[B x 2]`` of ``(alpha_col, psi_col)`` (e.g. the coarse optimum in columns).
+        offsets: int ``[n x 2]`` of ``(d_alpha, d_psi)`` columns.
+
+    Returns:
+        ``[B x n]`` column sums, differentiable with respect to ``stack``.
+    """
+    check_stack(stack)
+    b, _, w, _ = stack.shape
+    if not (isinstance(centres, Tensor) and centres.shape == (b, 2) and not centres.is_floating_point()):
+        got = tuple(centres.shape) if isinstance(centres, Tensor) else type(centres).__name__
+        raise ValueError(f"centres: expected an integer tensor [B={b} x 2] (alpha_col, psi_col), got {got}")
+    if not (isinstance(offsets, Tensor) and offsets.ndim == 2 and offsets.shape[1] == 2
+            and not offsets.is_floating_point()):  # fmt: skip
+        got = tuple(offsets.shape) if isinstance(offsets, Tensor) else type(offsets).__name__
+        raise ValueError(f"offsets: expected an integer tensor [n x 2] of (d_alpha, d_psi), got {got}")
+    c = centres.to(device=stack.device, dtype=torch.int64) % w
+    o = offsets.to(device=stack.device, dtype=torch.int64)
+    if stack.device.type == "cpu" and stack.dtype == torch.float32 and native_enabled():
+        return scores_at(stack, template, c[:, None, :] + o[None])
+    return scores_at(_roll_items(stack, c[:, 0], c[:, 1]), template, o % w)
+
+
+def _roll_items(stack: Tensor, ac: Tensor, pc: Tensor) -> Tensor:
+    """``out[b] = stack[b].roll((-ac[b], pc[b] - ac[b]), (1, 2))`` for ``[B x K x w x w]`` and int64
+    column shifts ``ac``, ``pc`` ``[B]``, as two gathers (one stack-sized gradient each in the
+    backward, where a per-item ``stack[b]`` fills a zero stack per item)."""
+    b, k, w, _ = stack.shape
+    ar = torch.arange(w, device=stack.device)
+    rows = (ar[None, :] + ac[:, None]) % w  # out row i reads row i + ac
+    cols = (ar[None, :] - (pc - ac)[:, None]) % w  # out column j reads column j - (pc - ac)
+    out = stack.gather(2, rows[:, None, :, None].expand(b, k, w, w))
+    return out.gather(3, cols[:, None, None, :].expand(b, k, w, w))
 
 
 def soft_argmin_pose(grid: Tensor, temperature: float, width: int | None = None) -> tuple[Tensor, Tensor]:

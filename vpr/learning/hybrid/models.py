@@ -153,16 +153,13 @@ class HybridModel(nn.Module):
         c = self.conf
         a, p, score, _ = wts.search(st, self.template, c["n_alpha"], c["n_psi"])
         if c["fine_search"] and c["fine_samples"] > 0 and self.training:
-            ac, pc = (a * w // c["n_alpha"]).tolist(), (p * w // c["n_psi"]).tolist()
             noise = torch.randn((2, c["fine_samples"]), generator=generator, dtype=torch.float64)
             offsets = torch.round(noise.to(st.device) * (c["fine_std"] * w)).long().T  # [samples, 2]
-            # score(coarse + offset) of S is score(offset) of S rolled to the coarse optimum
-            # (rows by alpha, columns by alpha - psi), so the batch shares one set of pairs.
-            rolled = torch.stack([st[b].roll((-ac[b], pc[b] - ac[b]), (1, 2)) for b in range(st.shape[0])])
             # rounded normal draws repeat (about 780 distinct of 1024 at w = 384): score each once
             # (the min is the same; so is its gradient, which amin splits among equal copies)
             pairs = torch.unique(offsets % w, dim=0)
-            score = torch.minimum(score, wts.scores_at(rolled, self.template, pairs).amin(1))
+            centres = torch.stack([a * w // c["n_alpha"], p * w // c["n_psi"]], 1)
+            score = torch.minimum(score, wts.scores_around(st, self.template, centres, pairs).amin(1))
         return score / w
 
     def forward(self, snapshot: Tensor, current: Tensor) -> Tensor:

@@ -287,3 +287,36 @@ def test_rolled_stack_scores_offsets_around_a_centre():
         rolled = stack[b : b + 1].roll((-ac, pc - ac), (2, 3))
         want = wts.scores_at(stack[b : b + 1], tpl, offsets + torch.tensor([ac, pc]))
         torch.testing.assert_close(wts.scores_at(rolled, tpl, offsets % w), want, atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_scores_around_equals_per_item_pairs_with_gradients(dtype, monkeypatch):
+    """The fine search around per-item centres: float64 (the rolled stacks, shared pairs) and float32
+    (the native per-item pairs) against scores_at of each item's own pairs; the rolled stack's
+    gradient equals the per-item roll's."""
+    w = 24
+    tpl = build_template(w, minwarping_scales())
+    base = _stack(12, 3, w, dtype)
+    g = torch.Generator().manual_seed(13)
+    offsets = torch.randint(-6, 7, (30, 2), generator=g)
+    centres = torch.tensor([[5, 17], [22, 3], [0, 0]])
+    monkeypatch.setenv(wt.NATIVE_ENV, "1")
+    stack = base.clone().requires_grad_(True)
+    got = wts.scores_around(stack, tpl, centres, offsets)
+    (g_got,) = torch.autograd.grad(got.amin(1).sum(), stack)
+    stack = base.clone().requires_grad_(True)
+    want = wts.scores_at(stack, tpl, centres[:, None, :] + offsets[None])
+    (g_want,) = torch.autograd.grad(want.amin(1).sum(), stack)
+    tol = 1e-12 if dtype == torch.float64 else 1e-5
+    torch.testing.assert_close(got, want, atol=tol, rtol=0)
+    torch.testing.assert_close(g_got, g_want, atol=tol, rtol=0)
+    rolled = wts._roll_items(stack, centres[:, 0], centres[:, 1])
+    loop = torch.stack([stack[b].roll((-int(centres[b, 0]), int(centres[b, 1] - centres[b, 0])), (1, 2))
+                        for b in range(3)])  # fmt: skip
+    assert torch.equal(rolled, loop)
+    wgt = torch.rand(rolled.shape, generator=g, dtype=dtype)
+    assert torch.equal(*(torch.autograd.grad((x * wgt).sum(), stack)[0] for x in (rolled, loop)))
+    with pytest.raises(ValueError, match=r"centres: expected an integer tensor \[B=3 x 2\]"):
+        wts.scores_around(stack, tpl, centres[:2], offsets)
+    with pytest.raises(ValueError, match=r"offsets: expected an integer tensor \[n x 2\]"):
+        wts.scores_around(stack, tpl, centres, offsets.float())

@@ -89,7 +89,7 @@ def test_fine_search_scores_repeated_draws_once_with_the_same_value_and_gradient
     real = wts.scores_at
 
     def spy(stack, template, pairs):
-        scored.append(len(pairs))
+        scored.append(pairs.shape[-2])  # [n x 2] shared or [B x n x 2] per item
         return real(stack, template, pairs)
 
     torch.manual_seed(1)
@@ -115,7 +115,8 @@ def test_fine_search_scores_repeated_draws_once_with_the_same_value_and_gradient
     rolled = torch.stack([st[i].roll((-ac[i], pc[i] - ac[i]), (1, 2)) for i in range(2)])
     ref = torch.minimum(score, wts.scores_at(rolled, model.template, offsets).amin(1)) / w
     ref.sum().backward()
-    torch.testing.assert_close(d, ref, rtol=0, atol=0)
+    torch.testing.assert_close(d, ref, rtol=0, atol=1e-6)  # float32 row sums in another order
     torch.testing.assert_close(a.grad, ra.grad, rtol=1e-6, atol=1e-7)
     torch.testing.assert_close(b.grad, rb.grad, rtol=1e-6, atol=1e-7)
     assert float(a.grad.abs().sum()) > 0
+
