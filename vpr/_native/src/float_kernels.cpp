@@ -4,17 +4,22 @@
 // numerators of 4 snapshot columns against 16-column vectors of the current view accumulate in
 // registers over the h rows; the normalisation by the separable denominator follows in the same pass.
 //
-// Grid search: the native WarpKernel quantises its stack to uint8/uint16; training needs the float stack that
-// autograd differentiates, so this kernel reads float32 [K, w, w] directly. Per pair it walks the
-// stack rows i (snapshot columns) once. For row i it builds, in a small buffer that stays in cache,
-// every sliding-min level the template's windows read, in a "residue-reversed" layout: for plane k,
-// level j, residue r < sp = w / n_psi and m < V,
+// Grid search: the native WarpKernel quantises its stack to uint8/uint16; training needs the float
+// stack that autograd differentiates, so this kernel reads float32 [K, w, w] directly. Per pair it
+// walks the stack rows i (snapshot columns) once. For row i it builds, in a small buffer that stays
+// in cache, every sliding-min level the template's windows read, in a "residue-reversed" layout:
+// for plane k, level j, residue r < sp = w / n_psi and m < V,
 //   R[k, j][r][m] = min_{s < 2^j} stack[k, i, (i + r - sp * m + s) mod w],
 // so that a window starting at shift y = sp * c + r reads the n_psi psi steps t = 0 .. n_psi - 1 as
 // the contiguous run R[k, j][r][n_psi - c + t]. Then every grid row a with column offset
 // x = (i - a * sa) mod w (sa = w / n_alpha) takes the min over x's windows (one vector run each)
 // and adds it to its scores. Levels build from the previous one in the same layout: a shift by h
 // columns moves residue r to (r + h) mod sp and m by (r + h) / sp.
+//
+// Pairs (the fine search): the same row walk with each row's levels in the sheared layout
+// (L[k, j][d] = min_{s < 2^j} stack[k, i, (i + d + s) mod w], doubled), every pair's window min
+// read scalar. Winners (the backward): per hypothesis and column offset, the first smallest raw
+// entry. Nonzero positions: one vector compare per 16 floats of a gradient.
 //
 // The vector loops use GCC vector extensions inside functions compiled for AVX-512, AVX2 and the
 // baseline, chosen at run time (like hamming.cpp). Results are float32 sums over rows in order.
