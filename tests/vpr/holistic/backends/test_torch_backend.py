@@ -130,6 +130,31 @@ def test_search_matches_reference(w, n_alpha, n_psi):
         assert float(score[b]) == pytest.approx(rs, abs=1e-10)
 
 
+@pytest.mark.slow
+def test_float32_search_at_benchmark_size_equals_reference():
+    """288 x 48 (pano288 after the edge filter), 96 x 96, 9 planes, float32 on the CPU (the native
+    float kernels: stack, grid and fine-search pairs) against the numpy reference: stack and image
+    distances d = score / w within 1e-5, the same optimum."""
+    from vpr.holistic.bench import bench_pairs
+
+    tab = magnification_tables(get_format("pano288").edge_filtered().elevations, minwarping_scales())
+    tpl = build_template(288, minwarping_scales())
+    for raw_s, raw_c in bench_pairs(2, seed=3):
+        s, c = edge_filter(raw_s), edge_filter(raw_c)  # float32 [47, 288, 1]
+        want_stack = ref.scale_plane_stack(s, c, tab)
+        stack = wt.scale_plane_stack(_t(s[None]), _t(c[None]), tab)
+        np.testing.assert_allclose(stack[0].numpy(), want_stack, atol=1e-5)
+        ra, rp, rs, rg = ref.search(want_stack, tpl, 96, 96)
+        a, p, score, grid = wts.search(stack, tpl, 96, 96)
+        np.testing.assert_allclose(grid[0].numpy() / 288, rg / 288, atol=1e-5)
+        assert (int(a[0]), int(p[0])) == (ra, rp)
+        pairs = torch.tensor([[ra * 3 + 1, rp * 3 - 2], [5, 100], [287, 0]])
+        full = ref.search(want_stack, tpl, 288, 288)[3]  # every (alpha_col, psi_col)
+        want = [full[int(x), int(y) % 288] for x, y in pairs]
+        np.testing.assert_allclose(wts.scores_at(stack, tpl, pairs)[0].numpy() / 288, np.array(want) / 288,
+                                   atol=1e-5)  # fmt: skip
+
+
 @pytest.mark.parametrize("keep", [1, 3, 8])
 def test_compass_acceleration_matches_reference(keep):
     rng = np.random.default_rng(keep)
