@@ -6,13 +6,16 @@ the same definitions (DESIGN.md "Holistic methods"). Images are ``[B x c x h x w
 pair per batch item. Every function runs on the inputs' device and dtype (CPU or CUDA, float32 or
 float64) and is differentiable with respect to both images:
 
-- :func:`scale_plane_stack`: the distances ``D_k(i, j)`` of all column pairs on every scale plane,
-  the numerator by ``torch.cdist(p=1)`` or, on the CPU for images at least ``COMPILE_MIN_WIDTH``
-  wide, by a ``torch.compile``d kernel (:func:`l1_numerators`; ``PANONAV_TORCH_COMPILE=0`` switches
-  it off, a failed compilation falls back to ``cdist`` with one warning); exact in float32 to ~1e-6
-  of ``D``. The gradient is ``sign(difference)``, i.e. the subgradient 0 at equal values; when only
-  a few entries of the stack receive a gradient (hard minima: about one per column) it is computed
-  for those entries alone (:class:`_NSAD`). The separable denominator comes from per-column sums.
+- :func:`scale_plane_stack`: the distances ``D_k(i, j)`` of all column pairs on every scale plane.
+  CPU float32 (when :func:`native_enabled`): one native pass (``vpr._native.nsad_planes``:
+  numerators, denominators, channel mean). Otherwise the numerator by ``torch.cdist(p=1)`` or, on
+  the CPU for images at least ``COMPILE_MIN_WIDTH`` wide, by a ``torch.compile``d kernel
+  (:func:`l1_numerators`; ``PANONAV_TORCH_COMPILE=0`` switches it off, a failed compilation falls
+  back to ``cdist`` with one warning); exact in float32 to ~1e-6 of ``D``. The gradient is
+  ``sign(difference)``, i.e. the subgradient 0 at equal values; when only a few entries of the
+  stack receive a gradient (hard minima: about one per column) it is computed for those entries
+  alone (:class:`_NSAD`; their positions from one native vector pass on CPU float32). The
+  separable denominator comes from per-column sums.
 - :func:`compass_sums`, :func:`compass`: the Visual Compass; hard minima by default (forward value
   and its subgradient), soft minima ``-T * logsumexp(-x / T)`` with a ``temperature``.
 - The MinWarping search (``search``, ``scores_at``, ``soft_argmin_pose``) is
