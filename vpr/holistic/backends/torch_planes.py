@@ -6,13 +6,16 @@ the same definitions (DESIGN.md "Holistic methods"). Images are ``[B x c x h x w
 pair per batch item. Every function runs on the inputs' device and dtype (CPU or CUDA, float32 or
 float64) and is differentiable with respect to both images:
 
-- :func:`scale_plane_stack`: the distances ``D_k(i, j)`` of all column pairs on every scale plane,
-  the numerator by ``torch.cdist(p=1)`` or, on the CPU for images at least ``COMPILE_MIN_WIDTH``
-  wide, by a ``torch.compile``d kernel (:func:`l1_numerators`; ``PANONAV_TORCH_COMPILE=0`` switches
-  it off, a failed compilation falls back to ``cdist`` with one warning); exact in float32 to ~1e-6
-  of ``D``. The gradient is ``sign(difference)``, i.e. the subgradient 0 at equal values; when only
-  a few entries of the stack receive a gradient (hard minima: about one per column) it is computed
-  for those entries alone (:class:`_NSAD`). The separable denominator comes from per-column sums.
+- :func:`scale_plane_stack`: the distances ``D_k(i, j)`` of all column pairs on every scale plane.
+  CPU float32 (when :func:`native_enabled`): one native pass (``vpr._native.nsad_planes``:
+  numerators, denominators, channel mean). Otherwise the numerator by ``torch.cdist(p=1)`` or, on
+  the CPU for images at least ``COMPILE_MIN_WIDTH`` wide, by a ``torch.compile``d kernel
+  (:func:`l1_numerators`; ``PANONAV_TORCH_COMPILE=0`` switches it off, a failed compilation falls
+  back to ``cdist`` with one warning); exact in float32 to ~1e-6 of ``D``. The gradient is
+  ``sign(difference)``, i.e. the subgradient 0 at equal values; when only a few entries of the
+  stack receive a gradient (hard minima: about one per column) it is computed for those entries
+  alone (:class:`_NSAD`; their positions from one native vector pass on CPU float32). The
+  separable denominator comes from per-column sums.
 - :func:`compass_sums`, :func:`compass`: the Visual Compass; hard minima by default (forward value
   and its subgradient), soft minima ``-T * logsumexp(-x / T)`` with a ``temperature``.
 - The MinWarping search (``search``, ``scores_at``, ``soft_argmin_pose``) is
@@ -44,6 +47,11 @@ import torch
 from torch import Tensor
 
 from vpr.holistic.scale_planes import SIDE_CURRENT, SIDE_SNAPSHOT, MagnificationTables
+
+try:
+    from vpr import _native
+except ImportError:  # the extension is not built: the eager paths
+    _native = None
 
 __all__ = [
     "DISTANCES",
@@ -240,6 +248,18 @@ def l1_numerators(a: Tensor, b: Tensor) -> Tensor:
     return torch.cdist(a, b, p=1)
 
 
+NATIVE_ENV = "PANONAV_TORCH_NATIVE"
+
+
+def native_enabled() -> bool:
+    """Whether CPU float32 tensors may use the native float kernels of ``vpr._native`` (the NSAD
+    planes of :func:`scale_plane_stack`, the MinWarping hard-min grid search of
+    :mod:`~vpr.holistic.backends.torch_search`). Environment ``PANONAV_TORCH_NATIVE=0`` switches them
+    off (e.g. to compare with the eager torch ops, which compute the same values up to float32
+    rounding); so does an unbuilt extension."""
+    return os.environ.get(NATIVE_ENV, "1").strip() != "0" and _native is not None
+
+
 _SPARSE_GRAD = 1 / 64  # backward of the stack goes entry by entry below this fraction of nonzero grads
 
 
@@ -257,13 +277,17 @@ class _NSAD(torch.autograd.Function):
     def forward(ctx, a: Tensor, b: Tensor) -> Tensor:
         ctx.save_for_backward(a, b)
         bs, k, c, w, h = a.shape
+        if a.device.type == "cpu" and a.dtype == torch.float32 and native_enabled():
+            # numerators, denominators and the channel mean in one native pass
+            d = _native.nsad_planes(a.reshape(-1, w, h), b.reshape(-1, w, h), c, EPS, torch.get_num_threads())
+            return torch.from_numpy(d).view(bs, k, w, w)
         num = l1_numerators(a.reshape(-1, w, h), b.reshape(-1, w, h)).view(bs, k, c, w, w)
         return _nsad_dense(a, b, num)
 
     @staticmethod
     def backward(ctx, grad: Tensor):
         a, b = ctx.saved_tensors
-        nz = torch.nonzero(grad)
+        nz = _nonzero(grad)
         if nz.shape[0] > _SPARSE_GRAD * grad.numel():
             with torch.enable_grad():
                 ad, bd = a.detach().requires_grad_(True), b.detach().requires_grad_(True)
@@ -280,6 +304,15 @@ class _NSAD(torch.autograd.Function):
         ga.index_put_((bb, kk, ii), scale * (diff - dist * torch.sign(ca)), accumulate=True)
         gb.index_put_((bb, kk, jj), scale * (-diff - dist * torch.sign(cb)), accumulate=True)
         return ga.permute(0, 1, 3, 2, 4), gb.permute(0, 1, 3, 2, 4)
+
+
+def _nonzero(x: Tensor) -> Tensor:
+    """``torch.nonzero(x)`` (int64 ``[n x ndim]``, row-major order); for a CPU float32 tensor one native
+    vector pass over it (``torch.nonzero`` takes about 1 ms for a 288-column stack)."""
+    if x.device.type == "cpu" and x.dtype == torch.float32 and native_enabled():
+        flat = torch.from_numpy(_native.nonzero_positions(x.contiguous().view(-1)))
+        return torch.stack(torch.unravel_index(flat, x.shape), 1)
+    return torch.nonzero(x)
 
 
 def _nsad(a: Tensor, b: Tensor) -> Tensor:

@@ -18,19 +18,22 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   entry count, so a slot is a prefix); per slot one ``index_select`` copies the blocks of all its
   offsets and one ``minimum`` folds them in (about 25 slots instead of ~3000 small operations).
   The per-offset minima are then rotated back by their offset and summed along a strided
-  diagonal. On the CPU for ``w >= COMPILE_MIN_WIDTH`` the hard min is instead one
-  ``torch.compile``d kernel per pair (:func:`_grid_min_sum`) over the same bank stored row-major
-  (stack row outermost): it sums over stack rows, so one row's block stays in cache while every
-  hypothesis reads it, folds each column offset's entries with a tree of minima and needs neither
-  the per-offset minima nor the rotation (about 0.5-0.65x the slot gathers' time at 288 columns;
-  the eager slot gathers when compilation is off or fails). The soft min runs the slots over the
-  raw entries: a hard-min pass for the stabiliser, then ``sum exp``. Large buffers are reused
-  between calls of a thread.
+  diagonal. The soft min runs the slots over the raw entries: a hard-min pass for the stabiliser,
+  then ``sum exp``. Large buffers are reused between calls of a thread.
+- The hard-min grid of a CPU float32 stack (training and the backend on the CPU;
+  :class:`_NativeTemplateMin`): the native float kernel ``vpr._native.grid_min_scores`` reads the
+  unsheared stack row by row, builds that row's sliding minima in a cache-sized buffer and adds
+  each grid row's min over its column offset's windows (vectors along psi); its backward asks
+  ``grid_winners`` for the winning entry of every column offset of the cells that carry a
+  gradient. ``PANONAV_TORCH_NATIVE=0`` (or an unbuilt extension) selects the eager slot gathers,
+  which compute the same values up to float32 summation order.
 - Other grids and arbitrary pairs (the fine search; :func:`_pairs_hard`): column offsets sorted by
   their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
   window entries per chunk (the indices computed once when the batch shares the pairs), padded
   entries pointing at an extra all-``+inf`` plane. Empty template columns contribute 0 (as in the
-  numpy reference).
+  numpy reference). On a CPU float32 stack the native ``pair_min_scores`` scores the pairs
+  instead: per stack row it builds that row's sliding minima (sheared layout) and adds every
+  pair's min over its column offset's windows (:class:`_NativeTemplateMin`, the same backward).
 
 Backward (custom autograd functions, memory ~ one chunk): the hard min recomputes each chunk's
 winning entry and scatters the gradient to it (the subgradient of the min; ties go to one entry);
@@ -50,20 +53,18 @@ import torch
 from torch import Tensor
 
 from vpr.holistic.backends.torch_planes import (
-    COMPILE_MIN_WIDTH,
     Temperature,
     cached,
     check_stack,
     compass_sums,
-    compile_enabled,
-    run_compiled,
+    native_enabled,
     shear,
     softmin,
     temperatures,
 )
 from vpr.holistic.template import Template
 
-__all__ = ["search", "scores_at", "soft_argmin_pose", "hypothesis_columns"]
+__all__ = ["search", "scores_at", "scores_around", "soft_argmin_pose", "hypothesis_columns"]
 
 _CHUNK_ELEMENTS = 1 << 23  # gathered values per chunk (32 MB in float32)
 
@@ -273,12 +274,6 @@ class _GridPlan:
             prefix) and int64 ``[X_s]`` offsets of their ``s``-th entry's ``[n_alpha x n_psi]`` block
             in the flattened bank of one pair.
         width: bank columns ``V`` per row (``2 n_psi - 1``).
-        entries: int64 ``[w x S]`` (``S`` = the number of slots) for the row-major bank of
-            :func:`_grid_min_sum`: per column offset ``x``, the position of each of its entries in
-            one stack row's block, ``(n sp + y mod sp) V + y // sp`` for bank channel ``n`` and
-            shift ``y``; an offset with fewer than ``S`` entries repeats its first (the min is the
-            same); one without entries reads the block's zero tail (it contributes 0).
-        row_size: floats per stack row in that bank: ``(N sp + 1) V`` (``N`` channels, zero tail).
     """
 
     planes: np.ndarray
@@ -287,8 +282,6 @@ class _GridPlan:
     perm: Tensor
     slots: list[tuple[int, Tensor]]
     width: int
-    entries: Tensor
-    row_size: int
 
 
 def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: torch.device) -> _GridPlan:
@@ -322,9 +315,6 @@ def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: t
         v_width = 2 * npsi - 1
         block = na * v_width  # values per (channel, r_a, r_p) in the bank
         n_slots = int(counts.max()) if order.size else 0
-        n_chan = int(sum(per_level))
-        row_size = (n_chan * sp + 1) * v_width
-        entries = np.full((w, max(1, n_slots)), n_chan * sp * v_width, dtype=np.int64)  # the zero tail
         slots = []
         for i in range(n_slots):
             xs = order[counts[order] > i]
@@ -332,14 +322,10 @@ def _grid_plan(template: Template, na: int, npsi: int, windowed: bool, device: t
             y = np.array([shifts[x][i] for x in xs], dtype=np.int64) % w
             chan = (n * sa + xs % sa) * sp + y % sp
             slots.append((int(xs.size), torch.as_tensor(chan * block + y // sp, device=device)))
-            entries[xs, i] = (n * sp + y % sp) * v_width + y // sp
-            if i == 0:
-                entries[xs, 1:] = entries[xs, :1]
         u = torch.as_tensor(order // sa, device=device)
         perm = np.full(w, order.size, dtype=np.int64)
         perm[order] = np.arange(order.size)
-        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width,
-                         torch.as_tensor(entries, device=device), row_size)  # fmt: skip
+        return _GridPlan(planes, per_level, u, torch.as_tensor(perm, device=device), slots, v_width)
 
     return cached(template, ("grid_plan", na, npsi, windowed, str(device)), build)
 
@@ -417,42 +403,14 @@ def _rotate_sum(h: Tensor, plan: _GridPlan, na: int) -> Tensor:
 
 
 def _grid_hard(q: Tensor, template: Template, na: int, npsi: int) -> Tensor:
-    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid.
-
-    On the CPU for ``w >= COMPILE_MIN_WIDTH`` (when ``torch.compile`` is enabled) one compiled
-    kernel per pair (:func:`_grid_min_sum`) over a row-major bank; otherwise (and if compilation
-    fails) per slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks and one
-    ``minimum`` (:func:`_grid_hard_eager`).
-    """
+    """Hard-min scores ``[B x n_alpha x n_psi~]`` (psi axis as :meth:`_Hyp.unperm`) of the fast grid
+    in eager ops: per pair and slot one ``index_select`` of ``[X_s x n_alpha x n_psi]`` window blocks
+    and one ``minimum`` (:func:`_grid_hard_eager`). CPU float32 stacks take the native kernel
+    instead (:class:`_NativeTemplateMin`)."""
     plan = _grid_plan(template, na, npsi, True, q.device)
-    b, _, w, _ = q.shape
     if not plan.slots:
-        return q.new_zeros((b, na, npsi))
-    if not (q.device.type == "cpu" and w >= COMPILE_MIN_WIDTH and compile_enabled()):
-        return torch.cat([_grid_hard_eager(q[i : i + 1], plan, na, npsi) for i in range(b)])
-    total = q.new_empty((b, na, npsi))
-    flat = _workspace("row_bank", (w * plan.row_size,), q)
-    bank = _row_bank_view(flat, plan, na, npsi)
-    for i in range(b):
-        _grid_bank(q[i : i + 1], plan, na, npsi, bank)
-        total[i] = run_compiled(
-            "grid_min_sum",
-            _grid_min_sum,
-            (flat, plan.entries, na, npsi),
-            lambda i=i: _grid_hard_eager(q[i : i + 1], plan, na, npsi)[0],
-            "the eager slot gathers",
-        )
-    return total
-
-
-def _row_bank_view(flat: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
-    """The ``[1 x N x sa x sp x n_alpha x V]`` bank of :func:`_grid_bank` as a view of the row-major
-    buffer ``flat`` ``[w * R]`` of :func:`_grid_min_sum` (whose zero tails this sets)."""
-    w = flat.numel() // plan.row_size
-    rows = flat.view(w, plan.row_size)
-    rows[:, -plan.width :] = 0.0  # the zero tail read by offsets without entries
-    n_chan, sa, sp = sum(plan.per_level), w // na, w // npsi
-    return rows[:, : -plan.width].view(na, sa, n_chan, sp, plan.width).permute(2, 1, 3, 0, 4)[None]
+        return q.new_zeros((q.shape[0], na, npsi))
+    return torch.cat([_grid_hard_eager(q[i : i + 1], plan, na, npsi) for i in range(q.shape[0])])
 
 
 def _grid_hard_eager(q: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
@@ -465,34 +423,6 @@ def _grid_hard_eager(q: Tensor, plan: _GridPlan, na: int, npsi: int) -> Tensor:
     view = _blocks_view(_grid_bank(q, plan, na, npsi, bank), na, npsi, plan.width)
     _slot_min(view, plan, h[:x_max], scratch)
     return _rotate_sum(h, plan, na)[None]
-
-
-def _min_tree(values: list[Tensor]) -> Tensor:
-    """Elementwise minimum of ``values`` as a balanced tree (depth ``log2 n``, not a chain of ``n``)."""
-    while len(values) > 1:
-        values = [torch.minimum(*values[i : i + 2]) if i + 1 < len(values) else values[i]
-                  for i in range(0, len(values), 2)]  # fmt: skip
-    return values[0]
-
-
-def _grid_min_sum(flat: Tensor, entries: Tensor, na: int, npsi: int) -> Tensor:
-    """The compiled kernel of :func:`_grid_hard`: ``[n_alpha x n_psi~]`` scores of one pair.
-
-    ``flat``: the row-major bank, float ``[w * R]``: stack row ``i``'s block of ``R`` floats holds
-    its ``N x sp x V`` bank values (see :func:`_grid_bank`) and a zero tail; ``entries``: int64
-    ``[w x S]``, :attr:`_GridPlan.entries`. ``out[a, t] = sum_i min_s flat[i R + e[x, s] + t]``
-    with ``x = (i - sa a) mod w``: summing over the stack row ``i`` (the reduction's outer loop)
-    keeps one row's block (about 110 kB at 288 columns) in cache while every hypothesis row reads
-    it; the ``S`` reads are folded by a tree of minima, vectorised along ``t``.
-    """
-    w, n_slots = entries.shape
-    row = flat.numel() // w
-    sa = w // na
-    view = flat.as_strided((flat.numel() - npsi + 1, npsi), (1, 1))  # row o = flat[o : o + n_psi]
-    i = torch.arange(w, device=flat.device)[:, None]
-    a = torch.arange(na, device=flat.device)[None, :]
-    ent = entries[(i - sa * a) % w] + (i * row)[:, :, None]  # [w, n_alpha, S]
-    return _min_tree([view[ent[:, :, s]] for s in range(n_slots)]).sum(0)
 
 
 def _slot_min(view: Tensor, plan: _GridPlan, out: Tensor, scratch: Tensor) -> None:
@@ -729,6 +659,97 @@ def _raw_bank(q: Tensor, template: Template, hyp: _Hyp) -> tuple[Tensor, Tensor 
     return bank, blocks, _chunks(template, False, _chunk_size(b, math.prod(hyp.shape)), q.device)
 
 
+def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
+    """int32 CSR of the template for the native kernels: ``offsets [w + 1]`` and per entry ``level``,
+    ``plane``, ``shift`` ``[E]`` (``windowed``: the sliding-min windows of :func:`_windows`, their
+    first shift; else the raw entries, level 0)."""
+
+    def build() -> tuple[np.ndarray, ...]:
+        w = template.width
+        if windowed:
+            win = _windows(template)
+            n = [win.levels[b] for b in win.bank]
+            level = [v[:, 0] for v in n]
+            plane = [v[:, 1] for v in n]
+            shift = list(win.shift)
+        else:
+            shift = [np.asarray(template.entries(x)[0]) for x in range(w)]
+            plane = [np.asarray(template.entries(x)[1]) for x in range(w)]
+            level = [np.zeros(len(v), np.int64) for v in shift]
+        offsets = np.concatenate([[0], np.cumsum([len(v) for v in shift])]).astype(np.int32)
+
+        def cat(parts: list[np.ndarray]) -> np.ndarray:
+            return np.concatenate([np.zeros(0, np.int64), *parts]).astype(np.int32)
+
+        return offsets, cat(level), cat(plane), cat(shift) % w  # shifts may be negative: mod w
+
+    return cached(template, ("native_csr", windowed), build)
+
+
+class _NativeTemplateMin(torch.autograd.Function):
+    """Hard-min scores of a CPU float32 stack ``[B x K x w x w]`` by the native float kernels, which
+    read the stack itself (no shear): the fast grid (``[B x n_alpha x n_psi]``, natural psi order;
+    ``grid_min_scores``) or ``H`` pairs (``[B x H]``, the fine search; ``pair_min_scores``).
+
+    Backward: the native kernel returns, for the hypotheses that carry a gradient (usually the best
+    cell or pair only), the stack entry that wins each column offset (the first smallest raw
+    template entry: the subgradient of the min); the gradient is scattered to those ``w`` entries
+    per hypothesis.
+    """
+
+    @staticmethod
+    def forward(ctx, stack: Tensor, template: Template, hyp: _Hyp) -> Tensor:
+        from vpr import _native  # built: native_enabled() checked it
+
+        s = stack.detach().contiguous()
+        offsets, level, plane, shift = _native_csr(template, True)
+        threads = torch.get_num_threads()
+        if hyp.grid:
+            out = _native.grid_min_scores(s, offsets, level, plane, shift, *hyp.shape, threads)
+        else:
+            alpha, psi = hyp.alpha, hyp.psi
+            if alpha.shape[0] != psi.shape[0]:
+                alpha, psi = alpha.expand(s.shape[0], -1), psi.expand(s.shape[0], -1)
+            alpha, psi = alpha.contiguous(), psi.contiguous()
+            out = _native.pair_min_scores(s, offsets, level, plane, shift, alpha, psi, threads)
+        ctx.save_for_backward(s)
+        ctx.template, ctx.hyp = template, hyp
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        from vpr import _native
+
+        (s,) = ctx.saved_tensors
+        hyp = ctx.hyp
+        b, k, w, _ = s.shape
+        flat_grad = grad.reshape(b, -1)
+        cells = torch.nonzero(flat_grad.ne(0).any(0))[:, 0]
+        gs = torch.zeros((b, k * w * w), dtype=s.dtype)
+        if cells.numel():
+            if hyp.grid:
+                na, npsi = hyp.shape
+                alpha, psi = ((cells // npsi) * (w // na))[None], ((cells % npsi) * (w // npsi))[None]
+            else:
+                alpha, psi = hyp.alpha[:, cells], hyp.psi[:, cells]
+            alpha, psi = (v.expand(b, -1).contiguous() for v in (alpha, psi))
+            offsets, _, plane, shift = _native_csr(ctx.template, False)
+            idx = torch.from_numpy(_native.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
+            src = flat_grad[:, cells, None].expand(idx.shape)
+            empty = idx < 0
+            if bool(empty.any()):
+                idx, src = idx.clamp(min=0), src.masked_fill(empty, 0.0)
+            gs.scatter_add_(1, idx.reshape(b, -1), src.reshape(b, -1))
+        return gs.view(b, k, w, w), None, None
+
+
+def _native_search(stack: Tensor, hyp: _Hyp) -> bool:
+    """Whether :class:`_NativeTemplateMin` serves these hypotheses: CPU float32, the kernels enabled,
+    and the fast grid or pairs (other grids take the eager chunks)."""
+    native = (hyp.fast or not hyp.grid) and stack.device.type == "cpu" and stack.dtype == torch.float32
+    return native and native_enabled()
+
+
 def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: float | None) -> Tensor:
     """Scores ``[B x Ha x Hp]`` (grid) or ``[B x H]`` (pairs) of hypotheses in columns."""
     b, k, w, _ = stack.shape
@@ -736,6 +757,8 @@ def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: fl
         raise ValueError(f"template: built for width {template.width}, the stack has width {w}")
     if template.n_entries and int(np.max(template.plane)) >= k:
         raise ValueError(f"template: uses plane {int(np.max(template.plane))}, the stack has {k} planes")
+    if t_entries is None and _native_search(stack, hyp):
+        return _NativeTemplateMin.apply(stack, template, hyp)
     q = shear(stack)
     if t_entries is None:
         return _HardTemplateMin.apply(q, template, hyp)
@@ -837,6 +860,52 @@ def scores_at(stack: Tensor, template: Template, pairs: Tensor, temperature: flo
         return stack.new_zeros((b, 0))
     t_entries, _ = temperatures(temperature)
     return _template_scores(stack, template, _Hyp(p[..., 0], p[..., 1], False, w), t_entries)
+
+
+def scores_around(stack: Tensor, template: Template, centres: Tensor, offsets: Tensor) -> Tensor:
+    """Hard-min scores of ``offsets`` around each batch item's own centre (the fine search of a
+    training batch): ``out[b, n] = score_b(centres[b] + offsets[n])`` (modulo ``w``).
+
+    On a CPU float32 stack the native pair kernel scores each item's pairs directly. Elsewhere each
+    stack is rolled to its centre (rows by ``-alpha_c``, columns by ``psi_c - alpha_c``: the score
+    of an offset of the rolled stack is the score of centre + offset) so that the batch shares one
+    set of pairs and the chunked gathers build their indices once.
+
+    Args:
+        stack: float ``[B x K x w x w]``.
+        template: search template for width ``w``.
+        centres: int ``[B x 2]`` of ``(alpha_col, psi_col)`` (e.g. the coarse optimum in columns).
+        offsets: int ``[n x 2]`` of ``(d_alpha, d_psi)`` columns.
+
+    Returns:
+        ``[B x n]`` column sums, differentiable with respect to ``stack``.
+    """
+    check_stack(stack)
+    b, _, w, _ = stack.shape
+    if not (isinstance(centres, Tensor) and centres.shape == (b, 2) and not centres.is_floating_point()):
+        got = tuple(centres.shape) if isinstance(centres, Tensor) else type(centres).__name__
+        raise ValueError(f"centres: expected an integer tensor [B={b} x 2] (alpha_col, psi_col), got {got}")
+    if not (isinstance(offsets, Tensor) and offsets.ndim == 2 and offsets.shape[1] == 2
+            and not offsets.is_floating_point()):  # fmt: skip
+        got = tuple(offsets.shape) if isinstance(offsets, Tensor) else type(offsets).__name__
+        raise ValueError(f"offsets: expected an integer tensor [n x 2] of (d_alpha, d_psi), got {got}")
+    c = centres.to(device=stack.device, dtype=torch.int64) % w
+    o = offsets.to(device=stack.device, dtype=torch.int64)
+    if stack.device.type == "cpu" and stack.dtype == torch.float32 and native_enabled():
+        return scores_at(stack, template, c[:, None, :] + o[None])
+    return scores_at(_roll_items(stack, c[:, 0], c[:, 1]), template, o % w)
+
+
+def _roll_items(stack: Tensor, ac: Tensor, pc: Tensor) -> Tensor:
+    """``out[b] = stack[b].roll((-ac[b], pc[b] - ac[b]), (1, 2))`` for ``[B x K x w x w]`` and int64
+    column shifts ``ac``, ``pc`` ``[B]``, as two gathers (one stack-sized gradient each in the
+    backward, where a per-item ``stack[b]`` fills a zero stack per item)."""
+    b, k, w, _ = stack.shape
+    ar = torch.arange(w, device=stack.device)
+    rows = (ar[None, :] + ac[:, None]) % w  # out row i reads row i + ac
+    cols = (ar[None, :] - (pc - ac)[:, None]) % w  # out column j reads column j - (pc - ac)
+    out = stack.gather(2, rows[:, None, :, None].expand(b, k, w, w))
+    return out.gather(3, cols[:, None, None, :].expand(b, k, w, w))
 
 
 def soft_argmin_pose(grid: Tensor, temperature: float, width: int | None = None) -> tuple[Tensor, Tensor]:
