@@ -5,6 +5,9 @@
 # AUC; best.pt is kept and evaluated), 80 validation positions. Measured from a short run on
 # offermann-medium (2 busy cores): 24.6 s per batch, 147 s validation per epoch, 57 s start: about
 # 60 min at most (README "Medium presets").
+# training.bn_recalibration: every checkpoint stores batch-norm statistics recomputed over 64
+# training images (momentum 0.01 leaves most of the initial statistics in place after a few hundred
+# batches; README "Medium presets", diagnosis).
 kind: hybrid
 name: hybrid-mw-medium
 description: "hybrid MinWarping (VPR), full resolution, early stopping (about an hour on 2 CPU cores)"
@@ -13,5 +16,5 @@ model: {method: minwarping, cnn_preset: mw, downsample: 1, n_alpha: 96, n_psi: 9
         fine_samples: 1024, fine_std: 0.03}
 loss: {margin: 0.2}
 sampling: {triplets: 4, negatives: 2, negative_min_spacings: 1.5, tilted_positives: true}
-training: {epochs: 8, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3}
+training: {epochs: 8, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3, bn_recalibration: 64}
 validation: {positions: 80, top_k: 10, seed: 0, retrieval: null}

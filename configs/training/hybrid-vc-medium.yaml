@@ -4,6 +4,9 @@
 # batches with early stopping (3 epochs without a better validation PR AUC; best.pt is kept and
 # evaluated), 80 validation positions. Measured from a short run on offermann-medium (2 busy cores):
 # 22.8 s per batch, 138 s validation per epoch, 40 s start: about 56 min at most (README "Medium presets").
+# training.bn_recalibration: every checkpoint stores batch-norm statistics recomputed over 64
+# training images (momentum 0.01 leaves most of the initial statistics in place after a few hundred
+# batches; README "Medium presets", diagnosis).
 kind: hybrid
 name: hybrid-vc-medium
 description: "hybrid Visual Compass, full resolution, early stopping (about an hour on 2 CPU cores)"
@@ -11,5 +14,5 @@ objective: triplet
 model: {method: compass, cnn_preset: vc, downsample: 1}
 loss: {margin: 0.2}
 sampling: {triplets: 4, negatives: 2, negative_min_spacings: 1.5, tilted_positives: true}
-training: {epochs: 8, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3}
+training: {epochs: 8, batches: 12, lr: 0.001, seed: 0, threads: 2, patience: 3, bn_recalibration: 64}
 validation: {positions: 80, top_k: 10, seed: 0, retrieval: null}

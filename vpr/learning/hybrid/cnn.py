@@ -20,7 +20,7 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import torch
@@ -29,7 +29,15 @@ from torch import Tensor, nn
 
 from vpr.holistic.backends.torch_planes import compile_enabled, run_compiled
 
-__all__ = ["DEFAULT_CONF", "PRESETS", "resolve_conf", "PanoramaConv2d", "ExpELU", "PreprocessingCNN"]
+__all__ = [
+    "DEFAULT_CONF",
+    "PRESETS",
+    "resolve_conf",
+    "PanoramaConv2d",
+    "ExpELU",
+    "PreprocessingCNN",
+    "recalibrate_batch_norm",
+]
 
 #: every configuration key of :class:`PreprocessingCNN` with its default
 DEFAULT_CONF: dict[str, Any] = {
@@ -224,3 +232,48 @@ class PreprocessingCNN(nn.Module):
                 f"got H = {x.shape[2]}"
             )
         return torch.sigmoid(self.head(self.body(x.contiguous(memory_format=torch.channels_last))))
+
+
+@torch.no_grad()
+def recalibrate_batch_norm(model: nn.Module, batches: Iterable[Tensor]) -> int:
+    """Replace the running statistics of every batch norm in ``model`` by exact averages over ``batches``.
+
+    A batch norm with momentum 0.01 (the paper's TensorFlow 0.99) keeps ``0.99 ** b`` of its initial
+    statistics (mean 0, variance 1) after ``b`` training batches: 79 % after 24 batches, 30 % after
+    120. The first layer's activations have a variance near 0.01, so an eval-mode network of a short
+    training normalises with statistics far from those it was trained with (README "Medium
+    presets"). This resets them and sets each running mean / variance to the mean of the batch means
+    / unbiased batch variances of ``batches`` (torch's cumulative average, ``momentum=None``).
+    Weights, the gradient path and training-mode outputs are untouched; the momenta and the
+    train/eval mode are restored.
+
+    Args:
+        model: any module (e.g. :class:`PreprocessingCNN` or a hybrid model).
+        batches: inputs ``[B x ...]`` that ``model`` accepts, as in training.
+
+    Returns:
+        The number of batches seen.
+
+    Raises:
+        ValueError: ``model`` has no batch norm, or ``batches`` is empty.
+    """
+    bns = [m for m in model.modules() if isinstance(m, nn.modules.batchnorm._BatchNorm)]
+    if not bns:
+        raise ValueError(f"recalibrate_batch_norm: {type(model).__name__} has no batch norm layer")
+    momenta, was = [b.momentum for b in bns], model.training
+    for b in bns:
+        b.reset_running_stats()
+        b.momentum = None
+    model.train()
+    n = 0
+    try:
+        for x in batches:
+            model(x)
+            n += 1
+    finally:
+        for b, mom in zip(bns, momenta, strict=True):
+            b.momentum = mom
+        model.train(was)
+    if n == 0:
+        raise ValueError("recalibrate_batch_norm: no batches given")
+    return n

@@ -39,7 +39,7 @@ from vpr.holistic.backends import torch_planes as wt
 from vpr.holistic.backends import torch_search as wts
 from vpr.holistic.scale_planes import compass_scales, magnification_tables, minwarping_scales
 from vpr.holistic.template import build_template
-from vpr.learning.hybrid.cnn import PreprocessingCNN
+from vpr.learning.hybrid.cnn import PreprocessingCNN, recalibrate_batch_norm
 from vpr.learning.images import images_to_tensor
 
 __all__ = ["MODEL_DEFAULTS", "METHODS", "resolve_model_conf", "HybridModel", "feature_format"]
@@ -168,6 +168,21 @@ class HybridModel(nn.Module):
     def forward(self, snapshot: Tensor, current: Tensor) -> Tensor:
         """``d_min`` ``[B]`` of raw panorama pairs ``[B x c x h x w]`` (snapshot = map image)."""
         return self.feature_distance(self.features(snapshot), self.features(current))
+
+    def recalibrate_batch_norm(self, images: Tensor, batch: int = 16) -> int:
+        """Exact batch-norm statistics of the CNN over raw ``images`` ``[N x c x h x w]`` in [0, 1]
+        (:func:`vpr.learning.hybrid.cnn.recalibrate_batch_norm`, in chunks of ``batch`` images, each
+        moved to the model's device); returns the number of chunks."""
+        if batch < 1:
+            raise ValueError(f"recalibrate_batch_norm: batch must be >= 1, got {batch}")
+        f, dev = self.conf["downsample"], next(self.parameters()).device
+
+        def chunks():
+            for i in range(0, len(images), batch):
+                x = images[i : i + batch].to(dev)
+                yield F.avg_pool2d(x, f) if f > 1 else x
+
+        return recalibrate_batch_norm(self.cnn, chunks())
 
     # ------------------------------------------------------------------------------- inference
     @torch.no_grad()

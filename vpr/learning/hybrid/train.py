@@ -6,7 +6,11 @@ has not improved for that many epochs, and keep the best epoch as ``best.pt``, t
 evaluation then loads); after each epoch it computes the validation estimate of
 :mod:`vpr.learning.validation` (PR AUC of reranked candidates, the baseline with edge filtering on
 the same draw) and writes a checkpoint (model + optimiser state_dicts, config, metrics, per-batch
-losses, RNG states) atomically, plus ``metrics.csv``, ``losses.csv`` and ``curves.png`` (layout:
+losses, RNG states) atomically; with ``training.bn_recalibration: N`` (the medium presets) the
+CNN's batch-norm statistics are first recomputed over N fixed training images
+(:func:`recalibration_images`), so the validation and the checkpoint use the statistics of the
+trained weights rather than running averages that still hold most of their initial values, plus
+``metrics.csv``, ``losses.csv`` and ``curves.png`` (layout:
 :mod:`vpr.learning.runs`). The model of the last epoch is the result (paper 000 keeps epoch 30).
 
 Exact resume: everything random comes from one numpy ``Generator`` (sampling) and torch's global
@@ -36,7 +40,10 @@ from vpr.learning.images import SplitImages
 from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
 from vpr.learning.validation import baseline_pr_auc, draw_validation, feature_distances, pr_auc_of
 
-__all__ = ["DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid"]
+__all__ = [
+    "DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid",
+    "recalibration_images", "recalibrate_checkpoint",
+]
 
 DEFAULTS: dict[str, Any] = {
     "kind": "hybrid",
@@ -48,7 +55,8 @@ DEFAULTS: dict[str, Any] = {
     "loss": {"margin": 0.2},
     "sampling": {"triplets": 4, "negatives": 2, "negative_min_spacings": 1.5, "tilted_positives": False},
     "pose": {"pairs": 8, "max_node_distance": 3.0, "temperature": 2.0, "min_bearing_distance": 0.05},
-    "training": {"epochs": 30, "batches": 200, "lr": 1e-3, "seed": 0, "threads": 2, "patience": None},
+    "training": {"epochs": 30, "batches": 200, "lr": 1e-3, "seed": 0, "threads": 2, "patience": None,
+                 "bn_recalibration": 0},
     "validation": {"positions": 100, "top_k": 10, "seed": 0, "retrieval": None, "baseline": True},
     "sweep": {},  # {key: "loss.margin", values: [...]} (the CLI runs one training per value)
 }
@@ -71,7 +79,53 @@ def resolve_config(data: Mapping[str, Any]) -> dict[str, Any]:
         if not isinstance(t[key], int) or t[key] < 1:
             raise ValueError(f"training config training.{key}: expected a positive integer, got {t[key]!r}")
     runs.check_patience(t["patience"])
+    n = t["bn_recalibration"]
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ValueError(
+            f"training config training.bn_recalibration: expected a number of training images >= 0 "
+            f"(0 = off), got {n!r}"
+        )
     return cfg
+
+
+def recalibration_images(images: SplitImages, n: int, seed: int) -> np.ndarray:
+    """int64 ``[min(n, len(images))]``: the training images whose batch-norm statistics every
+    checkpoint stores (``training.bn_recalibration``; drawn once without replacement from a generator
+    of its own, seeded by ``seed``, so the triplet sampling's generator is untouched)."""
+    rng = np.random.default_rng([int(seed), 0x626E])
+    return rng.choice(len(images), size=min(int(n), len(images)), replace=False).astype(np.int64)
+
+
+def recalibrate_checkpoint(
+    path: str | Path, dataset: str | Path, out: str | Path, images: int = 64, device: str = "cpu"
+) -> Path:
+    """Write a copy of a hybrid checkpoint whose batch-norm statistics are recomputed over
+    ``images`` training images of ``dataset`` (what ``training.bn_recalibration: images`` stores
+    after that epoch: training-mode outputs, hence the weights and losses, do not depend on the
+    running statistics). The copy's config records ``training.bn_recalibration``.
+
+    Args:
+        path: run folder (its kept checkpoint) or ``.pt`` file; out: the new ``.pt`` file.
+
+    Raises:
+        ValueError: ``images`` < 1, or the checkpoint is not a hybrid one.
+    """
+    if images < 1:
+        raise ValueError(f"recalibrate_checkpoint: images must be >= 1, got {images}")
+    from vpr.learning.images import load_split
+
+    src = runs.kept_checkpoint(path)
+    ckpt = runs.read_checkpoint(src, "hybrid")
+    model = load_hybrid(src, device)
+    train = load_split(dataset, "training")
+    idx = recalibration_images(train, images, int(ckpt["config"]["training"]["seed"]))
+    model.recalibrate_batch_norm(train.images(idx))
+    ckpt["model"] = {k: v.cpu() for k, v in model.state_dict().items()}
+    training = {**ckpt["config"]["training"], "bn_recalibration": images}
+    ckpt["config"] = {**ckpt["config"], "training": training}
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    runs.atomic_save(ckpt, Path(out))
+    return Path(out)
 
 
 class TripletObjective:
@@ -181,6 +235,8 @@ class _HybridTask:
             val, v_cfg["positions"], v_cfg["top_k"], v_cfg["seed"], _retrieval_fn(v_cfg["retrieval"], val)
         )
         self.baseline: float | None = None
+        t_cfg = cfg["training"]
+        self.recal = recalibration_images(train, t_cfg["bn_recalibration"], t_cfg["seed"])
 
     def restore(self, ckpt: Mapping[str, Any], where: Path) -> None:
         cfg = self.cfg
@@ -203,6 +259,8 @@ class _HybridTask:
         return self.objective.loss(self.model, self.objective.sample(rng)), {}
 
     def validate(self) -> dict[str, float]:
+        if self.recal.size:  # the checkpoint written after this stores these statistics too
+            self.model.recalibrate_batch_norm(self.train.images(self.recal))
         base = math.nan if self.baseline is None else self.baseline
         return {"val_pr_auc": _validate(self.model, self.val, self.draw), "baseline_val_pr_auc": base}
 

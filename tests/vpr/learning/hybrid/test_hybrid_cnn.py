@@ -13,6 +13,7 @@ from vpr.learning.hybrid.cnn import (
     PanoramaConv2d,
     PreprocessingCNN,
     pad_panorama,
+    recalibrate_batch_norm,
     resolve_conf,
 )
 
@@ -133,3 +134,32 @@ def test_exp_elu_falls_back_to_elu(monkeypatch):
     y.sum().backward()  # compilation is off now: the eager backward
     assert torch.equal(a.grad, torch.where(x > 0, 1.0, y.detach() + 1))  # d elu / dx = elu(x) + 1 below 0
     torch.testing.assert_close(a.grad, torch.where(x > 0, 1.0, torch.exp(x)))
+
+
+def test_batch_norm_recalibration_makes_eval_match_training():
+    torch.manual_seed(0)
+    net = PreprocessingCNN.from_preset("vc", filters=8, layers=3)
+    x = torch.rand(6, 3, 16, 40) * 0.3 + 0.2
+    net.train()
+    with torch.no_grad():
+        for _ in range(5):  # a short training: momentum 0.01 keeps ~95 % of the initial statistics
+            net(x)
+        y_train = net(x)
+    # the first layer's activations have a variance far below the initial running variance of 1
+    assert float(net.body[2].running_var.mean()) > 0.5
+    assert not torch.allclose(net.eval()(x), y_train, atol=1e-2)
+    assert recalibrate_batch_norm(net.train(), [x[:3], x[3:]]) == 2
+    bns = [m for m in net.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    assert net.training and all(b.momentum == 0.01 for b in bns)  # mode and momenta restored
+    assert float(net.body[2].running_var.mean()) < 0.1
+    with torch.no_grad():
+        recalibrate_batch_norm(net, [x])  # over the very batch: eval-mode output = training-mode output
+        assert torch.allclose(net.eval()(x), y_train, atol=2e-3)
+    assert not net.training
+
+
+def test_batch_norm_recalibration_errors():
+    with pytest.raises(ValueError, match="has no batch norm"):
+        recalibrate_batch_norm(torch.nn.Conv2d(3, 3, 1), [torch.rand(1, 3, 4, 4)])
+    with pytest.raises(ValueError, match="no batches given"):
+        recalibrate_batch_norm(PreprocessingCNN.from_preset("vc", filters=4, layers=1), [])

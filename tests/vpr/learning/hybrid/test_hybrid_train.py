@@ -21,7 +21,13 @@ from vpr.data.formats import get_format
 from vpr.evaluation.data import open_images
 from vpr.learning import cli as learning_cli
 from vpr.learning.hybrid.models import HybridModel
-from vpr.learning.hybrid.train import load_hybrid, resolve_config, train_hybrid
+from vpr.learning.hybrid.train import (
+    load_hybrid,
+    recalibrate_checkpoint,
+    recalibration_images,
+    resolve_config,
+    train_hybrid,
+)
 from vpr.learning.images import load_split
 from vpr.learning.runs import load_config, preset_names, read_checkpoint
 from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
@@ -233,8 +239,10 @@ def test_medium_presets_are_full_resolution_with_early_stopping():
     for name in ("hybrid-vc-medium", "hybrid-mw-medium", "hybrid-mw-rpe-medium"):
         cfg = resolve_config(load_config(name, "hybrid"))
         assert cfg["model"]["downsample"] == 1 and cfg["training"]["patience"] is not None, name
+        assert cfg["training"]["bn_recalibration"] == 64, name
     paper = resolve_config(load_config("hybrid-vc", "hybrid"))
     assert paper["training"]["patience"] is None and paper["training"]["epochs"] == 30
+    assert paper["training"]["bn_recalibration"] == 0
     for bad in (0, 1.5, True, "3"):
         with pytest.raises(ValueError, match="training.patience: expected null"):
             resolve_config({"training": {"patience": bad}})
@@ -320,3 +328,32 @@ def test_margin_sweep_command(dataset, tmp_path, capsys):
         0.8,
         1.0,
     }
+
+
+def test_bn_recalibration_changes_only_the_stored_statistics(dataset, tmp_path):
+    cfg = tiny_hybrid_config("compass", epochs=2, batches=2)
+    train_hybrid(cfg, dataset, tmp_path / "plain", progress=False)
+    cfg["training"]["bn_recalibration"] = 12
+    train_hybrid(cfg, dataset, tmp_path / "recal", progress=False)
+    # training-mode batch norm ignores the running statistics: the same losses and weights
+    assert _losses(tmp_path / "plain") == _losses(tmp_path / "recal")
+    plain = read_checkpoint(tmp_path / "plain" / "checkpoints" / "epoch_002.pt", "hybrid")["model"]
+    recal = read_checkpoint(tmp_path / "recal" / "checkpoints" / "epoch_002.pt", "hybrid")["model"]
+    stats = [k for k in plain if k.endswith(("running_mean", "running_var"))]
+    weights = [k for k in plain if k not in stats and "num_batches" not in k]
+    assert stats and all(torch.equal(plain[k], recal[k]) for k in weights)
+    assert all(not torch.allclose(plain[k], recal[k], atol=1e-3) for k in stats if k.endswith("running_var"))
+    # recalibrating the plain run's checkpoint afterwards gives what the training stored
+    out = recalibrate_checkpoint(tmp_path / "plain" / "checkpoints" / "epoch_002.pt", dataset,
+                                 tmp_path / "after" / "e2.pt", images=12)  # fmt: skip
+    after = read_checkpoint(out, "hybrid")
+    assert after["config"]["training"]["bn_recalibration"] == 12
+    assert all(torch.allclose(after["model"][k], recal[k], rtol=1e-4, atol=1e-6) for k in stats)
+    images = load_split(dataset, "training")
+    idx = recalibration_images(images, 12, 3)
+    assert idx.size == 12 and np.unique(idx).size == 12
+    assert np.array_equal(idx, recalibration_images(images, 12, 3))
+    assert recalibration_images(images, 10**6, 3).size == len(images)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="training.bn_recalibration"):
+            resolve_config({"training": {"bn_recalibration": bad}})
