@@ -12,6 +12,10 @@
 - ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--seed N]
   [--resume] [--json]``: ``--json`` prints ``val_recall_at_10``, ``val_recall_at_10_no_circular_padding`` and
   ``images_per_s``.
+- ``panonav train recalibrate CHECKPOINT_OR_RUN --dataset DIR --out FILE.pt [--images N]``: a copy of
+  a hybrid checkpoint with the CNN's batch-norm statistics recomputed over ``N`` (default 64)
+  training images (:func:`vpr.learning.hybrid.train.recalibrate_checkpoint`; what
+  ``training.bn_recalibration: N`` stores after each epoch); prints the output path.
 
 Presets are the YAML files of ``configs/training`` (``hybrid-vc``, ``hybrid-mw``, ``hybrid-mw-rpe``,
 ``retrieval`` and their ``*-small`` CPU versions). ``vpr/cli.py`` adds the commands with one call,
@@ -27,7 +31,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-__all__ = ["preset_lines", "register", "register_bench", "train_hybrid_command", "train_retrieval_command"]
+__all__ = [
+    "preset_lines",
+    "register",
+    "register_bench",
+    "train_hybrid_command",
+    "train_retrieval_command",
+    "recalibrate_command",
+]
 
 
 def _set_key(cfg: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
@@ -77,6 +88,14 @@ def train_hybrid_command(args: argparse.Namespace) -> int:
             {"value": value, **train_hybrid(sub, args.dataset, run_dir, args.device, args.resume, progress)}
         )
     _print({"sweep": sweep["key"], "runs": results}, args.json)
+    return 0
+
+
+def recalibrate_command(args: argparse.Namespace) -> int:
+    """Handler of ``panonav train recalibrate``."""
+    from vpr.learning.hybrid.train import recalibrate_checkpoint
+
+    print(recalibrate_checkpoint(args.checkpoint, args.dataset, args.out, args.images, args.device))
     return 0
 
 
@@ -144,6 +163,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        epilog=_epilog("retrieval"), formatter_class=raw)
     _common(r)
     r.set_defaults(func=train_retrieval_command)
+    from vpr.data.cli_args import int_range
+
+    c = sub.add_parser("recalibrate", help="recompute a hybrid checkpoint's batch-norm statistics "
+                       "over training images (writes a copy)")  # fmt: skip
+    c.add_argument("checkpoint", metavar="CHECKPOINT_OR_RUN", help="a hybrid .pt file or run folder")
+    c.add_argument("--dataset", required=True, metavar="DIR", help="the dataset it was trained on")
+    c.add_argument("--out", required=True, metavar="FILE", help="the new checkpoint (.pt)")
+    c.add_argument("--images", type=int_range(1, 100000), default=64, metavar="N",
+                   help="training images (default 64, as the medium presets)")  # fmt: skip
+    c.add_argument("--device", default="cpu", help="cpu (default) or cuda[:N]")
+    c.set_defaults(func=recalibrate_command)
 
 
 def bench_hybrid_command(args: argparse.Namespace) -> int:

@@ -346,6 +346,11 @@ def test_bn_recalibration_changes_only_the_stored_statistics(dataset, tmp_path):
     # recalibrating the plain run's checkpoint afterwards gives what the training stored
     out = recalibrate_checkpoint(tmp_path / "plain" / "checkpoints" / "epoch_002.pt", dataset,
                                  tmp_path / "after" / "e2.pt", images=12)  # fmt: skip
+    e2 = str(tmp_path / "plain" / "checkpoints" / "epoch_002.pt")
+    argv = ["train", "recalibrate", e2, "--dataset", str(dataset), "--out", str(tmp_path / "cli.pt")]
+    assert _main([*argv, "--images", "12"]) == 0
+    cli = read_checkpoint(tmp_path / "cli.pt", "hybrid")["model"]
+    assert all(torch.equal(cli[k], read_checkpoint(out, "hybrid")["model"][k]) for k in stats)
     after = read_checkpoint(out, "hybrid")
     assert after["config"]["training"]["bn_recalibration"] == 12
     assert all(torch.allclose(after["model"][k], recal[k], rtol=1e-4, atol=1e-6) for k in stats)
