@@ -58,7 +58,8 @@ def preprocessing_figure(
 
     Args:
         dataset: dataset folder; runs: label -> hybrid run folder (or checkpoint).
-        out: PNG path; setting: default the split's first setting; variants: default its upright ones.
+        out: PNG path; setting: default the split's first setting; variants: default its upright ones
+            (named ones may be tilted; an unknown name raises ``ValueError`` listing the setting's).
 
     Returns:
         ``{"setting", "node", "variants", "rows"}``.
@@ -67,15 +68,23 @@ def preprocessing_figure(
 
     images = load_split(dataset, split)
     setting = setting or next(iter(images.spacing))
-    sel = (images.setting == setting) & images.upright
+    in_setting = images.setting == setting
+    sel = in_setting & images.upright
     if not sel.any():
         raise ValueError(f"no upright images of setting {setting!r} in split {split!r}")
-    names = list(dict.fromkeys(images.variant[sel])) if variants is None else list(variants)
+    if variants is None:
+        names = list(dict.fromkeys(images.variant[sel]))
+    else:  # named variants may be tilted ones (the node is still chosen among the upright images)
+        names, known = list(variants), list(dict.fromkeys(images.variant[in_setting]))
+        unknown = [v for v in names if v not in known]
+        if unknown:
+            raise ValueError(f"preprocessing_figure: variant(s) {unknown} not in setting {setting!r} of "
+                             f"split {split!r}; its variants: {known}")  # fmt: skip
     ix = int(np.median(images.ix[sel]))
     iy = int(np.median(images.iy[sel]))
     picks = []
     for v in names:
-        hit = np.flatnonzero(sel & (images.variant == v) & (images.ix == ix) & (images.iy == iy))
+        hit = np.flatnonzero(in_setting & (images.variant == v) & (images.ix == ix) & (images.iy == iy))
         if hit.size:
             picks.append((v, int(hit[0])))
     raw = images.raw(np.array([i for _, i in picks]))

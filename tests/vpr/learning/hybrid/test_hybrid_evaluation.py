@@ -88,6 +88,12 @@ def test_report_figures(setup, tmp_path):
     info = preprocessing_figure(data, {"hybrid VC": root / "vc"}, tmp_path / "pre.png", split="validation")
     assert info["rows"] == ["raw", "edge filter", "hybrid VC"] and len(info["variants"]) == 2
     assert (tmp_path / "pre.png").stat().st_size > 1000
+    two = preprocessing_figure(data, {"vc": root / "vc"}, tmp_path / "p2.png", split="validation",
+                               variants=info["variants"][::-1])  # fmt: skip
+    assert two["variants"] == info["variants"][::-1]
+    with pytest.raises(ValueError, match="not in setting"):
+        preprocessing_figure(data, {"vc": root / "vc"}, tmp_path / "p3.png", split="validation",
+                             variants=["no-such-variant"])  # fmt: skip
     rec = retrieval_recall_figure(data, root / "ret", tmp_path / "rec.png", max_k=16)
     assert len(rec["circular padding"]) == 16 and rec["circular padding"][-1] == pytest.approx(1.0)
     assert (tmp_path / "rec.png").is_file()
