@@ -248,6 +248,10 @@ class _HybridTask:
             )
         _load_weights(self.model, ckpt["model"], str(where / "last.pt"))
         self.baseline = ckpt.get("baseline")
+        # runs written before training.bn_recalibration existed had it off: resume them as such
+        training = ckpt["config"].get("training")
+        if isinstance(training, dict):
+            training.setdefault("bn_recalibration", 0)
 
     def prepare(self) -> None:
         if self.baseline is None and self.cfg["validation"]["baseline"]:

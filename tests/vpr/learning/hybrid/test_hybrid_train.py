@@ -362,3 +362,17 @@ def test_bn_recalibration_changes_only_the_stored_statistics(dataset, tmp_path):
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="training.bn_recalibration"):
             resolve_config({"training": {"bn_recalibration": bad}})
+
+
+def test_runs_from_before_bn_recalibration_resume(dataset, tmp_path):
+    cfg = tiny_hybrid_config("compass", epochs=1, batches=1)
+    train_hybrid(cfg, dataset, tmp_path / "old", progress=False)
+    ckpt = torch.load(tmp_path / "old" / "last.pt", weights_only=False)
+    del ckpt["config"]["training"]["bn_recalibration"]  # as a checkpoint of an earlier version
+    torch.save(ckpt, tmp_path / "old" / "last.pt")
+    cfg["training"]["epochs"] = 2
+    assert train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)["epochs"] == 2
+    cfg["training"]["bn_recalibration"] = 4  # a real change of the config is still refused
+    cfg["training"]["epochs"] = 3
+    with pytest.raises(ValueError, match="training.bn_recalibration"):
+        train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)
