@@ -185,12 +185,18 @@ def vpr_findings(auc: Mapping[str, Mapping[str, Mapping[int, float]]], subset_ki
         out.append(_finding(reference, "tilt_is_hard", _lower_for_most(tilt, upright),
                             f"mean PR AUC tilt vs upright illumination subsets: {ev}"))
     else:
-        out.append(_finding(reference, "tilt_is_hard", None, "no tilt subsets"))
+        lacking = [k for k, v in (("tilt", tilt), ("illumination (upright)", upright))
+                   if not all(np.isfinite(v))]  # fmt: skip
+        out.append(_finding(reference, "tilt_is_hard", None,
+                            f"no {' and no '.join(lacking) if lacking else 'tilt'} subsets to compare"))
     ce, me = pairs.get("compass_ef"), pairs.get("minwarping_ef")
     ct, mt = mean_auc(ce, "tilt"), mean_auc(me, "tilt")
+    if ce is None or me is None:
+        tilt_ev = "needs a compass and a MinWarping method, both with edge filtering"
+    else:
+        tilt_ev = f"mean PR AUC on tilt subsets: {ce} {ct:.2f}, {me} {mt:.2f}"
     out.append(_finding(reference, "compass_tilt_tolerance",
-                        bool(ct > mt) if np.isfinite(ct) and np.isfinite(mt) else None,
-                        f"mean PR AUC on tilt subsets: {ce} {ct:.2f}, {me} {mt:.2f}"))
+                        bool(ct > mt) if np.isfinite(ct) and np.isfinite(mt) else None, tilt_ev))
     parts, wins = [], []
     for ef, raw in ((ce, pairs.get("compass_raw")), (me, pairs.get("minwarping_raw"))):
         a, r = mean_auc(ef, "illumination"), mean_auc(raw, "illumination")

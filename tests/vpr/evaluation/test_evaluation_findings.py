@@ -69,6 +69,14 @@ def test_vpr_findings_follow_the_data():
     assert f["edge_filter_helps_illumination"].holds is True
     assert f["similarity_falls_with_distance"].holds is True
     assert f["compass_tilt_tolerance"].holds is None  # no MinWarping method
+    assert "needs a compass and a MinWarping method" in f["compass_tilt_tolerance"].evidence
+    # tilt subsets without an upright one: the evidence names what is missing
+    only_tilt = {"c-ef": {"tilt5-mixed": {2: 0.2}}}
+    f = _by_id(vpr_findings(only_tilt, kinds, sim, roles, []))
+    assert f["tilt_is_hard"].holds is None
+    assert f["tilt_is_hard"].evidence == "no illumination (upright) subsets to compare"
+    f = _by_id(vpr_findings({"c-ef": {"illumination": {2: 0.5}}}, kinds, sim, roles, []))
+    assert f["tilt_is_hard"].evidence == "no tilt subsets to compare"
     f = _by_id(vpr_findings({"c-ef": raw, "c-raw": good}, kinds, sim, roles, []))
     assert f["edge_filter_helps_illumination"].holds is False
 
