@@ -28,8 +28,11 @@ home vector to match. So the agent
 1. tracks the rotation: it adds the turn it commanded (``omega_max``) to the last rotation and
    takes a new estimate only within ``psi_gate`` of that (weight ``psi_gain``); an estimate
    outside is an outlier and neither it nor its home vector is used; ``relock`` consecutive
-   outliers that agree with each other replace the tracked rotation (the first one was wrong),
-   and since everything below was built on the wrong rotation, the approach starts again there;
+   outliers that agree with each other (their offsets from the tracked rotation, so the turns
+   commanded in between do not spread them) replace the tracked rotation (the first one was
+   wrong), and ``relock_small`` suffice when their offset is small (under
+   ``relock_small_max``: no mirrored minimum, a wrong first estimate); since everything below
+   was built on the wrong rotation, the approach starts again there;
 2. folds every accepted estimate into a filtered home direction in the snapshot frame,
    ``beta = h + psi`` (outliers beyond ``gate`` are ignored), and steers along ``beta - psi`` at
    ``cruise`` speed;
@@ -38,9 +41,12 @@ home vector to match. So the agent
    freezes ``beta``, slows to ``approach`` and drives straight on along the line, through home;
 4. it tracks the smoothed ``d_min`` along the line with its odometry (from its commands; the
    minimum's place is where the averaged distances were taken, not where the average is known);
-   when ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, while the raw
-   home vector points behind (``behind_votes`` of the last ``votes_of``), it has passed home: it
-   backs up to where ``d_min`` was lowest (at most ``max_back_m``);
+   when the raw home vector points behind (``behind_votes`` of the last ``votes_of``) and
+   ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, or the robot is
+   ``pass_m`` past the place where the home vectors turned abeam (``abeam``; under other light
+   ``d_min`` hardly rises past home), it has passed home: it backs up to where ``d_min`` was
+   lowest, or to that place if the minimum lies more than ``pass_window`` from it (at most
+   ``max_back_m``);
 5. side search (``side_search``): a biased line passes home at its closest point, abeam. From
    there it turns a quarter turn towards the side the home vectors pointed to when it passed and
    searches that line for the minimum of ``d_min`` the same way (at most ``max_side_m``, no
@@ -96,6 +102,8 @@ __all__ = [
 HYBRID_AGENTS = ("hybrid-mw", "hybrid-vc")
 AGENTS = ("minwarping", "oracle", "random", *HYBRID_AGENTS)
 STOP = np.zeros(2, dtype=np.float32)
+#: home vectors kept along the line home (for the place where it passed home)
+LINE_MEMORY = 200
 PHASES = ("approach", "back", "side", "side_back", "stop")
 
 
@@ -214,9 +222,17 @@ class MinWarpingHomingParams(DriveParams):
         psi_gate: a rotation estimate further than this from the tracked rotation (the last one
             plus the turn commanded since) is an outlier: neither it nor its home vector is used.
         psi_gain: weight of an accepted rotation estimate in the tracked rotation (0-1).
-        relock: this many consecutive rotation outliers that agree with each other (within
-            ``psi_gate``) replace the tracked rotation; the approach then starts again (filtered
-            direction, "near", line searches).
+        relock: this many consecutive rotation outliers that agree with each other (their
+            offsets from the tracked rotation, which holds the turns commanded in between,
+            within ``psi_gate`` of the last one's) replace the tracked rotation; the approach
+            then starts again (filtered direction, "near", line searches).
+        relock_small, relock_small_max: this many consecutive rotation outliers whose offsets
+            from the tracked rotation are all under ``relock_small_max`` and spread by less than
+            ``psi_gate / 2`` relock it sooner, to the tracked rotation plus their median offset:
+            so close to the tracked rotation they are no mirrored minimum (those lie near pi and
+            come in stretches, hence ``relock``), the tracked rotation was off (lab day -> night
+            seed 10: the first estimates 25 deg off, the correct ones outliers while it drove
+            0.6 m the wrong way, into a table).
         omega_max: the robot's turn-rate limit (rad/s), for the rotation odometry.
         rise: relative increase of the smoothed ``d_min`` above its minimum along the path that,
             with ``overshoot_m`` driven past that minimum (and, on the line home, the raw home
@@ -225,6 +241,13 @@ class MinWarpingHomingParams(DriveParams):
         behind, behind_votes, votes_of: a raw home vector beyond ``behind`` points behind;
             ``behind_votes`` of the last ``votes_of`` such estimates are part of "passed home".
         max_back_m: the longest way it backs up to the minimum of the line home.
+        pass_m, abeam: on the line home, once "near" and a behind majority of the raw home
+            vectors holds, it passed home where the run of home vectors at least ``abeam`` off
+            the line that ends there began; ``pass_m`` beyond that place also counts as
+            "passed" without a rise of ``d_min`` (under other light ``d_min`` hardly rises past
+            home: lab day -> night seed 1 drove on 1.1 m).
+        pass_window: it backs up to the minimum of ``d_min`` if that lies within this of the
+            place it passed home, else to that place.
         side_search: after the line home, search the line across it through its minimum (first
             towards the side the home vectors pointed to when passing, then the other side if
             the minimum stays where the search started).
@@ -279,6 +302,8 @@ class MinWarpingHomingParams(DriveParams):
     psi_gate: float = param(math.radians(20.0), gt=0)
     psi_gain: float = param(0.5, gt=0, le=1)
     relock: int = param(25, ge=1)
+    relock_small: int = param(6, ge=1)
+    relock_small_max: float = param(math.radians(60.0), gt=0)
     omega_max: float = param(2.0, ge=0)
     rise: float = param(0.03, ge=0)
     overshoot_m: float = param(0.04, ge=0)
@@ -286,6 +311,9 @@ class MinWarpingHomingParams(DriveParams):
     behind_votes: int = param(3, ge=1)
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
+    pass_m: float = param(0.15, gt=0)
+    pass_window: float = param(0.15, ge=0)
+    abeam: float = param(math.radians(70.0), gt=0)
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
     give_up_steps: int = param(250, ge=1)
@@ -348,6 +376,7 @@ class MinWarpingHomingAgent(HomingAgent):
         self._beta: float | None = None  # filtered home direction in the snapshot frame
         self._psi: float | None = None  # tracked rotation yaw_C - yaw_S
         self._psi_out: list[float] = []  # consecutive rotation outliers
+        self._psi_innov: list[float] = []  # their offsets from the tracked rotation (rad)
         self._devs: list[float] = []
         self._scatter = 0.0
         self._near = False
@@ -355,6 +384,8 @@ class MinWarpingHomingAgent(HomingAgent):
         self._recent: list[float] = []
         self._recent_s: list[float] = []
         self._votes: list[bool] = []
+        self._line_h: list[tuple[float, float]] = []  # (odometry m, |home vector| rad) on the line home
+        self._s_pass: float | None = None  # where the home vectors turned behind on the line home (m)
         self._sides: list[float] = []
         self._leg = 0  # 0: the line home; 1, 2: the side search (2 drives it in reverse)
         self._line = 0.0  # the side search's line in the snapshot frame
@@ -550,16 +581,33 @@ class MinWarpingHomingAgent(HomingAgent):
         innovation = wrap_angle(psi - self._psi)
         if abs(innovation) < p.psi_gate:
             self._psi = wrap_angle(self._psi + p.psi_gain * innovation)
-            self._psi_out = []
+            self._psi_out, self._psi_innov = [], []
             return True
         self._psi_out.append(psi)
-        if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - psi)) < p.psi_gate
-                                                  for x in self._psi_out[-p.relock:]):
-            self._psi, self._psi_out = psi, []  # a persistent other rotation: it was the tracked one
-            self._restart()
-            self._relocks += 1
-            return True
+        self._psi_innov.append(innovation)
+        del self._psi_out[: -p.relock], self._psi_innov[: -p.relock]
+        # agreeing with each other: their offsets from the tracked rotation (which holds the turns
+        # commanded in between), not their raw values (a turn of the side search in the
+        # window hid a persistent other rotation: robotics-lab-ii seed 18)
+        if len(self._psi_out) >= p.relock and all(abs(wrap_angle(x - innovation)) < p.psi_gate
+                                                  for x in self._psi_innov):
+            return self._relock_psi(psi)
+        # a small offset: the outliers against the tracked rotation (the turns commanded since
+        # are in it) agree with each other and lie too close to it for a mirrored minimum
+        # (which lies near pi): the tracked rotation itself was off (a wrong first estimate)
+        near = self._psi_innov[-p.relock_small:]
+        if (len(self._psi_out) >= p.relock_small and all(abs(x) < p.relock_small_max for x in near)
+                and max(near) - min(near) < p.psi_gate / 2):
+            return self._relock_psi(wrap_angle(self._psi + float(np.median(near))))
         return False
+
+    def _relock_psi(self, psi: float) -> bool:
+        """Replace the tracked rotation by ``psi`` and start the approach again (see
+        :meth:`_track_psi`); returns True (the estimate that relocked it is used)."""
+        self._psi, self._psi_out, self._psi_innov = psi, [], []
+        self._restart()
+        self._relocks += 1
+        return True
 
     def _restart(self) -> None:
         """Start the approach again from here (after a relock: the filtered home direction, the
@@ -593,7 +641,32 @@ class MinWarpingHomingAgent(HomingAgent):
         rising = d_smooth > self._d_low * (1.0 + p.rise) and past > p.overshoot_m
         if self._leg > 0:
             return rising or abs(self._s) > p.max_side_m
-        return rising and sum(self._votes[-p.votes_of:]) >= p.behind_votes
+        behind = sum(self._votes[-p.votes_of:]) >= p.behind_votes
+        flipped = self._s_pass is not None and self._s - self._s_pass > p.pass_m
+        return behind and (rising or flipped)
+
+    def _abeam_place(self) -> float:
+        """Where the robot passed home on the line home (odometry, m): the start of the last
+        unbroken run of home vectors at least ``abeam`` off the line (passing home sideways
+        they point abeam before they point behind, by up to 0.3 m in blank-living-room)."""
+        p = self.params
+        place = self._s
+        for s, h in reversed(self._line_h):
+            if h < p.abeam:
+                break
+            place = s
+        return place
+
+    def _back_target(self) -> float:
+        """Where to back up to on the line home (odometry, m): the minimum of ``d_min``, or the
+        place the home vectors turned behind if that minimum lies more than ``pass_window`` from
+        it (under other light ``d_min`` hardly falls at home; with the robot turned on the way
+        it kept falling past home), at most ``max_back_m`` back."""
+        p = self.params
+        target = self._s_low
+        if self._s_pass is not None and abs(self._s_low - self._s_pass) > p.pass_window:
+            target = self._s_pass
+        return max(target, self._s - p.max_back_m)
 
     def _start_side_leg(self) -> None:
         """Begin a side search at the current place: leg 1 a quarter turn off the line home
@@ -655,13 +728,21 @@ class MinWarpingHomingAgent(HomingAgent):
             self._votes.append(abs(h) > p.behind)
             self._sides.append(math.sin(h))
             del self._votes[: -p.votes_of], self._sides[: -p.votes_of]
+        if self._leg == 0 and self._phase == "approach":
+            if accepted:
+                self._line_h.append((self._s, abs(h)))
+                del self._line_h[: -LINE_MEMORY]
+            if not self._near or sum(self._votes) < p.behind_votes:
+                self._s_pass = None
+            elif self._s_pass is None:
+                self._s_pass = self._abeam_place()
         reverse = self._leg == 2
         if self._phase in ("approach", "side"):
             if d_smooth < self._d_low:
                 self._d_low, self._s_low = d_smooth, s_smooth
             if self._passed_minimum(d_smooth):
                 self._phase = "back" if self._phase == "approach" else "side_back"
-                self._s_back = max(self._s_low, self._s - p.max_back_m) if self._leg == 0 else self._s_low
+                self._s_back = self._back_target() if self._leg == 0 else self._s_low
         if self._phase in ("back", "side_back") and (self._s >= self._s_back if reverse
                                                      else self._s <= self._s_back):
             self._after_back()
@@ -675,6 +756,7 @@ class MinWarpingHomingAgent(HomingAgent):
             "d_min": d,
             "d_smooth": d_smooth,
             "d_low": self._d_low,
+            "s_pass": math.nan if self._s_pass is None else self._s_pass,
             "home_vector": h,
             "target": target,
             "deviation": dev,

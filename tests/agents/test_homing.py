@@ -306,3 +306,125 @@ def test_turning_or_jumpy_rotation_estimates_are_no_stall():
     # estimates that stick for three steps and then catch up (scattered night estimates under
     # lab's table did so): the median step is 0, but the view did not stay
     assert _stalls_while_turning(lambda turned: 0.3 + turned[(len(turned) - 1) // 4 * 4], steps=20) == 0
+
+
+class _FlatDistanceField(_HomingField):
+    """:class:`_HomingField` without bias or flips whose image distance hardly falls towards
+    home (a night view against a day snapshot): ``d_min`` 0.65 + 0.005 per m, noise 0.003."""
+
+    def __init__(self, start: tuple[float, float, float], seed: int) -> None:
+        super().__init__(start, 0.0, 0.0, seed)
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        _, h, psi = super().estimate(snapshot, current)
+        r = math.hypot(self.x, self.y)
+        return 0.65 + 0.005 * r + 0.003 * float(self.rng.normal()), h, psi
+
+
+class _StartFaultField(_FlatDistanceField):
+    """:class:`_FlatDistanceField` (or, unless ``flat``, :class:`_HomingField`) whose estimates
+    are wrong while the robot is within ``radius`` m of its start (the night view beside lab's
+    table): the rotation by ``psi_off`` and the home vector by ``h_off`` (rad); further on they
+    are right."""
+
+    def __init__(self, start: tuple[float, float, float], psi_off: float, h_off: float,
+                 radius: float, seed: int, flat: bool) -> None:
+        super().__init__(start, seed)
+        self.start, self.psi_off, self.h_off, self.radius, self.flat = start, psi_off, h_off, radius, flat
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        if self.flat:
+            d, h, psi = super().estimate(snapshot, current)
+        else:
+            d, h, psi = _HomingField.estimate(self, snapshot, current)
+        if math.hypot(self.x - self.start[0], self.y - self.start[1]) < self.radius:
+            return d, wrap_angle(h + self.h_off), wrap_angle(psi + self.psi_off)
+        return d, h, psi
+
+
+def _fault_episode(seed: int, psi_off: float, h_off: float, radius: float, flat: bool = False,
+                   **params) -> tuple[float, float, dict[str, float]]:
+    """Final distance and path (m) and the last diagnostics of a :class:`_StartFaultField`
+    episode from 1.4 m."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-math.pi, math.pi)
+    field = _StartFaultField((1.4 * math.cos(a), 1.4 * math.sin(a), rng.uniform(-math.pi, math.pi)),
+                             psi_off, h_off, radius, seed, flat)
+    agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {})
+    path = 0.0
+    for _ in range(600):
+        action = agent.act(obs, {})
+        if agent.stopped:
+            break
+        x, y = field.x, field.y
+        field.move(action)
+        path += math.hypot(field.x - x, field.y - y)
+    return math.hypot(field.x, field.y), path, agent.diagnostics
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_rotation_a_little_off_from_the_start_relocks_soon(seed):
+    # lab day -> night seed 10: the first estimates 25 deg off in rotation (2 rad in the home
+    # vector), the correct ones outliers of the tracker until (25 of them) it had driven on
+    # towards a table
+    final, path, diag = _fault_episode(seed, math.radians(25.0), 2.0, 0.2)
+    assert final < 0.08 and diag["relocks"] >= 1
+    _, slow_path, _ = _fault_episode(seed, math.radians(25.0), 2.0, 0.2, relock_small=25)
+    assert path < slow_path - 0.1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_with_a_flat_image_distance_home_is_where_the_home_vectors_turned(seed):
+    # lab day -> night seed 1: d_min did not rise past home, the robot drove on 1.1 m
+    def run(**params) -> float:
+        rng = np.random.default_rng(seed)
+        a = rng.uniform(-math.pi, math.pi)
+        field = _FlatDistanceField((1.2 * math.cos(a), 1.2 * math.sin(a), rng.uniform(-math.pi, math.pi)),
+                                   seed)
+        agent = MinWarpingHomingAgent(MinWarpingHomingParams(side_search=False, **params), estimator=field)
+        obs = {"snapshot": None, "current": None}
+        agent.reset(obs, {})
+        for _ in range(600):
+            action = agent.act(obs, {})
+            if agent.stopped:
+                break
+            field.move(action)
+        return math.hypot(field.x, field.y)
+
+    assert run() < 0.15
+    assert run(pass_m=5.0) > 0.3
+
+
+class _SpinScript:
+    """A robot whose home vector starts 1.5 rad to the left (it turns on the spot first) and
+    whose first ``mirrored`` rotation estimates are off by pi (a mirrored minimum locks the
+    tracker), the rest right: the turn commanded since is in every one of them (rad)."""
+
+    def __init__(self, mirrored: int) -> None:
+        self.mirrored, self.steps, self.turned = mirrored, 0, 0.0
+
+    def estimate(self, snapshot, current) -> tuple[float, float, float]:
+        self.steps += 1
+        mirror = math.pi if self.steps <= self.mirrored else 0.0
+        return 0.6, wrap_angle(1.5 - self.turned), wrap_angle(self.turned + mirror)
+
+    def reset(self) -> None:
+        pass
+
+
+def test_a_relock_counts_the_outliers_offsets_not_their_raw_values():
+    # robotics-lab-ii seed 18: the right rotation came back during a turn of the side search;
+    # the raw estimates spread by the turn (1.5 rad here), their offsets from the tracked
+    # rotation do not: it relocks after relock = 25 of them, not 25 after the turn
+    script = _SpinScript(mirrored=1)
+    agent = MinWarpingHomingAgent(estimator=script)
+    obs = {"snapshot": None, "current": None}
+    agent.reset(obs, {})
+    for _ in range(27):
+        seen = script.turned  # what the estimate of this step saw
+        action = agent.act(obs, {})
+        script.turned += float(action[1]) * 2.0 * 0.1
+    assert agent.diagnostics["relocks"] >= 1
+    assert abs(wrap_angle(agent.diagnostics["psi"] - seen)) < 0.1
