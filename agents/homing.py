@@ -45,8 +45,8 @@ home vector to match. So the agent
    ``d_min`` has risen by ``rise`` over its minimum, ``overshoot_m`` past it, or the robot is
    ``pass_m`` past the place where the home vectors turned abeam (``abeam``; under other light
    ``d_min`` hardly rises past home), it has passed home: it backs up to where ``d_min`` was
-   lowest, or to that place if the minimum lies more than ``pass_window`` from it (at most
-   ``max_back_m``);
+   lowest, or to that place if the minimum lies further back than ``max_back_m`` (then
+   ``d_min`` did not show home);
 5. side search (``side_search``): a biased line passes home at its closest point, abeam. From
    there it turns a quarter turn towards the side the home vectors pointed to when it passed and
    searches that line for the minimum of ``d_min`` the same way (at most ``max_side_m``, no
@@ -246,8 +246,6 @@ class MinWarpingHomingParams(DriveParams):
             the line that ends there began; ``pass_m`` beyond that place also counts as
             "passed" without a rise of ``d_min`` (under other light ``d_min`` hardly rises past
             home: lab day -> night seed 1 drove on 1.1 m).
-        pass_window: it backs up to the minimum of ``d_min`` if that lies within this of the
-            place it passed home, else to that place.
         side_search: after the line home, search the line across it through its minimum (first
             towards the side the home vectors pointed to when passing, then the other side if
             the minimum stays where the search started).
@@ -312,7 +310,6 @@ class MinWarpingHomingParams(DriveParams):
     votes_of: int = param(5, ge=1)
     max_back_m: float = param(0.4, ge=0)
     pass_m: float = param(0.15, gt=0)
-    pass_window: float = param(0.15, ge=0)
     abeam: float = param(math.radians(70.0), gt=0)
     side_search: bool = True
     max_side_m: float = param(0.3, gt=0)
@@ -658,13 +655,12 @@ class MinWarpingHomingAgent(HomingAgent):
         return place
 
     def _back_target(self) -> float:
-        """Where to back up to on the line home (odometry, m): the minimum of ``d_min``, or the
-        place the home vectors turned behind if that minimum lies more than ``pass_window`` from
-        it (under other light ``d_min`` hardly falls at home; with the robot turned on the way
-        it kept falling past home), at most ``max_back_m`` back."""
+        """Where to back up to on the line home (odometry, m): the minimum of ``d_min``, or, if
+        that lies further back than ``max_back_m`` (``d_min`` did not show home: under other
+        light it hardly falls there), the place where it passed home by the home vectors."""
         p = self.params
         target = self._s_low
-        if self._s_pass is not None and abs(self._s_low - self._s_pass) > p.pass_window:
+        if self._s_pass is not None and self._s_low < self._s - p.max_back_m:
             target = self._s_pass
         return max(target, self._s - p.max_back_m)
 
