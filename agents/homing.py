@@ -332,6 +332,9 @@ class MinWarpingHomingParams(DriveParams):
         super().__post_init__()
         if self.stall and self.stall_window < 2:
             raise ConfigError(None, "stall_window", f"expected at least 2 steps, got {self.stall_window}")
+        if self.relock_small > self.relock:
+            msg = f"expected at most relock = {self.relock}, got {self.relock_small}"
+            raise ConfigError(None, "relock_small", msg)
         if self.votes_of < self.behind_votes:
             msg = f"expected at least behind_votes = {self.behind_votes}, got {self.votes_of}"
             raise ConfigError(None, "votes_of", msg)

@@ -32,6 +32,8 @@ def test_agent_parameters_are_checked():
         MinWarpingHomingParams(approach=0.0)
     with pytest.raises(ValueError, match=r"votes_of: expected at least behind_votes = 3, got 2"):
         make_agent("minwarping", params={"votes_of": 2})
+    with pytest.raises(ValueError, match=r"relock_small: expected at most relock = 25, got 30"):
+        make_agent("minwarping", params={"relock_small": 30})
     assert make_agent("minwarping", params={"cruise": 0.5}, control_period=0.2).params.control_period == 0.2
     with pytest.raises(ValueError, match="unknown agent 'greedy'"):
         make_agent("greedy")
