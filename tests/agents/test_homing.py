@@ -113,19 +113,29 @@ class _HomingField:
         self.y += float(action[0]) * 0.3 * dt * math.sin(self.yaw)
 
 
+def _drive(agent: MinWarpingHomingAgent, field, steps: int = 600) -> None:
+    """Reset ``agent`` and let it drive ``field`` (``move(action)``; its ``info()``, where it has one,
+    is the env info the agent sees) until it stops or ``steps`` end."""
+    obs = {"snapshot": None, "current": None}
+
+    def info() -> dict:
+        return field.info() if hasattr(field, "info") else {}
+
+    agent.reset(obs, info())
+    for _ in range(steps):
+        action = agent.act(obs, info())
+        if agent.stopped:
+            break
+        field.move(action)
+
+
 def _field_episode(seed: int, **params) -> float:
     """Final distance (m) of the MinWarping controller on a :class:`_HomingField` episode."""
     rng = np.random.default_rng(seed)
     a, r = rng.uniform(-math.pi, math.pi), rng.uniform(0.8, 1.8)
     field = _HomingField((r * math.cos(a), r * math.sin(a), rng.uniform(-math.pi, math.pi)), 0.4, 0.6, seed)
     agent = MinWarpingHomingAgent(MinWarpingHomingParams(**params), estimator=field)
-    obs = {"snapshot": None, "current": None}
-    agent.reset(obs, {})
-    for _ in range(600):
-        action = agent.act(obs, {})
-        if agent.stopped:
-            break
-        field.move(action)
+    _drive(agent, field)
     assert agent.stopped
     return math.hypot(field.x, field.y)
 
@@ -211,17 +221,6 @@ class _StepField(_HomingField):
             return
         self.x, self.y = x, y
         self.travel += (v * dt - half, v * dt + half)
-
-
-def _drive(agent: MinWarpingHomingAgent, field: _StepField, steps: int = 600) -> None:
-    """Run the agent in the step field until it stops (at most ``steps`` steps)."""
-    obs = {"snapshot": None, "current": None}
-    agent.reset(obs, field.info())
-    for _ in range(steps):
-        action = agent.act(obs, field.info())
-        if agent.stopped:
-            break
-        field.move(action)
 
 
 def _step_episode(seed: int, **params) -> tuple[float, _StepField, dict[str, float]]:
@@ -386,13 +385,7 @@ def test_with_a_flat_image_distance_home_is_where_the_home_vectors_turned(seed):
         field = _FlatDistanceField((1.2 * math.cos(a), 1.2 * math.sin(a), rng.uniform(-math.pi, math.pi)),
                                    seed)
         agent = MinWarpingHomingAgent(MinWarpingHomingParams(side_search=False, **params), estimator=field)
-        obs = {"snapshot": None, "current": None}
-        agent.reset(obs, {})
-        for _ in range(600):
-            action = agent.act(obs, {})
-            if agent.stopped:
-                break
-            field.move(action)
+        _drive(agent, field)
         return math.hypot(field.x, field.y)
 
     assert run() < 0.15
