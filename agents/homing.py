@@ -18,7 +18,8 @@ every step. Far from home the estimates are accurate (a few degrees) but the ima
 towards home while the home vector scatters by tens of degrees (and is often biased by 20-30 deg,
 so a line towards it misses home sideways). In rooms with a near-symmetric layout the rotation
 estimate also flips by about pi for stretches of the way (a second minimum of the search), with a
-home vector to match. So the agent
+home vector to match, and in some episodes at every step: there a second search without the edge
+filter rules the mirrored rotation out (``mirror_ratio``, :class:`MinWarpingEstimator`). So the agent
 
 0. compensates the body tilt (``level``): a robot standing on a rug's edge or a ramp tilts by a
    few degrees, differently at every heading, and the views then match worst at home; both
@@ -73,7 +74,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -150,20 +151,55 @@ class PoseEstimator(Protocol):
     def reset(self) -> None: ...
 
 
-class MinWarpingEstimator:
-    """:class:`PoseEstimator` of MinWarping on the raw panoramas (``params``: its parameters)."""
+def grid_min_near(grid: np.ndarray, psi: float, half_width: float) -> float:
+    """Smallest entry of a MinWarping score grid (float64 ``[n_alpha, n_psi]``, psi step ``p``
+    at ``2 pi p / n_psi`` rad) over the psi steps within ``half_width`` rad of ``psi`` (rad)."""
+    n = grid.shape[1]
+    off = np.abs(wrap_angle(np.arange(n) * (2 * math.pi / n) - psi))
+    return float(grid[:, off <= half_width].min())
 
-    def __init__(self, params: MinWarpingParams) -> None:
+
+class MinWarpingEstimator:
+    """:class:`PoseEstimator` of MinWarping on the raw panoramas (``params``: its parameters).
+
+    ``mirror_ratio`` (None = off) cross-checks the rotation with a second search on the
+    panoramas without the edge filter: the edge-filtered search sometimes takes the mirrored
+    solution of a near-symmetric room (``psi`` and the home vector about pi off, at every step of
+    an episode). When the two searches' ``psi`` differ by more than pi / 2 and the unfiltered
+    grid's best within :data:`MIRROR_HALF_WIDTH` of the edge-filtered ``psi`` exceeds
+    ``mirror_ratio`` times its own minimum (the unfiltered search rules the edge-filtered
+    rotation out clearly), the estimate is the unfiltered search's ``psi`` and home vector, with
+    ``d_min`` the edge-filtered grid's best within :data:`MIRROR_HALF_WIDTH` of that ``psi`` (so
+    ``d_min`` keeps the edge-filtered scale). Under other light the unfiltered search is often
+    wrong, but then it does not rule the edge-filtered rotation out (ratio at most 1.08 on the
+    lab and office day -> night start views, 1.29-1.39 on the mirrored same-light ones).
+    ``mirrored`` counts the estimates it replaced.
+    """
+
+    def __init__(self, params: MinWarpingParams, mirror_ratio: float | None = None) -> None:
         from vpr.holistic.minwarping import MinWarping
 
         self.minwarping = MinWarping(params)
+        self.mirror_ratio = mirror_ratio
+        self.unfiltered = MinWarping(replace(params, edge_filter=False)) if mirror_ratio is not None else None
+        self.mirrored = 0
 
     def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
         r = self.minwarping.estimate(snapshot, current)
+        if self.unfiltered is not None and self.mirror_ratio is not None:
+            u = self.unfiltered.estimate(snapshot, current, return_grid=True)
+            assert u.grid is not None
+            if (abs(wrap_angle(r.psi - u.psi)) > math.pi / 2
+                    and grid_min_near(u.grid, r.psi, MIRROR_HALF_WIDTH) > self.mirror_ratio * u.distance):
+                grid = self.minwarping.estimate(snapshot, current, return_grid=True).grid
+                assert grid is not None
+                self.mirrored += 1
+                return grid_min_near(grid, u.psi, MIRROR_HALF_WIDTH), float(u.home_vector), float(u.psi)
         return float(r.distance), float(r.home_vector), float(r.psi)
 
     def reset(self) -> None:
-        """Nothing to forget between episodes."""
+        """Zero the count of replaced estimates (``mirrored``)."""
+        self.mirrored = 0
 
 
 #: prefilter of the agent's MinWarping (0 = none). Paper 001's 7 x 7 box (``minwarping:
@@ -172,6 +208,10 @@ class MinWarpingEstimator:
 #: pose reproduces the rendered pixels) and took lab from 18 to 20 of 20 episodes, but day -> night
 #: lab fell from 9 of 10 to 1 of 20 with it (3 x 3: 20 of 20 and 7 of 10), so the default is none
 HOMING_PREFILTER = 0
+
+#: half width (rad) of the psi window around the other search's rotation in
+#: :class:`MinWarpingEstimator`'s mirror check
+MIRROR_HALF_WIDTH = math.radians(20.0)
 
 
 def _symmetric_minwarping() -> MinWarpingParams:
@@ -290,6 +330,11 @@ class MinWarpingHomingParams(DriveParams):
         minwarping: the :class:`vpr.holistic.minwarping.MinWarpingParams` of the estimates (default:
             the defaults with the symmetric search and the prefilter :data:`HOMING_PREFILTER`;
             unused with another ``estimator``).
+        mirror_ratio: the mirror check of :class:`MinWarpingEstimator` (None = off; it doubles
+            the MinWarping searches per step): a second search without the edge filter replaces
+            the estimate when its rotation differs by over pi / 2 and its grid's best near the
+            edge-filtered rotation is above this multiple of its minimum (unused with another
+            ``estimator``).
     """
 
     cruise: float = param(0.8, gt=0, le=1)
@@ -327,6 +372,7 @@ class MinWarpingHomingParams(DriveParams):
     detour_m: float = param(0.3, gt=0)
     detour_switch: int = param(3, ge=1)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
+    mirror_ratio: float | None = param(1.2, gt=1)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -366,7 +412,8 @@ class MinWarpingHomingAgent(HomingAgent):
         if params is not None and not isinstance(params, MinWarpingHomingParams):
             raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
         self.params = params or MinWarpingHomingParams()
-        self.estimator = estimator if estimator is not None else MinWarpingEstimator(self.params.minwarping)
+        self.estimator = estimator if estimator is not None else MinWarpingEstimator(
+            self.params.minwarping, self.params.mirror_ratio)
         if name is not None:
             self.name = name
         self._reset_state()

@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from agents.homing import MinWarpingHomingAgent, MinWarpingHomingParams, RandomAgent, make_agent, steer
+from agents.homing import (
+    MinWarpingEstimator,
+    MinWarpingHomingAgent,
+    MinWarpingHomingParams,
+    RandomAgent,
+    grid_min_near,
+    make_agent,
+    steer,
+)
 from agents.homing_run import EpisodeRecord, run_homing, summarize
 from vpr.data.angles import wrap_angle
 from vpr.holistic.minwarping import MinWarpingParams
@@ -423,3 +431,48 @@ def test_a_relock_counts_the_outliers_offsets_not_their_raw_values():
         script.turned += float(action[1]) * 2.0 * 0.1
     assert agent.diagnostics["relocks"] >= 1
     assert abs(wrap_angle(agent.diagnostics["psi"] - seen)) < 0.1
+
+
+def test_grid_min_near_takes_the_psi_window_only():
+    grid = np.full((4, 8), 5.0)
+    grid[1, 0] = 1.0  # psi 0
+    grid[2, 4] = 0.5  # psi pi
+    grid[3, 7] = 2.0  # psi -pi / 4
+    assert grid_min_near(grid, 0.0, math.radians(20)) == 1.0
+    assert grid_min_near(grid, -math.pi, math.radians(20)) == 0.5
+    assert grid_min_near(grid, 0.0, math.radians(50)) == 1.0
+    assert grid_min_near(grid, -math.pi / 4, math.radians(20)) == 2.0
+
+
+def test_mirror_check_parameter():
+    assert make_agent("minwarping").estimator.mirror_ratio == 1.2  # the default
+    agent = make_agent("minwarping", params={"mirror_ratio": None})
+    assert agent.estimator.mirror_ratio is None and agent.estimator.unfiltered is None
+    with pytest.raises(ValueError, match=r"mirror_ratio: expected a number > 1"):
+        make_agent("minwarping", params={"mirror_ratio": 1.0})
+
+
+@pytest.mark.slow
+def test_the_mirror_check_takes_the_unfiltered_rotation_only_where_it_rules_the_mirror_out():
+    # robotics-lab-ii start views (draft bake): seeds 15 and 18, the edge-filtered search takes
+    # the mirrored rotation (about pi off); seeds 0-2 it is right and the check keeps it.
+    from sim.envs.config import HomingConfig
+    from sim.envs.homing import HomingEnv
+
+    env = HomingEnv(HomingConfig().replace(scene="robotics-lab-ii"), render_mode=None)
+    plain = MinWarpingEstimator(MinWarpingHomingParams().minwarping)
+    checked = MinWarpingEstimator(MinWarpingHomingParams().minwarping, mirror_ratio=1.2)
+    try:
+        for seed, mirrored in [(15, True), (18, True), (0, False), (1, False), (2, False)]:
+            obs, info = env.reset(seed=seed)
+            true_psi = wrap_angle(info["pose"][2] - info["home_pose"][2])
+            before = checked.mirrored
+            d0, _, psi0 = plain.estimate(obs["snapshot"], obs["current"])
+            d1, _, psi1 = checked.estimate(obs["snapshot"], obs["current"])
+            assert (abs(wrap_angle(psi0 - true_psi)) > math.radians(150)) == mirrored, seed
+            assert abs(wrap_angle(psi1 - true_psi)) < math.radians(10), seed
+            assert checked.mirrored - before == int(mirrored), seed
+            if not mirrored:
+                assert d1 == d0
+    finally:
+        env.close()
