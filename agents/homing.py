@@ -187,10 +187,14 @@ class MinWarpingEstimator:
     def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
         r = self.minwarping.estimate(snapshot, current)
         if self.unfiltered is not None and self.mirror_ratio is not None:
+            # the fused native search first (no grid, about 0.8 ms cheaper); its grid only when the
+            # rotations disagree (the grid path returns the same estimate, bit for bit)
+            u = self.unfiltered.estimate(snapshot, current)
+            if abs(wrap_angle(r.psi - u.psi)) <= math.pi / 2:
+                return float(r.distance), float(r.home_vector), float(r.psi)
             u = self.unfiltered.estimate(snapshot, current, return_grid=True)
             assert u.grid is not None
-            if (abs(wrap_angle(r.psi - u.psi)) > math.pi / 2
-                    and grid_min_near(u.grid, r.psi, MIRROR_HALF_WIDTH) > self.mirror_ratio * u.distance):
+            if grid_min_near(u.grid, r.psi, MIRROR_HALF_WIDTH) > self.mirror_ratio * u.distance:
                 grid = self.minwarping.estimate(snapshot, current, return_grid=True).grid
                 assert grid is not None
                 self.mirrored += 1

@@ -418,3 +418,15 @@ def test_mujoco_renders_geometry():
     e = np.degrees(np.array(err))
     assert np.mean(e[:, 1] <= 3.75) >= 0.5 and np.median(e[:, 0]) <= 15.0  # default
     assert np.mean(e[:, 3] <= 3.75) >= 0.75 and np.median(e[:, 2]) <= 7.5  # symmetric
+
+
+@pytest.mark.parametrize("edge_filter", [True, False])
+def test_fused_native_estimate_equals_the_grid_path(pairs, edge_filter):
+    # the homing agent's mirror check takes the fused search and asks for the grid only sometimes:
+    # both paths must give the same estimate, bit for bit
+    mw = MinWarping(MinWarpingParams(symmetric=True, edge_filter=edge_filter))
+    for s, c, _, _ in pairs:
+        fused, full = mw.estimate(s, c), mw.estimate(s, c, return_grid=True)
+        assert fused.grid is None and full.grid is not None
+        assert (fused.alpha_col, fused.psi_col, fused.distance, fused.home_vector, fused.psi) == (
+            full.alpha_col, full.psi_col, full.distance, full.home_vector, full.psi)  # fmt: skip
