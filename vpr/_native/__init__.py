@@ -6,9 +6,10 @@ Use the public wrappers in :mod:`vpr.holistic.backends.native` (and, above them,
 
 - ``WarpKernel`` (MinWarping stack + search), ``CompassKernel`` (Visual Compass);
 - ``nsad_planes``, ``grid_min_scores``, ``pair_min_scores``, ``grid_winners``,
-  ``nonzero_positions``: float32 kernels of the torch backend's CPU path: the NSAD scale planes,
-  the hard-min grid search and fine-search pairs, the winning stack entries their backward
-  scatters to, and the nonzero entries of the stack's gradient (used by
+  ``grid_softmin_scores``, ``grid_softmin_grad``, ``nonzero_positions``: float32 kernels of the
+  torch backend's CPU path: the NSAD scale planes, the hard-min grid search and fine-search pairs,
+  the winning stack entries their backward scatters to, the soft-min grid search and its gradient,
+  and the nonzero entries of the stack's gradient (used by
   :mod:`vpr.holistic.backends.torch_planes` and ``torch_search``);
 - ``hamming_match(a, b)``: exact Hamming nearest neighbours of binary descriptors (used by
   :mod:`vpr.features.matching`);
@@ -26,6 +27,8 @@ from vpr._native._kernels import (
     WarpKernel,
     cpu_features,
     grid_min_scores,
+    grid_softmin_grad,
+    grid_softmin_scores,
     grid_winners,
     hamming_match,
     nonzero_positions,
@@ -36,6 +39,7 @@ from vpr._native._kernels import (
     ransac_two_point,
 )
 
-__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "grid_min_scores", "grid_winners", "hamming_match",
+__all__ = ["CompassKernel", "WarpKernel", "cpu_features", "grid_min_scores", "grid_softmin_grad",
+           "grid_softmin_scores", "grid_winners", "hamming_match",
            "nonzero_positions", "nsad_planes", "opengv_errors", "pair_min_scores", "planar_two_point",
            "ransac_two_point"]

@@ -25,6 +25,8 @@
 // baseline, chosen at run time (like hamming.cpp). Results are float32 sums over rows in order.
 #include "float_kernels.hpp"
 
+#include "float_grid.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -38,110 +40,7 @@
 namespace pn {
 namespace {
 
-constexpr int kLanes = 16;  // floats per vector (one zmm; two ymm or four xmm where narrower)
-typedef float VecF __attribute__((vector_size(kLanes * sizeof(float))));
-
-#define PN_INLINE inline __attribute__((always_inline))
-
-PN_INLINE VecF load(const float* p) {
-    VecF v;
-    std::memcpy(&v, p, sizeof(v));
-    return v;
-}
-PN_INLINE void store(float* p, VecF v) { std::memcpy(p, &v, sizeof(v)); }
-PN_INLINE VecF vmin(VecF a, VecF b) { return b < a ? b : a; }
-typedef int32_t VecI __attribute__((vector_size(kLanes * sizeof(int32_t))));
-PN_INLINE VecF vabs(VecF x) { return (VecF)((VecI)x & 0x7fffffff); }  // clear the sign bits
-
-// Per-call layout derived from the template and the grid.
-struct Layout {
-    int w = 0, na = 0, np = 0, sa = 0, sp = 0;
-    int npad = 0;  // n_psi rounded up to whole vectors
-    int V = 0;     // floats per residue row of a channel: n_psi + npad
-    int channels = 0;
-    std::vector<int> planes, first_chan, top;  // per used plane: stack plane, first channel, top level
-    std::vector<int32_t> offsets;              // [w + 1] CSR of the entries' block offsets
-    std::vector<int32_t> block_off;            // [E] (channel * sp + r) * V + n_psi - c
-    std::size_t block_floats() const { return static_cast<std::size_t>(channels) * sp * V; }
-};
-
-Layout make_layout(const FloatTemplate& t, int planes, int na, int np) {
-    const int w = t.w;
-    if (w < 1 || na < 1 || np < 1 || w % na != 0 || w % np != 0)
-        throw std::invalid_argument("grid_min_scores: the width " + std::to_string(w) +
-                                    " must be a multiple of n_alpha and n_psi (>= 1), got " + std::to_string(na) +
-                                    " and " + std::to_string(np));
-    Layout L;
-    L.w = w, L.na = na, L.np = np, L.sa = w / na, L.sp = w / np;
-    L.npad = (np + kLanes - 1) / kLanes * kLanes;
-    L.V = np + L.npad;
-    const int n_entries = t.offsets[w];
-    if (t.offsets[0] != 0 || n_entries < 0)
-        throw std::invalid_argument("grid_min_scores: template offsets must start at 0");
-    std::vector<int> top(planes, -1);
-    for (int x = 0; x < w; ++x)
-        if (t.offsets[x + 1] < t.offsets[x])
-            throw std::invalid_argument("grid_min_scores: template offsets must not decrease");
-    for (int e = 0; e < n_entries; ++e) {
-        const int k = t.plane[e], j = t.level[e], y = t.shift[e];
-        if (k < 0 || k >= planes || j < 0 || j > 30 || (1 << j) > w || y < 0 || y >= w)
-            throw std::invalid_argument("grid_min_scores: template entry " + std::to_string(e) +
-                                        " out of range (plane " + std::to_string(k) + ", level " +
-                                        std::to_string(j) + ", shift " + std::to_string(y) + ")");
-        top[k] = std::max(top[k], j);
-    }
-    std::vector<int> chan_of(planes, -1);
-    for (int k = 0; k < planes; ++k) {
-        if (top[k] < 0) continue;
-        chan_of[k] = L.channels;
-        L.planes.push_back(k);
-        L.first_chan.push_back(L.channels);
-        L.top.push_back(top[k]);
-        L.channels += top[k] + 1;
-    }
-    L.offsets.assign(t.offsets, t.offsets + w + 1);
-    L.block_off.resize(n_entries);
-    for (int e = 0; e < n_entries; ++e) {
-        const int y = t.shift[e], c = y / L.sp, r = y % L.sp;
-        const int chan = chan_of[t.plane[e]] + t.level[e];
-        L.block_off[e] = (chan * L.sp + r) * L.V + np - c;
-    }
-    return L;
-}
-
-// Fill the sliding-min levels of stack row i (see the file comment) into `block`.
-PN_INLINE void build_row(const float* stack, int i, const Layout& L, float* block) {
-    const int w = L.w, np = L.np, sp = L.sp, V = L.V;
-    for (std::size_t u = 0; u < L.planes.size(); ++u) {
-        const float* srow = stack + (static_cast<std::size_t>(L.planes[u]) * w + i) * w;
-        float* r0 = block + static_cast<std::size_t>(L.first_chan[u]) * sp * V;
-        for (int r = 0; r < sp; ++r) {
-            float* dst = r0 + static_cast<std::size_t>(r) * V;
-            // column (i + r - sp * m) mod w for m = np .. V - 1, stepping down by sp
-            long col = (static_cast<long>(i) + r - static_cast<long>(sp) * np) % w;
-            if (col < 0) col += w;
-            for (int m = np; m < V; ++m) {
-                dst[m] = srow[col];
-                col -= sp;
-                if (col < 0) col += w;
-            }
-            std::memcpy(dst, dst + np, sizeof(float) * np);
-        }
-        for (int j = 1; j <= L.top[u]; ++j) {
-            const float* prev = r0 + static_cast<std::size_t>(j - 1) * sp * V;
-            float* cur = r0 + static_cast<std::size_t>(j) * sp * V;
-            const int h = 1 << (j - 1);
-            for (int r = 0; r < sp; ++r) {
-                const int r2 = (r + h) % sp, q = (r + h) / sp;
-                const float* a = prev + static_cast<std::size_t>(r) * V;
-                const float* b = prev + static_cast<std::size_t>(r2) * V - q;
-                float* d = cur + static_cast<std::size_t>(r) * V;
-                for (int m = np; m < V; ++m) d[m] = std::min(a[m], b[m]);
-                std::memcpy(d, d + np, sizeof(float) * np);
-            }
-        }
-    }
-}
+using namespace floatgrid;
 
 // acc[a] += min over x's entries, NV vectors at a time.
 template <int NV>
@@ -163,7 +62,7 @@ PN_INLINE void pair_scores_nv(const float* stack, const Layout& L, float* block,
     const int w = L.w, nvec = L.npad / kLanes;
     std::fill(acc, acc + static_cast<std::size_t>(L.na) * L.npad, 0.0f);
     for (int i = 0; i < w; ++i) {
-        build_row(stack, i, L, block);
+        build_row(stack, i, L, block, Identity{}, Min{});
         for (int a = 0; a < L.na; ++a) {
             int x = i - a * L.sa;
             if (x < 0) x += w;
@@ -192,17 +91,11 @@ void pair_scores_generic(const float* s, const Layout& L, float* b, float* acc) 
 
 using PairFn = void (*)(const float*, const Layout&, float*, float*);
 
-#if defined(__x86_64__) || defined(__i386__)
-bool cpu_has_avx512() {
-    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
-}
-#endif
 
 PairFn pick_pair_fn() {
 #if defined(__x86_64__) || defined(__i386__)
     if (cpu_has_avx512()) return pair_scores_avx512;
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return pair_scores_avx2;
+    if (cpu_has_avx2()) return pair_scores_avx2;
 #endif
     return pair_scores_generic;
 }
@@ -285,7 +178,7 @@ using NsadFn = void (*)(const float*, const float*, const float*, const float*, 
 NsadFn pick_nsad_fn() {
 #if defined(__x86_64__) || defined(__i386__)
     if (cpu_has_avx512()) return nsad_plane_avx512;
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return nsad_plane_avx2;
+    if (cpu_has_avx2()) return nsad_plane_avx2;
 #endif
     return nsad_plane_generic;
 }
@@ -324,7 +217,7 @@ struct PairLayout {
 
 PairLayout make_pair_layout(const FloatTemplate& t, int planes) {
     // the grid layout's plane and level bookkeeping, on a 1 x 1 grid
-    const Layout g = make_layout(t, planes, 1, 1);
+    const Layout g = make_layout(t, planes, 1, 1, "pair_min_scores");
     PairLayout L;
     L.w = t.w, L.channels = g.channels, L.planes = g.planes, L.first_chan = g.first_chan, L.top = g.top;
     L.offsets = g.offsets;
@@ -396,19 +289,6 @@ void pair_scores_one_generic(const float* s, const PairLayout& L, const int32_t*
     pair_scores_one(s, L, a, p, n, lv, acc);
 }
 
-// Run work(item, thread) for item = 0 .. n - 1 on up to `threads` threads.
-template <class F>
-void parallel_items(int n, int threads, F&& work) {
-    std::atomic<int> next{0};
-    auto loop = [&](int t) {
-        for (int item = next++; item < n; item = next++) work(item, t);
-    };
-    const int n_threads = std::max(1, std::min(threads, n));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < n_threads; ++t) pool.emplace_back(loop, t);
-    loop(0);
-    for (auto& th : pool) th.join();
-}
 
 }  // namespace
 
@@ -456,14 +336,14 @@ void nsad_planes(const float* a, const float* b, int n, int w, int h, int channe
 void nonzero_positions(const float* x, std::size_t n, std::vector<int64_t>& out) {
 #if defined(__x86_64__) || defined(__i386__)
     if (cpu_has_avx512()) return nonzero_avx512(x, n, out);
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return nonzero_avx2(x, n, out);
+    if (cpu_has_avx2()) return nonzero_avx2(x, n, out);
 #endif
     nonzero_generic(x, n, out);
 }
 
 void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
                      float* scores, int threads) {
-    const Layout L = make_layout(tmpl, planes, n_alpha, n_psi);
+    const Layout L = make_layout(tmpl, planes, n_alpha, n_psi, "grid_min_scores");
     const PairFn fn = pick_pair_fn();
     const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
     struct Buffers {
@@ -489,7 +369,7 @@ void pair_min_scores(const float* stack, int batch, int planes, const FloatTempl
     Fn fn = pair_scores_one_generic;
 #if defined(__x86_64__) || defined(__i386__)
     if (cpu_has_avx512()) fn = pair_scores_one_avx512;
-    else if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) fn = pair_scores_one_avx2;
+    else if (cpu_has_avx2()) fn = pair_scores_one_avx2;
 #endif
     const int w = L.w;
     const std::size_t per_pair = static_cast<std::size_t>(planes) * w * w;

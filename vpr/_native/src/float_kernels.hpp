@@ -1,7 +1,8 @@
-// Float32 kernels of the differentiable torch backend's CPU forward (see float_kernels.cpp): the NSAD
-// scale planes of magnified column sets, the hard-min scores of a MinWarping hypothesis grid straight
-// from a float stack, and the winning stack entries of chosen hypotheses (the backward scatters the
-// gradient to them).
+// Float32 kernels of the differentiable torch backend's CPU path (see float_kernels.cpp and
+// float_softmin.cpp): the NSAD scale planes of magnified column sets, the hard-min scores of a
+// MinWarping hypothesis grid straight from a float stack, the winning stack entries of chosen
+// hypotheses (the backward scatters the gradient to them), and the soft-min grid scores with their
+// gradient.
 #pragma once
 
 #include <cstddef>
@@ -41,6 +42,19 @@ void grid_min_scores(const float* stack, int batch, int planes, const FloatTempl
 // alpha_col, psi_col are taken modulo w.
 void pair_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, const int64_t* alpha_col,
                      const int64_t* psi_col, int n_hyp, bool shared, float* scores, int threads);
+
+// Soft-min grid scores (float_softmin.cpp): scores[b, a, t] = sum_x softmin_T over the raw entries of
+// column offset x of stack[b, k, i, (i + y - t * w / n_psi) mod w], i = (x + a * w / n_alpha) mod w,
+// with softmin_T(v) = -T log sum exp(-v / T). The template lists disjoint sliding-sum windows (level j:
+// the 2^j consecutive shifts from `shift`, mod w) that hold every raw entry once. float32 stack
+// [B, K, w, w], scores [B, n_alpha, n_psi]; temperature T > 0 in the units of the stack.
+void grid_softmin_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha,
+                         int n_psi, float temperature, float* scores, int threads);
+
+// The gradient of sum_{b,a,t} grad[b, a, t] * scores[b, a, t] of grid_softmin_scores with respect to
+// the stack, added to gstack float32 [B, K, w, w] (zeroed by the caller); grad float32 [B, n_alpha, n_psi].
+void grid_softmin_grad(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
+                       float temperature, const float* grad, float* gstack, int threads);
 
 // For H hypotheses (alpha_col[b, h], psi_col[b, h]) and every column offset x: the flat index
 // k * w * w + i * w + j into stack[b] of the first smallest raw entry (level 0 windows: one per

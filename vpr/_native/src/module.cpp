@@ -818,6 +818,44 @@ Out<float> pair_min_scores(const In<float, 4>& stack, const In<int32_t, 1>& offs
     return out;
 }
 
+Out<float> grid_softmin_scores(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& level,
+                               const In<int32_t, 1>& plane, const In<int32_t, 1>& shift, int n_alpha, int n_psi,
+                               float temperature, int threads) {
+    const pn::FloatTemplate t = float_template(stack, offsets, level.data(), level.shape(0), plane, shift,
+                                                 "grid_softmin_scores");
+    float* d = nullptr;
+    const std::size_t b = stack.shape(0);
+    auto out = new_array<float>({b, static_cast<std::size_t>(std::max(n_alpha, 0)),
+                                 static_cast<std::size_t>(std::max(n_psi, 0))}, &d);
+    {
+        nb::gil_scoped_release rel;
+        pn::grid_softmin_scores(stack.data(), static_cast<int>(b), static_cast<int>(stack.shape(1)), t, n_alpha, n_psi,
+                                temperature, d, std::max(1, threads));
+    }
+    return out;
+}
+
+Out<float> grid_softmin_grad(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& level,
+                             const In<int32_t, 1>& plane, const In<int32_t, 1>& shift, int n_alpha, int n_psi,
+                             float temperature, const In<float, 3>& grad, int threads) {
+    const pn::FloatTemplate t = float_template(stack, offsets, level.data(), level.shape(0), plane, shift,
+                                                 "grid_softmin_grad");
+    const std::size_t b = stack.shape(0);
+    if (grad.shape(0) != b || n_alpha < 1 || n_psi < 1 || grad.shape(1) != static_cast<std::size_t>(n_alpha) ||
+        grad.shape(2) != static_cast<std::size_t>(n_psi))
+        throw std::invalid_argument("grid_softmin_grad: grad must be float32 [B, n_alpha, n_psi] with B = the stack's "
+                                    "batch");
+    float* d = nullptr;
+    auto out = new_array<float>({b, stack.shape(1), stack.shape(2), stack.shape(3)}, &d);
+    std::fill(d, d + b * stack.shape(1) * stack.shape(2) * stack.shape(3), 0.0f);
+    {
+        nb::gil_scoped_release rel;
+        pn::grid_softmin_grad(stack.data(), static_cast<int>(b), static_cast<int>(stack.shape(1)), t, n_alpha, n_psi,
+                              temperature, grad.data(), d, std::max(1, threads));
+    }
+    return out;
+}
+
 Out<int64_t> grid_winners(const In<float, 4>& stack, const In<int32_t, 1>& offsets, const In<int32_t, 1>& plane,
                           const In<int32_t, 1>& shift, const In<int64_t, 2>& alpha_col, const In<int64_t, 2>& psi_col) {
     const std::size_t b = stack.shape(0), h = alpha_col.shape(1);
@@ -946,6 +984,18 @@ NB_MODULE(_kernels, m) {
           "float32 [B, H] hard-min MinWarping scores of H (alpha_col, psi_col) hypotheses (int64 [B, H], or [1, H] "
           "shared by the batch; taken mod w) of a float32 [B, K, w, w] stack, template as for grid_min_scores "
           "(the torch backend's CPU fine search).");
+    m.def("grid_softmin_scores", &grid_softmin_scores, "stack"_a.noconvert(), "offsets"_a.noconvert(),
+          "level"_a.noconvert(), "plane"_a.noconvert(), "shift"_a.noconvert(), "n_alpha"_a, "n_psi"_a,
+          "temperature"_a, "threads"_a = 1,
+          "float32 [B, n_alpha, n_psi] soft-min MinWarping grid scores (sum over column offsets of "
+          "-T log sum exp(-v / T) over their raw entries) of a float32 [B, K, w, w] stack, for a template of "
+          "disjoint sliding-sum windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]) that hold every "
+          "raw entry once (the torch backend's CPU soft-min forward).");
+    m.def("grid_softmin_grad", &grid_softmin_grad, "stack"_a.noconvert(), "offsets"_a.noconvert(),
+          "level"_a.noconvert(), "plane"_a.noconvert(), "shift"_a.noconvert(), "n_alpha"_a, "n_psi"_a,
+          "temperature"_a, "grad"_a.noconvert(), "threads"_a = 1,
+          "float32 [B, K, w, w]: the gradient of sum(grad * grid_softmin_scores(...)) with respect to the stack, "
+          "for grad float32 [B, n_alpha, n_psi] (the torch backend's CPU soft-min backward).");
     m.def("grid_winners", &grid_winners, "stack"_a.noconvert(), "offsets"_a.noconvert(), "plane"_a.noconvert(),
           "shift"_a.noconvert(), "alpha_col"_a.noconvert(), "psi_col"_a.noconvert(),
           "int64 [B, H, w] flat index k*w*w + i*w + j into each float32 [K, w, w] stack of the first smallest raw "

@@ -27,6 +27,12 @@ table of ``Q`` along its last axis), so a column offset reads ~11 window entries
   ``grid_winners`` for the winning entry of every column offset of the cells that carry a
   gradient. ``PANONAV_TORCH_NATIVE=0`` (or an unbuilt extension) selects the eager slot gathers,
   which compute the same values up to float32 summation order.
+- The soft-min grid of a CPU float32 stack (:class:`_NativeSoftGridMin`): the native
+  ``grid_softmin_scores`` walks the stack rows the same way with sliding *sums* of
+  ``exp((M_i - v) / T)`` (``M_i`` the row's smallest value) over disjoint power-of-two windows that
+  hold every raw entry once (``_native_csr(template, "sum")``), and adds ``M_i - T ln S`` per
+  column offset; ``grid_softmin_grad`` runs the window sums backwards. Other stacks take
+  :class:`_SoftGridMin`.
 - Other grids and arbitrary pairs (the fine search; :func:`_pairs_hard`): column offsets sorted by
   their number of entries and grouped into chunks; one flat gather of ``[X x E x hypotheses]``
   window entries per chunk (the indices computed once when the batch shares the pairs), padded
@@ -94,25 +100,40 @@ class _Windows:
     shift: list[np.ndarray]
 
 
-def _windows(template: Template) -> _Windows:
-    def build() -> _Windows:
-        keys: dict[tuple[int, int], int] = {}
-        banks, shifts = [], []
+def _runs(template: Template) -> list[list[tuple[int, int, int]]]:
+    """Per column offset, its entries as runs ``(plane, y0, y1)`` of consecutive shifts ``y0..y1``
+    on one plane, in entry order (every raw entry in exactly one run)."""
+
+    def build() -> list[list[tuple[int, int, int]]]:
+        out = []
         for x in range(template.width):
             sh, pl = (np.asarray(v, dtype=np.int64) for v in template.entries(x))
-            ents: list[tuple[int, int]] = []
+            runs = []
             i = 0
             while i < sh.size:
                 j = i
                 while j + 1 < sh.size and pl[j + 1] == pl[i] and abs(sh[j + 1] - sh[j]) == 1:
                     j += 1
-                y0, y1 = min(sh[i], sh[j]), max(sh[i], sh[j])
-                lev = int(np.log2(y1 - y0 + 1))
-                n = keys.setdefault((lev, int(pl[i])), len(keys))
-                ents.append((n, int(y0)))
-                if y1 - y0 + 1 != 1 << lev:
-                    ents.append((n, int(y1) - (1 << lev) + 1))
+                runs.append((int(pl[i]), int(min(sh[i], sh[j])), int(max(sh[i], sh[j]))))
                 i = j + 1
+            out.append(runs)
+        return out
+
+    return cached(template, ("runs",), build)
+
+
+def _windows(template: Template) -> _Windows:
+    def build() -> _Windows:
+        keys: dict[tuple[int, int], int] = {}
+        banks, shifts = [], []
+        for runs in _runs(template):
+            ents: list[tuple[int, int]] = []
+            for k, y0, y1 in runs:
+                lev = int(np.log2(y1 - y0 + 1))
+                n = keys.setdefault((lev, k), len(keys))
+                ents.append((n, y0))
+                if y1 - y0 + 1 != 1 << lev:
+                    ents.append((n, y1 - (1 << lev) + 1))
             banks.append(np.array([e[0] for e in ents], dtype=np.int64))
             shifts.append(np.array([e[1] for e in ents], dtype=np.int64))
         levels = np.array(sorted(keys, key=keys.get), dtype=np.int64).reshape(-1, 2)
@@ -659,23 +680,40 @@ def _raw_bank(q: Tensor, template: Template, hyp: _Hyp) -> tuple[Tensor, Tensor 
     return bank, blocks, _chunks(template, False, _chunk_size(b, math.prod(hyp.shape)), q.device)
 
 
-def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
+def _native_csr(template: Template, kind: str) -> tuple[np.ndarray, ...]:
     """int32 CSR of the template for the native kernels: ``offsets [w + 1]`` and per entry ``level``,
-    ``plane``, ``shift`` ``[E]`` (``windowed``: the sliding-min windows of :func:`_windows`, their
-    first shift; else the raw entries, level 0)."""
+    ``plane``, ``shift`` ``[E]``. ``kind``: ``"min"``, the sliding-min windows of :func:`_windows`
+    (two overlapping ones per run); ``"sum"``, disjoint sliding-sum windows (each run split by the
+    binary digits of its length, longest first); ``"raw"``, the raw entries (level 0)."""
 
     def build() -> tuple[np.ndarray, ...]:
         w = template.width
-        if windowed:
+        if kind == "min":
             win = _windows(template)
             n = [win.levels[b] for b in win.bank]
             level = [v[:, 0] for v in n]
             plane = [v[:, 1] for v in n]
             shift = list(win.shift)
-        else:
+        elif kind == "sum":
+            level, plane, shift = [], [], []
+            for runs in _runs(template):
+                parts = []  # (level, plane, first shift)
+                for k, y0, y1 in runs:
+                    y, length = y0, y1 - y0 + 1
+                    for j in range(length.bit_length() - 1, -1, -1):
+                        if length >> j & 1:
+                            parts.append((j, k, y))
+                            y += 1 << j
+                arr = np.array(parts, np.int64).reshape(-1, 3)
+                level.append(arr[:, 0])
+                plane.append(arr[:, 1])
+                shift.append(arr[:, 2])
+        elif kind == "raw":
             shift = [np.asarray(template.entries(x)[0]) for x in range(w)]
             plane = [np.asarray(template.entries(x)[1]) for x in range(w)]
             level = [np.zeros(len(v), np.int64) for v in shift]
+        else:
+            raise ValueError(f"kind: expected 'min', 'sum' or 'raw', got {kind!r}")
         offsets = np.concatenate([[0], np.cumsum([len(v) for v in shift])]).astype(np.int32)
 
         def cat(parts: list[np.ndarray]) -> np.ndarray:
@@ -683,7 +721,7 @@ def _native_csr(template: Template, windowed: bool) -> tuple[np.ndarray, ...]:
 
         return offsets, cat(level), cat(plane), cat(shift) % w  # shifts may be negative: mod w
 
-    return cached(template, ("native_csr", windowed), build)
+    return cached(template, ("native_csr", kind), build)
 
 
 class _NativeTemplateMin(torch.autograd.Function):
@@ -702,7 +740,7 @@ class _NativeTemplateMin(torch.autograd.Function):
         from vpr import _native  # built: native_enabled() checked it
 
         s = stack.detach().contiguous()
-        offsets, level, plane, shift = _native_csr(template, True)
+        offsets, level, plane, shift = _native_csr(template, "min")
         threads = torch.get_num_threads()
         if hyp.grid:
             out = _native.grid_min_scores(s, offsets, level, plane, shift, *hyp.shape, threads)
@@ -733,7 +771,7 @@ class _NativeTemplateMin(torch.autograd.Function):
             else:
                 alpha, psi = hyp.alpha[:, cells], hyp.psi[:, cells]
             alpha, psi = (v.expand(b, -1).contiguous() for v in (alpha, psi))
-            offsets, _, plane, shift = _native_csr(ctx.template, False)
+            offsets, _, plane, shift = _native_csr(ctx.template, "raw")
             idx = torch.from_numpy(_native.grid_winners(s, offsets, plane, shift, alpha, psi))  # [B, H, w]
             src = flat_grad[:, cells, None].expand(idx.shape)
             empty = idx < 0
@@ -743,9 +781,41 @@ class _NativeTemplateMin(torch.autograd.Function):
         return gs.view(b, k, w, w), None, None
 
 
+class _NativeSoftGridMin(torch.autograd.Function):
+    """Soft-min scores ``[B x n_alpha x n_psi]`` (natural psi order) of the fast grid of a CPU float32
+    stack ``[B x K x w x w]`` by the native ``grid_softmin_scores``: per stack row, sliding sums of
+    ``exp`` (stabilised by the row's smallest value) over disjoint windows that hold every raw
+    template entry once. Backward: ``grid_softmin_grad`` (the softmax weights of every entry times
+    the cell's gradient, through the transposed window sums)."""
+
+    @staticmethod
+    def forward(ctx, stack: Tensor, template: Template, hyp: _Hyp, t: float) -> Tensor:
+        from vpr import _native  # built: native_enabled() checked it
+
+        s = stack.detach().contiguous()
+        offsets, level, plane, shift = _native_csr(template, "sum")
+        threads = torch.get_num_threads()
+        out = _native.grid_softmin_scores(s, offsets, level, plane, shift, *hyp.shape, t, threads)
+        ctx.save_for_backward(s)
+        ctx.template, ctx.hyp, ctx.t = template, hyp, t
+        return torch.from_numpy(out)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        from vpr import _native
+
+        (s,) = ctx.saved_tensors
+        offsets, level, plane, shift = _native_csr(ctx.template, "sum")
+        g = grad.detach().to(torch.float32).contiguous()
+        gs = _native.grid_softmin_grad(s, offsets, level, plane, shift, *ctx.hyp.shape, ctx.t, g,
+                                       torch.get_num_threads())
+        return torch.from_numpy(gs), None, None, None
+
+
 def _native_search(stack: Tensor, hyp: _Hyp) -> bool:
-    """Whether :class:`_NativeTemplateMin` serves these hypotheses: CPU float32, the kernels enabled,
-    and the fast grid or pairs (other grids take the eager chunks)."""
+    """Whether the native float kernels serve these hypotheses: CPU float32, the kernels enabled,
+    and the fast grid or pairs (other grids take the eager chunks); :class:`_NativeTemplateMin`
+    (hard min) or, for the fast grid, :class:`_NativeSoftGridMin` (soft min over the entries)."""
     native = (hyp.fast or not hyp.grid) and stack.device.type == "cpu" and stack.dtype == torch.float32
     return native and native_enabled()
 
@@ -759,6 +829,8 @@ def _template_scores(stack: Tensor, template: Template, hyp: _Hyp, t_entries: fl
         raise ValueError(f"template: uses plane {int(np.max(template.plane))}, the stack has {k} planes")
     if t_entries is None and _native_search(stack, hyp):
         return _NativeTemplateMin.apply(stack, template, hyp)
+    if t_entries is not None and hyp.fast and _native_search(stack, hyp):
+        return _NativeSoftGridMin.apply(stack, template, hyp, t_entries)
     q = shear(stack)
     if t_entries is None:
         return _HardTemplateMin.apply(q, template, hyp)

@@ -1,8 +1,8 @@
 """Cross-checks of the torch backend's fast paths against its general paths (same definitions):
 the slot-gather grid search (hard and soft) against the chunked gathers, the native float grid
-kernel against the slot gathers, the native NSAD planes against the eager ones, the stack's sparse
-backward against the dense one, per-item fine-search pairs against one call per item, and the
-compiled kernel against its eager form."""
+kernels (hard and soft min) against the slot gathers, the native NSAD planes against the eager
+ones, the stack's sparse backward against the dense one, per-item fine-search pairs against one
+call per item, and the compiled kernel against its eager form."""
 
 from __future__ import annotations
 
@@ -121,7 +121,7 @@ def test_native_grid_kernels_reject_bad_input():
     from vpr import _native as _kernels
 
     tpl = build_template(24, minwarping_scales())
-    offsets, level, plane, shift = wts._native_csr(tpl, True)
+    offsets, level, plane, shift = wts._native_csr(tpl, "min")
     stack = _stack(1, 1, 24, torch.float32)
     with pytest.raises(ValueError, match="n_alpha and n_psi must divide the width 24"):
         _kernels.grid_min_scores(stack, offsets, level, plane, shift, 5, 4)
@@ -132,9 +132,86 @@ def test_native_grid_kernels_reject_bad_input():
     with pytest.raises(ValueError, match="template entry 0 out of range"):
         _kernels.grid_min_scores(stack, offsets, level, bad, shift, 4, 4)
     cols = torch.zeros((2, 3), dtype=torch.int64)  # batch 2 against a stack of 1
-    raw = wts._native_csr(tpl, False)
+    raw = wts._native_csr(tpl, "raw")
     with pytest.raises(ValueError, match="alpha_col and psi_col must be int64"):
         _kernels.grid_winners(stack, raw[0], raw[2], raw[3], cols, cols)
+
+
+def _soft_grid_and_grad(base: torch.Tensor, tpl, n_alpha: int, n_psi: int, t: float, native: str,
+                        monkeypatch):  # fmt: skip
+    monkeypatch.setenv(wt.NATIVE_ENV, native)
+    stack = base.clone().requires_grad_(True)
+    grid = wts.search(stack, tpl, n_alpha, n_psi, temperature=t)[3]
+    wgt = torch.rand(grid.shape, generator=torch.Generator().manual_seed(1))
+    (g,) = torch.autograd.grad((grid * wgt).sum(), stack)
+    return grid.detach(), g
+
+
+@pytest.mark.parametrize(
+    ("w", "n_alpha", "n_psi", "rho", "t", "scale"),
+    [(48, 24, 16, (0.0, 100.0), 0.05, 1.0), (36, 12, 36, (0.0, 100.0), 0.05, 1.0),
+     (48, 48, 24, (0.4, 0.6), 0.1, 1.0), (20, 5, 20, (0.0, 100.0), 0.02, 1.0),
+     (24, 1, 1, (0.0, 100.0), 0.05, 1.0), (48, 24, 16, (0.0, 100.0), 0.01, 10.0)],
+)  # fmt: skip
+def test_native_soft_grid_equals_eager_with_gradients(w, n_alpha, n_psi, rho, t, scale, monkeypatch):
+    """The native soft-min grid (sliding sums of exp, the transposed sums in its backward) against
+    the eager slot gathers over the raw entries, float32: offsets without entries, a psi grid
+    narrower than one vector, and values 1000 T apart (scale 10, T 0.01), whose window sums
+    underflow and are recomputed from the raw entries."""
+    tpl = build_template(w, minwarping_scales(), *rho)
+    base = _stack(w + n_alpha + 7, 2, w, torch.float32) * scale
+    grid, g = _soft_grid_and_grad(base, tpl, n_alpha, n_psi, t, "1", monkeypatch)
+    grid0, g0 = _soft_grid_and_grad(base, tpl, n_alpha, n_psi, t, "0", monkeypatch)
+    assert grid.shape == (2, n_alpha, n_psi) and torch.isfinite(grid).all()
+    torch.testing.assert_close(grid, grid0, atol=2e-5 * scale, rtol=1e-6)  # column sums of w values
+    # float32 rounding of v - M is amplified by 1 / T in the weights exp((soft - v) / T)
+    torch.testing.assert_close(g, g0, atol=2e-5 * scale, rtol=1e-5 * scale)
+
+
+def test_native_soft_grid_at_realistic_width(monkeypatch):
+    """288 columns, 96 x 96, T = 0.05: the native soft grid and its gradient equal the eager path to
+    float rounding, and the soft grid lies below the hard one (a soft min is at most the min)."""
+    tpl = build_template(288, minwarping_scales())
+    base = _stack(11, 1, 288, torch.float32)
+    grid, g = _soft_grid_and_grad(base, tpl, 96, 96, 0.05, "1", monkeypatch)
+    grid0, g0 = _soft_grid_and_grad(base, tpl, 96, 96, 0.05, "0", monkeypatch)
+    torch.testing.assert_close(grid, grid0, atol=1e-4, rtol=1e-6)
+    torch.testing.assert_close(g, g0, atol=1e-4, rtol=1e-5)
+    with torch.no_grad():
+        hard = wts.search(base, tpl, 96, 96)[3]
+    assert bool((grid <= hard + 1e-4).all())
+
+
+def test_sum_windows_hold_every_raw_entry_once():
+    """The native soft kernel's template: per column offset, disjoint power-of-two windows whose
+    shifts are exactly the raw entries (as a multiset of (plane, shift mod w))."""
+    tpl = build_template(48, minwarping_scales(), 0.1, 50.0)
+    offsets, level, plane, shift = wts._native_csr(tpl, "sum")
+    for x in range(48):
+        sh, pl = tpl.entries(x)
+        raw = sorted((int(k), int(y) % 48) for y, k in zip(sh, pl, strict=True))
+        got = sorted((int(plane[e]), (int(shift[e]) + s) % 48)
+                     for e in range(offsets[x], offsets[x + 1])
+                     for s in range(1 << int(level[e])))  # fmt: skip
+        assert got == raw
+    with pytest.raises(ValueError, match="kind: expected"):
+        wts._native_csr(tpl, "max")
+
+
+def test_native_soft_grid_kernels_reject_bad_input():
+    from vpr import _native as _kernels
+
+    tpl = build_template(24, minwarping_scales())
+    offsets, level, plane, shift = wts._native_csr(tpl, "sum")
+    stack = _stack(1, 1, 24, torch.float32).numpy()
+    for t in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="temperature must be a positive finite float"):
+            _kernels.grid_softmin_scores(stack, offsets, level, plane, shift, 4, 4, t)
+    with pytest.raises(ValueError, match="multiple of n_alpha and n_psi"):
+        _kernels.grid_softmin_scores(stack, offsets, level, plane, shift, 5, 4, 0.05)
+    with pytest.raises(ValueError, match="grad must be float32"):
+        bad = np.zeros((1, 4, 3), np.float32)  # [B, n_alpha, n_psi] expected
+        _kernels.grid_softmin_grad(stack, offsets, level, plane, shift, 4, 4, 0.05, bad)
 
 
 @pytest.mark.parametrize(("c", "w"), [(1, 288), (3, 50), (1, 7)])
