@@ -51,6 +51,16 @@ def pair_min_scores(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, N
     float32 [B, H] hard-min MinWarping scores of H (alpha_col, psi_col) hypotheses (int64 [B, H], or [1, H] shared by the batch; taken mod w) of a float32 [B, K, w, w] stack, template as for grid_min_scores (the torch backend's CPU fine search).
     """
 
+def grid_softmin_scores(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], level: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], n_alpha: int, n_psi: int, temperature: float, threads: int = 1) -> NDArray[numpy.float32]:
+    """
+    float32 [B, n_alpha, n_psi] soft-min MinWarping grid scores (sum over column offsets of -T log sum exp(-v / T) over their raw entries) of a float32 [B, K, w, w] stack, for a template of disjoint sliding-sum windows (int32 CSR offsets [w + 1]; level, plane, first shift [E]) that hold every raw entry once (the torch backend's CPU soft-min forward).
+    """
+
+def grid_softmin_grad(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], level: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], n_alpha: int, n_psi: int, temperature: float, grad: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None), order='C', device='cpu', writable=False)], threads: int = 1) -> NDArray[numpy.float32]:
+    """
+    float32 [B, K, w, w]: the gradient of sum(grad * grid_softmin_scores(...)) with respect to the stack, for grad float32 [B, n_alpha, n_psi] (the torch backend's CPU soft-min backward).
+    """
+
 def grid_winners(stack: Annotated[NDArray[numpy.float32], dict(shape=(None, None, None, None), order='C', device='cpu', writable=False)], offsets: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], plane: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], shift: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], alpha_col: Annotated[NDArray[numpy.int64], dict(shape=(None, None), order='C', device='cpu', writable=False)], psi_col: Annotated[NDArray[numpy.int64], dict(shape=(None, None), order='C', device='cpu', writable=False)]) -> NDArray[numpy.int64]:
     """
     int64 [B, H, w] flat index k*w*w + i*w + j into each float32 [K, w, w] stack of the first smallest raw template entry (int32 CSR offsets [w + 1]; plane, shift [E]) of every column offset for the hypotheses int64 [B, H] (alpha_col, psi_col); -1 where an offset has no entries (the torch backend's backward).
