@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import configs
-from vpr.data.config import KEBAB, KEBAB_DOC, from_dict, load_yaml, param
+from vpr.data.config import KEBAB, KEBAB_DOC, ConfigError, from_dict, load_yaml, param
 
 __all__ = ["EXPERIMENT_DIR", "REFERENCE_FILE", "MethodConfig", "PoseProtocol", "VprProtocol",
            "ExperimentConfig", "experiment_names", "load_experiment", "parse_experiment"]
@@ -78,6 +78,15 @@ class PoseProtocol:
         min_bearing_distance: no bearing error below this capture distance (paper: 0.05 m).
         runtime_pairs: pairs (of the same-database sample) timed stage by stage for the runtime table.
         vector_field_setting: setting of the bearing vector-field plot (null = the first).
+        split: only settings of this split (null = every setting of the dataset), e.g. ``test``.
+        variants: the ``same`` databases only for these variants, each a variant name or an
+            illumination label (null = every variant); the day/night pairs are unaffected.
+        bootstrap: replicates of the bootstrap over pairs behind the intervals of the error means
+            and medians (:mod:`vpr.evaluation.pose_intervals`; 0 = no intervals), seeded by the
+            experiment's ``seed``.
+        confidence: the intervals' confidence level.
+        baseline: the method the others are compared with, difference by difference (null = the
+            experiment's first method).
     """
 
     same_pairs: int = param(1000, ge=1)
@@ -89,6 +98,11 @@ class PoseProtocol:
     min_bearing_distance: float = param(0.05, gt=0)
     runtime_pairs: int = param(100, ge=1)
     vector_field_setting: str | None = None
+    split: str | None = None
+    variants: tuple[str, ...] | None = param(None, nonempty=True)
+    bootstrap: int = param(1000, ge=0)
+    confidence: float = param(0.95, gt=0, lt=1)
+    baseline: str | None = None
 
 
 @dataclass(frozen=True)
@@ -149,7 +163,12 @@ class ExperimentConfig:
 
 def parse_experiment(raw: Any, source: str = "<config>") -> ExperimentConfig:
     """Validate a parsed YAML mapping (see the module docstring) into an :class:`ExperimentConfig`."""
-    return dataclasses.replace(from_dict(ExperimentConfig, raw, source=source), source=source)
+    cfg = dataclasses.replace(from_dict(ExperimentConfig, raw, source=source), source=source)
+    names = [m.name for m in cfg.methods]
+    if cfg.protocol == "pose" and cfg.pose.baseline is not None and cfg.pose.baseline not in names:
+        raise ConfigError(source, "pose.baseline", f"{cfg.pose.baseline!r} is not a method of the "
+                          f"experiment; expected one of {', '.join(names)}")
+    return cfg
 
 
 def experiment_names() -> list[str]:

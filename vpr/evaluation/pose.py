@@ -24,7 +24,7 @@ from vpr.evaluation.data import ImageTable
 from vpr.evaluation.methods import EvalMethod
 from vpr.metrics.pose import angular_error, bearing_errors, runtime_stats, summarize, wrap_angle
 
-__all__ = ["degenerate_databases",
+__all__ = ["degenerate_databases", "pose_settings",
            "PairSet", "PoseRun", "PoseResults", "evaluate_pose", "sample_pairs", "ground_truth",
            "run_pairs", "time_stages", "vector_field", "KINDS"]
 
@@ -59,21 +59,57 @@ def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
     return [v for v in names if images.info(setting, v).illumination == label]
 
 
-def _check_labels(images: ImageTable, protocol: PoseProtocol) -> None:
+def pose_settings(images: ImageTable, protocol: PoseProtocol) -> list[str]:
+    """The settings the protocol evaluates: those of ``pose.split`` (every one when null) that have
+    images of the format, in metadata order; ``ValueError`` when none is left."""
+    if protocol.split is None:
+        return images.settings
+    chosen = set(images.dataset.split(protocol.split))
+    settings = [s for s in images.settings if s in chosen]
+    if not settings:
+        splits = sorted({sp for sp in ("training", "validation", "test") if images.dataset.split(sp)})
+        raise ValueError(f"pose.split {protocol.split!r}: no setting of {images.root} with "
+                         f"{images.fmt.name} images is in it; the dataset's splits: {', '.join(splits)}")
+    return settings
+
+
+def _same_variants(images: ImageTable, settings: Sequence[str], protocol: PoseProtocol
+                   ) -> dict[str, list[str]]:
+    """Per setting, the variants of its ``same`` databases in metadata order: every variant, or
+    those that ``pose.variants`` selects (each label as in :func:`_match_variant`; a label that
+    selects nothing in any evaluated setting is a ``ValueError``)."""
+    if protocol.variants is None:
+        return {s: images.variants(s) for s in settings}
+    for label in protocol.variants:
+        if not any(_match_variant(images, s, label) for s in settings):
+            raise ValueError(f"pose.variants: {label!r} names no variant and no illumination of the "
+                             f"evaluated settings; expected some of {', '.join(_labels(images, settings))}")
+    out = {}
+    for s in settings:
+        chosen = {v for label in protocol.variants for v in _match_variant(images, s, label)}
+        out[s] = [v for v in images.variants(s) if v in chosen]
+    return out
+
+
+def _labels(images: ImageTable, settings: Sequence[str]) -> list[str]:
+    """Every variant name and illumination label of ``settings``, sorted."""
+    return sorted({v for s in settings for v in images.variants(s)}
+                  | {images.info(s, v).illumination for s in settings for v in images.variants(s)})
+
+
+def _check_labels(images: ImageTable, settings: Sequence[str], protocol: PoseProtocol) -> None:
     """``pose.day`` / ``pose.night`` matching no variant of any setting: a ``ValueError`` when the
     config set the label (a typo such as ``sunday``), a warning when it is the default (a dataset
     without night images): the day/night tables stay empty, never silently."""
     defaults = PoseProtocol()
     for key in ("day", "night"):
         label = getattr(protocol, key)
-        if any(_match_variant(images, s, label) for s in images.settings):
+        if any(_match_variant(images, s, label) for s in settings):
             continue
-        names = sorted({v for s in images.settings for v in images.variants(s)}
-                       | {images.info(s, v).illumination for s in images.settings
-                          for v in images.variants(s)})
-        msg = f"pose.{key} {label!r}: no variant of the dataset is named or lit {label!r}"
+        where = "" if protocol.split is None else f" in split {protocol.split!r}"
+        msg = f"pose.{key} {label!r}: no variant of the dataset{where} is named or lit {label!r}"
         if label != getattr(defaults, key):
-            raise ValueError(f"{msg}; expected one of {', '.join(names)}")
+            raise ValueError(f"{msg}; expected one of {', '.join(_labels(images, settings))}")
         warnings.warn(f"{msg}: the day/night (cross) tables stay empty", UserWarning, stacklevel=3)
 
 
@@ -88,11 +124,13 @@ def sample_pairs(images: ImageTable, protocol: PoseProtocol, seed: int) -> list[
     Returns:
         One :class:`PairSet` per database (``same``) and per setting with day and night (``cross``).
     """
-    _check_labels(images, protocol)
+    settings = pose_settings(images, protocol)
+    _check_labels(images, settings, protocol)
+    same = _same_variants(images, settings, protocol)
     rng = np.random.default_rng(seed)
     out: list[PairSet] = []
-    for setting in images.settings:
-        for variant in images.variants(setting):
+    for setting in settings:
+        for variant in same[setting]:
             idx = images.indices(setting, variant)
             n = idx.size
             if n < 2:
@@ -316,10 +354,11 @@ def evaluate_pose(images: ImageTable, methods: Sequence[EvalMethod], protocol: P
     pairsets = sample_pairs(images, protocol, seed)
     if not any(p.kind == "same" for p in pairsets):
         raise ValueError(f"{images.root}: no database has two or more images of format {images.fmt.name}")
-    field_setting = protocol.vector_field_setting or images.settings[0]
-    if field_setting not in images.settings:
+    settings = pose_settings(images, protocol)
+    field_setting = protocol.vector_field_setting or settings[0]
+    if field_setting not in settings:
         raise ValueError(f"pose.vector_field_setting: unknown setting {field_setting!r}; "
-                         f"valid: {', '.join(images.settings)}")
+                         f"valid: {', '.join(settings)}")
     days = _match_variant(images, field_setting, protocol.day)
     field_variant = days[0] if days else images.variants(field_setting)[0]
     runs: dict[str, dict[str, PoseRun]] = {}

@@ -175,6 +175,8 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
                f"neighbours of a 15 cm grid) falls into the upper bin.", ""]
     db_md, by_database = _database_section(results, out)
     md += db_md
+    intervals = _interval_section(cfg, results, out)
+    md += intervals.pop("markdown")
     write_csv(out / "pose_errors.csv", ["method", "kind", "quantity", "mean_deg", "median_deg", "p95_deg",
                                         "count"], err_rows)
     write_csv(out / "pose_errors_by_distance.csv", ["method", "kind", "quantity", "bin_center_m", "count",
@@ -195,10 +197,51 @@ def write_pose_report(cfg: ExperimentConfig, results: PoseResults, out: Path, da
     doc = {"experiment": cfg.name, "dataset": str(dataset), "methods": headline,
            "runtimes": runtime_headline(cfg, results), "databases": by_database,
            "findings": {f.id: f.holds for f in found}, "warnings": list(results.warnings),
-           "wall_s": round(wall_s, 1)}
+           **intervals, "wall_s": round(wall_s, 1)}
     (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
     (out / "experiment.json").write_text(json.dumps(cfg.to_dict(), indent=2, default=str), encoding="utf-8")
     return doc
+
+
+def _interval_section(cfg: ExperimentConfig, results: PoseResults, out: Path) -> dict[str, Any]:
+    """Bootstrap intervals (``pose.bootstrap`` replicates, 0 = none): writes ``pose_intervals.csv``
+    and ``pose_differences.csv``; returns ``markdown`` (the report lines) and, for ``results.json``,
+    ``intervals`` (group -> kind -> metric -> value, low, high) and ``differences`` (group ->
+    kind -> metric -> difference, low, high, verdict) against ``baseline``."""
+    from vpr.evaluation.intervals import method_groups
+    from vpr.evaluation.pose_intervals import (
+        difference_rows,
+        interval_rows,
+        intervals_markdown,
+        pose_bootstrap,
+    )
+
+    p = cfg.pose
+    evaluated = list(results.runs)
+    if p.bootstrap == 0 or not evaluated:
+        return {"markdown": []}
+    first = next(m.name for m in cfg.methods if m.name in evaluated)
+    baseline = p.baseline if p.baseline in evaluated else first
+    groups = method_groups(cfg, evaluated)
+    boot = pose_bootstrap(results.runs, p.bootstrap, cfg.seed, p.confidence)
+    rows = interval_rows(boot, groups)
+    diffs = difference_rows(boot, groups, baseline)
+    write_csv(out / "pose_intervals.csv", ["group", "members", "kind", "metric", "value_deg", "low_deg",
+                                           "high_deg", "member_min_deg", "member_max_deg", "replicates"],
+              rows)
+    write_csv(out / "pose_differences.csv", ["group", "baseline", "kind", "metric", "difference_deg",
+                                             "low_deg", "high_deg", "verdict"], diffs)
+    nested: dict[str, Any] = {}
+    for g, _, kind, metric, value, low, high, *_ in rows:
+        nested.setdefault(g, {}).setdefault(kind, {})[metric] = {
+            "value": finite_or_none(value), "low": finite_or_none(low), "high": finite_or_none(high)}
+    vs: dict[str, Any] = {}
+    for g, _, kind, metric, value, low, high, verdict in diffs:
+        vs.setdefault(g, {}).setdefault(kind, {})[metric] = {
+            "difference": finite_or_none(value), "low": finite_or_none(low), "high": finite_or_none(high),
+            "verdict": verdict}
+    return {"markdown": intervals_markdown(boot, groups, baseline, _KIND_TITLE), "intervals": nested,
+            "baseline": next(g.label for g in groups if baseline in g.members), "differences": vs}
 
 
 def runtime_reference(cfg: ExperimentConfig, results: PoseResults) -> str | None:

@@ -1,4 +1,5 @@
-"""Bootstrap confidence intervals over queries for PR AUC and Recall@K (seeded, paired).
+"""Bootstrap confidence intervals over queries for PR AUC and Recall@K (seeded, paired), and of
+the mean or median of per-item errors (:func:`statistic_replicates`: the pose report's pairs).
 
 A replicate draws, for every variant pair of an appearance subset, as many queries as the pair has,
 uniformly with replacement (``counts ~ Multinomial(n_query, 1/n_query)``); every candidate of a
@@ -34,7 +35,7 @@ from vpr.metrics.retrieval import (
 )
 
 __all__ = ["Interval", "QueryRecall", "draw_counts", "pr_auc_replicates", "recall_replicates",
-           "percentile_interval", "interval", "mean_interval"]
+           "statistic_replicates", "percentile_interval", "interval", "mean_interval"]
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,45 @@ def recall_replicates(recalls: Sequence[QueryRecall], counts: Sequence[np.ndarra
         with np.errstate(divide="ignore", invalid="ignore"):
             per.append((c @ r.hits) / (c @ r.n_pos)[:, None])  # [B, K]
     return macro_average(np.stack(per), [r.setting for r in recalls])
+
+
+def statistic_replicates(values: np.ndarray | Sequence[float], counts: np.ndarray, statistic: str
+                         ) -> np.ndarray:
+    """The mean or median of ``values`` in every replicate, each item counted as often as drawn.
+
+    Args:
+        values: float ``[n]``; NaN entries (e.g. a bearing error not measured) are left out.
+        counts: int ``[B, n]`` multiplicities (:func:`draw_counts` rows, one column per item).
+        statistic: ``"mean"`` or ``"median"`` (of the replicate's multiset, exactly as ``np.mean`` /
+            ``np.median`` of the items repeated: the middle two averaged for an even count).
+
+    Returns:
+        float64 ``[B]``; NaN where a replicate drew no finite value.
+    """
+    v = np.asarray(values, dtype=np.float64).ravel()
+    c = np.asarray(counts)
+    if c.ndim != 2 or c.shape[1] != v.size:
+        raise ValueError(f"counts must be [B, {v.size}] (one column per value), got shape {c.shape}")
+    if statistic not in ("mean", "median"):
+        raise ValueError(f"statistic must be 'mean' or 'median', got {statistic!r}")
+    keep = np.isfinite(v)
+    v, c = v[keep], c[:, keep].astype(np.int64)
+    total = c.sum(axis=1)
+    out = np.full(c.shape[0], np.nan)
+    drawn = total > 0
+    if not drawn.any():
+        return out
+    if statistic == "mean":
+        out[drawn] = (c[drawn] @ v) / total[drawn]
+        return out
+    order = np.argsort(v, kind="stable")
+    ranked = v[order]
+    cum = np.cumsum(c[drawn][:, order], axis=1)  # [B', n]: items up to each rank
+    t = total[drawn]
+    lo = np.minimum((cum <= ((t - 1) // 2)[:, None]).sum(axis=1), v.size - 1)
+    hi = np.minimum((cum <= (t // 2)[:, None]).sum(axis=1), v.size - 1)
+    out[drawn] = 0.5 * (ranked[lo] + ranked[hi])
+    return out
 
 
 def percentile_interval(samples: np.ndarray, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ import yaml
 from evaluation_data import pose_spec, vpr_spec, write_dataset
 
 from vpr.evaluation import cli as evaluation_cli
-from vpr.evaluation.config import EXPERIMENT_DIR, PoseProtocol
+from vpr.evaluation.config import EXPERIMENT_DIR, PoseProtocol, load_experiment
 from vpr.evaluation.data import open_images
 from vpr.evaluation.methods import EvalMethod, Retrieval, register_method, register_retrieval
 from vpr.evaluation.pose import ground_truth, sample_pairs
@@ -129,6 +129,61 @@ def test_fleer_pose_end_to_end(pose_ds, tmp_path, capsys):
     assert "1.00" in row
 
 
+def test_pose_intervals_groups_differences_and_determinism(pose_ds, tmp_path, capsys):
+    """Issue 18: pose errors of a group of runs (mean over members) with bootstrap intervals over
+    pairs, and paired differences against the baseline, in the report, CSVs and results.json."""
+    methods = [{"name": "compass", "method": "compass"},
+               {"name": "mw-ef", "method": "minwarping", "params": {"edge_filter": True}},
+               {"name": "mw-a", "method": "minwarping", "group": "mw", "params": {"n_alpha": 48}},
+               {"name": "mw-b", "method": "minwarping", "group": "mw", "params": {"n_alpha": 32}}]
+    common = dict(methods=methods, same_pairs=20, cross_pairs=20, runtime_pairs=2, min_bin_count=3,
+                  bootstrap=50, baseline="mw-ef")
+    exp = _experiment(tmp_path, "fleer-pose", "pose", **common)
+    out = tmp_path / "r1"
+    _run_cli(["evaluate", str(exp), "--dataset", str(pose_ds), "--out", str(out), "--json"], capsys)
+    results = json.loads((out / "results.json").read_text())
+    assert results["baseline"] == "mw-ef"
+    with open(out / "pose_errors.csv", newline="") as f:
+        errors = {(r["method"], r["kind"], r["quantity"]): float(r["median_deg"] or "nan")
+                  for r in csv.DictReader(f)}
+    with open(out / "pose_intervals.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert {r["group"] for r in rows} == {"compass", "mw-ef", "mw"}
+    for kind in ("same", "cross"):
+        for q in ("orientation", "bearing"):
+            got = next(r for r in rows
+                       if r["group"] == "mw" and r["kind"] == kind and r["metric"] == f"{q}_median")
+            members = [errors[("mw-a", kind, q)], errors[("mw-b", kind, q)]]
+            assert float(got["value_deg"]) == pytest.approx(np.mean(members), abs=1e-6)
+            assert float(got["member_min_deg"]) == pytest.approx(min(members), abs=1e-6)
+            assert float(got["low_deg"]) <= float(got["high_deg"]) and got["replicates"] == "50"
+    assert not any(r["group"] == "compass" and r["metric"].startswith("bearing") for r in rows)  # no bearing
+    with open(out / "pose_differences.csv", newline="") as f:
+        diffs = list(csv.DictReader(f))
+    assert {d["group"] for d in diffs} == {"compass", "mw"} and {d["baseline"] for d in diffs} == {"mw-ef"}
+    assert {d["verdict"] for d in diffs} <= {"lower", "higher", "not separated"}
+    d = results["differences"]["mw"]["cross"]["bearing_median"]
+    mw = results["intervals"]["mw"]["cross"]["bearing_median"]["value"]
+    base = results["intervals"]["mw-ef"]["cross"]["bearing_median"]["value"]
+    assert d["difference"] == pytest.approx(mw - base, abs=2e-4) and d["low"] <= d["high"]
+    report = (out / "report.md").read_text()
+    assert "Confidence intervals (bootstrap over pairs, 95 %)" in report and "mw (2 runs)" in report
+    assert "mw (2 runs) - mw-ef" in report
+    again = tmp_path / "r2"  # same seed: the same intervals
+    _run_cli(["evaluate", str(exp), "--dataset", str(pose_ds), "--out", str(again), "--json"], capsys)
+    for name in ("pose_intervals.csv", "pose_differences.csv"):
+        assert (out / name).read_bytes() == (again / name).read_bytes()
+    off = _experiment(tmp_path, "fleer-pose", "pose", **{**common, "bootstrap": 0})
+    _run_cli(["evaluate", str(off), "--dataset", str(pose_ds), "--out", str(tmp_path / "r3"), "--json"],
+             capsys)
+    assert not (tmp_path / "r3" / "pose_intervals.csv").exists()
+    assert "Confidence intervals" not in (tmp_path / "r3" / "report.md").read_text()
+    bad = _experiment(tmp_path, "fleer-pose", "pose", **{**common, "baseline": "mw-c"})
+    with pytest.raises(ValueError, match="pose.baseline: 'mw-c' is not a method of the experiment; "
+                                         "expected one of compass"):
+        load_experiment(bad)
+
+
 class _MeanGrey(EvalMethod):
     """A plug-in method: distance = |difference of mean grey values| (no code change in the runner)."""
 
@@ -214,8 +269,35 @@ def test_variant_pair_selection(vpr_ds):
 def test_day_or_night_label_matching_nothing_is_an_error(pose_ds, key):
     """Issue 17: ``pose.day: sunday`` gave an empty Table 13 without a word."""
     images = open_images(pose_ds)
-    with pytest.raises(ValueError, match=f"pose.{key} 'sunday': no variant of the dataset .*expected one of"):
+    with pytest.raises(ValueError,
+                       match=f"pose.{key} 'sunday': no variant of the dataset is .*expected one of"):
         sample_pairs(images, PoseProtocol(same_pairs=5, cross_pairs=5, **{key: "sunday"}), seed=0)
+
+
+def test_pose_split_and_variants_select_the_databases(vpr_ds):
+    """``pose.split`` keeps one split's settings, ``pose.variants`` the ``same`` databases (a name,
+    else an illumination label: the tilted copy of ``lights-on`` stays out); the cross pairs stay."""
+    images = open_images(vpr_ds)
+    protocol = PoseProtocol(same_pairs=6, cross_pairs=4, day="lights-on", night="night", split="test",
+                            variants=("lights-on", "night"))
+    sets = sample_pairs(images, protocol, seed=0)
+    assert [(p.kind, p.database) for p in sets] == [
+        ("same", "gantry-lab/lights-on"), ("same", "gantry-lab/night"),
+        ("cross", "gantry-lab/lights-on+night")]
+    every = sample_pairs(images, PoseProtocol(same_pairs=6, cross_pairs=4, day="lights-on", night="night"),
+                         seed=0)
+    assert {p.setting for p in every} == {"gantry-lab", "robotics-lab"}
+    assert "gantry-lab/lights-on-tiltx-p5" in {p.database for p in every}
+    with pytest.raises(ValueError, match="pose.split 'tset': no setting .*splits: test, validation"):
+        sample_pairs(images, PoseProtocol(split="tset"), seed=0)
+    with pytest.raises(ValueError, match="pose.variants: 'nigth' names no variant .*expected some of"):
+        sample_pairs(images, PoseProtocol(day="lights-on", night="night", variants=("nigth",)), seed=0)
+    with pytest.raises(ValueError,
+                       match="pose.day 'chairs': no variant of the dataset in split 'validation'"):
+        sample_pairs(images, PoseProtocol(split="validation", day="chairs", night="lights-off"), seed=0)
+    with pytest.warns(UserWarning, match="pose.night 'night': .* in split 'validation'.* stay empty"):
+        val = sample_pairs(images, PoseProtocol(split="validation", day="lights-on", same_pairs=3), seed=0)
+    assert [p.database for p in val] == ["robotics-lab/lights-on", "robotics-lab/lights-off"]
 
 
 def test_degenerate_vpr_subset_is_warned_about(vpr_ds, tmp_path, capsys):

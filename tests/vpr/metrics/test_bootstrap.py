@@ -14,6 +14,7 @@ from vpr.metrics.bootstrap import (
     mean_interval,
     pr_auc_replicates,
     recall_replicates,
+    statistic_replicates,
 )
 from vpr.metrics.retrieval import VariantPairScores, macro_average, pr_curve, query_hits, recall_at_ks, top_k
 
@@ -149,3 +150,31 @@ def test_mismatched_counts_are_rejected():
         _ = VariantPairScores("s", [0.1], [True], 1).n_queries
     with pytest.raises(ValueError, match="query_positives must"):
         VariantPairScores("s", [0.1], [True], 1, query=[0], query_positives=[2])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.floats(-1e3, 1e3), st.just(float("nan"))), min_size=1, max_size=12),
+       st.integers(1, 6), st.integers(0, 2**31 - 1))
+def test_statistic_replicates_equal_the_statistic_of_the_repeated_items(values, replicates, seed):
+    v = np.asarray(values)
+    counts = draw_counts([v.size], replicates, seed)[0]
+    for name, fn in (("mean", np.mean), ("median", np.median)):
+        got = statistic_replicates(v, counts, name)
+        for row, c in zip(got, counts, strict=True):
+            drawn = np.repeat(v, c)
+            drawn = drawn[np.isfinite(drawn)]
+            if drawn.size == 0:
+                assert np.isnan(row)
+            else:
+                assert row == pytest.approx(fn(drawn), rel=1e-12, abs=1e-9)
+    ones = np.ones((1, v.size), dtype=np.int64)  # every item once: the measured statistic
+    finite = v[np.isfinite(v)]
+    if finite.size:
+        assert statistic_replicates(v, ones, "median")[0] == np.median(finite)
+
+
+def test_statistic_replicates_reject_bad_input():
+    with pytest.raises(ValueError, match=r"counts must be \[B, 3\]"):
+        statistic_replicates([1.0, 2.0, 3.0], np.ones((2, 2), dtype=np.int64), "median")
+    with pytest.raises(ValueError, match="statistic must be 'mean' or 'median'"):
+        statistic_replicates([1.0], np.ones((1, 1), dtype=np.int64), "p95")
