@@ -211,6 +211,27 @@ inline bool cpu_has_avx512() {
 inline bool cpu_has_avx2() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
 #endif
 
+// One kernel body, three builds. PN_ISA_BUILDS(body, (params), (args)) defines the void functions
+// body_avx512, body_avx2 (x86 only) and body_generic, each calling the PN_INLINE function
+// body(args) compiled for its instruction set; PN_PICK_ISA(body) is the best of them that this CPU
+// runs (AVX-512 F/BW/VL/DQ, else AVX2 + FMA, else the portable build).
+#if defined(__x86_64__) || defined(__i386__)
+#define PN_ISA_BUILDS(body, params, args)                                                                   \
+    __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma"))) void body##_avx512 params { \
+        body args;                                                                                          \
+    }                                                                                                       \
+    __attribute__((target("avx2,fma"))) void body##_avx2 params { body args; }                              \
+    void body##_generic params { body args; }
+#define PN_PICK_ISA(body)                                                                  \
+    (::pn::floatgrid::cpu_has_avx512() ? body##_avx512                                     \
+     : ::pn::floatgrid::cpu_has_avx2() ? body##_avx2                                       \
+                                       : body##_generic)
+#else
+#define PN_ISA_BUILDS(body, params, args) \
+    void body##_generic params { body args; }
+#define PN_PICK_ISA(body) (body##_generic)
+#endif
+
 // Run work(item, thread) for item = 0 .. n - 1 on up to `threads` threads.
 template <class F>
 void parallel_items(int n, int threads, F&& work) {

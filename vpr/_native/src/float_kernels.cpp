@@ -81,24 +81,7 @@ PN_INLINE void pair_scores(const float* stack, const Layout& L, float* block, fl
     else pair_scores_nv<1>(stack, L, block, acc);
 }
 
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void pair_scores_avx512(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
-__attribute__((target("avx2,fma")))
-void pair_scores_avx2(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
-#endif
-void pair_scores_generic(const float* s, const Layout& L, float* b, float* acc) { pair_scores(s, L, b, acc); }
-
-using PairFn = void (*)(const float*, const Layout&, float*, float*);
-
-
-PairFn pick_pair_fn() {
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) return pair_scores_avx512;
-    if (cpu_has_avx2()) return pair_scores_avx2;
-#endif
-    return pair_scores_generic;
-}
+PN_ISA_BUILDS(pair_scores, (const float* s, const Layout& L, float* b, float* acc), (s, L, b, acc))
 
 
 // NSAD of one plane: out[i, j] (+)= weight * L1(a_i, b_j) / (|a_i| + |b_j| + eps), a [w, h], bt [h, wpad]
@@ -155,33 +138,10 @@ PN_INLINE void nsad_plane(const float* a, const float* bt, const float* sa, cons
     else nsad_plane_nv<1>(a, bt, sa, sb, w, h, wpad, eps, weight, accumulate, out, row);
 }
 
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void nsad_plane_avx512(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
-                       float eps, float weight, bool acc, float* out, float* row) {
-    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
-}
-__attribute__((target("avx2,fma")))
-void nsad_plane_avx2(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
-                     float eps, float weight, bool acc, float* out, float* row) {
-    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
-}
-#endif
-void nsad_plane_generic(const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad,
-                        float eps, float weight, bool acc, float* out, float* row) {
-    nsad_plane(a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row);
-}
-
-using NsadFn = void (*)(const float*, const float*, const float*, const float*, int, int, int, float, float, bool,
-                        float*, float*);
-
-NsadFn pick_nsad_fn() {
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) return nsad_plane_avx512;
-    if (cpu_has_avx2()) return nsad_plane_avx2;
-#endif
-    return nsad_plane_generic;
-}
+PN_ISA_BUILDS(nsad_plane,
+              (const float* a, const float* bt, const float* sa, const float* sb, int w, int h, int wpad, float eps,
+               float weight, bool acc, float* out, float* row),
+              (a, bt, sa, sb, w, h, wpad, eps, weight, acc, out, row))
 
 
 PN_INLINE void nonzero_scan(const float* x, std::size_t n, std::vector<int64_t>& out) {
@@ -198,13 +158,7 @@ PN_INLINE void nonzero_scan(const float* x, std::size_t n, std::vector<int64_t>&
         if (x[i] != 0.0f || x[i] != x[i]) out.push_back(static_cast<int64_t>(i));
 }
 
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void nonzero_avx512(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
-__attribute__((target("avx2,fma")))
-void nonzero_avx2(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
-#endif
-void nonzero_generic(const float* x, std::size_t n, std::vector<int64_t>& out) { nonzero_scan(x, n, out); }
+PN_ISA_BUILDS(nonzero_scan, (const float* x, std::size_t n, std::vector<int64_t>& out), (x, n, out))
 
 
 // Pairs: per stack row, the sliding-min levels in the natural (sheared) layout, doubled:
@@ -272,22 +226,9 @@ PN_INLINE void pair_scores_one(const float* stack, const PairLayout& L, const in
     }
 }
 
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void pair_scores_one_avx512(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
-                            float* acc) {
-    pair_scores_one(s, L, a, p, n, lv, acc);
-}
-__attribute__((target("avx2,fma")))
-void pair_scores_one_avx2(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
-                          float* acc) {
-    pair_scores_one(s, L, a, p, n, lv, acc);
-}
-#endif
-void pair_scores_one_generic(const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv,
-                             float* acc) {
-    pair_scores_one(s, L, a, p, n, lv, acc);
-}
+PN_ISA_BUILDS(pair_scores_one,
+              (const float* s, const PairLayout& L, const int32_t* a, const int32_t* p, int n, float* lv, float* acc),
+              (s, L, a, p, n, lv, acc))
 
 
 }  // namespace
@@ -296,7 +237,7 @@ void nsad_planes(const float* a, const float* b, int n, int w, int h, int channe
                  int threads) {
     if (n < 1 || w < 1 || h < 1 || channels < 1 || n % channels != 0)
         throw std::invalid_argument("nsad_planes: expected N >= 1 planes in groups of channels >= 1, w, h >= 1");
-    const NsadFn fn = pick_nsad_fn();
+    const auto fn = PN_PICK_ISA(nsad_plane);
     const int wpad = (w + kLanes - 1) / kLanes * kLanes;
     const int groups = n / channels;
     std::vector<std::vector<float>> scratch(std::max(1, std::min(threads, groups)));
@@ -334,17 +275,13 @@ void nsad_planes(const float* a, const float* b, int n, int w, int h, int channe
 }
 
 void nonzero_positions(const float* x, std::size_t n, std::vector<int64_t>& out) {
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) return nonzero_avx512(x, n, out);
-    if (cpu_has_avx2()) return nonzero_avx2(x, n, out);
-#endif
-    nonzero_generic(x, n, out);
+    PN_PICK_ISA(nonzero_scan)(x, n, out);
 }
 
 void grid_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
                      float* scores, int threads) {
     const Layout L = make_layout(tmpl, planes, n_alpha, n_psi, "grid_min_scores");
-    const PairFn fn = pick_pair_fn();
+    const auto fn = PN_PICK_ISA(pair_scores);
     const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
     struct Buffers {
         std::vector<float> block, acc;
@@ -365,12 +302,7 @@ void grid_min_scores(const float* stack, int batch, int planes, const FloatTempl
 void pair_min_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, const int64_t* alpha_col,
                      const int64_t* psi_col, int n_hyp, bool shared, float* scores, int threads) {
     const PairLayout L = make_pair_layout(tmpl, planes);
-    using Fn = void (*)(const float*, const PairLayout&, const int32_t*, const int32_t*, int, float*, float*);
-    Fn fn = pair_scores_one_generic;
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) fn = pair_scores_one_avx512;
-    else if (cpu_has_avx2()) fn = pair_scores_one_avx2;
-#endif
+    const auto fn = PN_PICK_ISA(pair_scores_one);
     const int w = L.w;
     const std::size_t per_pair = static_cast<std::size_t>(planes) * w * w;
     struct Buffers {

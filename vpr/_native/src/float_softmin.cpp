@@ -172,37 +172,13 @@ PN_INLINE void soft_grad(const float* stack, const Layout& L, const FloatTemplat
     }
 }
 
-using ScoresFn = void (*)(const float*, const Layout&, const FloatTemplate&, float, float*, float*);
-using GradFn = void (*)(const float*, const Layout&, const FloatTemplate&, float, const float*, float*, float*,
-                        float*);
-
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void soft_scores_avx512(const float* s, const Layout& L, const FloatTemplate& t, float T, float* b, float* acc) {
-    soft_scores(s, L, t, T, b, acc);
-}
-__attribute__((target("avx2,fma")))
-void soft_scores_avx2(const float* s, const Layout& L, const FloatTemplate& t, float T, float* b, float* acc) {
-    soft_scores(s, L, t, T, b, acc);
-}
-__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx2,fma")))
-void soft_grad_avx512(const float* s, const Layout& L, const FloatTemplate& t, float T, const float* g, float* b,
-                      float* adj, float* gs) {
-    soft_grad(s, L, t, T, g, b, adj, gs);
-}
-__attribute__((target("avx2,fma")))
-void soft_grad_avx2(const float* s, const Layout& L, const FloatTemplate& t, float T, const float* g, float* b,
-                    float* adj, float* gs) {
-    soft_grad(s, L, t, T, g, b, adj, gs);
-}
-#endif
-void soft_scores_generic(const float* s, const Layout& L, const FloatTemplate& t, float T, float* b, float* acc) {
-    soft_scores(s, L, t, T, b, acc);
-}
-void soft_grad_generic(const float* s, const Layout& L, const FloatTemplate& t, float T, const float* g, float* b,
-                       float* adj, float* gs) {
-    soft_grad(s, L, t, T, g, b, adj, gs);
-}
+PN_ISA_BUILDS(soft_scores,
+              (const float* s, const Layout& L, const FloatTemplate& t, float T, float* b, float* acc),
+              (s, L, t, T, b, acc))
+PN_ISA_BUILDS(soft_grad,
+              (const float* s, const Layout& L, const FloatTemplate& t, float T, const float* g, float* b, float* adj,
+               float* gs),
+              (s, L, t, T, g, b, adj, gs))
 
 Layout soft_layout(const FloatTemplate& t, int planes, int na, int np, float temperature, const char* what) {
     if (!(temperature > 0.0f) || !std::isfinite(temperature))
@@ -216,11 +192,7 @@ Layout soft_layout(const FloatTemplate& t, int planes, int na, int np, float tem
 void grid_softmin_scores(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha,
                          int n_psi, float temperature, float* scores, int threads) {
     const Layout L = soft_layout(tmpl, planes, n_alpha, n_psi, temperature, "grid_softmin_scores");
-    ScoresFn fn = soft_scores_generic;
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) fn = soft_scores_avx512;
-    else if (cpu_has_avx2()) fn = soft_scores_avx2;
-#endif
+    const auto fn = PN_PICK_ISA(soft_scores);
     const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
     struct Buffers {
         std::vector<float> block, acc;
@@ -241,11 +213,7 @@ void grid_softmin_scores(const float* stack, int batch, int planes, const FloatT
 void grid_softmin_grad(const float* stack, int batch, int planes, const FloatTemplate& tmpl, int n_alpha, int n_psi,
                        float temperature, const float* grad, float* gstack, int threads) {
     const Layout L = soft_layout(tmpl, planes, n_alpha, n_psi, temperature, "grid_softmin_grad");
-    GradFn fn = soft_grad_generic;
-#if defined(__x86_64__) || defined(__i386__)
-    if (cpu_has_avx512()) fn = soft_grad_avx512;
-    else if (cpu_has_avx2()) fn = soft_grad_avx2;
-#endif
+    const auto fn = PN_PICK_ISA(soft_grad);
     const std::size_t per_pair = static_cast<std::size_t>(planes) * L.w * L.w;
     struct Buffers {
         std::vector<float> block, adj, grad;
