@@ -85,11 +85,18 @@ class PanoramaRenderer:
             (:mod:`sim.render.culling`; the same pixels, less GL work); always off with shadows.
             The geoms' extents are read from ``model`` here: poses may change between renders,
             geom sizes and mesh vertices must not (create a new renderer, or pass False).
+        crop_faces: with culling, a render for one output (``region``, see :meth:`render_cube`)
+            draws each face only over the rectangle of pixels that output reads: an off-axis part
+            of the face's frustum with a viewport of that rectangle, about half the fragments of
+            a pano288 render. The pixels read equal the full face's but for rasterisation
+            rounding, which flips a few edge pixels (about 0.05 % of them), so it is off by
+            default: the homing figures were measured without it.
     """
 
     def __init__(self, model: mujoco.MjModel, camera_names: list[str],
                  camera: CameraModel | None = None, face_size: int = 128, shadows: bool = False,
-                 backend: str | None = None, shadowsize: int = 512, cull: bool = True) -> None:
+                 backend: str | None = None, shadowsize: int = 512, cull: bool = True,
+                 crop_faces: bool = False) -> None:
         if len(camera_names) != 5:
             raise ValueError(f"camera_names must hold the 5 cube cameras, got {len(camera_names)}")
         if not 8 <= int(face_size) <= 2048:
@@ -108,9 +115,10 @@ class PanoramaRenderer:
         self.fovy_deg = fovy.pop()
         self._cam_ids = ids
         self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
+        self.crop_faces = bool(crop_faces)
         #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
         self.culled = np.zeros(5, dtype=np.int64)
-        self._regions: dict[int, tuple[RemapMap, np.ndarray, list[tuple[slice, slice]]]] = {}
+        self._regions: dict[int, tuple[RemapMap, np.ndarray, list[tuple[slice, slice]], np.ndarray]] = {}
         self._named: dict[tuple[str, int], tuple[RemapMap, bool, int]] = {}
         w, h = buffer_size(self.face_size)
         vis = model.vis
@@ -205,6 +213,7 @@ class PanoramaRenderer:
             # Each face skips the geoms wholly outside its view (self._culler), or outside the
             # part of it that ``region`` reads; a face it does not read is not drawn.
             bounds = self._sampled(region)
+            crop = self._reads(region)[2] if self.crop_faces and bounds is not None else None
             cam.fixedcamid = self._cam_ids[0]
             mujoco.mjv_updateScene(m, data, self._opt, self._pert, cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
             geoms, outside = self._outside(data, bounds)
@@ -218,16 +227,36 @@ class PanoramaRenderer:
                         mujoco.mjv_updateCamera(m, data, cam, scn)
                     if outside is not None:
                         hide(outside[k])
-                    mujoco.mjr_render(self._viewports[k], scn, self._con)
+                    viewport = self._viewports[k] if crop is None else self._crop_face(k, crop[k])
+                    if viewport is not None:
+                        mujoco.mjr_render(viewport, scn, self._con)
         finally:
             if cast is not None:
                 m.light_castshadow[:] = cast
 
-    def _reads(self, rmap: RemapMap) -> tuple[np.ndarray, list[tuple[slice, slice]]]:
+    def _crop_face(self, k: int, rect: np.ndarray) -> mujoco.MjrRect | None:
+        """Narrow the scene's cameras (after their update for face ``k``) to the part of the
+        frustum behind the face pixels ``rect`` = ``(c0, c1, r0, r1)`` and return the viewport of
+        those pixels; None when the rectangle is empty. ``mjr_render`` draws through the mean of
+        the two (mono: equal) scene cameras and takes the half width from the viewport's aspect
+        ratio (``frustum_width`` 0), so the centre, bottom and top set it all."""
+        c0, c1, r0, r1 = (int(v) for v in rect)
+        if c1 <= c0 or r1 <= r0:
+            return None
+        s = self.face_size
+        for gl in (self._scn.camera[0], self._scn.camera[1]):
+            bottom, extent = gl.frustum_bottom, gl.frustum_top - gl.frustum_bottom  # square face
+            left = gl.frustum_center - 0.5 * extent
+            gl.frustum_center = left + extent * (c0 + c1) / (2 * s)
+            gl.frustum_bottom = bottom + extent * r0 / s
+            gl.frustum_top = bottom + extent * r1 / s
+        return mujoco.MjrRect(k * s + c0, r0, c1 - c0, r1 - r0)
+
+    def _reads(self, rmap: RemapMap) -> tuple[np.ndarray, list[tuple[slice, slice]], np.ndarray]:
         """What ``rmap`` reads of the buffer, cached per map: per-face bounds
-        (:func:`~sim.render.culling.rect_bounds`) and the buffer rectangles ``(rows, columns)``
-        that hold every pixel it reads (:func:`~sim.render.remap_maps.face_read_rects`; side by
-        side faces with the same rows merged)."""
+        (:func:`~sim.render.culling.rect_bounds`), the buffer rectangles ``(rows, columns)``
+        that hold every pixel it reads (side by side faces with the same rows merged), and the
+        per-face rectangles themselves (int64 ``[5, 4]``, :func:`~sim.render.remap_maps.face_read_rects`)."""
         key = id(rmap)
         if key not in self._regions:  # the map is kept with them, so its id stays unique
             s = self.face_size
@@ -242,7 +271,7 @@ class PanoramaRenderer:
                     rects.append([k * s + c0, k * s + c1, r0, r1])
             slices = [(slice(r0, r1), slice(c0, c1)) for c0, c1, r0, r1 in rects]
             bounds = rect_bounds(read, s, self.fovy_deg)
-            self._regions[key] = (rmap, bounds, slices)
+            self._regions[key] = (rmap, bounds, slices, read)
         return self._regions[key][1:]
 
     def _sampled(self, region: RemapMap | None) -> np.ndarray | None:
@@ -276,8 +305,9 @@ class PanoramaRenderer:
         ``region``: the map of the one output that will be remapped from this buffer (the single
         output renders pass it). Each face then also skips the geoms wholly outside the part of
         it that the map reads, and a face it reads nothing from is not drawn: the pixels the map
-        reads are bit-identical to a full render, the others are not valid. Without culling
-        (``cull=False``, shadows) it has no effect."""
+        reads are bit-identical to a full render, the others are not valid; with ``crop_faces``
+        each face is drawn only over the rectangle the map reads (equal but for a few edge
+        pixels). Without culling (``cull=False``, shadows) it has no effect."""
         self._current()
         t0 = cv2.getTickCount()
         self._draw_faces(data, region)

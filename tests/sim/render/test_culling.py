@@ -82,6 +82,33 @@ def test_culled_renders_are_bit_identical(lab):
                 assert np.array_equal(got[key], want[key]), f"{key} differs at pose {pose}"
 
 
+def test_cropped_faces_read_the_same_pixels_but_for_a_few_edges(lab):
+    """``crop_faces``: each face drawn through the part of its frustum its map reads, into a
+    viewport of those pixels. The pixels read match the full face's but for rasterisation
+    rounding at a few edges; the panorama matches to within those; other outputs are unchanged."""
+    model, data, robot, names = lab
+    with PanoramaRenderer(model, names, face_size=FACE) as full, \
+            PanoramaRenderer(model, names, face_size=FACE, crop_faces=True) as crop:
+        rmap = full._target("pano288", 0)[0]
+        rects = full._reads(rmap)[2]
+        assert crop._reads(crop._target("pano288", 0)[0])[2].tolist() == rects.tolist()
+        for pose in POSES:
+            _place(robot, model, data, pose)
+            want = full.render_cube(data, region=rmap).copy()
+            got = crop.render_cube(data, region=crop._target("pano288", 0)[0]).copy()
+            n = differ = 0
+            for k, (c0, c1, r0, r1) in enumerate(rects.tolist()):
+                a = want[r0:r1, k * FACE + c0:k * FACE + c1].astype(int)
+                b = got[r0:r1, k * FACE + c0:k * FACE + c1].astype(int)
+                n += a.shape[0] * a.shape[1]
+                differ += int((a != b).any(axis=-1).sum())
+            assert n > 0 and differ <= 0.005 * n, (pose, differ, n)
+            pano_full, pano_crop = full.render(data, "pano288"), crop.render(data, "pano288")
+            assert np.mean(np.abs(pano_full.astype(float) - pano_crop.astype(float))) < 0.2
+            assert np.array_equal(crop.render_cube(data), full.render_cube(data))  # no region: whole faces
+            assert np.array_equal(crop.render_depth(data, "pano384"), full.render_depth(data, "pano384"))
+
+
 def test_shadowed_renderer_does_not_cull(lab):
     model, data, robot, names = lab
     _place(robot, model, data, POSES[0])
