@@ -24,7 +24,7 @@ def test_builtin_experiments_load():
 
 
 def test_unknown_experiment_lists_builtins(tmp_path):
-    with pytest.raises(ValueError, match="built-in experiments: fleer-pose, offermann-vpr"):
+    with pytest.raises(ValueError, match="built-in experiments: fleer-pose, .*offermann-vpr"):
         load_experiment("fleer-psoe")
     with pytest.raises(ValueError, match=r"unknown experiment 'nope'; built-in experiments: .*fleer-pose"):
         evaluate("nope", tmp_path, tmp_path / "out")
