@@ -281,7 +281,7 @@ def _baseline_section(hybrids: Sequence[Mapping[str, Any]], cfg: Any, results: A
 def _preprocessing_section(hybrids: Sequence[Mapping[str, Any]], cfg: Any, out: Path, dataset: Path
                            ) -> list[str]:  # fmt: skip
     png = out / "preprocessing.png"
-    split = cfg.vpr.split or "test"
+    split = (cfg.vpr.split if cfg.protocol == "vpr" else cfg.pose.split) or "test"
     md = ["## Fig. 16/18 analogue: CNN outputs of the hybrid models", ""]
     try:
         info = preprocessing_figure(dataset, {h["name"]: h["run"] for h in hybrids}, png, split=split)
@@ -302,8 +302,8 @@ def report_sections(
     ``items``: the ``report_extras`` of the evaluated plug-ins (``type`` ``retrieval``: a CosPlace
     method or retrieval stage with its ``params``; ``hybrid``: a hybrid method with ``run`` and its
     ``baseline`` method kind). Writes ``retrieval_recall.png`` (paper 000 Fig. 13-15 analogue) and
-    ``preprocessing.png`` (Fig. 16/18) into ``out`` and returns the Markdown sections, with the PR AUC
-    table of the hybrids beside their edge-filtering baselines.
+    ``preprocessing.png`` (Fig. 16/18) into ``out`` and returns the Markdown sections, with (VPR
+    protocol) the PR AUC table of the hybrids beside their edge-filtering baselines.
     """
     out = Path(out)
     md: list[str] = []
@@ -312,6 +312,7 @@ def report_sections(
     if retrieval:
         md += _retrieval_section(retrieval, out, Path(dataset))
     if hybrids:
-        md += _baseline_section(hybrids, cfg, results)
+        if cfg.protocol == "vpr":  # the pose report has its own differences (pose intervals)
+            md += _baseline_section(hybrids, cfg, results)
         md += _preprocessing_section(hybrids, cfg, out, Path(dataset))
     return md

@@ -193,3 +193,32 @@ def test_hybrid_table_groups_seed_runs_and_gives_difference_intervals(setup, tmp
     for _, low, high in cells:
         assert float(low) <= float(high)
     assert "hybrid-vc (2 runs)" in md  # the intervals section too
+
+
+def test_rpe_hybrid_in_the_pose_protocol(setup, tmp_path):
+    """Issue 18's RPE line: a pose-trained hybrid MinWarping (two runs, one group) against MinWarping
+    with edge filter on the same pairs of one split: the pose report with intervals and differences
+    and the Fig. 16/18 analogue (no VPR table, which needs the VPR protocol's results)."""
+    from vpr.evaluation import evaluate
+    from vpr.evaluation.config import parse_experiment
+
+    data, root = setup
+    cfg = tiny_hybrid_config("minwarping", epochs=1, batches=1, fine_search=False)
+    cfg.update(objective="pose",
+               pose={"pairs": 2, "max_node_distance": 2.0, "temperature": 1.0, "min_bearing_distance": 0.05})
+    train_hybrid(cfg, data, root / "rpe", progress=False)
+    exp = parse_experiment({
+        "name": "tiny-rpe", "protocol": "pose",
+        "methods": [{"name": "minwarping-ef", "method": "minwarping", "params": {"edge_filter": True}},
+                    *({"name": f"rpe-{k}", "method": "hybrid-mw-rpe", "group": "rpe",
+                       "params": {"run": str(root / "rpe")}} for k in "ab")],
+        "pose": {"split": "validation", "day": "day", "night": "night", "same_pairs": 8, "cross_pairs": 8,
+                 "runtime_pairs": 2, "min_bin_count": 2, "bootstrap": 20, "baseline": "minwarping-ef"}})
+    out = tmp_path / "report"
+    doc = evaluate(exp, data, out, progress=False)
+    assert doc["baseline"] == "minwarping-ef" and set(doc["differences"]) == {"rpe"}
+    assert set(doc["databases"]["minwarping-ef"]["same"]) == {"val-a/day", "val-a/night"}  # one split
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "| rpe (2 runs) - minwarping-ef |" in md and "paper 000 Fig. 16 and 18" in md
+    assert "Fig. 17 layout" not in md
+    assert (out / "preprocessing.png").stat().st_size > 1000
