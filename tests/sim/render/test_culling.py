@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sim.render.culling import CULLED_TYPES, FaceCuller, sampled_bounds
-from sim.render.renderer import PanoramaRenderer
+from sim.render.renderer import CROP_ENV, PanoramaRenderer
 from sim.robot import Robot, add_robot
 from sim.world.builder import build_scene
 
@@ -68,7 +68,7 @@ def test_culled_renders_are_bit_identical(lab):
             _place(robot, model, data, pose)
             ref.append(_renders(plain, data))
         assert not plain.culled.any()
-    with PanoramaRenderer(model, names, face_size=FACE) as culling:
+    with PanoramaRenderer(model, names, face_size=FACE, crop_faces=False) as culling:
         for pose, want in zip(POSES, ref, strict=True):
             _place(robot, model, data, pose)
             got = _renders(culling, data)
@@ -82,12 +82,23 @@ def test_culled_renders_are_bit_identical(lab):
                 assert np.array_equal(got[key], want[key]), f"{key} differs at pose {pose}"
 
 
+def test_crop_faces_default_follows_the_environment(lab, monkeypatch):
+    model, _, _, names = lab
+    monkeypatch.delenv(CROP_ENV, raising=False)
+    with PanoramaRenderer(model, names, face_size=FACE) as r:
+        assert not r.crop_faces
+    monkeypatch.setenv(CROP_ENV, "1")
+    with PanoramaRenderer(model, names, face_size=FACE) as r, \
+            PanoramaRenderer(model, names, face_size=FACE, crop_faces=False) as off:
+        assert r.crop_faces and not off.crop_faces
+
+
 def test_cropped_faces_read_the_same_pixels_but_for_a_few_edges(lab):
     """``crop_faces``: each face drawn through the part of its frustum its map reads, into a
     viewport of those pixels. The pixels read match the full face's but for rasterisation
     rounding at a few edges; the panorama matches to within those; other outputs are unchanged."""
     model, data, robot, names = lab
-    with PanoramaRenderer(model, names, face_size=FACE) as full, \
+    with PanoramaRenderer(model, names, face_size=FACE, crop_faces=False) as full, \
             PanoramaRenderer(model, names, face_size=FACE, crop_faces=True) as crop:
         rmap = full._target("pano288", 0)[0]
         rects = full._reads(rmap)[2]
