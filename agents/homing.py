@@ -174,19 +174,37 @@ class MinWarpingEstimator:
     wrong, but then it does not rule the edge-filtered rotation out (ratio at most 1.08 on the
     lab and office day -> night start views, 1.29-1.39 on the mirrored same-light ones).
     ``mirrored`` counts the estimates it replaced.
+
+    ``mirror_gate`` (None = check every step) runs the check only where the edge-filtered grid
+    itself leaves the mirrored rotation open: its best within :data:`MIRROR_HALF_WIDTH` of
+    ``psi + pi`` lies below ``mirror_gate`` times its minimum. Over 6914 steps of robotics-lab-ii
+    and computer-lab-ii (same light) and lab day -> night (the default agent, 20 episodes each)
+    the check replaced estimates only where that ratio was at most 1.11 and the rotations
+    disagreed only where it was at most 1.14, while it exceeded 1.2 at 77-86 % of the same-light
+    steps (at none by night): the default 1.2 skips the second search there. ``checked`` counts
+    the steps that ran it.
     """
 
-    def __init__(self, params: MinWarpingParams, mirror_ratio: float | None = None) -> None:
+    def __init__(self, params: MinWarpingParams, mirror_ratio: float | None = None,
+                 mirror_gate: float | None = None) -> None:
         from vpr.holistic.minwarping import MinWarping
 
         self.minwarping = MinWarping(params)
         self.mirror_ratio = mirror_ratio
+        self.mirror_gate = mirror_gate
         self.unfiltered = MinWarping(replace(params, edge_filter=False)) if mirror_ratio is not None else None
         self.mirrored = 0
+        self.checked = 0
 
     def estimate(self, snapshot: np.ndarray, current: np.ndarray) -> tuple[float, float, float]:
-        r = self.minwarping.estimate(snapshot, current)
+        gated = self.unfiltered is not None and self.mirror_gate is not None
+        r = self.minwarping.estimate(snapshot, current, return_grid=gated)
+        if gated:
+            assert r.grid is not None
+            if grid_min_near(r.grid, r.psi + math.pi, MIRROR_HALF_WIDTH) > self.mirror_gate * r.distance:
+                return float(r.distance), float(r.home_vector), float(r.psi)
         if self.unfiltered is not None and self.mirror_ratio is not None:
+            self.checked += 1
             # the fused native search first (no grid, about 0.8 ms cheaper); its grid only when the
             # rotations disagree (the grid path returns the same estimate, bit for bit)
             u = self.unfiltered.estimate(snapshot, current)
@@ -195,15 +213,16 @@ class MinWarpingEstimator:
             u = self.unfiltered.estimate(snapshot, current, return_grid=True)
             assert u.grid is not None
             if grid_min_near(u.grid, r.psi, MIRROR_HALF_WIDTH) > self.mirror_ratio * u.distance:
-                grid = self.minwarping.estimate(snapshot, current, return_grid=True).grid
+                grid = r.grid if r.grid is not None else self.minwarping.estimate(
+                    snapshot, current, return_grid=True).grid
                 assert grid is not None
                 self.mirrored += 1
                 return grid_min_near(grid, u.psi, MIRROR_HALF_WIDTH), float(u.home_vector), float(u.psi)
         return float(r.distance), float(r.home_vector), float(r.psi)
 
     def reset(self) -> None:
-        """Zero the count of replaced estimates (``mirrored``)."""
-        self.mirrored = 0
+        """Zero the counts of replaced estimates (``mirrored``) and of checks run (``checked``)."""
+        self.mirrored = self.checked = 0
 
 
 #: prefilter of the agent's MinWarping (0 = none). Paper 001's 7 x 7 box (``minwarping:
@@ -339,6 +358,9 @@ class MinWarpingHomingParams(DriveParams):
             the estimate when its rotation differs by over pi / 2 and its grid's best near the
             edge-filtered rotation is above this multiple of its minimum (unused with another
             ``estimator``).
+        mirror_gate: the check runs only where the edge-filtered grid's best near the mirrored
+            rotation (``psi + pi``) is below this multiple of its minimum (None = every step;
+            :class:`MinWarpingEstimator`): about 80 % of the same-light steps skip it.
     """
 
     cruise: float = param(0.8, gt=0, le=1)
@@ -377,6 +399,7 @@ class MinWarpingHomingParams(DriveParams):
     detour_switch: int = param(3, ge=1)
     minwarping: MinWarpingParams = field(default_factory=_symmetric_minwarping)
     mirror_ratio: float | None = param(1.2, gt=1)
+    mirror_gate: float | None = param(1.2, gt=1)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -417,7 +440,7 @@ class MinWarpingHomingAgent(HomingAgent):
             raise TypeError(f"params: expected a MinWarpingHomingParams, got {type(params).__name__}")
         self.params = params or MinWarpingHomingParams()
         self.estimator = estimator if estimator is not None else MinWarpingEstimator(
-            self.params.minwarping, self.params.mirror_ratio)
+            self.params.minwarping, self.params.mirror_ratio, self.params.mirror_gate)
         if name is not None:
             self.name = name
         self._reset_state()

@@ -13,6 +13,7 @@ Units: metres, radians, seconds.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 
 import mujoco
@@ -23,9 +24,11 @@ from sim.robot.rotations import up_in_body
 from sim.world.builder import Scene, build_scene
 from sim.world.ground import GROUND_PREFIX
 
-__all__ = ["RobotWorld"]
+__all__ = ["RobotWorld", "CROP_ENV"]
 
 ROBOT_NAME = "robot"
+#: environment switch of the robot renderer's face cropping (``0``: whole faces; default on)
+CROP_ENV = "PANONAV_CROP_FACES"
 
 
 class _Built:
@@ -47,12 +50,16 @@ class _Built:
 
     @property
     def renderer(self):
-        """The :class:`~sim.render.renderer.PanoramaRenderer` (created on first access)."""
+        """The :class:`~sim.render.renderer.PanoramaRenderer` (created on first access). It crops
+        each face to the pixels the panorama reads (``crop_faces``, the closed loop's speed) unless
+        the environment has ``PANONAV_CROP_FACES=0`` (whole faces: the renders of the homing
+        figures measured before cropping, equal but for about 0.03 % edge pixels)."""
         if self._renderer is None:
             from sim.render.renderer import PanoramaRenderer
 
             self._renderer = PanoramaRenderer(
-                self.model, list(self.robot.handles.camera_names), face_size=self.face_size
+                self.model, list(self.robot.handles.camera_names), face_size=self.face_size,
+                crop_faces=os.environ.get(CROP_ENV, "1").strip() != "0",
             )
         return self._renderer
 

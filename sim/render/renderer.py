@@ -29,7 +29,6 @@ headlight's ambient (or a directional light) for uniform ambient light.
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import cv2
@@ -46,14 +45,12 @@ from sim.render.gl_context import GLContext, create_context
 from sim.render.remap_maps import MapCache, RemapMap, face_read_rects, padded_format
 from vpr.data.formats import PanoramaFormat, get_format
 
-__all__ = ["PanoramaRenderer", "FISHEYE", "CROP_ENV"]
+__all__ = ["PanoramaRenderer", "FISHEYE"]
 
 FISHEYE = "fisheye"
 _PAD = 3  # rows of margin rendered above and below a panorama for the prefilter
 _OBJ_GEOM = int(mujoco.mjtObj.mjOBJ_GEOM)
 _DECOR = int(mujoco.mjtCatBit.mjCAT_DECOR)
-#: environment switch of :class:`PanoramaRenderer`'s ``crop_faces`` default (``1``: on)
-CROP_ENV = "PANONAV_CROP_FACES"
 _OPAQUE = 0.995  # mjr_render draws a geom with a smaller alpha in its transparent pass
 
 
@@ -92,15 +89,14 @@ class PanoramaRenderer:
             draws each face only over the rectangle of pixels that output reads: an off-axis part
             of the face's frustum with a viewport of that rectangle, about half the fragments of
             a pano288 render. The pixels read equal the full face's but for rasterisation
-            rounding, which flips a few edge pixels (about 0.05 % of them). None (default): the
-            environment ``PANONAV_CROP_FACES=1`` turns it on, otherwise off (the homing figures
-            were measured without it).
+            rounding, which flips a few edge pixels (about 0.03 % of them); off by default (the
+            robot's renderer in :class:`sim.envs.robot_world.RobotWorld` turns it on).
     """
 
     def __init__(self, model: mujoco.MjModel, camera_names: list[str],
                  camera: CameraModel | None = None, face_size: int = 128, shadows: bool = False,
                  backend: str | None = None, shadowsize: int = 512, cull: bool = True,
-                 crop_faces: bool | None = None) -> None:
+                 crop_faces: bool = False) -> None:
         if len(camera_names) != 5:
             raise ValueError(f"camera_names must hold the 5 cube cameras, got {len(camera_names)}")
         if not 8 <= int(face_size) <= 2048:
@@ -119,8 +115,7 @@ class PanoramaRenderer:
         self.fovy_deg = fovy.pop()
         self._cam_ids = ids
         self._culler = FaceCuller(model, ids, self.fovy_deg) if cull and not self.shadows else None
-        env_crop = os.environ.get(CROP_ENV, "0").strip() == "1"
-        self.crop_faces = env_crop if crop_faces is None else bool(crop_faces)
+        self.crop_faces = bool(crop_faces)
         #: geoms each face skipped in the last cube render (int ``[5]``; zeros without culling)
         self.culled = np.zeros(5, dtype=np.int64)
         self._regions: dict[int, tuple[RemapMap, np.ndarray, list[tuple[slice, slice]], np.ndarray]] = {}

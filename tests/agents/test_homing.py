@@ -450,6 +450,10 @@ def test_mirror_check_parameter():
     assert agent.estimator.mirror_ratio is None and agent.estimator.unfiltered is None
     with pytest.raises(ValueError, match=r"mirror_ratio: expected a number > 1"):
         make_agent("minwarping", params={"mirror_ratio": 1.0})
+    assert make_agent("minwarping").estimator.mirror_gate == 1.2
+    assert make_agent("minwarping", params={"mirror_gate": None}).estimator.mirror_gate is None
+    with pytest.raises(ValueError, match=r"mirror_gate: expected a number > 1"):
+        make_agent("minwarping", params={"mirror_gate": 0.9})
 
 
 @pytest.mark.slow
@@ -462,17 +466,25 @@ def test_the_mirror_check_takes_the_unfiltered_rotation_only_where_it_rules_the_
     env = HomingEnv(HomingConfig().replace(scene="robotics-lab-ii"), render_mode=None)
     plain = MinWarpingEstimator(MinWarpingHomingParams().minwarping)
     checked = MinWarpingEstimator(MinWarpingHomingParams().minwarping, mirror_ratio=1.2)
+    gated = MinWarpingEstimator(MinWarpingHomingParams().minwarping, mirror_ratio=1.2, mirror_gate=1.2)
     try:
         for seed, mirrored in [(15, True), (18, True), (0, False), (1, False), (2, False)]:
             obs, info = env.reset(seed=seed)
             true_psi = wrap_angle(info["pose"][2] - info["home_pose"][2])
             before = checked.mirrored
             d0, _, psi0 = plain.estimate(obs["snapshot"], obs["current"])
-            d1, _, psi1 = checked.estimate(obs["snapshot"], obs["current"])
+            d1, h1, psi1 = checked.estimate(obs["snapshot"], obs["current"])
             assert (abs(wrap_angle(psi0 - true_psi)) > math.radians(150)) == mirrored, seed
             assert abs(wrap_angle(psi1 - true_psi)) < math.radians(10), seed
             assert checked.mirrored - before == int(mirrored), seed
             if not mirrored:
                 assert d1 == d0
+            # the gate: a mirrored estimate leaves the mirror open in its own grid, so the check
+            # runs there, and the gated estimator gives the checked one's estimate
+            ran = gated.checked
+            assert gated.estimate(obs["snapshot"], obs["current"]) == (d1, h1, psi1), seed
+            if mirrored:
+                assert gated.checked == ran + 1, seed
+        assert gated.checked < checked.checked  # some start views skip the second search
     finally:
         env.close()

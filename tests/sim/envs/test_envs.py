@@ -308,3 +308,22 @@ def test_max_steps_must_be_positive(steps):
     step limit ``max_steps`` is validated."""
     with pytest.raises(ValueError, match="max_steps: expected a positive integer"):
         gym.make(HOMING_ID, max_steps=steps)
+
+
+def test_robot_renderer_crops_faces_unless_switched_off(monkeypatch):
+    """The closed loop's renderer draws each face only where the panorama reads it; the
+    environment's ``PANONAV_CROP_FACES=0`` restores whole faces (the renders of earlier figures)."""
+    from sim.envs.robot_world import CROP_ENV
+
+    views = {}
+    for flag in ("1", "0"):
+        monkeypatch.setenv(CROP_ENV, flag)
+        env = gym.make(HOMING_ID, scene="office")
+        try:
+            obs, _ = env.reset(seed=3)
+            assert env.unwrapped.world._main.renderer.crop_faces is (flag == "1")
+            views[flag] = obs["current"].astype(float)
+        finally:
+            env.close()
+    diff = np.abs(views["1"] - views["0"])
+    assert diff.mean() < 0.5 and (diff > 0).mean() < 0.05  # edge pixels only (and the noise draw)

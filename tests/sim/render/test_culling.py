@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sim.render.culling import CULLED_TYPES, FaceCuller, sampled_bounds
-from sim.render.renderer import CROP_ENV, PanoramaRenderer
+from sim.render.renderer import PanoramaRenderer
 from sim.robot import Robot, add_robot
 from sim.world.builder import build_scene
 
@@ -80,17 +80,6 @@ def test_culled_renders_are_bit_identical(lab):
             want.pop("culled")
             for key in want:
                 assert np.array_equal(got[key], want[key]), f"{key} differs at pose {pose}"
-
-
-def test_crop_faces_default_follows_the_environment(lab, monkeypatch):
-    model, _, _, names = lab
-    monkeypatch.delenv(CROP_ENV, raising=False)
-    with PanoramaRenderer(model, names, face_size=FACE) as r:
-        assert not r.crop_faces
-    monkeypatch.setenv(CROP_ENV, "1")
-    with PanoramaRenderer(model, names, face_size=FACE) as r, \
-            PanoramaRenderer(model, names, face_size=FACE, crop_faces=False) as off:
-        assert r.crop_faces and not off.crop_faces
 
 
 def test_cropped_faces_read_the_same_pixels_but_for_a_few_edges(lab):
