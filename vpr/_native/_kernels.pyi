@@ -77,9 +77,9 @@ class Stack:
         The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), built by transposing these planes.
         """
 
-    def estimate(self, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float) -> tuple:
+    def estimate(self, keep_psi: int, symmetric: bool, swap_index: Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C', device='cpu', writable=False)], normals: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu', writable=False)], fine_std: float, return_grid: bool = False) -> tuple:
         """
-        (alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack (WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).
+        (alpha_col, psi_col, score, grid or None) of MinWarping's coarse, symmetric and fine search on this stack (WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric; return_grid, symmetric only: the float64 [n_alpha, n_psi] symmetric coarse grid).
         """
 
     def compass_sums(self) -> NDArray[numpy.float32]:

@@ -325,8 +325,11 @@ class MinWarping:
         """:meth:`estimate` of an already preprocessed pair (float32 ``[h', w, c]``, e.g. from
         ``self.geometry.pair``)."""
         fwd = self.backend.stack(s, c)
-        if not return_grid and self._native_plan() and (self.params.symmetric or self.params.fine_search):
-            return self._result(*fwd.estimate(self.search_plan()))
+        if self._native_plan() and (self.params.symmetric or self.params.fine_search):
+            if not return_grid:
+                return self._result(*fwd.estimate(self.search_plan()))
+            if self.params.symmetric and hasattr(fwd, "estimate_with_grid"):  # one native call
+                return self._result(*fwd.estimate_with_grid(self.search_plan()))
         bwd = swapped_stack(self.backend, fwd, s, c) if self.params.symmetric else None
         return self.search_stacks(fwd, bwd, return_grid)
 

@@ -206,10 +206,22 @@ def test_native_whole_search_equals_the_python_search(pairs, symmetric, fine, fr
         a, b = mw.geometry.pair(s, c)
         want = mw.search_stacks(mw.backend.stack(a, b), mw.backend.stack(b, a) if symmetric else None)
         assert mw.estimate(s, c) == want
+        # with its grid (one native call when symmetric): the same estimate and grid, bit for bit
+        got = mw.estimate(s, c, return_grid=True)
+        full = mw.search_stacks(mw.backend.stack(a, b), mw.backend.stack(b, a) if symmetric else None, True)
+        assert (got.alpha_col, got.psi_col, got.distance) == (full.alpha_col, full.psi_col, full.distance)
+        assert np.array_equal(got.grid, full.grid) and got.grid.shape == (prm.n_alpha, prm.n_psi)
     d, alpha, psi = mw.distances(pairs[0][1], np.stack([p[0] for p in pairs[:4]]), return_pose=True)
     for i, (s, _, _, _) in enumerate(pairs[:4]):
         r = mw.estimate(s, pairs[0][1])
         assert (d[i], alpha[i], psi[i]) == (np.float32(r.distance), r.alpha, r.psi)
+
+
+def test_estimate_with_grid_needs_the_symmetric_search(pairs):
+    mw = MinWarping(MinWarpingParams(fine_search=True))
+    a, b = mw.geometry.pair(pairs[0][0], pairs[0][1])
+    with pytest.raises(ValueError, match="needs the symmetric search"):
+        mw.backend.stack(a, b).estimate_with_grid(mw.search_plan())
 
 
 @pytest.mark.parametrize("backend", ["native", "numpy"])

@@ -332,19 +332,26 @@ public:
     }
 
     // MinWarping's estimate from this stack (coarse, symmetric and fine search as in run_estimate).
+    // With return_grid (symmetric only) also the float64 [n_alpha, n_psi] symmetric coarse grid the
+    // search took its minimum from (wrapper units; inf: not searched), else None.
     nb::tuple estimate(int keep_psi, bool symmetric, const In<int32_t, 1>& swap_index, const In<double, 1>& normals,
-                       double fine_std) const {
+                       double fine_std, bool return_grid) const {
         const Config& cf = *cfg_;
+        if (return_grid && !symmetric) throw std::invalid_argument("estimate: return_grid needs the symmetric search");
         const EstimateSpec sp = estimate_spec(cf, keep_psi, symmetric, swap_index, normals, fine_std);
         std::unique_ptr<Scratch> bwd = symmetric ? cfg_->take() : nullptr;
         EstimateResult r;
+        EstimateWork wk;
         {
             nb::gil_scoped_release rel;
-            EstimateWork wk;
             r = run_estimate(cf, s_->P(), bwd.get(), sp, wk);
         }
         if (bwd) cfg_->give(std::move(bwd));
-        return nb::make_tuple(r.a, r.p, r.score);
+        if (!return_grid) return nb::make_tuple(r.a, r.p, r.score, nb::none());
+        double* d;
+        auto out = new_array<double>({static_cast<std::size_t>(cf.g.n_lanes), static_cast<std::size_t>(cf.n_psi)}, &d);
+        std::copy(wk.total.begin(), wk.total.end(), d);
+        return nb::make_tuple(r.a, r.p, r.score, out);
     }
 
     // The stack of the swapped pair (current, snapshot), from these planes (no second quantisation).
@@ -1008,9 +1015,10 @@ NB_MODULE(_kernels, m) {
              "The stack of the swapped pair (current, snapshot), bit-identical to stack(current, snapshot), "
              "built by transposing these planes.")
         .def("estimate", &Stack::estimate, "keep_psi"_a, "symmetric"_a, "swap_index"_a.noconvert(),
-             "normals"_a.noconvert(), "fine_std"_a,
-             "(alpha_col, psi_col, score) of MinWarping's coarse, symmetric and fine search on this stack "
-             "(WarpKernel stacks; score in channel-mean units, summed over both directions if symmetric).")
+             "normals"_a.noconvert(), "fine_std"_a, "return_grid"_a = false,
+             "(alpha_col, psi_col, score, grid or None) of MinWarping's coarse, symmetric and fine search on "
+             "this stack (WarpKernel stacks; score in channel-mean units, summed over both directions if "
+             "symmetric; return_grid, symmetric only: the float64 [n_alpha, n_psi] symmetric coarse grid).")
         .def("compass_sums", &Stack::compass_sums, "float32 [w] compass sums (channel sums).")
         .def("search", &Stack::search, "keep_psi"_a = 0, "return_grid"_a = false,
              "(alpha_col, psi_col, score, grid or None) of the coarse search (WarpKernel stacks).")

@@ -194,11 +194,26 @@ class NativeStack:
         this one transposed), then the fine search; ``score`` is the sum of ``w`` column minima (of both
         directions when symmetric). The same floating-point steps as
         :meth:`vpr.holistic.minwarping.MinWarping.search_stacks`, so the same result."""
+        a, p, score, _ = self._estimate(plan, False)
+        return a, p, score
+
+    def estimate_with_grid(self, plan: SearchPlan) -> tuple[int, int, float, np.ndarray]:
+        """:meth:`estimate` and the float64 ``[n_alpha, n_psi]`` symmetric coarse grid it took its
+        minimum from (the sums of both directions' column minima; inf: not searched), as
+        :meth:`vpr.holistic.minwarping.MinWarping.search_stacks` builds it (bit for bit), in one
+        native call. Needs ``plan.symmetric``."""
+        if not plan.symmetric:
+            raise ValueError("estimate_with_grid: needs the symmetric search (plan.symmetric)")
+        a, p, score, grid = self._estimate(plan, True)
+        assert grid is not None
+        return a, p, score, grid
+
+    def _estimate(self, plan: SearchPlan, grid: bool) -> tuple[int, int, float, np.ndarray | None]:
         o = self._owner
         if not isinstance(o, NativeWarp):
             raise ValueError("estimate: needs a stack of a NativeWarp (a NativeCompass has no template)")
-        a, p, score = self._raw.estimate(*o._plan_args(plan))
-        return int(a), int(p), float(score)
+        a, p, score, g = self._raw.estimate(*o._plan_args(plan), grid)
+        return int(a), int(p), float(score), None if g is None else np.asarray(g, np.float64)
 
     def scores(self, pairs: np.ndarray) -> np.ndarray:
         """float64 ``[n]`` scores of int ``[n, 2]`` ``(alpha_col, psi_col)`` pairs (mod w)."""
