@@ -1,8 +1,9 @@
 # hybrid-mw between -small and the paper preset, for offermann-medium on 2 CPU cores: full-resolution
 # input (downsample 1), the paper's network (6 x 40 filters, kernel 7 x 5), 96 x 96 hypotheses with the
 # fine search (1024 samples, std 0.03 w) as published; positives from other illuminations of the
-# node only, as in the paper (tilted positives, which the hybrid VC preset uses, stalled it: README
-# "Hybrid MW and tilted positives"); up to 8 epochs x 12 batches with early stopping (3 epochs
+# node only, as in the paper (tilted positives, which the hybrid VC preset uses, lie farther than
+# the negatives for MinWarping: README "Hybrid MW and tilted positives", where the runs still stall
+# without them); up to 8 epochs x 12 batches with early stopping (3 epochs
 # without a better validation PR AUC; best.pt is kept and evaluated), 80 validation positions. Measured from a short run on
 # offermann-medium (2 busy cores): 24.6 s per batch, 147 s validation per epoch, 57 s start: about
 # 60 min at most (README "Medium presets").
