@@ -60,6 +60,14 @@ class ImageTable:
         present = set(self.columns["setting"].tolist())
         return [s for s in self.dataset.settings if s in present]
 
+    def split_settings(self, split: str | None) -> list[str]:
+        """:attr:`settings` of metadata split ``split`` (``training``, ``validation``, ``test``;
+        None: all), in metadata order; empty when none has images of this format."""
+        if split is None:
+            return self.settings
+        chosen = set(self.dataset.split(split))
+        return [s for s in self.settings if s in chosen]
+
     def variants(self, setting: str) -> list[str]:
         """Variant names of ``setting`` with images of this format, in metadata order."""
         present = set(self.columns["variant"][self.columns["setting"] == setting].tolist())

@@ -18,7 +18,8 @@ import numpy as np
 from vpr.evaluation.config import ExperimentConfig
 from vpr.metrics.bootstrap import Interval, mean_interval
 
-__all__ = ["MethodGroup", "method_groups", "metrics", "metric_interval", "difference_interval",
+__all__ = ["MethodGroup", "method_groups", "metrics", "members_interval", "members_difference",
+           "metric_interval", "difference_interval",
            "interval_rows", "intervals_markdown"]
 
 
@@ -43,6 +44,22 @@ def metrics(recall_ks: Sequence[int]) -> list[str]:
     """Metric names: ``pr_auc`` and ``recall_at_<k>`` for every K."""
     return ["pr_auc"] + [f"recall_at_{k}" for k in recall_ks]
 
+
+
+def members_interval(got: Sequence[tuple[float, np.ndarray]], level: float) -> tuple[Interval, float, float]:
+    """The mean of the members' values with its interval over their paired replicates, and the
+    members' minimum and maximum; ``got``: per member ``(value, replicates [B])``."""
+    values = [g[0] for g in got]
+    return mean_interval(values, [g[1] for g in got], level), min(values), max(values)
+
+
+def members_difference(ga: Sequence[tuple[float, np.ndarray]], gb: Sequence[tuple[float, np.ndarray]],
+                       level: float) -> Interval:
+    """``mean(a) - mean(b)`` of two groups of ``(value, replicates [B])`` with the interval of the
+    paired replicate differences."""
+    value = float(np.mean([g[0] for g in ga]) - np.mean([g[0] for g in gb]))
+    samples = np.mean([g[1] for g in ga], axis=0) - np.mean([g[1] for g in gb], axis=0)
+    return mean_interval([value], [samples], level)
 
 
 def _value_and_samples(results, method: str, subset: str, factor: int, metric: str
@@ -71,8 +88,7 @@ def metric_interval(results, members: Sequence[str], subset: str, factor: int, m
     got = [_value_and_samples(results, m, subset, factor, metric) for m in members]
     if not got or any(g is None for g in got):
         return None
-    values = [g[0] for g in got]
-    return mean_interval(values, [g[1] for g in got], results.confidence), min(values), max(values)
+    return members_interval(got, results.confidence)
 
 
 def difference_interval(results, a: Sequence[str], b: Sequence[str], subset: str, factor: int,
@@ -82,9 +98,7 @@ def difference_interval(results, a: Sequence[str], b: Sequence[str], subset: str
     gb = [_value_and_samples(results, m, subset, factor, metric) for m in b]
     if not ga or not gb or any(g is None for g in ga + gb):
         return None
-    value = float(np.mean([g[0] for g in ga]) - np.mean([g[0] for g in gb]))
-    samples = np.mean([g[1] for g in ga], axis=0) - np.mean([g[1] for g in gb], axis=0)
-    return mean_interval([value], [samples], results.confidence)
+    return members_difference(ga, gb, results.confidence)
 
 
 def interval_rows(results, groups: Sequence[MethodGroup], spacing_label: Mapping[int, str]

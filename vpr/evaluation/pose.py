@@ -62,11 +62,8 @@ def _match_variant(images: ImageTable, setting: str, label: str) -> list[str]:
 def pose_settings(images: ImageTable, protocol: PoseProtocol) -> list[str]:
     """The settings the protocol evaluates: those of ``pose.split`` (every one when null) that have
     images of the format, in metadata order; ``ValueError`` when none is left."""
-    if protocol.split is None:
-        return images.settings
-    chosen = set(images.dataset.split(protocol.split))
-    settings = [s for s in images.settings if s in chosen]
-    if not settings:
+    settings = images.split_settings(protocol.split)
+    if not settings and protocol.split is not None:
         splits = sorted({sp for sp in ("training", "validation", "test") if images.dataset.split(sp)})
         raise ValueError(f"pose.split {protocol.split!r}: no setting of {images.root} with "
                          f"{images.fmt.name} images is in it; the dataset's splits: {', '.join(splits)}")

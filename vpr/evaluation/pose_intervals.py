@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vpr.evaluation.intervals import MethodGroup
+from vpr.evaluation.intervals import MethodGroup, members_difference, members_interval
 from vpr.evaluation.pose import KINDS, PoseRun
-from vpr.metrics.bootstrap import Interval, draw_counts, mean_interval, statistic_replicates
+from vpr.metrics.bootstrap import Interval, draw_counts, statistic_replicates
 from vpr.metrics.pose import summarize
 
 __all__ = ["METRICS", "PoseBootstrap", "pose_bootstrap", "group_interval", "difference_interval",
@@ -116,21 +116,14 @@ def group_interval(boot: PoseBootstrap, members: Sequence[str], kind: str, metri
     """Mean of ``metric`` over ``members`` with its interval, and the members' min and max
     (None where a member has no such pairs)."""
     got = _got(boot, members, kind, metric)
-    if got is None:
-        return None
-    vals = [g[0] for g in got]
-    return mean_interval(vals, [g[1] for g in got], boot.level), min(vals), max(vals)
+    return None if got is None else members_interval(got, boot.level)
 
 
 def difference_interval(boot: PoseBootstrap, a: Sequence[str], b: Sequence[str], kind: str, metric: str
                         ) -> Interval | None:
     """``mean(a) - mean(b)`` of ``metric`` with the interval over paired replicates."""
     ga, gb = _got(boot, a, kind, metric), _got(boot, b, kind, metric)
-    if ga is None or gb is None:
-        return None
-    value = float(np.mean([g[0] for g in ga]) - np.mean([g[0] for g in gb]))
-    diff = np.mean([g[1] for g in ga], axis=0) - np.mean([g[1] for g in gb], axis=0)
-    return mean_interval([value], [diff], boot.level)
+    return None if ga is None or gb is None else members_difference(ga, gb, boot.level)
 
 
 def _verdict(iv: Interval) -> str:

@@ -87,8 +87,7 @@ def variant_pairs(images: ImageTable, split: str | None, subsets: tuple[str, ...
         ``(pairs, kinds)``: the pairs (subset order, then setting, then the reader's order) and
         subset -> kind (:func:`subset_kind`) for the evaluated subsets.
     """
-    chosen = images.dataset.split(split) if split is not None else images.dataset.settings
-    settings = [s for s in images.settings if s in chosen]
+    settings = images.split_settings(split)
     if not settings:
         raise ValueError(f"{images.root}: no settings of split {split!r} with {images.fmt.name} images; "
                          f"settings: {', '.join(images.settings)}")
