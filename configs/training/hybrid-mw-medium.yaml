@@ -5,8 +5,8 @@
 # the negatives for MinWarping: README "Hybrid MW and tilted positives").
 # Length: the MW hybrid needs far more batches than the VC hybrid before its validation figure
 # moves (README "Hybrid MW and tilted positives": the untrained CNN + MinWarping ranks triplets at
-# chance; a downsample-2 diagnosis run stayed at PR AUC 0.52 for 120 batches and passed the edge
-# filter after about 660), so this preset runs up to 20 epochs x 40 batches (800 batches, 13 % of
+# chance; downsample-2 diagnosis runs passed the edge filter's validation figure after 180-660
+# batches, depending on the seed), so this preset runs up to 20 epochs x 40 batches (800 batches, 13 % of
 # the paper's 6000) with early stopping only after 5 epochs (200 batches) without a better
 # validation PR AUC (best.pt is kept and evaluated), 80 validation positions.
 # training.bn_recalibration: every checkpoint stores batch-norm statistics recomputed over 64
