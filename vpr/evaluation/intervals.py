@@ -45,7 +45,6 @@ def metrics(recall_ks: Sequence[int]) -> list[str]:
     return ["pr_auc"] + [f"recall_at_{k}" for k in recall_ks]
 
 
-
 def members_interval(got: Sequence[tuple[float, np.ndarray]], level: float) -> tuple[Interval, float, float]:
     """The mean of the members' values with its interval over their paired replicates, and the
     members' minimum and maximum; ``got``: per member ``(value, replicates [B])``."""

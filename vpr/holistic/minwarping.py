@@ -328,7 +328,7 @@ class MinWarping:
         if self._native_plan() and (self.params.symmetric or self.params.fine_search):
             if not return_grid:
                 return self._result(*fwd.estimate(self.search_plan()))
-            if self.params.symmetric and hasattr(fwd, "estimate_with_grid"):  # one native call
+            if self.params.symmetric:  # one native call
                 return self._result(*fwd.estimate_with_grid(self.search_plan()))
         bwd = swapped_stack(self.backend, fwd, s, c) if self.params.symmetric else None
         return self.search_stacks(fwd, bwd, return_grid)
