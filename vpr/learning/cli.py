@@ -5,8 +5,8 @@
   [--seed N] [--resume] [--json]``: ``--seed`` replaces ``training.seed`` (one run per training
   seed, e.g. for the seed groups of ``offermann-vpr-hybrid-medium``; the validation draw stays);
   ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc`` (edge filtering, same
-  validation draw), ``triplets_per_s`` (pairs/s for the pose variant) and
-  ``epochs``. A config with a ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the
+  validation draw) -- for the pose variant ``val_pose_error_deg``, ``baseline_val_pose_error_deg``
+  instead --, ``triplets_per_s`` (pairs/s for the pose variant) and ``epochs``. A config with a ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the
   preset ``hybrid-vc-margin-sweep``) trains one run per value into ``RUN_DIR/<key>-<value>`` and
   prints ``{"sweep": key, "runs": [...]}``.
 - ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--seed N]

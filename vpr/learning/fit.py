@@ -51,7 +51,9 @@ class FitTask(Protocol):
         items_per_batch: items (triplets, images, pairs) per batch, for the rate column.
         rate_key: name of the rate column of ``metrics.csv`` (items per second of training).
         curve_keys: columns of ``metrics.csv`` drawn in ``curves.png``.
-        best_key: a column of :meth:`validate` whose largest epoch is kept as ``best.pt``, or None.
+        best_key: a column of :meth:`validate` whose best epoch is kept as ``best.pt``, or None.
+        best_mode: ``"max"`` (the largest ``best_key`` is best, e.g. a PR AUC or recall) or ``"min"``
+            (the smallest, e.g. a pose error).
         loss_format: format spec of the loss in the progress bar (e.g. ``".4f"``).
     """
 
@@ -62,6 +64,7 @@ class FitTask(Protocol):
     rate_key: str
     curve_keys: tuple[str, ...]
     best_key: str | None
+    best_mode: str
     loss_format: str
 
     def restore(self, ckpt: Mapping[str, Any], where: Path) -> None:
@@ -107,15 +110,18 @@ def optimizer_step(opt: torch.optim.Optimizer, loss: torch.Tensor) -> float:
     return float(loss.detach())
 
 
-def epochs_since_best(history: list[Mapping[str, Any]], key: str) -> int:
-    """Epochs after the best one (the first epoch with the largest ``key``; 0 when the last is best).
+def epochs_since_best(history: list[Mapping[str, Any]], key: str, mode: str = "max") -> int:
+    """Epochs after the best one (the first epoch with the largest ``key``, or the smallest with
+    ``mode="min"``; NaN never counts as best; 0 when the last is best).
 
     Args:
         history: ``metrics.csv`` rows in epoch order (each with ``key``).
     """
+    if mode not in ("max", "min"):
+        raise ValueError(f"epochs_since_best: mode must be 'max' or 'min', got {mode!r}")
     if not history:
         return 0
-    values = np.array([float(h[key]) for h in history])
+    values = np.array([float(h[key]) for h in history]) * (1.0 if mode == "max" else -1.0)
     values = np.where(np.isnan(values), -np.inf, values)
     return len(history) - 1 - int(np.argmax(values))
 
@@ -153,7 +159,8 @@ def fit(
     task = build(cfg, load_split(table, "training"), load_split(table, "validation"), dev)
     history: list[dict[str, Any]] = []
     losses: list[dict[str, Any]] = []
-    start, best = 1, -math.inf
+    sign = 1.0 if task.best_mode == "max" else -1.0  # compare sign * value: larger is better
+    start, best = 1, -sign * math.inf
     if resume and (out / "last.pt").exists():
         ckpt = runs.read_checkpoint(out, task.kind)
         task.restore(ckpt, out)  # a different model raises here
@@ -172,11 +179,11 @@ def fit(
     patience = t_cfg.get("patience")
     for epoch in range(start, t_cfg["epochs"] + 1):
         if patience is not None and task.best_key is not None and history \
-                and epochs_since_best(history, task.best_key) >= patience:
+                and epochs_since_best(history, task.best_key, task.best_mode) >= patience:
             if progress:
                 from tqdm import tqdm
 
-                best_epoch = len(history) - epochs_since_best(history, task.best_key)
+                best_epoch = len(history) - epochs_since_best(history, task.best_key, task.best_mode)
                 tqdm.write(f"early stop before epoch {epoch}: {task.best_key} has not improved for "
                            f"{patience} epochs (best: epoch {best_epoch})")
             break
@@ -187,8 +194,8 @@ def fit(
         ckpt.update(metrics=history, losses=losses)
         improved = False
         if task.best_key is not None:
-            improved = row[task.best_key] > best
-            best = ckpt["best"] = max(best, row[task.best_key])
+            improved = sign * row[task.best_key] > sign * best
+            best = ckpt["best"] = row[task.best_key] if improved else best
         _write_epoch(out, epoch, ckpt, improved, history, losses, task.curve_keys, cfg["name"])
         if progress:
             from tqdm import tqdm

@@ -21,7 +21,7 @@ from vpr.learning.runs import read_checkpoint
 class _Regression:
     """Fit ``y = x @ [1, -2]`` with a linear layer; batches drawn from the run's numpy generator."""
 
-    kind, rate_key, best_key, loss_format = "retrieval", "samples_per_s", "val_score", ".3f"
+    kind, rate_key, best_key, best_mode, loss_format = "retrieval", "samples_per_s", "val_score", "max", ".3f"
     curve_keys = ("train_loss", "val_score")
     items_per_batch = 8
 
@@ -176,3 +176,22 @@ def test_early_stopping_keeps_the_best_epoch_and_resumes_to_nothing(dataset, tmp
     rows = [{"s": v} for v in (0.1, 0.3, 0.3, float("nan"), 0.2)]
     assert epochs_since_best(rows, "s") == 3 and epochs_since_best(rows[:2], "s") == 0
     assert epochs_since_best([], "s") == 0
+    assert epochs_since_best(rows, "s", "min") == 4 and epochs_since_best(rows[:3], "s", "min") == 2
+    with pytest.raises(ValueError, match="mode must be 'max' or 'min'"):
+        epochs_since_best(rows, "s", "lowest")
+
+
+class _ScriptedError(_Scripted):
+    """Scripted figures read as an error (smaller is better): best at epoch 2 (as a score, epoch 1)."""
+
+    SCORES = (0.5, 0.2, 0.3, 0.4, 0.0, 0.0, 0.0, 0.0)
+    best_mode = "min"
+
+
+def test_early_stopping_on_an_error_keeps_the_smallest(dataset, tmp_path):
+    cfg = _cfg(8)
+    cfg["training"]["patience"] = 2
+    out = fit(_ScriptedError, cfg, dataset, tmp_path / "min", progress=False)
+    assert out["epochs"] == 4  # epochs 3 and 4 did not go below epoch 2's 0.2: stop before epoch 5
+    assert read_checkpoint(tmp_path / "min" / "best.pt", "retrieval")["epoch"] == 2
+    assert read_checkpoint(tmp_path / "min" / "best.pt", "retrieval")["best"] == pytest.approx(0.2)

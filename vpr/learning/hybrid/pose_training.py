@@ -37,7 +37,15 @@ from vpr.data.angles import wrap_angle
 from vpr.holistic.backends import torch_search as wts
 from vpr.learning.images import SplitImages
 
-__all__ = ["PoseBatch", "PoseObjective", "pose_loss", "true_pose"]
+__all__ = [
+    "PoseBatch",
+    "PosePairs",
+    "PoseObjective",
+    "PoseValidation",
+    "pose_loss",
+    "true_pose",
+    "angular_error_deg",
+]
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,40 @@ def pose_loss(alpha_hat: Tensor, psi_hat: Tensor, alpha: Tensor, psi: Tensor, us
     return (orient + bearing).mean()
 
 
+class PosePairs:
+    """The pairs of the pose objective on one split: a snapshot image and a current image of the same
+    setting whose nodes lie at most ``max_node_distance`` grid spacings apart (the same node
+    included, the same image not), any variant.
+
+    Raises:
+        ValueError: no image of the split has such a partner.
+    """
+
+    def __init__(self, images: SplitImages, max_node_distance: float, where: str = "pose training") -> None:
+        self.images = images
+        self.partners: list[np.ndarray] = []
+        for i in range(len(images)):
+            near = np.linalg.norm(images.node - images.node[i], axis=1) <= float(max_node_distance) + 1e-9
+            self.partners.append(
+                np.flatnonzero(near & (images.setting == images.setting[i]) & (np.arange(len(images)) != i))
+            )
+        self.snapshots = np.flatnonzero([q.size > 0 for q in self.partners])
+        if not self.snapshots.size:
+            raise ValueError(
+                f"{where}: no image of the split has a partner within {max_node_distance} grid spacings"
+            )
+
+    def sample(self, rng: np.random.Generator, n: int) -> PoseBatch:
+        """``n`` pairs: snapshots uniformly over the images with a partner, then a partner of each."""
+        s = rng.choice(self.snapshots, size=n)
+        c = np.array([rng.choice(self.partners[i]) for i in s], dtype=np.int64)
+        im = self.images
+        xy = np.stack([im.table["x"][im.rows], im.table["y"][im.rows]], axis=1)
+        yaw = im.table["yaw"][im.rows]
+        alpha, psi, dist = true_pose(xy[s], yaw[s], xy[c], yaw[c])
+        return PoseBatch(s.astype(np.int64), c, alpha, psi, dist)
+
+
 class PoseObjective:
     """Sampling and loss of the relative-pose variant (the module docstring)."""
 
@@ -76,29 +118,10 @@ class PoseObjective:
         self.items_per_batch = int(p["pairs"])
         self.temperature = float(p["temperature"])
         self.min_bearing = float(p["min_bearing_distance"])
-        self.partners: list[np.ndarray] = []
-        for i in range(len(images)):
-            near = (
-                np.linalg.norm(images.node - images.node[i], axis=1) <= float(p["max_node_distance"]) + 1e-9
-            )
-            self.partners.append(
-                np.flatnonzero(near & (images.setting == images.setting[i]) & (np.arange(len(images)) != i))
-            )
-        self.snapshots = np.flatnonzero([q.size > 0 for q in self.partners])
-        if not self.snapshots.size:
-            raise ValueError(
-                "pose training: no training image has a partner within "
-                f"{p['max_node_distance']} grid spacings"
-            )
+        self.pairs = PosePairs(images, p["max_node_distance"])
 
     def sample(self, rng: np.random.Generator) -> PoseBatch:
-        s = rng.choice(self.snapshots, size=self.items_per_batch)
-        c = np.array([rng.choice(self.partners[i]) for i in s], dtype=np.int64)
-        im = self.images
-        xy = np.stack([im.table["x"][im.rows], im.table["y"][im.rows]], axis=1)
-        yaw = im.table["yaw"][im.rows]
-        alpha, psi, dist = true_pose(xy[s], yaw[s], xy[c], yaw[c])
-        return PoseBatch(s.astype(np.int64), c, alpha, psi, dist)
+        return self.pairs.sample(rng, self.items_per_batch)
 
     def loss(self, model, batch: PoseBatch) -> Tensor:
         uniq, inv = np.unique(np.concatenate([batch.snapshot, batch.current]), return_inverse=True)
@@ -116,3 +139,45 @@ class PoseObjective:
 def angular_error_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``|wrap(a - b)|`` in degrees."""
     return np.degrees(np.abs(wrap_angle(np.asarray(a) - np.asarray(b))))
+
+
+class PoseValidation:
+    """The per-epoch validation of the pose objective: MinWarping's pose estimates (hard argmin of the
+    native kernel, as ``panonav evaluate`` computes them) on ``positions`` fixed pairs of the validation
+    split, drawn once like the training pairs (:class:`PosePairs`, ``validation.seed``).
+
+    Figures (degrees): ``rotation`` = median ``|psi error|`` over the pairs, ``bearing`` = median
+    ``|alpha error|`` over the pairs at least ``pose.min_bearing_distance`` apart, and ``pose`` = their
+    mean, the figure early stopping minimises (``val_pose_error_deg``).
+
+    Raises:
+        ValueError: no validation image has a partner, or no drawn pair is far enough apart for a bearing.
+    """
+
+    def __init__(self, cfg: Mapping[str, Any], images: SplitImages) -> None:
+        p, v = cfg["pose"], cfg["validation"]
+        self.images = images
+        pairs = PosePairs(images, p["max_node_distance"], where="pose validation")
+        self.batch = pairs.sample(np.random.default_rng(int(v["seed"])), int(v["positions"]))
+        self.with_bearing = self.batch.distance >= float(p["min_bearing_distance"])
+        if not self.with_bearing.any():
+            raise ValueError(
+                f"pose validation: none of the {self.batch.distance.size} drawn validation pairs is "
+                f"{p['min_bearing_distance']} m or more apart (pose.min_bearing_distance): no bearing "
+                "to score"
+            )
+
+    def errors(self, method: Any, images: Mapping[int, np.ndarray]) -> dict[str, float]:
+        """The figures of ``method`` (``estimate(snapshot, current)`` with ``alpha``, ``psi`` in radians)
+        on the drawn pairs, ``images[i]`` being what it is given for validation image ``i``."""
+        b = self.batch
+        pairs = zip(b.snapshot.tolist(), b.current.tolist(), strict=True)
+        est = [method.estimate(images[s], images[c]) for s, c in pairs]
+        rot = angular_error_deg(np.array([float(e.psi) for e in est]), b.psi)
+        bear = angular_error_deg(np.array([float(e.alpha) for e in est]), b.alpha)[self.with_bearing]
+        r, a = float(np.median(rot)), float(np.median(bear))
+        return {"rotation": r, "bearing": a, "pose": 0.5 * (r + a)}
+
+    def image_indices(self) -> np.ndarray:
+        """int64 ``[U]``: every validation image of the drawn pairs."""
+        return np.unique(np.concatenate([self.batch.snapshot, self.batch.current]))

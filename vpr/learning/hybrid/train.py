@@ -20,7 +20,11 @@ continues with the next epoch, giving the same losses as an uninterrupted run wi
 
 The config (YAML or a preset of ``configs/training``) has the sections of :data:`DEFAULTS`;
 ``model`` is checked by :func:`vpr.learning.hybrid.models.resolve_model_conf`; ``objective: pose`` selects the
-relative-pose variant (:mod:`vpr.learning.hybrid.pose_training`).
+relative-pose variant (:mod:`vpr.learning.hybrid.pose_training`), which is validated on what it is
+trained for instead: MinWarping's pose errors on ``validation.positions`` fixed pairs of the validation
+split (``val_pose_error_deg``, the mean of the median rotation and bearing errors, with
+``val_rotation_error_deg`` and ``val_bearing_error_deg``; the baseline is MinWarping with edge
+filtering on the same pairs), and early stopping keeps the epoch with the *smallest* pose error.
 """
 
 from __future__ import annotations
@@ -38,7 +42,13 @@ from vpr.learning.fit import fit
 from vpr.learning.hybrid.models import HybridModel, resolve_model_conf
 from vpr.learning.images import SplitImages
 from vpr.learning.triplets import TripletSampler, batch_distances, triplet_loss
-from vpr.learning.validation import baseline_pr_auc, draw_validation, feature_distances, pr_auc_of
+from vpr.learning.validation import (
+    baseline_method,
+    baseline_pr_auc,
+    draw_validation,
+    feature_distances,
+    pr_auc_of,
+)
 
 __all__ = [
     "DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid",
@@ -206,34 +216,75 @@ def _load_weights(model: torch.nn.Module, state: Mapping[str, Any], where: str) 
     model.load_state_dict(state)
 
 
-def _validate(model: HybridModel, val: SplitImages, draw) -> float:
-    idx = draw.images()
-    feats = model.feature_images(val.images(idx))
-    return pr_auc_of(
-        draw, feature_distances(model.native_method(), dict(zip(idx.tolist(), feats, strict=True)))
-    )
+class _PrAucValidation:
+    """Validation of the triplet objective: PR AUC of the reranked draw (:mod:`vpr.learning.validation`),
+    the larger the better; the baseline is the method with edge filtering on the same draw."""
+
+    key, mode, label = "val_pr_auc", "max", "val PR AUC"
+
+    def __init__(self, cfg: Mapping[str, Any], val: SplitImages) -> None:
+        v = cfg["validation"]
+        self.cfg, self.val = cfg, val
+        retrieval = _retrieval_fn(v["retrieval"], val)
+        self.draw = draw_validation(val, v["positions"], v["top_k"], v["seed"], retrieval)
+        self.positions = int(self.draw.query.size)
+
+    def baseline(self) -> float:
+        return baseline_pr_auc(self.val, self.draw, self.cfg["model"]["method"])
+
+    def figures(self, model: HybridModel) -> dict[str, float]:
+        idx = self.draw.images()
+        feats = model.feature_images(self.val.images(idx))
+        dist = feature_distances(model.native_method(), dict(zip(idx.tolist(), feats, strict=True)))
+        return {"val_pr_auc": pr_auc_of(self.draw, dist)}
+
+
+class _PoseErrorValidation:
+    """Validation of the pose objective (:class:`vpr.learning.hybrid.pose_training.PoseValidation`):
+    the mean of the median rotation and bearing errors in degrees, the smaller the better; the
+    baseline is MinWarping with edge filtering on the same pairs."""
+
+    key, mode, label = "val_pose_error_deg", "min", "val pose error (deg)"
+
+    def __init__(self, cfg: Mapping[str, Any], val: SplitImages) -> None:
+        from vpr.learning.hybrid.pose_training import PoseValidation
+
+        self.val, self.pairs = val, PoseValidation(cfg, val)
+        self.positions = int(self.pairs.batch.snapshot.size)
+
+    def baseline(self) -> float:
+        idx = self.pairs.image_indices()
+        raw = dict(zip(idx.tolist(), self.val.raw(idx), strict=True))
+        return self.pairs.errors(baseline_method("minwarping", self.val.table.fmt.name), raw)["pose"]
+
+    def figures(self, model: HybridModel) -> dict[str, float]:
+        idx = self.pairs.image_indices()
+        feats = model.feature_images(self.val.images(idx))
+        e = self.pairs.errors(model.native_method(), dict(zip(idx.tolist(), feats, strict=True)))
+        return {"val_pose_error_deg": e["pose"], "val_rotation_error_deg": e["rotation"],
+                "val_bearing_error_deg": e["bearing"]}  # fmt: skip
 
 
 class _HybridTask:
-    """The hybrid specifics of :func:`vpr.learning.fit.fit`: objective, validation draw, baseline."""
+    """The hybrid specifics of :func:`vpr.learning.fit.fit`: objective, validation, baseline."""
 
-    kind, rate_key, best_key, loss_format = "hybrid", "items_per_s", None, ".4f"
-    curve_keys = ("train_loss", "val_pr_auc", "items_per_s")
+    kind, rate_key, loss_format = "hybrid", "items_per_s", ".4f"
 
     def __init__(
         self, cfg: Mapping[str, Any], train: SplitImages, val: SplitImages, dev: torch.device
     ) -> None:
-        v_cfg = cfg["validation"]
         self.cfg, self.train, self.val, self.dev = cfg, train, val, dev
-        # early stopping needs the best epoch: keep it (best.pt) only then, as before otherwise
-        self.best_key = "val_pr_auc" if cfg["training"]["patience"] is not None else None
         self.objective = _objective(cfg, train, dev)
         self.items_per_batch = self.objective.items_per_batch
+        pose = cfg["objective"] == "pose"
+        self.validation = (_PoseErrorValidation if pose else _PrAucValidation)(cfg, val)
+        v = self.validation
+        # early stopping needs the best epoch: keep it (best.pt) only then, as before otherwise
+        self.best_key = v.key if cfg["training"]["patience"] is not None else None
+        self.best_mode = v.mode
+        self.curve_keys = ("train_loss", v.key, "items_per_s")
         self.model = HybridModel(cfg["model"], train.table.fmt).to(dev)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=float(cfg["training"]["lr"]))
-        self.draw = draw_validation(
-            val, v_cfg["positions"], v_cfg["top_k"], v_cfg["seed"], _retrieval_fn(v_cfg["retrieval"], val)
-        )
         self.baseline: float | None = None
         t_cfg = cfg["training"]
         self.recal = recalibration_images(train, t_cfg["bn_recalibration"], t_cfg["seed"])
@@ -246,6 +297,12 @@ class _HybridTask:
                 f"{ckpt['config']['model']}, objective {ckpt['config']['objective']!r}); "
                 f"this config has {cfg['model']}, objective {cfg['objective']!r}"
             )
+        history = ckpt.get("metrics") or []
+        if history and self.validation.key not in history[-1]:
+            raise ValueError(
+                f"{where}: the run's metrics have no {self.validation.key!r} column (a pose run written "
+                "before the pose objective was validated on pose errors); start a new run"
+            )
         _load_weights(self.model, ckpt["model"], str(where / "last.pt"))
         self.baseline = ckpt.get("baseline")
         # runs written before training.bn_recalibration existed had it off: resume them as such
@@ -255,7 +312,7 @@ class _HybridTask:
 
     def prepare(self) -> None:
         if self.baseline is None and self.cfg["validation"]["baseline"]:
-            self.baseline = baseline_pr_auc(self.val, self.draw, self.cfg["model"]["method"])
+            self.baseline = self.validation.baseline()
         # Load the training images once, so the timing measures training and not PNG decoding.
         self.train.images(np.arange(len(self.train)))
 
@@ -266,7 +323,7 @@ class _HybridTask:
         if self.recal.size:  # the checkpoint written after this stores these statistics too
             self.model.recalibrate_batch_norm(self.train.images(self.recal))
         base = math.nan if self.baseline is None else self.baseline
-        return {"val_pr_auc": _validate(self.model, self.val, self.draw), "baseline_val_pr_auc": base}
+        return {**self.validation.figures(self.model), f"baseline_{self.validation.key}": base}
 
     def checkpoint_entries(self) -> dict[str, Any]:
         f = self.train.table.fmt
@@ -275,31 +332,34 @@ class _HybridTask:
 
     def epoch_message(self, row: Mapping[str, Any]) -> str:
         base = self.baseline if self.baseline is not None else float("nan")
+        v = self.validation
         return (
-            f"epoch {row['epoch']}: loss {row['train_loss']:.4f}, val PR AUC {row['val_pr_auc']:.3f} "
+            f"epoch {row['epoch']}: loss {row['train_loss']:.4f}, {v.label} {row[v.key]:.3f} "
             f"(baseline {base:.3f})"
         )
 
     def summary(self, history: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-        cfg, last = self.cfg, (history[-1] if history else {})
+        cfg, last, key = self.cfg, (history[-1] if history else {}), self.validation.key
         return {
             "name": cfg["name"], "objective": cfg["objective"], "method": cfg["model"]["method"],
-            "val_pr_auc": last.get("val_pr_auc"), "baseline_val_pr_auc": self.baseline,
+            key: last.get(key), f"baseline_{key}": self.baseline,
             "triplets_per_s": float(np.mean([h["items_per_s"] for h in history])) if history else None,
             "epochs": len(history), "device": str(self.dev), "threads": cfg["training"]["threads"],
-            "run_dir": str(out), "validation_positions": int(self.draw.query.size),
+            "run_dir": str(out), "validation_positions": self.validation.positions,
             **self._best(history),
         }  # fmt: skip
 
     def _best(self, history: list[dict[str, Any]]) -> dict[str, Any]:
-        """``best_epoch`` / ``best_val_pr_auc`` (the kept ``best.pt``) with early stopping."""
+        """``best_epoch`` / ``best_<validation key>`` (the kept ``best.pt``) with early stopping."""
         if self.best_key is None or not history:
             return {}
         from vpr.learning.fit import epochs_since_best
 
-        i = len(history) - 1 - epochs_since_best(history, self.best_key)
-        return {"best_epoch": int(history[i]["epoch"]), "best_val_pr_auc": float(history[i][self.best_key]),
-                "stopped_early": len(history) < int(self.cfg["training"]["epochs"])}
+        i = len(history) - 1 - epochs_since_best(history, self.best_key, self.best_mode)
+        return {
+            "best_epoch": int(history[i]["epoch"]), f"best_{self.best_key}": float(history[i][self.best_key]),
+            "stopped_early": len(history) < int(self.cfg["training"]["epochs"]),
+        }  # fmt: skip
 
 
 def train_hybrid(

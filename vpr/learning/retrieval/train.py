@@ -90,7 +90,8 @@ def _jitter(cfg: Mapping[str, Any]):
 class _RetrievalTask:
     """The retrieval specifics of :func:`vpr.learning.fit.fit`: per-setting heads, jitter, recall@10."""
 
-    kind, rate_key, best_key, loss_format = "retrieval", "images_per_s", "val_recall_at_10", ".3f"
+    kind, rate_key, loss_format = "retrieval", "images_per_s", ".3f"
+    best_key, best_mode = "val_recall_at_10", "max"
     curve_keys = ("train_loss", "val_recall_at_10", "images_per_s")
 
     def __init__(

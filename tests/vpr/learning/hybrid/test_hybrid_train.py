@@ -271,9 +271,64 @@ def test_pose_objective_runs(dataset, tmp_path):
         pose={"pairs": 3, "max_node_distance": 2.0, "temperature": 1.0, "min_bearing_distance": 0.05},
     )
     summary = train_hybrid(cfg, dataset, tmp_path / "rpe", progress=False)
-    assert summary["objective"] == "pose" and np.isfinite(summary["val_pr_auc"])
+    assert summary["objective"] == "pose" and "val_pr_auc" not in summary
+    assert 0 <= summary["val_pose_error_deg"] <= 180 and 0 <= summary["baseline_val_pose_error_deg"] <= 180
+    row = read_checkpoint(tmp_path / "rpe", "hybrid")["metrics"][-1]
+    assert row["val_pose_error_deg"] == pytest.approx(
+        0.5 * (row["val_rotation_error_deg"] + row["val_bearing_error_deg"])
+    )
     with pytest.raises(ValueError, match="needs model.method 'minwarping'"):
         resolve_config({"objective": "pose", "model": {"method": "compass"}})
+
+
+def test_pose_early_stopping_keeps_the_smallest_pose_error(dataset, tmp_path):
+    """The pose objective stops early on the validation pose error: best.pt is the epoch with the
+    smallest one (not the largest, as for PR AUC)."""
+    cfg = tiny_hybrid_config("minwarping", epochs=4, batches=2, fine_search=False)
+    cfg.update(
+        objective="pose",
+        pose={"pairs": 3, "max_node_distance": 2.0, "temperature": 1.0, "min_bearing_distance": 0.05},
+    )
+    cfg["training"]["patience"] = 2
+    cfg["training"]["lr"] = 0.05  # large steps: the validation error moves between epochs
+    out = train_hybrid(cfg, dataset, tmp_path / "rpe", progress=False)
+    errors = [h["val_pose_error_deg"] for h in read_checkpoint(tmp_path / "rpe", "hybrid")["metrics"]]
+    best = torch.load(tmp_path / "rpe" / "best.pt", weights_only=False)
+    assert best["epoch"] == out["best_epoch"] == 1 + int(np.argmin(errors))
+    assert out["best_val_pose_error_deg"] == pytest.approx(min(errors)) == pytest.approx(best["best"])
+
+
+def test_pose_validation_scores_the_estimates(dataset):
+    """PoseValidation's figures: 0 for the true poses, the offset for a biased estimator; bearings only
+    for pairs at least pose.min_bearing_distance apart."""
+    from types import SimpleNamespace
+
+    from vpr.learning.hybrid.pose_training import PoseValidation
+
+    val = load_split(dataset, "validation")
+    cfg = resolve_config({"objective": "pose", "model": {"method": "minwarping"},
+                          "pose": {"max_node_distance": 2.0}, "validation": {"positions": 30}})  # fmt: skip
+    pv = PoseValidation(cfg, val)
+    b = pv.batch
+    rows = zip(b.snapshot.tolist(), b.current.tolist(), b.alpha, b.psi, strict=True)
+    truth = {(s, c): (a, p) for s, c, a, p in rows}
+
+    class Biased:
+        def __init__(self, d_alpha: float, d_psi: float) -> None:
+            self.d = (d_alpha, d_psi)
+
+        def estimate(self, s, c):
+            a, p = truth[(s, c)]
+            return SimpleNamespace(alpha=a + self.d[0], psi=p + self.d[1])
+
+    ident = {int(i): int(i) for i in pv.image_indices()}  # "images" are the indices themselves
+    zero = {"rotation": 0, "bearing": 0, "pose": 0}
+    assert pv.errors(Biased(0.0, 0.0), ident) == pytest.approx(zero, abs=1e-9)
+    e = pv.errors(Biased(np.radians(20.0), np.radians(-10.0)), ident)
+    assert e == pytest.approx({"rotation": 10.0, "bearing": 20.0, "pose": 15.0})
+    assert np.array_equal(pv.with_bearing, b.distance >= 0.05)
+    with pytest.raises(ValueError, match="pose.min_bearing_distance"):
+        PoseValidation({**cfg, "pose": {**cfg["pose"], "min_bearing_distance": 1e6}}, val)
 
 
 def test_cuda_device_without_gpu_is_a_clear_error(dataset, tmp_path):
