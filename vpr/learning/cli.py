@@ -6,9 +6,10 @@
   seed, e.g. for the seed groups of ``offermann-vpr-hybrid-medium``; the validation draw stays);
   ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc`` (edge filtering, same
   validation draw) -- for the pose variant ``val_pose_error_deg``, ``baseline_val_pose_error_deg``
-  instead --, ``triplets_per_s`` (pairs/s for the pose variant) and ``epochs``. A config with a ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the
-  preset ``hybrid-vc-margin-sweep``) trains one run per value into ``RUN_DIR/<key>-<value>`` and
-  prints ``{"sweep": key, "runs": [...]}``.
+  instead --, ``triplets_per_s`` (pairs/s for the pose variant) and ``epochs``. A config with a
+  ``sweep`` section (``{key: loss.margin, values: [...]}``, e.g. the preset
+  ``hybrid-vc-margin-sweep``) trains one run per value into ``RUN_DIR/<key>-<value>`` and prints
+  ``{"sweep": key, "runs": [...]}``.
 - ``panonav train retrieval CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device] [--seed N]
   [--resume] [--json]``: ``--json`` prints ``val_recall_at_10``, ``val_recall_at_10_no_circular_padding`` and
   ``images_per_s``.
