@@ -85,7 +85,9 @@ class PosePairs:
     """
 
     def __init__(self, images: SplitImages, max_node_distance: float, where: str = "pose training") -> None:
-        self.images = images
+        t = images.table
+        self.xy = np.stack([t["x"][images.rows], t["y"][images.rows]], axis=1)  # [n x 2] metres
+        self.yaw = t["yaw"][images.rows]  # [n] radians
         self.partners: list[np.ndarray] = []
         for i in range(len(images)):
             near = np.linalg.norm(images.node - images.node[i], axis=1) <= float(max_node_distance) + 1e-9
@@ -102,10 +104,7 @@ class PosePairs:
         """``n`` pairs: snapshots uniformly over the images with a partner, then a partner of each."""
         s = rng.choice(self.snapshots, size=n)
         c = np.array([rng.choice(self.partners[i]) for i in s], dtype=np.int64)
-        im = self.images
-        xy = np.stack([im.table["x"][im.rows], im.table["y"][im.rows]], axis=1)
-        yaw = im.table["yaw"][im.rows]
-        alpha, psi, dist = true_pose(xy[s], yaw[s], xy[c], yaw[c])
+        alpha, psi, dist = true_pose(self.xy[s], self.yaw[s], self.xy[c], self.yaw[c])
         return PoseBatch(s.astype(np.int64), c, alpha, psi, dist)
 
 
@@ -156,7 +155,6 @@ class PoseValidation:
 
     def __init__(self, cfg: Mapping[str, Any], images: SplitImages) -> None:
         p, v = cfg["pose"], cfg["validation"]
-        self.images = images
         pairs = PosePairs(images, p["max_node_distance"], where="pose validation")
         self.batch = pairs.sample(np.random.default_rng(int(v["seed"])), int(v["positions"]))
         self.with_bearing = self.batch.distance >= float(p["min_bearing_distance"])
