@@ -84,6 +84,23 @@ class PanoramaFormat:
         mid = 0.5 * (self.elevations[:-1] + self.elevations[1:])
         return PanoramaFormat(f"{self.name}-edge", self.width, self.channels, mid)
 
+    def pooled(self, factor: int, channels: int | None = None, name: str | None = None) -> PanoramaFormat:
+        """The format of ``factor x factor`` block means (:func:`vpr.holistic.preprocessing.average_pool`):
+        ``width / factor`` columns, each row the mean elevation of its ``factor`` raw rows.
+
+        Args:
+            factor: block side, a positive integer dividing the height and the width.
+            channels: channels of the pooled images (default: this format's).
+            name: format name (default ``"<name>-pool<factor>"``).
+        """
+        f = int(factor)
+        if f < 1 or self.height % f or self.width % f:
+            raise ValueError(f"format {self.name!r}: pooling factor {factor!r} must be a positive integer "
+                             f"dividing the image size {self.height} x {self.width}")
+        elev = self.elevations.reshape(-1, f).mean(1)
+        return PanoramaFormat(name or f"{self.name}-pool{f}", self.width // f,
+                              self.channels if channels is None else channels, elev)
+
     def with_height(self, elevations: np.ndarray, name: str | None = None) -> PanoramaFormat:
         """The same width and channels with other row elevations (radians, decreasing)."""
         return PanoramaFormat(name or f"{self.name}-custom", self.width, self.channels, elevations)

@@ -21,6 +21,10 @@ Built-in methods: ``minwarping`` (:class:`vpr.holistic.minwarping.MinWarping`) a
 :class:`~vpr.holistic.minwarping.MinWarpingParams` / :class:`~vpr.holistic.compass.CompassParams`
 (unknown keys are rejected with the valid list) plus the runtime options ``backend``, ``device``
 and ``threads`` and, for MinWarping, ``preset``. ``format`` is filled in from the dataset.
+``downsample: f`` (default 1) runs either method on ``f x f`` average-pooled panoramas, the pooling
+a hybrid model with ``model.downsample: f`` applies before its CNN, so a half-resolution hybrid can
+be compared with its baseline at the same resolution (``n_alpha`` / ``n_psi`` must then divide the
+pooled width).
 """
 
 from __future__ import annotations
@@ -33,9 +37,11 @@ from typing import Any
 
 import numpy as np
 
+from vpr.checks import check_panorama, check_panorama_batch
 from vpr.data.angles import column_angle
 from vpr.data.formats import FORMATS, PanoramaFormat
 from vpr.evaluation.config import MethodConfig
+from vpr.holistic.preprocessing import as_hwc, average_pool
 
 __all__ = ["PoseEstimate", "EvalMethod", "Retrieval", "register_method", "register_retrieval",
            "method_kinds", "retrieval_kinds", "build_method", "build_retrieval", "import_hook"]
@@ -298,6 +304,62 @@ class MinWarpingMethod(_HolisticMethod):
         return PoseEstimate(alpha, psi, r.distance, stage)
 
 
+class PooledMethod(EvalMethod):
+    """A holistic method run on ``factor x factor`` average-pooled panoramas (``params.downsample``).
+
+    The raw panoramas (``raw`` format) are validated, pooled to float32 ``[h/f, w/f, c]`` with
+    :func:`vpr.holistic.preprocessing.average_pool` and handed to ``inner``, which was built for
+    ``raw.pooled(factor)``. Timed estimates add the pooling of one image to ``"preprocessing"``.
+    """
+
+    def __init__(self, inner: _HolisticMethod, raw: PanoramaFormat, factor: int) -> None:
+        super().__init__(inner.name)
+        self.inner, self.raw, self.factor = inner, raw, int(factor)
+        self.gives_bearing, self.gives_pose = inner.gives_bearing, inner.gives_pose
+        self.gives_distances, self.stages = inner.gives_distances, inner.stages
+
+    def _check(self, name: str, image: object) -> np.ndarray:
+        return check_panorama(name, image, height=self.raw.height, width=self.raw.width, unit_range=True)
+
+    def estimate(self, snapshot: np.ndarray, current: np.ndarray, timed: bool = False) -> PoseEstimate:
+        s = average_pool(as_hwc(self._check("snapshot", snapshot)), self.factor)
+        t0 = time.perf_counter()
+        c = average_pool(as_hwc(self._check("current", current)), self.factor)
+        pool_ms = _ms(t0)
+        r = self.inner.estimate(s, c, timed)
+        if not timed:
+            return r
+        stage = dict(r.stage_ms)
+        stage["preprocessing"] = stage.get("preprocessing", 0.0) + pool_ms
+        return PoseEstimate(r.alpha, r.psi, r.distance, stage, r.failed)
+
+    def distances(self, query: np.ndarray, maps: np.ndarray) -> np.ndarray:
+        q = self._check("query", query)
+        m = check_panorama_batch("maps", maps, like=q, unit_range=True)
+        m = m if m.ndim == 4 else m[..., None]
+        return self.inner.distances(average_pool(as_hwc(q), self.factor), average_pool(m, self.factor))
+
+
+def _holistic(
+    name: str, params: dict[str, Any], fmt: PanoramaFormat, build: Callable[[dict[str, Any]], _HolisticMethod]
+) -> EvalMethod:
+    """``build(params with the format filled in)``, on pooled panoramas when ``downsample`` > 1."""
+    values = dict(params)
+    factor = values.pop("downsample", 1)
+    if isinstance(factor, bool) or not isinstance(factor, int) or factor < 1:
+        raise ValueError(f"method {name!r}: 'downsample' must be a positive integer, got {factor!r}")
+    if factor == 1:
+        return build(_geometry_params(values, fmt))
+    fixed = sorted({"format", "elevations"} & set(values))
+    if fixed:
+        raise ValueError(f"method {name!r}: 'downsample' pools the dataset's own format; drop {fixed}")
+    try:
+        pooled = fmt.pooled(factor)
+    except ValueError as err:
+        raise ValueError(f"method {name!r}: 'downsample': {err}") from None
+    return PooledMethod(build({**values, "format": pooled}), fmt, factor)
+
+
 def _split_runtime(params: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """A method's config ``params`` -> (method parameters, runtime options)."""
     runtime = {k: params[k] for k in _RUNTIME_KEYS if k in params}
@@ -309,12 +371,17 @@ def _minwarping(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalM
     from vpr.holistic.geometry import params_from_dict
     from vpr.holistic.minwarping import PRESETS, MinWarping, MinWarpingParams
 
-    values, runtime = _split_runtime(_geometry_params(params, fmt))
-    preset = values.pop("preset", "default")
-    if preset not in PRESETS:
-        raise ValueError(f"method {name!r}: unknown MinWarping preset {preset!r}; valid: {sorted(PRESETS)}")
-    p = params_from_dict(MinWarpingParams, values, base=PRESETS[preset])
-    return MinWarpingMethod(name, MinWarping(p, **runtime))
+    def build(filled: dict[str, Any]) -> MinWarpingMethod:
+        values, runtime = _split_runtime(filled)
+        preset = values.pop("preset", "default")
+        if preset not in PRESETS:
+            raise ValueError(
+                f"method {name!r}: unknown MinWarping preset {preset!r}; valid: {sorted(PRESETS)}"
+            )
+        p = params_from_dict(MinWarpingParams, values, base=PRESETS[preset])
+        return MinWarpingMethod(name, MinWarping(p, **runtime))
+
+    return _holistic(name, params, fmt, build)
 
 
 @register_method("compass")
@@ -322,8 +389,11 @@ def _compass(name: str, params: dict[str, Any], fmt: PanoramaFormat) -> EvalMeth
     from vpr.holistic.compass import CompassParams, VisualCompass
     from vpr.holistic.geometry import params_from_dict
 
-    values, runtime = _split_runtime(_geometry_params(params, fmt))
-    return CompassMethod(name, VisualCompass(params_from_dict(CompassParams, values), **runtime))
+    def build(filled: dict[str, Any]) -> CompassMethod:
+        values, runtime = _split_runtime(filled)
+        return CompassMethod(name, VisualCompass(params_from_dict(CompassParams, values), **runtime))
+
+    return _holistic(name, params, fmt, build)
 
 
 @register_retrieval("exhaustive")

@@ -31,6 +31,7 @@ __all__ = [
     "equalize_hist",
     "sobel",
     "box_filter",
+    "average_pool",
     "Preprocessing",
 ]
 
@@ -108,6 +109,36 @@ def box_filter(image: np.ndarray, size: int) -> np.ndarray:
     out = _per_channel(wrapped, lambda ch: cv2.blur(ch, (size, size), borderType=cv2.BORDER_REPLICATE))
     out = as_hwc(out)[:, pad : pad + f.shape[1]]
     return np.ascontiguousarray(out if image.ndim == 3 else out[:, :, 0])
+
+
+def average_pool(images: np.ndarray, factor: int) -> np.ndarray:
+    """``factor x factor`` block means of panoramas, as the hybrid models pool their input
+    (``torch.nn.functional.avg_pool2d``, no padding).
+
+    Args:
+        images: ``[..., h, w, c]`` (any leading batch axes; a grey image as ``[h, w, 1]``), uint8
+            (scaled to [0, 1] first) or float; ``factor`` must divide ``h`` and ``w``.
+        factor: block side in pixels, >= 1.
+
+    Returns:
+        float32 ``[..., h / factor, w / factor, c]``.
+
+    Raises:
+        ValueError: ``factor`` is not a positive integer dividing the image size, or ``images`` has
+            fewer than 3 axes.
+    """
+    if isinstance(factor, bool) or not isinstance(factor, int | np.integer) or factor < 1:
+        raise ValueError(f"average_pool: factor must be a positive integer, got {factor!r}")
+    if images.ndim < 3:
+        raise ValueError(f"average_pool: expected images [..., h, w, c], got shape {images.shape}")
+    *lead, h, w, c = images.shape
+    if h % factor or w % factor:
+        raise ValueError(f"average_pool: factor {factor} must divide the image size {h} x {w}")
+    f = to_float(images)
+    if factor == 1:
+        return np.ascontiguousarray(f)
+    blocks = f.reshape(*lead, h // factor, factor, w // factor, factor, c)
+    return np.ascontiguousarray(blocks.mean(axis=(-4, -2), dtype=np.float64), dtype=np.float32)
 
 
 @dataclass(frozen=True)

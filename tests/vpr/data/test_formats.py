@@ -50,3 +50,15 @@ def test_unknown_format_lists_valid_names():
 def test_bad_elevations_rejected(elevations):
     with pytest.raises(ValueError, match="elevations"):
         PanoramaFormat("bad", 8, 1, elevations)
+
+
+def test_pooled_format_averages_row_elevations():
+    fmt = get_format("pano384")
+    half = fmt.pooled(2)
+    assert (half.name, half.width, half.height, half.channels) == ("pano384-pool2", 192, 32, 3)
+    np.testing.assert_allclose(half.elevations, 0.5 * (fmt.elevations[0::2] + fmt.elevations[1::2]))
+    assert fmt.pooled(4, channels=1, name="x").channels == 1
+    assert fmt.pooled(1).elevations.tolist() == fmt.elevations.tolist()
+    for bad in (0, 5):
+        with pytest.raises(ValueError, match="pooling factor .* dividing the image size 64 x 384"):
+            fmt.pooled(bad)

@@ -96,3 +96,38 @@ def test_methods_take_the_dataset_format():
     img[20:40, ::7] = 200
     d = m.distances(img, np.stack([img, np.roll(img, 5, axis=1)]))
     assert d.shape == (2,) and np.all((d >= 0) & (d <= 1))
+
+
+@pytest.mark.parametrize("kind", ["minwarping", "compass"])
+def test_downsample_runs_the_method_on_pooled_panoramas(kind):
+    from vpr.evaluation.config import MethodConfig
+    from vpr.holistic.preprocessing import average_pool
+
+    fmt = get_format("pano384")
+    params = {"n_alpha": 48, "n_psi": 48} if kind == "minwarping" else {}
+    pooled = build_method(MethodConfig("p", kind, {"downsample": 2, **params}), fmt)
+    direct = build_method(MethodConfig("d", kind, {"format": fmt.pooled(2), **params}), fmt)
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 256, (64, 384, 3), dtype=np.uint8)
+    maps = np.stack([img, np.roll(img, 24, axis=1), img[::-1].copy()])
+    small = average_pool(maps, 2)
+    np.testing.assert_array_equal(pooled.distances(img, maps), direct.distances(small[0], small))
+    got, ref = pooled.estimate(img, maps[1], timed=True), direct.estimate(small[0], small[1])
+    assert (got.psi, got.distance) == (ref.psi, ref.distance)
+    assert np.isclose(got.psi, -2 * np.pi * 24 / 384)  # the raw roll of 24 columns (22.5 deg)
+    assert "preprocessing" in got.stage_ms and pooled.gives_bearing == direct.gives_bearing
+    with pytest.raises(ValueError, match=r"argument 'query': got shape \(32, 192, 3\)"):
+        pooled.distances(small[0], maps)
+
+
+def test_downsample_is_validated():
+    from vpr.evaluation.config import MethodConfig
+
+    fmt = get_format("pano384")
+    for params, message in (({"downsample": 0}, "'downsample' must be a positive integer, got 0"),
+                            ({"downsample": "2"}, "'downsample' must be a positive integer"),
+                            ({"downsample": 5}, "pooling factor 5 must be a positive integer dividing"),
+                            ({"downsample": 2, "format": "pano384"}, r"drop \['format'\]"),
+                            ({"downsample": 8}, "'n_alpha'|n_alpha")):
+        with pytest.raises(ValueError, match=message):
+            build_method(MethodConfig("m", "minwarping", params), fmt)

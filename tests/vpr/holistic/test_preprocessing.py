@@ -12,6 +12,7 @@ from vpr.checks import check_choice, check_divisible, check_panorama, check_pano
 from vpr.data.formats import get_format
 from vpr.holistic.preprocessing import (
     Preprocessing,
+    average_pool,
     box_filter,
     edge_filter,
     equalize_hist,
@@ -135,3 +136,34 @@ def test_edge_clip_saturates_edges_and_is_validated():
             Preprocessing(edge_clip=bad)
     with pytest.raises(ValueError, match="edge_filter"):
         Preprocessing(edge_filter=False, edge_clip=0.1)
+
+
+def _pool_case(f: int):
+    side = st.integers(1, 4).map(lambda k: k * f)
+    shape = st.tuples(st.integers(1, 2), side, side, st.sampled_from([1, 3]))
+    return st.tuples(st.just(f), arrays(np.uint8, shape))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 3).flatmap(_pool_case))
+def test_average_pool_equals_torch_avg_pool(case):
+    import torch
+    import torch.nn.functional as F
+
+    f, img = case
+    ref = F.avg_pool2d(torch.from_numpy(img).permute(0, 3, 1, 2).double() / 255.0, f).permute(0, 2, 3, 1)
+    out = average_pool(img, f)
+    assert out.dtype == np.float32 and out.shape == ref.shape
+    np.testing.assert_allclose(out, ref.numpy(), atol=1e-6)
+    np.testing.assert_array_equal(average_pool(img[0], f), out[0])  # no batch axis
+
+
+def test_average_pool_rejects_bad_factor_and_shape():
+    img = np.zeros((4, 6, 3), np.uint8)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="factor must be a positive integer"):
+            average_pool(img, bad)
+    with pytest.raises(ValueError, match="factor 4 must divide the image size 4 x 6"):
+        average_pool(img, 4)
+    with pytest.raises(ValueError, match=r"expected images \[..., h, w, c\]"):
+        average_pool(img[:, :, 0], 2)

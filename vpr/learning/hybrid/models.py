@@ -95,8 +95,7 @@ def feature_format(fmt: PanoramaFormat, downsample: int, channels: int = 3) -> P
     f = int(downsample)
     if fmt.height % f or fmt.width % f:
         raise ValueError(f"downsample {f} must divide the image size {fmt.height} x {fmt.width}")
-    elev = np.asarray(fmt.elevations).reshape(-1, f).mean(1)
-    return PanoramaFormat(f"{fmt.name}-hybrid{f}", fmt.width // f, channels, elev)
+    return fmt.pooled(f, channels, name=f"{fmt.name}-hybrid{f}")
 
 
 class HybridModel(nn.Module):
