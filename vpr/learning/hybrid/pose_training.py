@@ -19,8 +19,13 @@ than ``min_bearing_distance`` (paper 001 excludes bearings below 5 cm). ``T`` (`
 is in the grid's units (column sums, range ``[0, w]``); smaller ``T`` approaches the hard argmin.
 
 Pairs: both images from one training setting, C at a node at most ``max_node_distance`` grid
-spacings from S's node (the same node included), any variant (so illumination changes are part of
-the task), ``pose.pairs`` per batch.
+spacings from S's node (the same node included), any upright variant (so illumination changes and
+rearrangements are part of the task), ``pose.pairs`` per batch. Tilted images join only with
+``pose.tilted_pairs: true``: MinWarping assumes planar motion, so a pair with a tilted image has a
+bearing no method here recovers well (MinWarping with the edge filter on ``offermann-medium``'s
+training pairs: median bearing error 2.8 deg for upright pairs, 27.7 deg with a tilted image), and
+such pairs, more than half of those drawn from a split with tilted variants, make the loss and the
+validation figure mostly noise. Paper 000 trains on upright images only.
 """
 
 from __future__ import annotations
@@ -78,26 +83,34 @@ def pose_loss(alpha_hat: Tensor, psi_hat: Tensor, alpha: Tensor, psi: Tensor, us
 class PosePairs:
     """The pairs of the pose objective on one split: a snapshot image and a current image of the same
     setting whose nodes lie at most ``max_node_distance`` grid spacings apart (the same node
-    included, the same image not), any variant.
+    included, the same image not), any variant; both upright unless ``tilted`` (the module docstring).
 
     Raises:
         ValueError: no image of the split has such a partner.
     """
 
-    def __init__(self, images: SplitImages, max_node_distance: float, where: str = "pose training") -> None:
+    def __init__(
+        self, images: SplitImages, max_node_distance: float, where: str = "pose training",
+        tilted: bool = False,
+    ) -> None:  # fmt: skip
         t = images.table
         self.xy = np.stack([t["x"][images.rows], t["y"][images.rows]], axis=1)  # [n x 2] metres
         self.yaw = t["yaw"][images.rows]  # [n] radians
+        usable = np.ones(len(images), dtype=bool) if tilted else np.asarray(images.upright, dtype=bool)
         self.partners: list[np.ndarray] = []
         for i in range(len(images)):
+            if not usable[i]:
+                self.partners.append(np.zeros(0, dtype=np.int64))
+                continue
             near = np.linalg.norm(images.node - images.node[i], axis=1) <= float(max_node_distance) + 1e-9
-            self.partners.append(
-                np.flatnonzero(near & (images.setting == images.setting[i]) & (np.arange(len(images)) != i))
-            )
+            self.partners.append(np.flatnonzero(
+                near & usable & (images.setting == images.setting[i]) & (np.arange(len(images)) != i)
+            ))
         self.snapshots = np.flatnonzero([q.size > 0 for q in self.partners])
         if not self.snapshots.size:
+            kind = "image" if tilted else "upright image"
             raise ValueError(
-                f"{where}: no image of the split has a partner within {max_node_distance} grid spacings"
+                f"{where}: no {kind} of the split has a partner within {max_node_distance} grid spacings"
             )
 
     def sample(self, rng: np.random.Generator, n: int) -> PoseBatch:
@@ -117,7 +130,7 @@ class PoseObjective:
         self.items_per_batch = int(p["pairs"])
         self.temperature = float(p["temperature"])
         self.min_bearing = float(p["min_bearing_distance"])
-        self.pairs = PosePairs(images, p["max_node_distance"])
+        self.pairs = PosePairs(images, p["max_node_distance"], tilted=bool(p["tilted_pairs"]))
 
     def sample(self, rng: np.random.Generator) -> PoseBatch:
         return self.pairs.sample(rng, self.items_per_batch)
@@ -155,7 +168,7 @@ class PoseValidation:
 
     def __init__(self, cfg: Mapping[str, Any], images: SplitImages) -> None:
         p, v = cfg["pose"], cfg["validation"]
-        pairs = PosePairs(images, p["max_node_distance"], where="pose validation")
+        pairs = PosePairs(images, p["max_node_distance"], "pose validation", bool(p["tilted_pairs"]))
         self.batch = pairs.sample(np.random.default_rng(int(v["seed"])), int(v["positions"]))
         self.with_bearing = self.batch.distance >= float(p["min_bearing_distance"])
         if not self.with_bearing.any():

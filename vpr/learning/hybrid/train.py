@@ -25,6 +25,9 @@ trained for instead: MinWarping's pose errors on ``validation.positions`` fixed 
 split (``val_pose_error_deg``, the mean of the median rotation and bearing errors, with
 ``val_rotation_error_deg`` and ``val_bearing_error_deg``; the baseline is MinWarping with edge
 filtering on the same pairs), and early stopping keeps the epoch with the *smallest* pose error.
+``training.init: RUN_OR_CHECKPOINT`` starts the CNN from another hybrid training's CNN
+(:func:`init_cnn`), e.g. a pose training from a triplet-trained preprocessing, or a full-resolution
+run from a half-resolution one.
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ from vpr.learning.validation import (
 )
 
 __all__ = [
-    "DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid",
+    "DEFAULTS", "resolve_config", "train_hybrid", "TripletObjective", "load_hybrid", "init_cnn",
     "recalibration_images", "recalibrate_checkpoint",
 ]
 
@@ -64,9 +67,10 @@ DEFAULTS: dict[str, Any] = {
     "model": {},  # vpr.learning.hybrid.models.MODEL_DEFAULTS
     "loss": {"margin": 0.2},
     "sampling": {"triplets": 4, "negatives": 2, "negative_min_spacings": 1.5, "tilted_positives": False},
-    "pose": {"pairs": 8, "max_node_distance": 3.0, "temperature": 2.0, "min_bearing_distance": 0.05},
+    "pose": {"pairs": 8, "max_node_distance": 3.0, "temperature": 2.0, "min_bearing_distance": 0.05,
+             "tilted_pairs": False},
     "training": {"epochs": 30, "batches": 200, "lr": 1e-3, "seed": 0, "threads": 2, "patience": None,
-                 "bn_recalibration": 0},
+                 "bn_recalibration": 0, "init": None},
     "validation": {"positions": 100, "top_k": 10, "seed": 0, "retrieval": None, "baseline": True},
     "sweep": {},  # {key: "loss.margin", values: [...]} (the CLI runs one training per value)
 }
@@ -95,7 +99,42 @@ def resolve_config(data: Mapping[str, Any]) -> dict[str, Any]:
             f"training config training.bn_recalibration: expected a number of training images >= 0 "
             f"(0 = off), got {n!r}"
         )
+    if t["init"] is not None and not isinstance(t["init"], str):
+        raise ValueError(
+            f"training config training.init: expected null or the path of a hybrid run folder or "
+            f"checkpoint (.pt), got {t['init']!r}"
+        )
     return cfg
+
+
+def init_cnn(model: HybridModel, source: str | Path) -> Path:
+    """Start ``model``'s CNN from the CNN of another hybrid training (``training.init``).
+
+    ``source`` is a run folder (its kept checkpoint: ``best.pt`` where there is one, else
+    ``last.pt``) or a ``.pt`` file. Only the CNN's weights and batch-norm statistics are copied, so
+    the source may differ in objective (a triplet-trained CNN fine-tuned for pose), holistic method,
+    search grid or ``downsample`` (the CNN is fully convolutional); its ``cnn_preset``, ``cnn`` and
+    input channels must match.
+
+    Returns:
+        the checkpoint file read.
+
+    Raises:
+        FileNotFoundError, ValueError: no checkpoint there, not a hybrid one, or another CNN.
+    """
+    path = runs.kept_checkpoint(source)
+    ckpt = runs.read_checkpoint(path, "hybrid")
+    theirs = resolve_model_conf(ckpt["config"]["model"])
+    ours = model.conf
+    diff = [k for k in ("cnn_preset", "cnn") if theirs[k] != ours[k]]
+    if diff:
+        raise ValueError(
+            f"training.init {str(path)!r}: its CNN differs from this config's at "
+            f"{', '.join(f'model.{k} ({theirs[k]!r} there, {ours[k]!r} here)' for k in diff)}"
+        )
+    state = {k[len("cnn."):]: v for k, v in ckpt["model"].items() if k.startswith("cnn.")}
+    _load_weights(model.cnn, state, f"training.init {str(path)!r}")
+    return path
 
 
 def recalibration_images(images: SplitImages, n: int, seed: int) -> np.ndarray:
@@ -284,6 +323,7 @@ class _HybridTask:
         self.best_mode = v.mode
         self.curve_keys = ("train_loss", v.key, "items_per_s")
         self.model = HybridModel(cfg["model"], train.table.fmt).to(dev)
+        self.restored = False  # prepare() starts the CNN from training.init only in a fresh run
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=float(cfg["training"]["lr"]))
         self.baseline: float | None = None
         t_cfg = cfg["training"]
@@ -304,13 +344,20 @@ class _HybridTask:
                 "before the pose objective was validated on pose errors); start a new run"
             )
         _load_weights(self.model, ckpt["model"], str(where / "last.pt"))
+        self.restored = True
         self.baseline = ckpt.get("baseline")
         # runs written before training.bn_recalibration existed had it off: resume them as such
         training = ckpt["config"].get("training")
         if isinstance(training, dict):
             training.setdefault("bn_recalibration", 0)
+            training.setdefault("init", None)
+        # pose runs written before pose.tilted_pairs existed drew tilted images too: resume them as such
+        if isinstance(ckpt["config"].get("pose"), dict):
+            ckpt["config"]["pose"].setdefault("tilted_pairs", True)
 
     def prepare(self) -> None:
+        if self.cfg["training"]["init"] is not None and not self.restored:
+            init_cnn(self.model, self.cfg["training"]["init"])
         if self.baseline is None and self.cfg["validation"]["baseline"]:
             self.baseline = self.validation.baseline()
         # Load the training images once, so the timing measures training and not PNG decoding.

@@ -22,6 +22,7 @@ from vpr.evaluation.data import open_images
 from vpr.learning import cli as learning_cli
 from vpr.learning.hybrid.models import HybridModel
 from vpr.learning.hybrid.train import (
+    init_cnn,
     load_hybrid,
     recalibrate_checkpoint,
     recalibration_images,
@@ -74,6 +75,28 @@ def test_tilted_positives_only_when_asked(tmp_path):
         assert images.setting[a] == images.setting[b] and np.allclose(images.node[a], images.node[b])
         # an upright positive is under another illumination; a tilted one may share it
         assert not images.upright[b] or images.illumination[a] != images.illumination[b]
+
+
+def test_pose_pairs_are_upright_unless_tilted_pairs(tmp_path):
+    from vpr.learning.hybrid.pose_training import PosePairs
+
+    ds = write_training_dataset(tmp_path / "tilt", variants=("day", "night", "tilt5"), nx=4, ny=3)
+    images = load_split(ds, "training")
+    assert (~images.upright).any()
+    rng = np.random.default_rng(0)
+    plain = PosePairs(images, 2.0).sample(rng, 200)
+    assert images.upright[plain.snapshot].all() and images.upright[plain.current].all()
+    assert (images.illumination[plain.snapshot] != images.illumination[plain.current]).any()
+    mixed = PosePairs(images, 2.0, tilted=True).sample(rng, 200)
+    used = np.concatenate([mixed.snapshot, mixed.current])
+    assert (~images.upright[used]).any()
+    for s, c in zip(mixed.snapshot, mixed.current, strict=True):
+        assert images.setting[s] == images.setting[c] and s != c
+        assert np.linalg.norm(images.node[s] - images.node[c]) <= 2.0 + 1e-9
+    tilted_only = load_split(write_training_dataset(tmp_path / "t", variants=("tilt5",), nx=3, ny=3),
+                             "training")
+    with pytest.raises(ValueError, match="no upright image of the split has a partner"):
+        PosePairs(tilted_only, 2.0)
 
 
 def test_triplet_loss_values():
@@ -430,4 +453,50 @@ def test_runs_from_before_bn_recalibration_resume(dataset, tmp_path):
     cfg["training"]["bn_recalibration"] = 4  # a real change of the config is still refused
     cfg["training"]["epochs"] = 3
     with pytest.raises(ValueError, match="training.bn_recalibration"):
+        train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)
+
+
+def test_training_init_starts_the_cnn_from_another_run(dataset, tmp_path):
+    """training.init copies a run's CNN (weights and batch-norm statistics) into a fresh run, across
+    objective, search grid and downsample; a resumed run keeps its own weights; another CNN is refused."""
+    vpr = tiny_hybrid_config("minwarping", epochs=1, batches=1, fine_search=False)
+    train_hybrid(vpr, dataset, tmp_path / "vpr", progress=False)
+    source = read_checkpoint(tmp_path / "vpr", "hybrid")["model"]
+    cnn = {k[4:]: v for k, v in source.items() if k.startswith("cnn.")}
+    cfg = tiny_hybrid_config("minwarping", epochs=1, batches=1, fine_search=False, downsample=2,
+                             n_alpha=48, n_psi=48)
+    cfg.update(objective="pose",
+               pose={"pairs": 3, "max_node_distance": 2.0, "temperature": 1.0, "min_bearing_distance": 0.05})
+    cfg["training"].update(init=str(tmp_path / "vpr"), lr=0.0)  # lr 0: the weights stay the source's
+    train_hybrid(cfg, dataset, tmp_path / "rpe", progress=False)
+    rpe = read_checkpoint(tmp_path / "rpe", "hybrid")
+    assert rpe["config"]["training"]["init"] == str(tmp_path / "vpr")
+    params = [k for k, _ in HybridModel(rpe["config"]["model"], get_format("pano288")).cnn.named_parameters()]
+    assert params and all(torch.equal(rpe["model"]["cnn." + k], cnn[k]) for k in params)
+    # resuming does not re-apply the init, even when the source is gone
+    (tmp_path / "vpr" / "last.pt").rename(tmp_path / "moved.pt")
+    cfg["training"]["epochs"] = 2
+    assert train_hybrid(cfg, dataset, tmp_path / "rpe", resume=True, progress=False)["epochs"] == 2
+    model = HybridModel(tiny_hybrid_config("compass")["model"], get_format("pano288"))
+    with pytest.raises(ValueError, match=r"its CNN differs from this config's at model.cnn_preset \('mw' th"):
+        init_cnn(model, tmp_path / "moved.pt")
+    with pytest.raises(FileNotFoundError, match="no checkpoint at"):
+        init_cnn(model, tmp_path / "vpr")
+    with pytest.raises(ValueError, match="training.init: expected null or the path"):
+        resolve_config({"training": {"init": 3}})
+
+
+def test_pose_runs_from_before_tilted_pairs_resume_as_they_were(dataset, tmp_path):
+    cfg = tiny_hybrid_config("minwarping", epochs=1, batches=1, fine_search=False)
+    cfg.update(objective="pose", pose={"pairs": 3, "max_node_distance": 2.0, "temperature": 1.0,
+                                       "min_bearing_distance": 0.05, "tilted_pairs": True})
+    train_hybrid(cfg, dataset, tmp_path / "old", progress=False)
+    ckpt = torch.load(tmp_path / "old" / "last.pt", weights_only=False)
+    del ckpt["config"]["pose"]["tilted_pairs"]  # as a checkpoint of an earlier version (which drew them)
+    torch.save(ckpt, tmp_path / "old" / "last.pt")
+    cfg["training"]["epochs"] = 2
+    assert train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)["epochs"] == 2
+    del cfg["pose"]["tilted_pairs"]  # today's default (upright pairs) is another config: refused
+    cfg["training"]["epochs"] = 3
+    with pytest.raises(ValueError, match="pose.tilted_pairs"):
         train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)
