@@ -2,8 +2,10 @@
 :mod:`vpr.learning.retrieval.train`).
 
 - ``panonav train hybrid CONFIG_OR_PRESET --dataset DIR --out RUN_DIR [--device cpu|cuda]
-  [--seed N] [--resume] [--json]``: ``--seed`` replaces ``training.seed`` (one run per training
-  seed, e.g. for the seed groups of ``offermann-vpr-hybrid-medium``; the validation draw stays);
+  [--seed N] [--init RUN_OR_CHECKPOINT] [--resume] [--json]``: ``--seed`` replaces ``training.seed``
+  (one run per training seed, e.g. for the seed groups of ``offermann-vpr-hybrid-medium``; the
+  validation draw stays); ``--init`` replaces ``training.init`` (the CNN of a fresh run starts from
+  that run's CNN, stored as an absolute path);
   ``--json`` prints one object with ``val_pr_auc``, ``baseline_val_pr_auc`` (edge filtering, same
   validation draw) -- for the pose variant ``val_pose_error_deg``, ``baseline_val_pose_error_deg``
   instead --, ``triplets_per_s`` (pairs/s for the pose variant) and ``epochs``. A config with a
@@ -69,10 +71,17 @@ def _print(summary: dict[str, Any], as_json: bool) -> None:
 
 def train_hybrid_command(args: argparse.Namespace) -> int:
     """Handler of ``panonav train hybrid``."""
+    from vpr.learning import runs
     from vpr.learning.hybrid.train import train_hybrid
     from vpr.learning.runs import load_config
 
     cfg = _with_seed(load_config(args.config, "hybrid"), args.seed)
+    if args.init is not None:
+        init = Path(args.init).resolve()
+        if not args.resume and not runs.kept_checkpoint(init).is_file():
+            raise FileNotFoundError(f"--init: no checkpoint at {str(runs.kept_checkpoint(init))!r} "
+                                    "(expected a hybrid run folder or a .pt file)")
+        cfg = _set_key(cfg, "training.init", str(init))
     sweep = cfg.pop("sweep", None) or {}
     progress = not args.json
     if not sweep:
@@ -159,6 +168,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     h = sub.add_parser("hybrid", help="CNN + Visual Compass / MinWarping (triplet or relative-pose loss)",
                        epilog=_epilog("hybrid"), formatter_class=raw)
     _common(h)
+    h.add_argument("--init", default=None, metavar="RUN_OR_CHECKPOINT",
+                   help="start the CNN from another hybrid run's CNN (replaces the config's training.init; "
+                        "give it again with --resume)")  # fmt: skip
     h.set_defaults(func=train_hybrid_command)
     r = sub.add_parser("retrieval", help="CosPlace-style retrieval network (large-margin cosine loss)",
                        epilog=_epilog("retrieval"), formatter_class=raw)

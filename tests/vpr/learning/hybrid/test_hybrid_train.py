@@ -500,3 +500,16 @@ def test_pose_runs_from_before_tilted_pairs_resume_as_they_were(dataset, tmp_pat
     cfg["training"]["epochs"] = 3
     with pytest.raises(ValueError, match="pose.tilted_pairs"):
         train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)
+
+
+def test_init_option_of_the_cli(dataset, tmp_path, capsys):
+    cfg_file = tmp_path / "tiny.yaml"
+    tiny = tiny_hybrid_config("compass", epochs=1, batches=1)
+    cfg_file.write_text(yaml.safe_dump({"kind": "hybrid", **tiny}))
+    args = ["train", "hybrid", str(cfg_file), "--dataset", str(dataset), "--json"]
+    assert _main([*args, "--out", str(tmp_path / "a")]) == 0
+    with pytest.raises(FileNotFoundError, match="--init: no checkpoint at"):  # the CLI: one line, exit 2
+        _main([*args, "--out", str(tmp_path / "b"), "--init", str(tmp_path / "nothing")])
+    assert _main([*args, "--out", str(tmp_path / "b"), "--init", str(tmp_path / "a")]) == 0
+    cfg = read_checkpoint(tmp_path / "b", "hybrid")["config"]
+    assert cfg["training"]["init"] == str((tmp_path / "a").resolve())
