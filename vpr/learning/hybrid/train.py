@@ -351,9 +351,11 @@ class _HybridTask:
         if isinstance(training, dict):
             training.setdefault("bn_recalibration", 0)
             training.setdefault("init", None)
-        # pose runs written before pose.tilted_pairs existed drew tilted images too: resume them as such
-        if isinstance(ckpt["config"].get("pose"), dict):
-            ckpt["config"]["pose"].setdefault("tilted_pairs", True)
+        # pose runs written before pose.tilted_pairs existed drew tilted images too: resume them as
+        # such; a triplet run never reads the pose section, so it resumes under today's default
+        pose = ckpt["config"].get("pose")
+        if isinstance(pose, dict):
+            pose.setdefault("tilted_pairs", ckpt["config"].get("objective") == "pose")
 
     def prepare(self) -> None:
         if self.cfg["training"]["init"] is not None and not self.restored:

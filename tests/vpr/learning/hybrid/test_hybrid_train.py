@@ -447,6 +447,8 @@ def test_runs_from_before_bn_recalibration_resume(dataset, tmp_path):
     train_hybrid(cfg, dataset, tmp_path / "old", progress=False)
     ckpt = torch.load(tmp_path / "old" / "last.pt", weights_only=False)
     del ckpt["config"]["training"]["bn_recalibration"]  # as a checkpoint of an earlier version
+    del ckpt["config"]["training"]["init"]
+    del ckpt["config"]["pose"]["tilted_pairs"]
     torch.save(ckpt, tmp_path / "old" / "last.pt")
     cfg["training"]["epochs"] = 2
     assert train_hybrid(cfg, dataset, tmp_path / "old", resume=True, progress=False)["epochs"] == 2
