@@ -71,15 +71,15 @@ def _print(summary: dict[str, Any], as_json: bool) -> None:
 
 def train_hybrid_command(args: argparse.Namespace) -> int:
     """Handler of ``panonav train hybrid``."""
-    from vpr.learning import runs
     from vpr.learning.hybrid.train import train_hybrid
-    from vpr.learning.runs import load_config
+    from vpr.learning.runs import kept_checkpoint, load_config
 
     cfg = _with_seed(load_config(args.config, "hybrid"), args.seed)
     if args.init is not None:
         init = Path(args.init).resolve()
-        if not args.resume and not runs.kept_checkpoint(init).is_file():
-            raise FileNotFoundError(f"--init: no checkpoint at {str(runs.kept_checkpoint(init))!r} "
+        source = kept_checkpoint(init)
+        if not args.resume and not source.is_file():
+            raise FileNotFoundError(f"--init: no checkpoint at {str(source)!r} "
                                     "(expected a hybrid run folder or a .pt file)")
         cfg = _set_key(cfg, "training.init", str(init))
     sweep = cfg.pop("sweep", None) or {}

@@ -93,9 +93,10 @@ def resolve_model_conf(conf: Mapping[str, Any] | None) -> dict[str, Any]:
 def feature_format(fmt: PanoramaFormat, downsample: int, channels: int = 3) -> PanoramaFormat:
     """Format of the CNN outputs for raw panoramas of ``fmt``: ``downsample`` blocks, ``channels``."""
     f = int(downsample)
-    if fmt.height % f or fmt.width % f:
-        raise ValueError(f"downsample {f} must divide the image size {fmt.height} x {fmt.width}")
-    return fmt.pooled(f, channels, name=f"{fmt.name}-hybrid{f}")
+    try:
+        return fmt.pooled(f, channels, name=f"{fmt.name}-hybrid{f}")
+    except ValueError as err:
+        raise ValueError(f"hybrid model 'downsample': {err}") from None
 
 
 class HybridModel(nn.Module):
